@@ -1,0 +1,290 @@
+//! Dense row-major matrices of `f64`, with products delegated to `faer`.
+//!
+//! babble's networks never touch `faer` directly: its API moves between versions, so every
+//! product goes through [`gemm`] (and the [`Matrix`] methods built on it). A matrix here is a
+//! plain `Vec<f64>` in row-major order, so a batch of states is `batch x nodes` and a weight
+//! matrix is `out x in`; `C = alpha * op(A) op(B) + beta * C` with `op` the identity or the
+//! transpose, as in BLAS.
+//!
+//! ```
+//! use babble_nn::matrix::{Matrix, Op};
+//! let a = Matrix::from_rows(&[&[1.0, 2.0], &[3.0, 4.0]]);
+//! let b = Matrix::from_rows(&[&[1.0], &[1.0]]);
+//! let mut c = Matrix::zeros(2, 1);
+//! c.gemm(1.0, &a, Op::N, &b, Op::N, 0.0);
+//! assert_eq!(c.as_slice(), &[3.0, 7.0]);
+//! ```
+
+use faer::{Accum, MatMut, MatRef, Par};
+
+/// Whether an operand enters a product as is or transposed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Op {
+    /// Use the matrix as stored.
+    N,
+    /// Use its transpose.
+    T,
+}
+
+/// How many threads one product may use. Networks train single-threaded (one thread per
+/// network, runs in parallel); the autoencoder's large products may use several.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Parallelism {
+    /// One thread (deterministic and the default).
+    #[default]
+    Sequential,
+    /// Up to this many threads from the global rayon pool.
+    Threads(usize),
+}
+
+impl Parallelism {
+    fn to_faer(self) -> Par {
+        match self {
+            Parallelism::Sequential => Par::Seq,
+            Parallelism::Threads(n) if n <= 1 => Par::Seq,
+            Parallelism::Threads(n) => Par::rayon(n),
+        }
+    }
+}
+
+/// A dense row-major matrix.
+#[derive(Clone, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct Matrix {
+    rows: usize,
+    cols: usize,
+    data: Vec<f64>,
+}
+
+impl Matrix {
+    /// A `rows x cols` matrix of zeros.
+    pub fn zeros(rows: usize, cols: usize) -> Self {
+        Self { rows, cols, data: vec![0.0; rows * cols] }
+    }
+
+    /// A `rows x cols` matrix filled with `value`.
+    pub fn filled(rows: usize, cols: usize, value: f64) -> Self {
+        Self { rows, cols, data: vec![value; rows * cols] }
+    }
+
+    /// Wraps row-major `data`; `None` when its length is not `rows * cols`.
+    pub fn from_vec(rows: usize, cols: usize, data: Vec<f64>) -> Option<Self> {
+        (data.len() == rows * cols).then_some(Self { rows, cols, data })
+    }
+
+    /// Builds a matrix from equal-length rows (panics on ragged rows: for literals in tests).
+    pub fn from_rows(rows: &[&[f64]]) -> Self {
+        let cols = rows.first().map_or(0, |r| r.len());
+        assert!(rows.iter().all(|r| r.len() == cols), "ragged rows");
+        let data = rows.iter().flat_map(|r| r.iter().copied()).collect();
+        Self { rows: rows.len(), cols, data }
+    }
+
+    /// The identity of size `n`.
+    pub fn identity(n: usize) -> Self {
+        let mut m = Self::zeros(n, n);
+        for i in 0..n {
+            m[(i, i)] = 1.0;
+        }
+        m
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Number of columns.
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
+    /// `(rows, cols)`.
+    pub fn shape(&self) -> (usize, usize) {
+        (self.rows, self.cols)
+    }
+
+    /// The row-major data.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.data
+    }
+
+    /// The row-major data, mutable.
+    pub fn as_mut_slice(&mut self) -> &mut [f64] {
+        &mut self.data
+    }
+
+    /// Consumes the matrix, returning its row-major data.
+    pub fn into_vec(self) -> Vec<f64> {
+        self.data
+    }
+
+    /// Row `r` as a slice.
+    pub fn row(&self, r: usize) -> &[f64] {
+        &self.data[r * self.cols..(r + 1) * self.cols]
+    }
+
+    /// Row `r` as a mutable slice.
+    pub fn row_mut(&mut self, r: usize) -> &mut [f64] {
+        &mut self.data[r * self.cols..(r + 1) * self.cols]
+    }
+
+    /// Sets every entry to `value`.
+    pub fn fill(&mut self, value: f64) {
+        self.data.fill(value);
+    }
+
+    /// The transpose, as a new matrix.
+    pub fn transpose(&self) -> Self {
+        let mut t = Self::zeros(self.cols, self.rows);
+        for r in 0..self.rows {
+            for c in 0..self.cols {
+                t.data[c * self.rows + r] = self.data[r * self.cols + c];
+            }
+        }
+        t
+    }
+
+    /// `self = alpha * op(a) op(b) + beta * self`, single-threaded.
+    ///
+    /// Panics when the shapes do not agree (a programming error, not a data error).
+    pub fn gemm(&mut self, alpha: f64, a: &Matrix, op_a: Op, b: &Matrix, op_b: Op, beta: f64) {
+        self.gemm_par(alpha, a, op_a, b, op_b, beta, Parallelism::Sequential);
+    }
+
+    /// [`Matrix::gemm`] with an explicit thread budget.
+    #[allow(clippy::too_many_arguments)]
+    pub fn gemm_par(
+        &mut self,
+        alpha: f64,
+        a: &Matrix,
+        op_a: Op,
+        b: &Matrix,
+        op_b: Op,
+        beta: f64,
+        par: Parallelism,
+    ) {
+        let (rows, cols) = (self.rows, self.cols);
+        gemm(
+            &mut self.data,
+            rows,
+            cols,
+            alpha,
+            (&a.data, a.rows, a.cols, op_a),
+            (&b.data, b.rows, b.cols, op_b),
+            beta,
+            par,
+        );
+    }
+
+    /// `op(a) op(b)` as a new matrix.
+    pub fn product(a: &Matrix, op_a: Op, b: &Matrix, op_b: Op) -> Matrix {
+        let rows = if op_a == Op::N { a.rows } else { a.cols };
+        let cols = if op_b == Op::N { b.cols } else { b.rows };
+        let mut c = Matrix::zeros(rows, cols);
+        c.gemm(1.0, a, op_a, b, op_b, 0.0);
+        c
+    }
+}
+
+impl std::ops::Index<(usize, usize)> for Matrix {
+    type Output = f64;
+    fn index(&self, (r, c): (usize, usize)) -> &f64 {
+        &self.data[r * self.cols + c]
+    }
+}
+
+impl std::ops::IndexMut<(usize, usize)> for Matrix {
+    fn index_mut(&mut self, (r, c): (usize, usize)) -> &mut f64 {
+        &mut self.data[r * self.cols + c]
+    }
+}
+
+/// A row-major operand of [`gemm`]: `(data, rows, cols, op)` as stored, before `op`.
+pub type Operand<'a> = (&'a [f64], usize, usize, Op);
+
+fn view<'a>((data, rows, cols, op): Operand<'a>) -> MatRef<'a, f64> {
+    let m = MatRef::from_row_major_slice(data, rows, cols);
+    match op {
+        Op::N => m,
+        Op::T => m.transpose(),
+    }
+}
+
+/// `c = alpha * op(a) op(b) + beta * c` on row-major slices, `c` being `rows x cols`.
+///
+/// `beta = 0` overwrites `c` without reading it (so stale NaNs in a buffer do not leak).
+/// Panics when the shapes do not agree.
+#[allow(clippy::too_many_arguments)]
+pub fn gemm(
+    c: &mut [f64],
+    rows: usize,
+    cols: usize,
+    alpha: f64,
+    a: Operand<'_>,
+    b: Operand<'_>,
+    beta: f64,
+    par: Parallelism,
+) {
+    assert_eq!(c.len(), rows * cols, "gemm: output buffer has the wrong length");
+    assert_eq!(a.0.len(), a.1 * a.2, "gemm: lhs buffer has the wrong length");
+    assert_eq!(b.0.len(), b.1 * b.2, "gemm: rhs buffer has the wrong length");
+    let (lhs, rhs) = (view(a), view(b));
+    let accum = if beta == 0.0 {
+        Accum::Replace
+    } else {
+        if beta != 1.0 {
+            c.iter_mut().for_each(|x| *x *= beta);
+        }
+        Accum::Add
+    };
+    let dst: MatMut<'_, f64> = MatMut::from_row_major_slice_mut(c, rows, cols);
+    faer::linalg::matmul::matmul(dst, accum, lhs, rhs, alpha, par.to_faer());
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn naive(a: &Matrix, ta: Op, b: &Matrix, tb: Op) -> Matrix {
+        let a = if ta == Op::T { a.transpose() } else { a.clone() };
+        let b = if tb == Op::T { b.transpose() } else { b.clone() };
+        let mut c = Matrix::zeros(a.rows(), b.cols());
+        for i in 0..a.rows() {
+            for j in 0..b.cols() {
+                c[(i, j)] = (0..a.cols()).map(|k| a[(i, k)] * b[(k, j)]).sum();
+            }
+        }
+        c
+    }
+
+    fn seq(rows: usize, cols: usize, seed: f64) -> Matrix {
+        let data = (0..rows * cols).map(|i| ((i as f64 + seed) * 0.731).sin()).collect();
+        Matrix::from_vec(rows, cols, data).unwrap()
+    }
+
+    #[test]
+    fn gemm_matches_naive_product_for_every_transpose_combination() {
+        for (ta, tb) in [(Op::N, Op::N), (Op::T, Op::N), (Op::N, Op::T), (Op::T, Op::T)] {
+            let a = if ta == Op::N { seq(5, 7, 1.0) } else { seq(7, 5, 1.0) };
+            let b = if tb == Op::N { seq(7, 3, 2.0) } else { seq(3, 7, 2.0) };
+            let want = naive(&a, ta, &b, tb);
+            let mut c = seq(5, 3, 3.0);
+            let c0 = c.clone();
+            c.gemm(2.0, &a, ta, &b, tb, 0.5);
+            for i in 0..5 {
+                for j in 0..3 {
+                    let w = 2.0 * want[(i, j)] + 0.5 * c0[(i, j)];
+                    assert!((c[(i, j)] - w).abs() < 1e-12, "{ta:?} {tb:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn gemm_with_zero_beta_ignores_nan_in_output() {
+        let a = seq(4, 4, 0.0);
+        let mut c = Matrix::filled(4, 4, f64::NAN);
+        c.gemm(1.0, &a, Op::N, &Matrix::identity(4), Op::N, 0.0);
+        assert_eq!(c, a);
+    }
+}

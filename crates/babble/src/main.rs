@@ -1,0 +1,39 @@
+//! `babble`: the command-line front end. Parses arguments (clap), turns them into validated
+//! configs, runs the library code, shows progress and maps errors to exit codes:
+//! 0 success, 1 runtime failure, 2 usage or configuration error.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod cmd;
+mod exit;
+
+/// Robot body models learned by motor babbling (Takahashi's thesis), reproduced in Rust.
+#[derive(Debug, Parser)]
+#[command(name = "babble", version, about, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Print a default config or validate a config file.
+    #[command(subcommand)]
+    Config(cmd::config::ConfigCommand),
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Config(c) => cmd::config::run(c),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => exit::report(&err),
+    }
+}
