@@ -9,9 +9,7 @@ pub struct UsageError(pub String);
 
 /// Whether `err` (or anything in its chain) is a usage/configuration error.
 fn is_usage(err: &anyhow::Error) -> bool {
-    err.chain().any(|e| {
-        e.is::<UsageError>() || e.is::<babble_lab::config::ConfigError>()
-    })
+    err.chain().any(|e| e.is::<UsageError>() || e.is::<babble_lab::config::ConfigError>())
 }
 
 /// Prints `err` and its causes to stderr and returns the exit code for it.

@@ -1,0 +1,141 @@
+//! Active-passive motor babbling of the flexible-joint arm (thesis §2.3.2, Figure 2.2).
+//!
+//! From a random initial pose inside the joint ranges, the arm follows three random desired
+//! angles per joint, each held for 3.0 s under PD control (eq. 2.7); joint angles, velocities,
+//! torques and the end-effector position are sampled every 0.1 s for 9.0 s, and the window
+//! 5.5–8.5 s (30 samples) is kept. In *active-passive* babbling the torque is switched off at
+//! step `n = 5` of that window (0.5 s into it); *active* babbling never switches.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::ConfigError;
+use crate::configs::Validate;
+
+/// Whether babbling switches to passive motion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BabblingMode {
+    /// PD control until `switch_step`, then zero torque (thesis: "active-passive").
+    ActivePassive,
+    /// PD control throughout (the thesis's "only active" comparison).
+    Active,
+}
+
+/// Parameters of one babbling dataset. Defaults are the thesis values (§2.3.2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BabblingConfig {
+    /// Robot model: `actoroid` (the shipped 7-DOF arm). Default `actoroid` (§2.3.1).
+    pub robot: String,
+    /// Number of babbling motions. Default 150; the thesis also uses 1 and 2 (§2.3.2).
+    pub count: usize,
+    /// Active-passive or active only. Default active-passive (§2.3.2).
+    pub mode: BabblingMode,
+    /// Step of the recorded window at which torque switches off [samples]. Default 5 (0.5 s).
+    pub switch_step: usize,
+    /// Random desired angles per joint. Default 3 (§2.3.2).
+    pub targets_per_joint: usize,
+    /// Time each desired angle is held [s]. Default 3.0 (§2.3.2).
+    pub target_interval: f64,
+    /// Sampling interval [s]. Default 0.1 (§2.3.2).
+    pub sample_interval: f64,
+    /// Start of the recorded window [s]. Default 5.5 (§2.3.2).
+    pub window_start: f64,
+    /// Number of samples in the recorded window. Default 30 (5.5–8.5 s at 0.1 s).
+    pub window_steps: usize,
+    /// Seed of the random poses and targets.
+    pub seed: u64,
+}
+
+impl Default for BabblingConfig {
+    fn default() -> Self {
+        Self {
+            robot: "actoroid".into(),
+            count: 150,
+            mode: BabblingMode::ActivePassive,
+            switch_step: 5,
+            targets_per_joint: 3,
+            target_interval: 3.0,
+            sample_interval: 0.1,
+            window_start: 5.5,
+            window_steps: 30,
+            seed: 0,
+        }
+    }
+}
+
+impl BabblingConfig {
+    /// Total simulated time [s]: the targets' span (9.0 s by default).
+    pub fn duration(&self) -> f64 {
+        self.targets_per_joint as f64 * self.target_interval
+    }
+}
+
+impl Validate for BabblingConfig {
+    fn validate(&self, origin: &str) -> Result<(), ConfigError> {
+        let bad = |field: &str, msg: String| Err(ConfigError::field(origin, field, msg));
+        if self.robot != "actoroid" {
+            return bad("robot", format!("unknown robot `{}` (known: actoroid)", self.robot));
+        }
+        if self.count == 0 {
+            return bad("count", "a babbling dataset needs at least 1 motion, got 0".into());
+        }
+        if self.targets_per_joint == 0 {
+            return bad("targets_per_joint", "must be at least 1, got 0".into());
+        }
+        for (field, v) in
+            [("target_interval", self.target_interval), ("sample_interval", self.sample_interval)]
+        {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(field, format!("must be a positive number of seconds, got {v}"));
+            }
+        }
+        if self.window_steps == 0 {
+            return bad("window_steps", "must be at least 1, got 0".into());
+        }
+        let end = self.window_start + self.window_steps as f64 * self.sample_interval;
+        if self.window_start.is_nan() || self.window_start < 0.0 || end > self.duration() + 1e-9 {
+            return bad(
+                "window_start",
+                format!(
+                    "window {:.2}-{end:.2} s does not fit in the {:.2} s motion",
+                    self.window_start,
+                    self.duration()
+                ),
+            );
+        }
+        if self.switch_step >= self.window_steps && self.mode == BabblingMode::ActivePassive {
+            return bad(
+                "switch_step",
+                format!("must be below window_steps ({}), got {}", self.window_steps, self.switch_step),
+            );
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_thesis_protocol() {
+        let c = BabblingConfig::default();
+        assert_eq!(c.duration(), 9.0);
+        assert_eq!(c.window_start + c.window_steps as f64 * c.sample_interval, 8.5);
+        assert_eq!((c.count, c.switch_step), (150, 5));
+    }
+
+    #[test]
+    fn zero_motions_are_refused_naming_the_field() {
+        let c = BabblingConfig { count: 0, ..Default::default() };
+        let err = c.validate("b.toml").unwrap_err();
+        assert_eq!(err.field.as_deref(), Some("count"));
+    }
+
+    #[test]
+    fn window_past_the_motion_is_refused() {
+        let c = BabblingConfig { window_steps: 40, ..Default::default() };
+        assert_eq!(c.validate("b.toml").unwrap_err().field.as_deref(), Some("window_start"));
+    }
+}

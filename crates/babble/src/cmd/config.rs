@@ -1,0 +1,60 @@
+//! `babble config show NAME` and `babble config check FILE`.
+
+use std::path::PathBuf;
+
+use babble_lab::configs;
+use clap::Subcommand;
+
+use crate::exit::UsageError;
+
+/// Config subcommands.
+#[derive(Debug, Subcommand)]
+pub enum ConfigCommand {
+    /// Print the default (thesis) config of NAME as TOML; `list` names them all.
+    Show {
+        /// Config name (e.g. `babbling`) or `list`.
+        name: String,
+    },
+    /// Validate a config file: parse it (unknown fields are errors) and check its values.
+    Check {
+        /// The TOML file.
+        file: PathBuf,
+        /// Config kind; defaults to the file's stem (`configs/babbling.toml` is `babbling`).
+        #[arg(long)]
+        kind: Option<String>,
+    },
+}
+
+/// Runs a config subcommand.
+pub fn run(cmd: ConfigCommand) -> anyhow::Result<()> {
+    match cmd {
+        ConfigCommand::Show { name } if name == "list" => {
+            for k in configs::KINDS {
+                println!("{:<16} {}", k.name, k.about);
+            }
+            Ok(())
+        }
+        ConfigCommand::Show { name } => {
+            print!("{}", configs::find(&name)?.default_toml());
+            Ok(())
+        }
+        ConfigCommand::Check { file, kind } => check(&file, kind.as_deref()),
+    }
+}
+
+fn check(file: &std::path::Path, kind: Option<&str>) -> anyhow::Result<()> {
+    let stem = file.file_stem().and_then(|s| s.to_str()).unwrap_or_default();
+    let name = kind.unwrap_or(stem);
+    let kind = configs::find(name).map_err(|e| {
+        UsageError(format!(
+            "{}: cannot tell which config this is ({}); pass --kind",
+            file.display(),
+            e.message
+        ))
+    })?;
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| UsageError(format!("{}: cannot read: {e}", file.display())))?;
+    kind.check(&text, &file.display().to_string())?;
+    println!("{}: valid `{}` config", file.display(), kind.name);
+    Ok(())
+}
