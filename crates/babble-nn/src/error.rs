@@ -38,6 +38,26 @@ pub enum Error {
         /// What went wrong.
         reason: String,
     },
+    /// Input data were empty (no images, no cases).
+    #[error("{what} is empty")]
+    EmptyData {
+        /// What was empty.
+        what: String,
+    },
+    /// A data value lay outside its allowed range.
+    #[error("{what}: value {value} at index {index} is outside [{min}, {max}]")]
+    OutOfRange {
+        /// What was being checked (e.g. `images`).
+        what: String,
+        /// Flat index of the first offending value.
+        index: usize,
+        /// The value.
+        value: f64,
+        /// Allowed minimum.
+        min: f64,
+        /// Allowed maximum.
+        max: f64,
+    },
 }
 
 /// `Result` with [`Error`].

@@ -4,6 +4,7 @@
 //!
 //! This crate knows nothing of robots or simulators: it sees sequences of numbers.
 
+pub mod autoencoder;
 pub mod error;
 pub mod matrix;
 

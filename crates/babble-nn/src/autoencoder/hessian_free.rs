@@ -1,0 +1,597 @@
+//! Hessian-free training of the autoencoder (Martens 2010 [100], thesis §3.2.1.1).
+//!
+//! Each outer iteration minimises the local quadratic model of eq. 3.2,
+//!
+//! ```text
+//! q(p) = f(theta) + g^T p + 1/2 p^T B p,      B = G + (c + lambda) I          (eq. 3.2, 3.3)
+//! ```
+//!
+//! where `G = J^T H_L J` is the Gauss-Newton matrix on a curvature mini-batch (products by the
+//! R-operator, [`super::network::gauss_newton_product`]), `c` the weight cost and `lambda` the
+//! Levenberg-Marquardt damping; `g` is the gradient on a large (by default the full) batch. The
+//! thesis writes `B = H + lambda I`; like Martens we use the Gauss-Newton `G` for `H` (positive
+//! semi-definite, so CG is well defined).
+//!
+//! The steps, following Martens (2010) §4 and Martens & Sutskever (2012) §8.7:
+//! 1. **Preconditioned CG** on `B p = -g` with `M = (diag(F) + lambda)^0.75`, `F` the empirical
+//!    Fisher diagonal `(1/n) sum_i grad_i^2` on the mini-batch (the scale of `G`), warm-started
+//!    at `0.95 p_prev`, stopped by Martens' relative-progress rule: at iteration `i`, with
+//!    `k = max(10, 0.1 i)`, stop once `phi_i < 0` and `(phi_i - phi_{i-k}) / phi_i < k eps`.
+//! 2. **CG backtracking**: iterates saved at `ceil(1.3^j)` are tried from the last backwards
+//!    while the mini-batch objective keeps falling.
+//! 3. **Damping**: `rho = (f(theta+p) - f(theta)) / (q(p) - q(0))` with the *undamped* model
+//!    (`lambda = 0`: the model of `f` itself, damping being the trust-region penalty);
+//!    `lambda *= 3/2` when `rho < 1/4`, `lambda *= 2/3` when `rho > 3/4`.
+//! 4. **Line search**: Armijo backtracking `alpha <- 0.8 alpha` until
+//!    `f(theta + alpha p) <= f(theta) + 0.01 alpha g^T p`; no acceptable `alpha`: no step.
+//!
+//! Objective values in steps 2-4 are taken on the curvature mini-batch, so that `rho` compares
+//! the model with the function on the same data.
+
+#![allow(clippy::neg_cmp_op_on_partial_ord, reason = "`!(x > 0.0)` deliberately rejects NaN too")]
+
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::Autoencoder;
+use super::network::{self, Layout, Loss};
+use super::training::{
+    Control, Evaluator, Outcome, Progress, TrainReport, all_finite, axpy, dot, gather_rows, parallelism,
+};
+use crate::matrix::{Matrix, Parallelism};
+use crate::{Error, Result};
+
+/// Settings of Hessian-free training.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HfParams {
+    /// Outer (Newton) iterations. Default 200 (not given in the thesis).
+    pub max_iterations: usize,
+    /// Initial damping `lambda` of eq. 3.3. Default 45 (Martens 2010's autoencoder runs).
+    pub initial_lambda: f64,
+    /// Factor on `lambda` when `rho < 1/4`. Default 3/2 (Martens 2010 §4.1).
+    pub lambda_increase: f64,
+    /// Factor on `lambda` when `rho > 3/4`. Default 2/3 (Martens 2010 §4.1).
+    pub lambda_decrease: f64,
+    /// L2 weight cost `c`. Default 2e-5 (Martens 2010 §5).
+    pub weight_cost: f64,
+    /// Images for the gradient each iteration; 0 = all. Default 0 (full batch).
+    pub gradient_batch: usize,
+    /// Images for the curvature (Gauss-Newton) mini-batch. Default 768 (a tenth of Table 3.1's
+    /// 7,680; Martens used a fraction of the data).
+    pub curvature_batch: usize,
+    /// Largest number of CG iterations per outer iteration. Default 250 (Martens 2010).
+    pub max_cg_iterations: usize,
+    /// Fewest CG iterations before the stopping rule applies. Default 10.
+    pub min_cg_iterations: usize,
+    /// `eps` of Martens' CG stopping rule. Default 5e-4 (Martens 2010 §4.4).
+    pub cg_tolerance: f64,
+    /// Warm-start decay `zeta` on the previous CG solution. Default 0.95 (Martens 2010 §4.5).
+    pub warm_start_decay: f64,
+    /// Exponent `xi` of the diagonal preconditioner. Default 0.75 (Martens 2010 §4.7).
+    pub preconditioner_exponent: f64,
+    /// Ratio of the geometric schedule of saved CG iterates. Default 1.3 (Martens 2010 §4.6).
+    pub backtrack_ratio: f64,
+    /// Armijo constant of the line search. Default 0.01 (Martens & Sutskever 2012).
+    pub armijo: f64,
+    /// Shrink factor of the line search. Default 0.8 (Martens & Sutskever 2012).
+    pub line_search_shrink: f64,
+    /// Most line-search trials before the step is dropped. Default 40.
+    pub line_search_trials: usize,
+    /// Threads for the large products. Default 2 (the machine's cores).
+    pub threads: usize,
+    /// Seed of the mini-batch order. Default 7.
+    pub seed: u64,
+}
+
+impl Default for HfParams {
+    fn default() -> Self {
+        Self {
+            max_iterations: 200,
+            initial_lambda: 45.0,
+            lambda_increase: 1.5,
+            lambda_decrease: 2.0 / 3.0,
+            weight_cost: 2e-5,
+            gradient_batch: 0,
+            curvature_batch: 768,
+            max_cg_iterations: 250,
+            min_cg_iterations: 10,
+            cg_tolerance: 5e-4,
+            warm_start_decay: 0.95,
+            preconditioner_exponent: 0.75,
+            backtrack_ratio: 1.3,
+            armijo: 0.01,
+            line_search_shrink: 0.8,
+            line_search_trials: 40,
+            threads: 2,
+            seed: 7,
+        }
+    }
+}
+
+impl HfParams {
+    /// Checks the settings.
+    pub fn check(&self) -> Result<()> {
+        let bad = |field: &str, reason: String| Err(Error::InvalidParameter { field: field.into(), reason });
+        if !(self.initial_lambda > 0.0) {
+            return bad("initial_lambda", format!("must be > 0, got {}", self.initial_lambda));
+        }
+        if !(self.lambda_increase > 1.0 && self.lambda_decrease > 0.0 && self.lambda_decrease < 1.0) {
+            return bad(
+                "lambda_increase",
+                format!(
+                    "need increase > 1 and 0 < decrease < 1, got {} and {}",
+                    self.lambda_increase, self.lambda_decrease
+                ),
+            );
+        }
+        if !(self.weight_cost >= 0.0) {
+            return bad("weight_cost", format!("must be >= 0, got {}", self.weight_cost));
+        }
+        if self.curvature_batch == 0 || self.max_cg_iterations == 0 {
+            return bad(
+                "curvature_batch",
+                format!(
+                    "curvature_batch {} and max_cg_iterations {} must be >= 1",
+                    self.curvature_batch, self.max_cg_iterations
+                ),
+            );
+        }
+        if !(self.backtrack_ratio > 1.0 && self.line_search_shrink > 0.0 && self.line_search_shrink < 1.0) {
+            return bad(
+                "backtrack_ratio",
+                format!(
+                    "need ratio > 1 and 0 < shrink < 1, got {} and {}",
+                    self.backtrack_ratio, self.line_search_shrink
+                ),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Levenberg-Marquardt adjustment of `lambda` from the reduction ratio `rho` (Martens 2010
+/// §4.1): the model is trusted more when it predicted the decrease well.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Damping {
+    /// Current `lambda`.
+    pub lambda: f64,
+    /// Factor when `rho < 1/4`.
+    pub increase: f64,
+    /// Factor when `rho > 3/4`.
+    pub decrease: f64,
+}
+
+impl Damping {
+    /// Damping with the factors of `params`.
+    pub fn new(params: &HfParams) -> Self {
+        Self {
+            lambda: params.initial_lambda,
+            increase: params.lambda_increase,
+            decrease: params.lambda_decrease,
+        }
+    }
+
+    /// Updates `lambda` for the reduction ratio `rho` (a non-finite `rho` counts as bad).
+    pub fn update(&mut self, rho: f64) {
+        if !(rho >= 0.25) {
+            self.lambda *= self.increase;
+        } else if rho > 0.75 {
+            self.lambda *= self.decrease;
+        }
+    }
+}
+
+/// Reduction ratio `(f(theta+p) - f(theta)) / (q(p) - q(0))`; a model that predicts no decrease
+/// gives `-inf` (treated as a failed step).
+pub fn reduction_ratio(f_new: f64, f_old: f64, model_decrease: f64) -> f64 {
+    if model_decrease < 0.0 { (f_new - f_old) / model_decrease } else { f64::NEG_INFINITY }
+}
+
+/// Settings of one CG solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CgSettings {
+    /// Most iterations.
+    pub max_iterations: usize,
+    /// Fewest iterations before the relative-progress rule may stop.
+    pub min_iterations: usize,
+    /// `eps` of the rule.
+    pub tolerance: f64,
+    /// Ratio of the geometric save schedule (iterates `ceil(ratio^j)` are kept).
+    pub save_ratio: f64,
+}
+
+/// A saved CG iterate: the iteration, the point and `phi` there.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CgIterate {
+    /// CG iteration that produced it.
+    pub iteration: usize,
+    /// The point `x`.
+    pub x: Vec<f64>,
+    /// `phi(x) = 1/2 x^T A x - b^T x`.
+    pub phi: f64,
+}
+
+/// Result of [`conjugate_gradient`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct CgResult {
+    /// Saved iterates on the geometric schedule, the final one last.
+    pub saved: Vec<CgIterate>,
+    /// Iterations run.
+    pub iterations: usize,
+}
+
+impl CgResult {
+    /// The final iterate.
+    pub fn last(&self) -> Option<&CgIterate> {
+        self.saved.last()
+    }
+}
+
+/// Preconditioned conjugate gradient on `A x = b` (`A` symmetric positive definite, applied by
+/// `apply(v, out)`), from `x0`, with the diagonal preconditioner `m` (`M^-1 r = r / m`).
+///
+/// Minimises `phi(x) = 1/2 x^T A x - b^T x`, tracked as `phi = -1/2 x^T (b + r)` with the
+/// residual `r = b - A x`. Stops at `max_iterations`, on Martens' relative-progress rule, once
+/// `r^T M^-1 r` has fallen by 1e-28 (converged to rounding), or on non-positive curvature
+/// `p^T A p <= 0`.
+pub fn conjugate_gradient(
+    mut apply: impl FnMut(&[f64], &mut [f64]),
+    b: &[f64],
+    x0: &[f64],
+    m: &[f64],
+    settings: &CgSettings,
+) -> CgResult {
+    let n = b.len();
+    let mut x = x0.to_vec();
+    let mut ap = vec![0.0; n];
+    apply(&x, &mut ap);
+    let mut r: Vec<f64> = b.iter().zip(&ap).map(|(b, a)| b - a).collect();
+    let mut y: Vec<f64> = r.iter().zip(m).map(|(r, m)| r / m).collect();
+    let mut p = y.clone();
+    let mut ry = dot(&r, &y);
+    let converged = ry * 1e-28;
+    let mut phis = Vec::with_capacity(settings.max_iterations);
+    let mut saved = Vec::new();
+    let mut next_save = 1.0_f64;
+    let mut i = 0;
+    while i < settings.max_iterations {
+        apply(&p, &mut ap);
+        let pap = dot(&p, &ap);
+        if !(pap > 0.0) || ry <= converged {
+            break;
+        }
+        let alpha = ry / pap;
+        axpy(alpha, &p, &mut x);
+        axpy(-alpha, &ap, &mut r);
+        i += 1;
+        let phi = -0.5 * x.iter().zip(b).zip(&r).map(|((x, b), r)| x * (b + r)).sum::<f64>();
+        phis.push(phi);
+        if i as f64 >= next_save.ceil() {
+            saved.push(CgIterate { iteration: i, x: x.clone(), phi });
+            while next_save.ceil() <= i as f64 {
+                next_save *= settings.save_ratio;
+            }
+        }
+        if martens_stop(&phis, settings) {
+            break;
+        }
+        y.iter_mut().zip(&r).zip(m).for_each(|((y, r), m)| *y = r / m);
+        let ry_new = dot(&r, &y);
+        let beta = ry_new / ry;
+        ry = ry_new;
+        p.iter_mut().zip(&y).for_each(|(p, y)| *p = y + beta * *p);
+    }
+    if saved.last().is_none_or(|s| s.iteration != i) {
+        let phi = phis
+            .last()
+            .copied()
+            .unwrap_or_else(|| -0.5 * x.iter().zip(b).zip(&r).map(|((x, b), r)| x * (b + r)).sum::<f64>());
+        saved.push(CgIterate { iteration: i, x, phi });
+    }
+    CgResult { saved, iterations: i }
+}
+
+/// Martens' rule: with `k = max(10, 0.1 i)`, stop when `phi_i < 0` and
+/// `(phi_i - phi_{i-k}) / phi_i < k eps` (`phis[j]` is `phi` after iteration `j + 1`).
+fn martens_stop(phis: &[f64], s: &CgSettings) -> bool {
+    let i = phis.len();
+    let k = ((0.1 * i as f64).ceil() as usize).max(10);
+    if i < s.min_iterations || i <= k {
+        return false;
+    }
+    let (now, before) = (phis[i - 1], phis[i - 1 - k]);
+    now < 0.0 && (now - before) / now < k as f64 * s.tolerance
+}
+
+/// Hessian-free state carried between outer iterations (the mutable half of training).
+#[derive(Clone, Debug)]
+struct HfState {
+    damping: Damping,
+    warm_start: Vec<f64>,
+    order: Vec<usize>,
+    cursor: usize,
+    rng: ChaCha8Rng,
+}
+
+impl HfState {
+    fn new(params: &HfParams, n_params: usize, n_images: usize) -> Self {
+        Self {
+            damping: Damping::new(params),
+            warm_start: vec![0.0; n_params],
+            order: (0..n_images).collect(),
+            cursor: n_images,
+            rng: ChaCha8Rng::seed_from_u64(params.seed),
+        }
+    }
+
+    /// The next `size` image indices of a seeded permutation, reshuffled every epoch.
+    fn next_batch(&mut self, size: usize) -> Vec<usize> {
+        let size = size.min(self.order.len());
+        if self.cursor + size > self.order.len() {
+            self.order.shuffle(&mut self.rng);
+            self.cursor = 0;
+        }
+        let batch = self.order[self.cursor..self.cursor + size].to_vec();
+        self.cursor += size;
+        batch
+    }
+}
+
+/// Everything one outer iteration needs about the model and its curvature mini-batch.
+struct Problem<'a> {
+    layout: &'a Layout,
+    loss: Loss,
+    weight_cost: f64,
+    par: Parallelism,
+    batch: Vec<f64>,
+    batch_len: usize,
+}
+
+impl Problem<'_> {
+    fn objective(&self, eval: &mut Evaluator, theta: &[f64], sweeps: &mut u64) -> f64 {
+        *sweeps += self.batch_len as u64;
+        eval.objective(self.layout, theta, self.loss, self.weight_cost, &self.batch, self.batch_len, self.par)
+    }
+}
+
+/// What one outer iteration did.
+#[derive(Clone, Debug)]
+struct StepReport {
+    cg_iterations: usize,
+    alpha: f64,
+}
+
+/// Trains `model` on `images` (one image per row) by Hessian-free optimisation.
+///
+/// `callback` sees every [`Progress`] and the model after each iteration (e.g. to checkpoint it)
+/// and may stop training. If the objective or gradient becomes non-finite, the weights of the
+/// last good iteration are restored and [`Error::Diverged`] is returned.
+pub fn train(
+    model: &mut Autoencoder,
+    images: &Matrix,
+    params: &HfParams,
+    mut callback: impl FnMut(&Progress, &Autoencoder) -> Control,
+) -> Result<TrainReport> {
+    params.check()?;
+    super::check_images(images, model.config().pixels(), "training images")?;
+    let start = Instant::now();
+    let (layout, loss) = (model.layout().clone(), model.config().loss);
+    let par = parallelism(params.threads);
+    let mut state = HfState::new(params, layout.len(), images.rows());
+    let mut eval = Evaluator::default();
+    let mut grad = vec![0.0; layout.len()];
+    let mut history = Vec::new();
+    let mut sweeps = 0_u64;
+    let mut outcome = Outcome::Completed;
+    let mut iteration = 0;
+    let mut last_good = model.parameters().to_vec();
+    while iteration < params.max_iterations {
+        let grad_rows = (params.gradient_batch > 0 && params.gradient_batch < images.rows())
+            .then(|| state.next_batch(params.gradient_batch));
+        let n_grad = grad_rows.as_ref().map_or(images.rows(), Vec::len);
+        let f0 = eval.gradient(
+            &layout,
+            model.parameters(),
+            loss,
+            params.weight_cost,
+            images,
+            grad_rows.as_deref(),
+            &mut grad,
+            par,
+        );
+        sweeps += 2 * n_grad as u64;
+        if !f0.is_finite() || !all_finite(&grad) {
+            model.parameters_mut().copy_from_slice(&last_good);
+            let what = if f0.is_finite() { "gradient" } else { "objective" };
+            return Err(Error::Diverged { iteration, what: what.into() });
+        }
+        last_good.copy_from_slice(model.parameters());
+        let mut problem = Problem {
+            layout: &layout,
+            loss,
+            weight_cost: params.weight_cost,
+            par,
+            batch: Vec::new(),
+            batch_len: 0,
+        };
+        let rows = state.next_batch(params.curvature_batch);
+        gather_rows(images, &rows, &mut problem.batch);
+        problem.batch_len = rows.len();
+        let step =
+            outer_step(model.parameters_mut(), &problem, &grad, params, &mut state, &mut eval, &mut sweeps);
+        iteration += 1;
+        let progress = Progress {
+            iteration,
+            loss: f0,
+            elapsed_s: start.elapsed().as_secs_f64(),
+            case_sweeps: sweeps,
+            lambda: state.damping.lambda,
+            cg_iterations: step.cg_iterations,
+            step: step.alpha,
+        };
+        history.push(progress.clone());
+        if callback(&progress, model) == Control::Stop {
+            outcome = Outcome::Stopped;
+            break;
+        }
+    }
+    Ok(TrainReport {
+        outcome,
+        iterations: iteration,
+        case_sweeps: sweeps,
+        elapsed_s: start.elapsed().as_secs_f64(),
+        history,
+    })
+}
+
+/// One outer iteration: CG on the damped model, backtracking, damping update, line search and
+/// the update of `theta` (left unchanged when no finite decrease is found).
+fn outer_step(
+    theta: &mut [f64],
+    problem: &Problem<'_>,
+    grad: &[f64],
+    params: &HfParams,
+    state: &mut HfState,
+    eval: &mut Evaluator,
+    sweeps: &mut u64,
+) -> StepReport {
+    let f_old = problem.objective(eval, theta, sweeps);
+    let precond =
+        preconditioner(problem, theta, eval, state.damping.lambda, params.preconditioner_exponent, sweeps);
+    let lambda = state.damping.lambda;
+    let x0: Vec<f64> = state.warm_start.iter().map(|p| params.warm_start_decay * p).collect();
+    let b: Vec<f64> = grad.iter().map(|g| -g).collect();
+    let settings = CgSettings {
+        max_iterations: params.max_cg_iterations,
+        min_iterations: params.min_cg_iterations,
+        tolerance: params.cg_tolerance,
+        save_ratio: params.backtrack_ratio,
+    };
+    let mut rz = Vec::new();
+    let mut products = 0_u64;
+    let (acts, scratch) = (&eval.acts, &mut eval.scratch);
+    let theta_now: &[f64] = theta;
+    let apply = |v: &[f64], out: &mut [f64]| {
+        network::gauss_newton_product(
+            problem.layout,
+            theta_now,
+            problem.loss,
+            acts,
+            v,
+            out,
+            &mut rz,
+            scratch,
+            problem.par,
+        );
+        axpy(problem.weight_cost + lambda, v, out);
+        products += 1;
+    };
+    let cg = conjugate_gradient(apply, &b, &x0, &precond, &settings);
+    *sweeps += 2 * products * problem.batch_len as u64;
+    let Some(last) = cg.last() else {
+        return StepReport { cg_iterations: 0, alpha: 0.0 };
+    };
+    state.warm_start.clone_from(&last.x);
+    let (chosen, f_new) = backtrack(&cg.saved, theta, problem, eval, sweeps);
+    let model_decrease = chosen.phi - 0.5 * lambda * dot(&chosen.x, &chosen.x);
+    state.damping.update(reduction_ratio(f_new, f_old, model_decrease));
+    let alpha = line_search(theta, &chosen.x, grad, f_old, f_new, problem, params, eval, sweeps);
+    if alpha > 0.0 {
+        axpy(alpha, &chosen.x, theta);
+    }
+    StepReport { cg_iterations: cg.iterations, alpha }
+}
+
+/// Martens' preconditioner `(diag(F) + lambda)^xi` from the empirical Fisher diagonal on the
+/// mini-batch (forward activations must be those of the mini-batch at `theta`).
+fn preconditioner(
+    problem: &Problem<'_>,
+    theta: &[f64],
+    eval: &mut Evaluator,
+    lambda: f64,
+    xi: f64,
+    sweeps: &mut u64,
+) -> Vec<f64> {
+    let mut diag = vec![0.0; theta.len()];
+    let mut grad = vec![0.0; theta.len()];
+    network::output_error(problem.loss, &eval.acts, &problem.batch, &mut eval.delta);
+    network::backward(
+        problem.layout,
+        theta,
+        &eval.acts,
+        &mut eval.delta,
+        &mut grad,
+        Some(&mut diag),
+        &mut eval.scratch,
+        problem.par,
+    );
+    *sweeps += problem.batch_len as u64;
+    diag.iter().map(|d| (d + lambda).powf(xi)).collect()
+}
+
+/// Tries the saved CG iterates from the last backwards while the objective keeps falling;
+/// returns the chosen one and its objective.
+fn backtrack<'c>(
+    saved: &'c [CgIterate],
+    theta: &[f64],
+    problem: &Problem<'_>,
+    eval: &mut Evaluator,
+    sweeps: &mut u64,
+) -> (&'c CgIterate, f64) {
+    let mut trial = theta.to_vec();
+    let mut value_at = |x: &[f64], eval: &mut Evaluator, sweeps: &mut u64| {
+        trial.iter_mut().zip(theta).zip(x).for_each(|((t, th), x)| *t = th + x);
+        finite_or_inf(problem.objective(eval, &trial, sweeps))
+    };
+    let last = saved.len() - 1;
+    let (mut best, mut f_best) = (last, value_at(&saved[last].x, eval, sweeps));
+    for j in (0..last).rev() {
+        let f = value_at(&saved[j].x, eval, sweeps);
+        if f >= f_best {
+            break;
+        }
+        (best, f_best) = (j, f);
+    }
+    (&saved[best], f_best)
+}
+
+/// Armijo backtracking on `alpha`; 0 when no trial satisfies the condition.
+#[allow(clippy::too_many_arguments)]
+fn line_search(
+    theta: &[f64],
+    p: &[f64],
+    grad: &[f64],
+    f_old: f64,
+    f_full_step: f64,
+    problem: &Problem<'_>,
+    params: &HfParams,
+    eval: &mut Evaluator,
+    sweeps: &mut u64,
+) -> f64 {
+    let slope = dot(grad, p);
+    if !(slope < 0.0) {
+        return 0.0;
+    }
+    let mut alpha = 1.0;
+    let mut f = f_full_step;
+    let mut trial = theta.to_vec();
+    for _ in 0..params.line_search_trials {
+        if f <= f_old + params.armijo * alpha * slope {
+            return alpha;
+        }
+        alpha *= params.line_search_shrink;
+        trial.iter_mut().zip(theta).zip(p).for_each(|((t, th), p)| *t = th + alpha * p);
+        f = finite_or_inf(problem.objective(eval, &trial, sweeps));
+    }
+    0.0
+}
+
+/// `x`, or `+inf` when `x` is not finite (a non-finite trial never wins a comparison).
+fn finite_or_inf(x: f64) -> f64 {
+    if x.is_finite() { x } else { f64::INFINITY }
+}
