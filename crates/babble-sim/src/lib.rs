@@ -1,1 +1,26 @@
-//! placeholder
+//! `babble-sim`: an exact, fast simulator of the flexible-joint 7-DOF ACTOROID right arm of
+//! Takahashi's thesis (§2.3.1) and of the crank, door and drawer it works (§2.3.3, §2.4).
+//!
+//! Layers: [`model`] (immutable [`ArmModel`] from URDF, [`urdf`]) → [`kinematics`] /
+//! [`dynamics`] (FK, Jacobian, RNEA, CRBA, forward dynamics on a reusable [`ArmData`]).
+//!
+//! ```
+//! use babble_sim::{ArmModel, ArmData, dynamics};
+//! let model = ArmModel::actoroid().unwrap();
+//! let mut data = ArmData::new(&model);
+//! let qdd = dynamics::forward_dynamics(&model, &mut data, &[0.0; 7], &[0.0; 7], &[0.0; 7]).unwrap();
+//! assert_eq!(qdd.len(), 7);
+//! ```
+
+pub mod dh;
+pub mod dynamics;
+pub mod error;
+pub mod kinematics;
+pub mod linalg;
+pub mod model;
+pub mod spatial;
+pub mod urdf;
+
+pub use error::{Result, SimError};
+pub use kinematics::ArmData;
+pub use model::{ArmModel, Joint, JointKind, JointPassive};
