@@ -9,6 +9,7 @@
 pub mod babbling;
 pub mod config;
 pub mod configs;
+pub mod dataset;
 pub mod error;
 pub mod output;
 pub mod plot;

@@ -189,6 +189,8 @@ pub enum ArrayData<'a> {
     F32(&'a [f32]),
     /// 64-bit integers (`<i8`), e.g. labels and lengths.
     I64(&'a [i64]),
+    /// Unicode strings (`<U{n}`), e.g. channel names.
+    Str(&'a [String]),
 }
 
 impl ArrayData<'_> {
@@ -197,6 +199,7 @@ impl ArrayData<'_> {
             ArrayData::F64(d) => d.len(),
             ArrayData::F32(d) => d.len(),
             ArrayData::I64(d) => d.len(),
+            ArrayData::Str(d) => d.len(),
         }
     }
 }
@@ -221,6 +224,11 @@ impl<'a> NpzArray<'a> {
     /// An `f32` array.
     pub fn f32(name: &'a str, shape: &[usize], data: &'a [f32]) -> Self {
         Self { name, shape: shape.to_vec(), data: ArrayData::F32(data) }
+    }
+
+    /// A string array (numpy `<U{n}`, `n` the longest string in characters).
+    pub fn strings(name: &'a str, data: &'a [String]) -> Self {
+        Self { name, shape: vec![data.len()], data: ArrayData::Str(data) }
     }
 
     /// An `i64` array.
@@ -278,6 +286,16 @@ fn write_npz_array<W: std::io::Write + std::io::Seek>(
             w.extend(d.iter().copied())?;
             w.finish()
         }
+        ArrayData::Str(d) => {
+            let width = d.iter().map(|s| s.chars().count()).max().unwrap_or(0).max(1);
+            let ty: npyz::TypeStr = format!("<U{width}").parse().map_err(std::io::Error::other)?;
+            let mut w =
+                npz.array::<str>(a.name, options)?.dtype(npyz::DType::Plain(ty)).shape(&shape).begin_nd()?;
+            for s in d {
+                w.push(s.as_str())?;
+            }
+            w.finish()
+        }
     }
 }
 
@@ -295,6 +313,7 @@ pub struct Array {
 pub struct Npz {
     path: PathBuf,
     arrays: BTreeMap<String, Array>,
+    strings: BTreeMap<String, Vec<String>>,
 }
 
 impl Npz {
@@ -303,17 +322,19 @@ impl Npz {
         let mut archive = npyz::npz::NpzArchive::open(path)
             .map_err(|e| Error::data(path, format!("not an npz archive: {e}")))?;
         let names: Vec<String> = archive.array_names().map(str::to_string).collect();
-        let mut arrays = BTreeMap::new();
+        let (mut arrays, mut strings) = (BTreeMap::new(), BTreeMap::new());
         for name in names {
             let npy =
                 archive.by_name(&name).map_err(|e| Error::data(path, format!("array `{name}`: {e}")))?;
             let npy = npy.ok_or_else(|| Error::data(path, format!("array `{name}` vanished")))?;
-            arrays.insert(
-                name.clone(),
-                read_array(npy).map_err(|r| Error::data(path, format!("array `{name}`: {r}")))?,
-            );
+            let bad = |r: String| Error::data(path, format!("array `{name}`: {r}"));
+            if npy.dtype().descr().trim_matches('\'').starts_with("<U") {
+                strings.insert(name.clone(), npy.into_vec::<String>().map_err(|e| bad(e.to_string()))?);
+            } else {
+                arrays.insert(name.clone(), read_array(npy).map_err(bad)?);
+            }
         }
-        Ok(Self { path: path.to_path_buf(), arrays })
+        Ok(Self { path: path.to_path_buf(), arrays, strings })
     }
 
     /// The archive's path.
@@ -332,6 +353,14 @@ impl Npz {
             let have: Vec<&str> = self.names().collect();
             Error::data(&self.path, format!("missing array `{name}` (has: {})", have.join(", ")))
         })
+    }
+
+    /// The string array `name` (numpy `<U`), or an error naming the file and the array.
+    pub fn get_strings(&self, name: &str) -> Result<&[String]> {
+        self.strings
+            .get(name)
+            .map(Vec::as_slice)
+            .ok_or_else(|| Error::data(&self.path, format!("missing string array `{name}`")))
     }
 
     /// The array `name`, checked to have `rank` dimensions.
@@ -393,13 +422,19 @@ mod tests {
         let x: Vec<f64> = (0..6).map(|i| i as f64 * 0.5).collect();
         let y: Vec<i64> = vec![3, 1, 4];
         let z: Vec<f32> = vec![0.25, 0.75];
-        let arrays =
-            [NpzArray::f64("x", &[2, 3], &x), NpzArray::i64("y", &[3], &y), NpzArray::f32("z", &[1, 2], &z)];
+        let names = vec!["q1".to_string(), "ee_x".to_string()];
+        let arrays = [
+            NpzArray::f64("x", &[2, 3], &x),
+            NpzArray::i64("y", &[3], &y),
+            NpzArray::f32("z", &[1, 2], &z),
+            NpzArray::strings("names", &names),
+        ];
         write_npz(&path, &arrays).unwrap();
         let npz = Npz::read(&path).unwrap();
         assert_eq!(npz.get("x").unwrap(), &Array { shape: vec![2, 3], data: x });
         assert_eq!(npz.get("y").unwrap().data, vec![3.0, 1.0, 4.0]);
         assert_eq!(npz.get_rank("z", 2).unwrap().data, vec![0.25, 0.75]);
+        assert_eq!(npz.get_strings("names").unwrap(), &names[..]);
         let err = npz.get("w").unwrap_err().to_string();
         assert!(err.contains("missing array `w`") && err.contains("a.npz"), "{err}");
     }
