@@ -13,5 +13,6 @@ pub mod dataset;
 pub mod error;
 pub mod output;
 pub mod plot;
+pub mod reproduce;
 
 pub use error::{Error, Result};

@@ -1,0 +1,116 @@
+//! Shared artefacts (babbling datasets, pre-trained models, trained autoencoders) computed
+//! once per resolved config and reused by every cell and every rerun.
+//!
+//! An artefact lives in `OUT/cache/<name>-<key>/`, `key` being a stable 64-bit FNV-1a hash of
+//! the artefact's name and its config serialised as JSON. It is computed into a temporary
+//! folder and renamed into place when complete, so a killed computation never leaves a folder
+//! that looks finished. Within one process, cells needing the same artefact wait for the first
+//! one to compute it.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+
+/// FNV-1a 64-bit hash of `name` and `config` as JSON, as 16 hex digits.
+pub fn cache_key<T: Serialize>(name: &str, config: &T) -> String {
+    let json = serde_json::to_string(config).unwrap_or_default();
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in name.bytes().chain([0u8]).chain(json.bytes()) {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The cache of one output folder.
+#[derive(Debug)]
+pub struct ArtefactCache {
+    root: PathBuf,
+    locks: Mutex<HashMap<String, Arc<Mutex<()>>>>,
+}
+
+impl ArtefactCache {
+    /// A cache under `root` (created on first use).
+    pub fn new(root: impl Into<PathBuf>) -> Self {
+        Self { root: root.into(), locks: Mutex::new(HashMap::new()) }
+    }
+
+    /// The folder of artefact `name` for `config`, computing it with `compute(dir)` unless it
+    /// is already there. Returns the folder and whether it came from the cache.
+    pub fn get_or_compute<T: Serialize>(
+        &self,
+        name: &str,
+        config: &T,
+        compute: impl FnOnce(&Path) -> Result<()>,
+    ) -> Result<(PathBuf, bool)> {
+        let dir = self.root.join(format!("{name}-{}", cache_key(name, config)));
+        let lock = self.lock_for(&dir);
+        let _guard = lock.lock().unwrap_or_else(|p| p.into_inner());
+        if dir.is_dir() {
+            return Ok((dir, true));
+        }
+        let tmp = dir.with_extension(format!("tmp{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&tmp);
+        std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        crate::output::write_json(&tmp.join("artefact-config.json"), config)?;
+        compute(&tmp)?;
+        match std::fs::rename(&tmp, &dir) {
+            Ok(()) => Ok((dir, false)),
+            // Another process finished the same artefact first: use theirs.
+            Err(_) if dir.is_dir() => {
+                let _ = std::fs::remove_dir_all(&tmp);
+                Ok((dir, true))
+            }
+            Err(e) => Err(Error::io(&dir, e)),
+        }
+    }
+
+    fn lock_for(&self, dir: &Path) -> Arc<Mutex<()>> {
+        let mut locks = self.locks.lock().unwrap_or_else(|p| p.into_inner());
+        locks.entry(dir.display().to_string()).or_default().clone()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    #[test]
+    fn key_depends_on_name_and_config_only() {
+        assert_eq!(cache_key("a", &(1, 2)), cache_key("a", &(1, 2)));
+        assert_ne!(cache_key("a", &(1, 2)), cache_key("a", &(1, 3)));
+        assert_ne!(cache_key("a", &(1, 2)), cache_key("b", &(1, 2)));
+    }
+
+    #[test]
+    fn artefact_is_computed_once_then_reused() {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = ArtefactCache::new(dir.path());
+        let calls = AtomicUsize::new(0);
+        let make = |d: &Path| {
+            calls.fetch_add(1, Ordering::SeqCst);
+            std::fs::write(d.join("x.txt"), "1").map_err(|e| Error::io(d, e))
+        };
+        let (a, cached_a) = cache.get_or_compute("data", &7, make).unwrap();
+        let (b, cached_b) = cache.get_or_compute("data", &7, make).unwrap();
+        assert_eq!(a, b);
+        assert!(!cached_a && cached_b);
+        assert_eq!(calls.load(Ordering::SeqCst), 1);
+        assert!(a.join("x.txt").exists());
+    }
+
+    #[test]
+    fn failed_computation_leaves_no_finished_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = ArtefactCache::new(dir.path());
+        let r = cache.get_or_compute("data", &1, |d| Err(Error::data(d, "boom")));
+        assert!(r.is_err());
+        let (_, cached) = cache.get_or_compute("data", &1, |_| Ok(())).unwrap();
+        assert!(!cached);
+    }
+}

@@ -1,0 +1,172 @@
+//! Running thesis experiments as independent *cells* with resume, caching, parallel jobs, and
+//! a report (the machinery behind `babble reproduce`, `plan`, `run-cell` and `reduce`).
+//!
+//! An [`Experiment`] splits itself into cells (one per seed x condition, say), each of which
+//! depends only on its own parameters and on cached shared artefacts, so cells can run in any
+//! order, on any number of threads or machines, and give the same numbers. The runner keeps
+//! one result file per finished cell, `OUT/<id>/cells/<cell>.json`, written atomically: a killed
+//! run resumed on the same folder skips every cell whose file exists. When all cells of an
+//! experiment are done, [`Experiment::reduce`] turns their results into `summary.json`, CSV
+//! files, plots and the [`Claim`]s of the report.
+//!
+//! Layout of an output folder:
+//!
+//! ```text
+//! OUT/reproduce.json             settings (quick, seeds, experiments) so `reduce` can redo it
+//! OUT/cache/<name>-<key>/        shared artefacts (datasets, pre-trained models), keyed by config
+//! OUT/<id>/cells/<cell>.json     one finished cell
+//! OUT/<id>/summary.json ...      the experiment's outputs
+//! OUT/report.md, report.html     the claims table and the figures
+//! ```
+
+mod cache;
+mod report;
+mod runner;
+
+pub use cache::{ArtefactCache, cache_key};
+pub use report::{Claim, Verdict, write_report};
+pub use runner::{
+    ExperimentOutcome, PlanFormat, Settings, load_settings, plan, reduce_all, resolve, run_cell,
+    run_experiments,
+};
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::Result;
+
+/// One independent unit of work of an experiment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cell {
+    /// Unique within its experiment; `[A-Za-z0-9._-]` and `/` (e.g. `crank/ap150/seed3`).
+    pub id: String,
+    /// Whatever the experiment needs to run the cell (condition, seed, sizes).
+    pub params: serde_json::Value,
+}
+
+/// What a running cell reports, for progress bars. Implemented by the CLI; the library never
+/// prints.
+pub trait Progress: Sync {
+    /// Something happened.
+    fn event(&self, event: Event<'_>);
+}
+
+/// A progress event.
+#[derive(Debug, Clone, Copy)]
+pub enum Event<'a> {
+    /// An experiment starts: `cells` in all, `done` of them already finished (resume).
+    ExperimentStarted {
+        /// Experiment id.
+        experiment: &'a str,
+        /// Number of cells.
+        cells: usize,
+        /// Cells already finished.
+        done: usize,
+    },
+    /// A cell starts.
+    CellStarted {
+        /// Experiment id.
+        experiment: &'a str,
+        /// Cell id.
+        cell: &'a str,
+    },
+    /// A cell made progress (`fraction` in `[0, 1]`).
+    CellProgress {
+        /// Experiment id.
+        experiment: &'a str,
+        /// Cell id.
+        cell: &'a str,
+        /// Fraction done.
+        fraction: f64,
+        /// Short status (e.g. `iteration 1200, E = 0.013`).
+        message: &'a str,
+    },
+    /// A cell finished after `seconds`.
+    CellFinished {
+        /// Experiment id.
+        experiment: &'a str,
+        /// Cell id.
+        cell: &'a str,
+        /// Wall time.
+        seconds: f64,
+    },
+    /// A shared artefact is being computed (once) or reused from the cache.
+    Artefact {
+        /// Its name.
+        name: &'a str,
+        /// Whether it came from the cache.
+        cached: bool,
+    },
+    /// An experiment's summaries are written.
+    ExperimentFinished {
+        /// Experiment id.
+        experiment: &'a str,
+        /// Wall time of its cells, summed, plus its reduction.
+        seconds: f64,
+    },
+}
+
+/// A progress sink that discards everything (tests, library use).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Silent;
+
+impl Progress for Silent {
+    fn event(&self, _: Event<'_>) {}
+}
+
+/// Everything a cell or a reduction may use: sizes, the cache, the progress sink.
+pub struct Context<'a> {
+    /// The run's settings.
+    pub settings: &'a Settings,
+    /// Shared artefacts.
+    pub cache: &'a ArtefactCache,
+    /// Where progress goes.
+    pub progress: &'a dyn Progress,
+}
+
+impl std::fmt::Debug for Context<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Context").field("settings", self.settings).finish_non_exhaustive()
+    }
+}
+
+/// What a reduction produced: the claims it checks and the figures it drew.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Reduced {
+    /// Rows of the report's claims table.
+    pub claims: Vec<Claim>,
+    /// PNG figures (paths relative to the output folder), shown in the report.
+    pub figures: Vec<PathBuf>,
+}
+
+/// A thesis experiment (one figure or claim).
+pub trait Experiment: Sync {
+    /// Id used on the command line and as folder name (`fig2.6`).
+    fn id(&self) -> &'static str;
+    /// One line on what it reproduces.
+    fn title(&self) -> &'static str;
+    /// Ids of experiments whose outputs this one reads (run first).
+    fn depends_on(&self) -> &'static [&'static str] {
+        &[]
+    }
+    /// Rough wall time of the full-size experiment on this machine [s], printed before a run.
+    fn expected_seconds(&self, settings: &Settings) -> f64;
+    /// The independent cells, for these settings.
+    fn cells(&self, settings: &Settings) -> Result<Vec<Cell>>;
+    /// Runs one cell; its JSON result is stored and later handed to [`Experiment::reduce`].
+    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<serde_json::Value>;
+    /// Turns all cells' results into `dir/summary.json`, CSV, plots and claims.
+    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, serde_json::Value)], dir: &Path)
+    -> Result<Reduced>;
+}
+
+/// A cell id as a file name: `/` becomes `__`, anything outside `[A-Za-z0-9._-]` becomes `_`.
+pub fn cell_file_name(id: &str) -> String {
+    let safe: String = id
+        .replace('/', "__")
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || "._-".contains(c) { c } else { '_' })
+        .collect();
+    format!("{safe}.json")
+}

@@ -1,0 +1,184 @@
+//! `report.md` and a self-contained `report.html`: one row per thesis claim (the claim, the
+//! thesis's number, ours, a verdict computed from the numbers by the rule the row states), then
+//! each experiment's figures and wall time.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::{ExperimentOutcome, Settings};
+use crate::error::{Error, Result};
+use crate::output::write_atomic;
+
+/// How far our number agrees with the thesis's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    /// The claim holds in our numbers by the stated rule.
+    Reproduced,
+    /// The direction holds but not the size (or only some conditions hold).
+    Partly,
+    /// The claim does not hold in our numbers.
+    NotReproduced,
+}
+
+impl Verdict {
+    fn label(self) -> &'static str {
+        match self {
+            Verdict::Reproduced => "reproduced",
+            Verdict::Partly => "partly",
+            Verdict::NotReproduced => "not reproduced",
+        }
+    }
+}
+
+/// One row of the claims table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Claim {
+    /// The thesis's claim in a few words.
+    pub claim: String,
+    /// The thesis's number (with its section or figure).
+    pub thesis: String,
+    /// Our number: mean and spread over seeds, and a test statistic where the thesis gives one.
+    pub ours: String,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// The rule that turned the numbers into the verdict.
+    pub rule: String,
+}
+
+fn md_cell(s: &str) -> String {
+    s.replace('|', "\\|").replace('\n', " ")
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// Standard base64 (RFC 4648, with padding), for images inlined in HTML.
+pub fn base64(bytes: &[u8]) -> String {
+    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for i in 0..4 {
+            if i <= chunk.len() {
+                out.push(ALPHABET[(n >> (18 - 6 * i) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+fn markdown(settings: &Settings, outcomes: &[ExperimentOutcome]) -> String {
+    let mut md = String::from("# babble: reproduction report\n\n");
+    let size =
+        if settings.quick { "quick (CI-sized: fewer seeds, shorter runs)" } else { "full (thesis-sized)" };
+    let _ = writeln!(
+        md,
+        "Size: {size}. Seeds: {}.\n",
+        settings.seeds.map_or("each experiment's thesis count".into(), |n| n.to_string())
+    );
+    md.push_str("Verdicts are computed from the numbers by the rule in each row; a quick run uses fewer seeds and shorter training, so its verdicts speak for the quick size only.\n\n");
+    md.push_str(
+        "| experiment | claim | thesis | ours | verdict | rule |\n| --- | --- | --- | --- | --- | --- |\n",
+    );
+    for o in outcomes {
+        for c in &o.reduced.claims {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | **{}** | {} |",
+                o.id,
+                md_cell(&c.claim),
+                md_cell(&c.thesis),
+                md_cell(&c.ours),
+                c.verdict.label(),
+                md_cell(&c.rule)
+            );
+        }
+    }
+    md.push_str("\n## Experiments\n\n| experiment | what | wall time [s] |\n| --- | --- | --- |\n");
+    for o in outcomes {
+        let _ = writeln!(md, "| {} | {} | {:.1} |", o.id, md_cell(&o.title), o.seconds);
+    }
+    for o in outcomes {
+        let _ = writeln!(md, "\n### {}: {}\n", o.id, o.title);
+        for f in &o.reduced.figures {
+            let _ = writeln!(md, "![{}]({})\n", f.display(), f.display());
+        }
+    }
+    md
+}
+
+fn html(out: &Path, settings: &Settings, outcomes: &[ExperimentOutcome]) -> Result<String> {
+    let mut h = String::from(
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>babble report</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:4px 8px;vertical-align:top}img{max-width:100%}</style></head><body><h1>babble: reproduction report</h1>",
+    );
+    let _ = write!(h, "<p>Size: {}.</p>", if settings.quick { "quick" } else { "full" });
+    h.push_str("<table><tr><th>experiment</th><th>claim</th><th>thesis</th><th>ours</th><th>verdict</th><th>rule</th></tr>");
+    for o in outcomes {
+        for c in &o.reduced.claims {
+            let _ = write!(
+                h,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td><b>{}</b></td><td>{}</td></tr>",
+                html_escape(&o.id),
+                html_escape(&c.claim),
+                html_escape(&c.thesis),
+                html_escape(&c.ours),
+                c.verdict.label(),
+                html_escape(&c.rule)
+            );
+        }
+    }
+    h.push_str("</table>");
+    for o in outcomes {
+        let _ = write!(
+            h,
+            "<h2>{}: {}</h2><p>wall time {:.1} s</p>",
+            html_escape(&o.id),
+            html_escape(&o.title),
+            o.seconds
+        );
+        for f in &o.reduced.figures {
+            let path = out.join(f);
+            let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
+            let _ = write!(
+                h,
+                "<p><img alt=\"{}\" src=\"data:image/png;base64,{}\"></p>",
+                html_escape(&f.display().to_string()),
+                base64(&bytes)
+            );
+        }
+    }
+    h.push_str("</body></html>\n");
+    Ok(h)
+}
+
+/// Writes `out/report.md` and `out/report.html`.
+pub fn write_report(out: &Path, settings: &Settings, outcomes: &[ExperimentOutcome]) -> Result<()> {
+    write_atomic(&out.join("report.md"), markdown(settings, outcomes).as_bytes())?;
+    write_atomic(&out.join("report.html"), html(out, settings, outcomes)?.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_matches_rfc_4648_vectors() {
+        for (input, want) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            assert_eq!(base64(input.as_bytes()), want);
+        }
+    }
+}
