@@ -11,6 +11,7 @@ pub mod config;
 pub mod configs;
 pub mod dataset;
 pub mod error;
+pub mod experiments;
 pub mod output;
 pub mod plot;
 pub mod reproduce;

@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 
 mod cmd;
 mod exit;
+mod progress;
 
 /// Robot body models learned by motor babbling (Takahashi's thesis), reproduced in Rust.
 #[derive(Debug, Parser)]
@@ -22,11 +23,23 @@ enum Command {
     /// Print a default config or validate a config file.
     #[command(subcommand)]
     Config(cmd::config::ConfigCommand),
+    /// Reproduce thesis figures: resumable, parallel, ending in a report.
+    Reproduce(cmd::reproduce::ReproduceArgs),
+    /// Write one `run-cell` command per independent run, plus a Slurm or shell job script.
+    Plan(cmd::reproduce::PlanArgs),
+    /// Run one cell of a planned run.
+    RunCell(cmd::reproduce::RunCellArgs),
+    /// Merge a planned run's cells into summaries and the report.
+    Reduce(cmd::reproduce::ReduceArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Config(c) => cmd::config::run(c),
+        Command::Reproduce(a) => cmd::reproduce::run(a),
+        Command::Plan(a) => cmd::reproduce::plan(a),
+        Command::RunCell(a) => cmd::reproduce::run_cell(a),
+        Command::Reduce(a) => cmd::reproduce::reduce(a),
     }
 }
 

@@ -1,0 +1,8 @@
+//! One module per thesis figure or claim, each an [`Experiment`] of the reproduce runner.
+
+use crate::reproduce::Experiment;
+
+/// Every experiment `babble reproduce` knows, in the thesis's order.
+pub fn registry() -> Vec<&'static dyn Experiment> {
+    Vec::new()
+}

@@ -1,0 +1,183 @@
+//! `babble reproduce`, `babble plan`, `babble run-cell` and `babble reduce`: the thesis's
+//! figures as one resumable, parallel run, or as independent commands for a cluster.
+
+use std::path::PathBuf;
+
+use babble_lab::experiments::registry;
+use babble_lab::output::RunDir;
+use babble_lab::reproduce::{self, PlanFormat, Settings};
+use clap::{Args, ValueEnum};
+
+use crate::exit::UsageError;
+use crate::progress;
+
+/// `babble reproduce`.
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    /// Experiments to run (all when none is named); dependencies run first.
+    pub ids: Vec<String>,
+    /// CI-sized runs: fewer seeds, shorter sequences, a lower iteration cap.
+    #[arg(long)]
+    pub quick: bool,
+    /// Seeds per condition (default: the thesis's count, or the quick count).
+    #[arg(long)]
+    pub seeds: Option<usize>,
+    /// Independent runs at a time (each network single-threaded).
+    #[arg(long, default_value_t = default_jobs())]
+    pub jobs: usize,
+    /// Output folder (default results/reproduce-<UTC timestamp>).
+    #[arg(long, conflicts_with = "resume")]
+    pub out: Option<PathBuf>,
+    /// Resume the run in this folder: finished runs are kept, the rest computed.
+    #[arg(long)]
+    pub resume: Option<PathBuf>,
+    /// Progress as JSON lines on stderr instead of bars.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn default_jobs() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Runs `babble reproduce`.
+pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
+    let experiments = registry();
+    if args.jobs == 0 {
+        return Err(UsageError("--jobs must be at least 1".into()).into());
+    }
+    let ids = reproduce::resolve(&experiments, &args.ids).map_err(|e| UsageError(e.to_string()))?;
+    if ids.is_empty() {
+        return Err(UsageError("no experiments are implemented yet".into()).into());
+    }
+    let out = match (&args.resume, &args.out) {
+        (Some(dir), _) => {
+            let old = reproduce::load_settings(dir).map_err(|e| UsageError(e.to_string()))?;
+            if (old.quick, old.seeds) != (args.quick, args.seeds) {
+                return Err(UsageError(format!(
+                    "{} was started with quick = {}, seeds = {:?}; pass the same flags to resume it",
+                    dir.display(),
+                    old.quick,
+                    old.seeds
+                ))
+                .into());
+            }
+            dir.clone()
+        }
+        (None, Some(dir)) => dir.clone(),
+        (None, None) => RunDir::default_path("reproduce"),
+    };
+    RunDir::create(&out)?;
+    let settings = Settings { quick: args.quick, seeds: args.seeds, experiments: ids.clone() };
+    let expected: f64 = ids
+        .iter()
+        .filter_map(|id| experiments.iter().find(|e| e.id() == id))
+        .map(|e| e.expected_seconds(&settings))
+        .sum();
+    eprintln!(
+        "babble reproduce: {} ({}), expected about {:.0} min of compute on this machine, {} jobs, into {}",
+        ids.join(", "),
+        if args.quick { "quick" } else { "full size" },
+        expected / 60.0,
+        args.jobs,
+        out.display()
+    );
+    let sink = progress::sink(args.json);
+    let outcomes = reproduce::run_experiments(
+        &experiments,
+        &ids,
+        args.quick,
+        args.seeds,
+        &out,
+        args.jobs,
+        sink.as_ref(),
+    )?;
+    for o in &outcomes {
+        for c in &o.reduced.claims {
+            println!(
+                "{:<10} {:<16} {}  (thesis: {}; ours: {})",
+                o.id,
+                format!("{:?}", c.verdict),
+                c.claim,
+                c.thesis,
+                c.ours
+            );
+        }
+    }
+    println!("report: {}", out.join("report.md").display());
+    Ok(())
+}
+
+/// Format of `babble plan`'s job script.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum Format {
+    /// A Slurm job-array script.
+    Slurm,
+    /// A shell script using `xargs -P`.
+    Shell,
+}
+
+/// `babble plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// Experiments (all when none is named).
+    pub ids: Vec<String>,
+    /// CI-sized runs.
+    #[arg(long)]
+    pub quick: bool,
+    /// Seeds per condition.
+    #[arg(long)]
+    pub seeds: Option<usize>,
+    /// Job script format.
+    #[arg(long, value_enum, default_value = "slurm")]
+    pub format: Format,
+    /// Output folder of the run (the cells write their results here).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Runs `babble plan`.
+pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
+    let experiments = registry();
+    let format = match args.format {
+        Format::Slurm => PlanFormat::Slurm,
+        Format::Shell => PlanFormat::Shell,
+    };
+    let exe = std::env::current_exe().map_or_else(|_| "babble".to_string(), |p| p.display().to_string());
+    let n = reproduce::plan(&experiments, &args.ids, args.quick, args.seeds, &args.out, &exe, format)
+        .map_err(|e| UsageError(e.to_string()))?;
+    println!("{n} commands in {}", args.out.join("plan/commands.txt").display());
+    Ok(())
+}
+
+/// `babble run-cell`.
+#[derive(Debug, Args)]
+pub struct RunCellArgs {
+    /// The run's folder (made by `babble plan`).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Experiment id.
+    pub experiment: String,
+    /// Cell id (as listed in plan/commands.txt).
+    pub cell: String,
+}
+
+/// Runs `babble run-cell`.
+pub fn run_cell(args: RunCellArgs) -> anyhow::Result<()> {
+    reproduce::run_cell(&registry(), &args.out, &args.experiment, &args.cell, &reproduce::Silent)?;
+    Ok(())
+}
+
+/// `babble reduce`.
+#[derive(Debug, Args)]
+pub struct ReduceArgs {
+    /// The run's folder.
+    pub out: PathBuf,
+}
+
+/// Runs `babble reduce`.
+pub fn reduce(args: ReduceArgs) -> anyhow::Result<()> {
+    let outcomes = reproduce::reduce_all(&registry(), &args.out, &reproduce::Silent)?;
+    println!("reduced {} experiments; report: {}", outcomes.len(), args.out.join("report.md").display());
+    Ok(())
+}
