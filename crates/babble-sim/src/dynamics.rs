@@ -155,3 +155,39 @@ pub fn mechanical_energy(model: &ArmModel, data: &mut ArmData, q: &[f64], qd: &[
     let kinetic = 0.5 * v.dot(&(&data.mass * &v));
     Ok(kinetic + potential_energy(model, data))
 }
+
+/// One classical Runge–Kutta (RK4) step of the rigid arm `q̈ = FD(q, q̇, τ)` with constant τ:
+/// a fine-step reference integrator (4th order; no friction, limits or constraints), used for
+/// the energy-conservation check of the dynamics.
+pub fn rk4_step(
+    model: &ArmModel,
+    data: &mut ArmData,
+    q: &mut [f64],
+    qd: &mut [f64],
+    tau: &[f64],
+    h: f64,
+) -> Result<()> {
+    let n = model.dof();
+    check_state(model, q, qd)?;
+    let (q0, v0) = (q.to_vec(), qd.to_vec());
+    let mut kq = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+    let mut kv = kq.clone();
+    let (mut qs, mut vs) = (q0.clone(), v0.clone());
+    for stage in 0..4 {
+        if stage > 0 {
+            let c = if stage == 3 { h } else { 0.5 * h };
+            for i in 0..n {
+                qs[i] = q0[i] + c * kq[stage - 1][i];
+                vs[i] = v0[i] + c * kv[stage - 1][i];
+            }
+        }
+        let a = forward_dynamics(model, data, &qs, &vs, tau)?;
+        kq[stage].copy_from_slice(&vs);
+        kv[stage].copy_from_slice(a.as_slice());
+    }
+    for i in 0..n {
+        q[i] = q0[i] + h / 6.0 * (kq[0][i] + 2.0 * kq[1][i] + 2.0 * kq[2][i] + kq[3][i]);
+        qd[i] = v0[i] + h / 6.0 * (kv[0][i] + 2.0 * kv[1][i] + 2.0 * kv[2][i] + kv[3][i]);
+    }
+    Ok(())
+}

@@ -12,15 +12,24 @@
 //! assert_eq!(qdd.len(), 7);
 //! ```
 
+pub mod control;
 pub mod dh;
+pub mod drive;
 pub mod dynamics;
 pub mod error;
+pub mod ik;
 pub mod kinematics;
 pub mod linalg;
+pub mod mechanisms;
 pub mod model;
+pub mod sim;
 pub mod spatial;
 pub mod urdf;
 
+pub use control::{Control, Disturbance, PdGains};
+pub use drive::Trajectory;
 pub use error::{Result, SimError};
 pub use kinematics::ArmData;
+pub use mechanisms::{Mechanism, MechanismConfig, MechanismKind};
 pub use model::{ArmModel, Joint, JointKind, JointPassive};
+pub use sim::{Sensors, SimParams, Simulator};

@@ -1,0 +1,745 @@
+//! The time-stepping simulator: the flexible-joint arm (stiffness, damping, Coulomb friction,
+//! joint limits; thesis §2.3.1) driven by PD/torque/passive control (eq. 2.7), optionally closed
+//! by a ball constraint to a crank, door or drawer (§2.3.3, §2.4.2.1).
+//!
+//! **Integrator (velocity-level time stepping, step h ≈ 1 ms).** Coordinates x = (q, s) with s the
+//! mechanism coordinate when it moves freely. Per step, with the mass matrix M̃ = diag(M(q), I_m)
+//! and damping D = diag(d):
+//!
+//! `(M̃ + h D) v⁺ = M̃ v + h (τ_act + τ_ext − b(q, v) − K (q − q₀)) + Jᵀ λ`,  `x⁺ = x + h v⁺`
+//!
+//! (semi-implicit Euler with implicit damping). The impulses λ solve, together, a boxed LCP:
+//! * ball constraint `p_ee(q) = h(s)`: rows `J_c = [J_ee, −dh/ds]`, `J_c v⁺ = 0` (λ free);
+//! * Coulomb friction on every coordinate with c > 0: row e_i, `v⁺_i = 0` unless |λ_i| = h c_i
+//!   (MuJoCo-style frictionloss: a joint sticks exactly while its load stays below c, slips
+//!   against a constant c otherwise, and cannot chatter at rest);
+//! * joint/travel limits near contact: `v⁺_i ≥ (q_min − q_i)/h`, λ ≥ 0 (and the mirror for q_max),
+//!   so a limit is never crossed by a step and stops the joint inelastically.
+//!
+//! The LCP is solved by projected Gauss–Seidel on `A = J (M̃ + hD)⁻¹ Jᵀ`, warm-started from the
+//! previous step, with the three ball rows solved exactly as one block after every sweep, so
+//! `J_c v⁺ = 0` holds to round-off. Drift stabilisation: after the position update the constraint
+//! is projected back, `x ← x − (M̃+hD)⁻¹ J_cᵀ (J_c (M̃+hD)⁻¹ J_cᵀ)⁻¹ φ`, `φ = p_ee(q) − h(s)`,
+//! iterated until |φ| < 1e-12 m. With a prescribed mechanism trajectory the mechanism is not
+//! simulated: `J_ee v⁺ = (dh/ds) ṡ(t+h)` and s follows the trajectory (the arm may be passive).
+
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::control::{Control, Disturbance, PdGains, actuator_torque};
+use crate::drive::Trajectory;
+use crate::dynamics::{crba_pass, potential_energy, rnea_pass};
+use crate::error::{Result, SimError, check_len};
+use crate::kinematics::{ArmData, ee_jacobian, ee_position, fk_unchecked};
+use crate::linalg::{cholesky_in_place, cholesky_solve};
+use crate::mechanisms::Mechanism;
+use crate::model::ArmModel;
+
+/// Numerical parameters of the stepper.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimParams {
+    /// Inner time step h (s). Default 0.001 (the "about 1 ms"; OpenHRP3's usual step).
+    pub dt: f64,
+    /// Maximum projected Gauss–Seidel sweeps per step. Default 100.
+    pub solver_iterations: usize,
+    /// PGS stops when no sweep changes a row velocity by more than this (m/s or rad/s).
+    /// Default 1e-10.
+    pub solver_tolerance: f64,
+    /// Loop-closure projection target |φ| (m). Default 1e-12.
+    pub projection_tolerance: f64,
+    /// Limit rows are added when a coordinate is within this distance (rad or m) of a limit,
+    /// plus the distance it could travel in one step. Default 0.02.
+    pub limit_margin: f64,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        Self {
+            dt: 1e-3,
+            solver_iterations: 100,
+            solver_tolerance: 1e-10,
+            projection_tolerance: 1e-12,
+            limit_margin: 0.02,
+        }
+    }
+}
+
+impl SimParams {
+    /// Checks that the step and tolerances are positive.
+    pub fn check(&self) -> Result<()> {
+        let fields = [
+            ("sim.dt", self.dt),
+            ("sim.solver_tolerance", self.solver_tolerance),
+            ("sim.projection_tolerance", self.projection_tolerance),
+            ("sim.limit_margin", self.limit_margin),
+        ];
+        for (field, value) in fields {
+            if !(value > 0.0 && value.is_finite()) {
+                return Err(SimError::Param { field: field.into(), value, reason: "must be > 0".into() });
+            }
+        }
+        if self.solver_iterations == 0 {
+            return Err(SimError::Param {
+                field: "sim.solver_iterations".into(),
+                value: 0.0,
+                reason: "must be >= 1".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// True (noise-free) sensor readings at the current time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Sensors {
+    /// Time (s).
+    pub time: f64,
+    /// Joint angles (rad).
+    pub q: Vec<f64>,
+    /// Joint velocities (rad/s).
+    pub qd: Vec<f64>,
+    /// Actuator torques applied during the last step (N m).
+    pub tau: Vec<f64>,
+    /// End-effector position, root frame (m).
+    pub ee: [f64; 3],
+    /// Mechanism coordinate: unwrapped crank angle / door angle (rad) or drawer displacement (m).
+    pub mechanism: Option<f64>,
+    /// Its rate.
+    pub mechanism_velocity: Option<f64>,
+    /// Force the mechanism exerts on the hand during the last step (N, root frame).
+    pub handle_force: [f64; 3],
+}
+
+/// What a constraint row is, so its impulse can be warm-started next step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum RowKind {
+    Friction(usize),
+    Lower(usize),
+    Upper(usize),
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Row {
+    kind: RowKind,
+    coord: usize,
+    sign: f64,
+    lo: f64,
+    hi: f64,
+    target: f64,
+}
+
+/// Preallocated buffers of one step.
+#[derive(Debug, Clone)]
+struct Scratch {
+    mt: DMatrix<f64>,
+    minv: DMatrix<f64>,
+    force: DVector<f64>,
+    v_free: DVector<f64>,
+    unit: DVector<f64>,
+    rows: Vec<Row>,
+    /// Ball rows J_c (3 × N).
+    jc: DMatrix<f64>,
+    /// M̃⁻¹ J_cᵀ (N × 3).
+    gc: DMatrix<f64>,
+    /// J_c M̃⁻¹ J_cᵀ inverse.
+    acc_inv: Matrix3<f64>,
+    lam: Vec<f64>,
+    w: Vec<f64>,
+    lam_c: Vector3<f64>,
+    warm_friction: Vec<f64>,
+    warm_lower: Vec<f64>,
+    warm_upper: Vec<f64>,
+    warm_c: Vector3<f64>,
+}
+
+impl Scratch {
+    fn new(nc: usize) -> Self {
+        Self {
+            mt: DMatrix::zeros(nc, nc),
+            minv: DMatrix::zeros(nc, nc),
+            force: DVector::zeros(nc),
+            v_free: DVector::zeros(nc),
+            unit: DVector::zeros(nc),
+            rows: Vec::with_capacity(3 * nc),
+            jc: DMatrix::zeros(3, nc),
+            gc: DMatrix::zeros(nc, 3),
+            acc_inv: Matrix3::zeros(),
+            lam: Vec::with_capacity(3 * nc),
+            w: Vec::with_capacity(3 * nc),
+            lam_c: Vector3::zeros(),
+            warm_friction: vec![0.0; nc],
+            warm_lower: vec![0.0; nc],
+            warm_upper: vec![0.0; nc],
+            warm_c: Vector3::zeros(),
+        }
+    }
+}
+
+/// The arm (and its mechanism) in time. See the module docs for the integrator.
+#[derive(Debug, Clone)]
+pub struct Simulator {
+    model: ArmModel,
+    data: ArmData,
+    mechanism: Option<Mechanism>,
+    drive: Option<Trajectory>,
+    params: SimParams,
+    gains: PdGains,
+    limits: Vec<f64>,
+    control: Control,
+    disturbance: Disturbance,
+    time: f64,
+    steps: u64,
+    q: Vec<f64>,
+    v: Vec<f64>,
+    s: f64,
+    sd: f64,
+    tau: Vec<f64>,
+    handle_force: Vector3<f64>,
+    scratch: Scratch,
+}
+
+impl Simulator {
+    /// A simulator at q = 0, at rest, passive, with the default PD gains.
+    pub fn new(model: ArmModel, mechanism: Option<Mechanism>, params: SimParams) -> Result<Self> {
+        params.check()?;
+        model.check_passive()?;
+        if let Some(m) = &mechanism {
+            m.check()?;
+        }
+        let n = model.dof();
+        let nc = n + usize::from(mechanism.is_some());
+        let limits = model.joints().iter().map(|j| j.effort).collect();
+        let data = ArmData::new(&model);
+        let mut sim = Self {
+            data,
+            mechanism,
+            drive: None,
+            params,
+            gains: PdGains::uniform(n, 1000.0, 50.0),
+            limits,
+            control: Control::Passive,
+            disturbance: Disturbance::default(),
+            time: 0.0,
+            steps: 0,
+            q: vec![0.0; n],
+            v: vec![0.0; n],
+            s: 0.0,
+            sd: 0.0,
+            tau: vec![0.0; n],
+            handle_force: Vector3::zeros(),
+            scratch: Scratch::new(nc),
+            model,
+        };
+        sim.set_gains(PdGains::uniform(n, 1000.0, 50.0))?;
+        Ok(sim)
+    }
+
+    /// The arm model.
+    pub fn model(&self) -> &ArmModel {
+        &self.model
+    }
+
+    /// The mechanism, if any.
+    pub fn mechanism(&self) -> Option<&Mechanism> {
+        self.mechanism.as_ref()
+    }
+
+    /// Stepper parameters.
+    pub fn params(&self) -> &SimParams {
+        &self.params
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Joint angles (rad).
+    pub fn q(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// Joint velocities (rad/s).
+    pub fn qd(&self) -> &[f64] {
+        &self.v
+    }
+
+    /// Mechanism coordinate and rate.
+    pub fn mechanism_state(&self) -> Option<(f64, f64)> {
+        self.mechanism.map(|_| (self.s, self.sd))
+    }
+
+    /// Sets the arm state (and clears the friction warm start).
+    pub fn set_state(&mut self, q: &[f64], qd: &[f64]) -> Result<()> {
+        check_len("joint angles", self.model.dof(), q.len())?;
+        check_len("joint velocities", self.model.dof(), qd.len())?;
+        self.q.copy_from_slice(q);
+        self.v.copy_from_slice(qd);
+        self.reset_warm_start();
+        Ok(())
+    }
+
+    /// Sets the mechanism coordinate and rate (no effect without a mechanism).
+    pub fn set_mechanism_state(&mut self, s: f64, sd: f64) {
+        self.s = s;
+        self.sd = sd;
+    }
+
+    /// Sets the simulated time (s), e.g. to restart a prescribed trajectory.
+    pub fn set_time(&mut self, t: f64) {
+        self.time = t;
+    }
+
+    /// Replaces the PD gains and torque limits.
+    pub fn set_gains(&mut self, gains: PdGains) -> Result<()> {
+        let n = self.model.dof();
+        gains.check(n)?;
+        self.limits = if gains.torque_limit.is_empty() {
+            self.model.joints().iter().map(|j| j.effort).collect()
+        } else {
+            gains.torque_limit.clone()
+        };
+        self.gains = gains;
+        Ok(())
+    }
+
+    /// Switches the controller (takes effect from the next step).
+    pub fn set_control(&mut self, control: Control) -> Result<()> {
+        control.check(self.model.dof())?;
+        self.control = control;
+        Ok(())
+    }
+
+    /// The active controller.
+    pub fn control(&self) -> &Control {
+        &self.control
+    }
+
+    /// Sets the external disturbances (held until changed).
+    pub fn set_disturbance(&mut self, d: Disturbance) -> Result<()> {
+        d.check(self.model.dof())?;
+        self.disturbance = d;
+        Ok(())
+    }
+
+    /// Drives the mechanism along a prescribed trajectory of absolute time (None = free).
+    pub fn set_drive(&mut self, drive: Option<Trajectory>) -> Result<()> {
+        if let Some(t) = &drive {
+            t.check()?;
+            let (s, sd) = t.eval(self.time);
+            self.s = s;
+            self.sd = sd;
+        }
+        self.drive = drive;
+        Ok(())
+    }
+
+    fn reset_warm_start(&mut self) {
+        let sc = &mut self.scratch;
+        sc.warm_friction
+            .iter_mut()
+            .chain(sc.warm_lower.iter_mut())
+            .chain(sc.warm_upper.iter_mut())
+            .for_each(|x| *x = 0.0);
+        sc.warm_c = Vector3::zeros();
+    }
+
+    /// Number of simulated coordinates (arm + a free mechanism).
+    fn n_coords(&self) -> usize {
+        self.model.dof() + usize::from(self.mechanism.is_some() && self.drive.is_none())
+    }
+
+    /// True readings now.
+    pub fn sensors(&mut self) -> Sensors {
+        fk_unchecked(&self.model, &mut self.data, &self.q);
+        let ee = ee_position(&self.model, &self.data);
+        Sensors {
+            time: self.time,
+            q: self.q.clone(),
+            qd: self.v.clone(),
+            tau: self.tau.clone(),
+            ee: [ee.x, ee.y, ee.z],
+            mechanism: self.mechanism.map(|_| self.s),
+            mechanism_velocity: self.mechanism.map(|_| self.sd),
+            handle_force: [self.handle_force.x, self.handle_force.y, self.handle_force.z],
+        }
+    }
+
+    /// Loop-closure violation |p_ee(q) − h(s)| (m); 0 without a mechanism.
+    pub fn constraint_violation(&mut self) -> f64 {
+        let Some(m) = self.mechanism else { return 0.0 };
+        fk_unchecked(&self.model, &mut self.data, &self.q);
+        (ee_position(&self.model, &self.data) - m.handle(self.s)).norm()
+    }
+
+    /// Mechanical energy of the arm, ½ q̇ᵀ M q̇ + U(q) (J); springs and mechanism excluded.
+    pub fn arm_energy(&mut self) -> f64 {
+        fk_unchecked(&self.model, &mut self.data, &self.q);
+        crba_pass(&self.model, &mut self.data);
+        let v = DVector::from_column_slice(&self.v);
+        0.5 * v.dot(&(&self.data.mass * &v)) + potential_energy(&self.model, &self.data)
+    }
+
+    /// Advances by whole steps covering `duration` (s), rounded to the nearest step.
+    pub fn step_for(&mut self, duration: f64) -> Result<()> {
+        let n = (duration / self.params.dt).round();
+        if !(n >= 0.0 && n.is_finite()) {
+            return Err(SimError::Param {
+                field: "duration".into(),
+                value: duration,
+                reason: "must be finite and >= 0".into(),
+            });
+        }
+        for _ in 0..n as u64 {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// One inner step of length h.
+    pub fn step(&mut self) -> Result<()> {
+        let h = self.params.dt;
+        self.assemble_dynamics();
+        self.factor_and_free_velocity()?;
+        self.build_rows();
+        self.build_ball_block()?;
+        self.solve_impulses();
+        self.integrate(h);
+        self.project_loop_closure();
+        self.steps += 1;
+        self.time += h;
+        self.check_finite()
+    }
+
+    /// M(q), b(q, v), actuator torques and the generalized force, at the current state.
+    fn assemble_dynamics(&mut self) {
+        let (model, data) = (&self.model, &mut self.data);
+        fk_unchecked(model, data, &self.q);
+        crba_pass(model, data);
+        rnea_pass(model, data, &self.v, None);
+        ee_jacobian(model, data);
+        let n = model.dof();
+        let f_ee = self.disturbance.ee_force();
+        for i in 0..n {
+            let j = &model.joints()[i];
+            self.tau[i] =
+                actuator_torque(&self.control, &self.gains, i, self.q[i], self.v[i], self.limits[i]);
+            let ext = self.disturbance.joint_torque.get(i).copied().unwrap_or(0.0)
+                + (0..3).map(|r| data.jac[(r, i)] * f_ee[r]).sum::<f64>();
+            let spring = j.passive.stiffness * (self.q[i] - j.passive.rest);
+            self.scratch.force[i] = self.tau[i] + ext - data.tau[i] - spring - j.passive.damping * self.v[i];
+        }
+        if let (Some(m), true) = (self.mechanism, self.n_coords() > n) {
+            self.scratch.force[n] = m.torque + self.disturbance.mechanism_torque - m.damping * self.sd;
+        }
+    }
+
+    /// M̃ = M + h D, its inverse, and v_free = v + h M̃⁻¹ (f − D v).
+    fn factor_and_free_velocity(&mut self) -> Result<()> {
+        let h = self.params.dt;
+        let n = self.model.dof();
+        let nc = self.n_coords();
+        let sc = &mut self.scratch;
+        sc.mt.fill(0.0);
+        sc.mt.view_mut((0, 0), (n, n)).copy_from(&self.data.mass);
+        for (i, j) in self.model.joints().iter().enumerate() {
+            sc.mt[(i, i)] += h * j.passive.damping;
+        }
+        if let (Some(m), true) = (self.mechanism, nc > n) {
+            sc.mt[(n, n)] = m.inertia + h * m.damping;
+        }
+        cholesky_in_place(&mut sc.mt, "damped mass matrix")?;
+        for c in 0..nc {
+            sc.unit.fill(0.0);
+            sc.unit[c] = 1.0;
+            cholesky_solve(&sc.mt, sc.unit.as_mut_slice());
+            sc.minv.set_column(c, &sc.unit);
+        }
+        for c in 0..nc {
+            let vc = if c < n { self.v[c] } else { self.sd };
+            let dv: f64 = (0..nc).map(|k| sc.minv[(c, k)] * sc.force[k]).sum();
+            sc.v_free[c] = vc + h * dv;
+        }
+        Ok(())
+    }
+
+    fn coord(&self, c: usize) -> f64 {
+        if c < self.model.dof() { self.q[c] } else { self.s }
+    }
+
+    /// Friction and near-limit rows.
+    fn build_rows(&mut self) {
+        let h = self.params.dt;
+        let n = self.model.dof();
+        let nc = self.n_coords();
+        let margin = self.params.limit_margin;
+        self.scratch.rows.clear();
+        for c in 0..nc {
+            let (friction, lower, upper) = match self.model.joints().get(c) {
+                Some(j) => (j.passive.friction, j.lower, j.upper),
+                None => self
+                    .mechanism
+                    .map_or((0.0, f64::NEG_INFINITY, f64::INFINITY), |m| (m.friction, m.lower, m.upper)),
+            };
+            let (x, vf) = (self.coord(c), self.scratch.v_free[c]);
+            let reach = margin + h * vf.abs();
+            let rows = &mut self.scratch.rows;
+            if x - lower < reach {
+                rows.push(Row {
+                    kind: RowKind::Lower(c),
+                    coord: c,
+                    sign: 1.0,
+                    lo: 0.0,
+                    hi: f64::INFINITY,
+                    target: (lower - x) / h,
+                });
+            }
+            if upper - x < reach {
+                rows.push(Row {
+                    kind: RowKind::Upper(c),
+                    coord: c,
+                    sign: -1.0,
+                    lo: 0.0,
+                    hi: f64::INFINITY,
+                    target: (x - upper) / h,
+                });
+            }
+            if friction > 0.0 {
+                rows.push(Row {
+                    kind: RowKind::Friction(c),
+                    coord: c,
+                    sign: 1.0,
+                    lo: -h * friction,
+                    hi: h * friction,
+                    target: 0.0,
+                });
+            }
+        }
+        debug_assert!(n <= nc);
+    }
+
+    /// Ball rows J_c, G_c = M̃⁻¹ J_cᵀ and (J_c G_c)⁻¹ (only with a mechanism).
+    fn build_ball_block(&mut self) -> Result<()> {
+        let Some(m) = self.mechanism else { return Ok(()) };
+        let n = self.model.dof();
+        let nc = self.n_coords();
+        let sc = &mut self.scratch;
+        for r in 0..3 {
+            for c in 0..n {
+                sc.jc[(r, c)] = self.data.jac[(r, c)];
+            }
+        }
+        if nc > n {
+            let t = m.tangent(self.s);
+            for r in 0..3 {
+                sc.jc[(r, n)] = -t[r];
+            }
+        }
+        sc.gc.copy_from(&(&sc.minv * sc.jc.transpose()));
+        let acc = &sc.jc * &sc.gc;
+        let acc = Matrix3::from_fn(|r, c| acc[(r, c)]);
+        sc.acc_inv = acc.try_inverse().ok_or(SimError::NotPositiveDefinite {
+            what: "loop-closure Delassus matrix (arm singular at the handle)",
+            pivot: 0,
+            value: acc.determinant(),
+        })?;
+        Ok(())
+    }
+
+    /// Target of the ball rows: J_c v⁺ = target.
+    fn ball_target(&self) -> Vector3<f64> {
+        match (self.mechanism, &self.drive) {
+            (Some(m), Some(d)) => m.tangent(self.s) * d.eval(self.time + self.params.dt).1,
+            _ => Vector3::zeros(),
+        }
+    }
+
+    /// A_rk for rows r, k (unit rows: entries of M̃⁻¹).
+    fn a_unit(&self, r: &Row, k: &Row) -> f64 {
+        r.sign * k.sign * self.scratch.minv[(r.coord, k.coord)]
+    }
+
+    /// Projected Gauss–Seidel with an exact ball block (see module docs).
+    fn solve_impulses(&mut self) {
+        let has_ball = self.mechanism.is_some();
+        let m = self.scratch.rows.len();
+        let target_c = self.ball_target();
+        // Warm start.
+        let mut lam = std::mem::take(&mut self.scratch.lam);
+        let mut w = std::mem::take(&mut self.scratch.w);
+        lam.clear();
+        w.clear();
+        for r in &self.scratch.rows {
+            let warm = match r.kind {
+                RowKind::Friction(c) => self.scratch.warm_friction[c],
+                RowKind::Lower(c) => self.scratch.warm_lower[c],
+                RowKind::Upper(c) => self.scratch.warm_upper[c],
+            };
+            lam.push(warm.clamp(r.lo, r.hi));
+        }
+        let mut lam_c = if has_ball { self.scratch.warm_c } else { Vector3::zeros() };
+        // Row velocities w = J v⁺ − target for the current impulses.
+        let v_plus = self.velocity_from(&lam, &lam_c);
+        for r in &self.scratch.rows {
+            w.push(r.sign * v_plus[r.coord] - r.target);
+        }
+        let mut w_c = if has_ball { self.ball_velocity(&v_plus) - target_c } else { Vector3::zeros() };
+        let tol = self.params.solver_tolerance;
+        for _ in 0..self.params.solver_iterations {
+            let mut change: f64 = 0.0;
+            for i in 0..m {
+                let ri = self.scratch.rows[i];
+                let aii = self.a_unit(&ri, &ri);
+                let new = (lam[i] - w[i] / aii).clamp(ri.lo, ri.hi);
+                let delta = new - lam[i];
+                if delta == 0.0 {
+                    continue;
+                }
+                lam[i] = new;
+                change = change.max((delta * aii).abs());
+                for (wk, rk) in w.iter_mut().zip(&self.scratch.rows) {
+                    *wk += self.a_unit(rk, &ri) * delta;
+                }
+                if has_ball {
+                    for r in 0..3 {
+                        // J_c M̃⁻¹ e_c = row c of G_c (M̃⁻¹ is symmetric).
+                        w_c[r] += self.scratch.gc[(ri.coord, r)] * ri.sign * delta;
+                    }
+                }
+            }
+            if has_ball {
+                change = change.max(w_c.amax());
+                let delta = -(self.scratch.acc_inv * w_c);
+                lam_c += delta;
+                // w_c becomes 0; unit rows see G_cᵀ δ.
+                for (wk, rk) in w.iter_mut().zip(&self.scratch.rows) {
+                    let gk: f64 = (0..3).map(|r| self.scratch.gc[(rk.coord, r)] * delta[r]).sum();
+                    *wk += rk.sign * gk;
+                }
+                w_c = Vector3::zeros();
+            }
+            if change <= tol {
+                break;
+            }
+        }
+        self.store_warm_start(&lam, &lam_c);
+        self.scratch.lam = lam;
+        self.scratch.w = w;
+        self.scratch.lam_c = lam_c;
+    }
+
+    fn store_warm_start(&mut self, lam: &[f64], lam_c: &Vector3<f64>) {
+        let sc = &mut self.scratch;
+        sc.warm_friction
+            .iter_mut()
+            .chain(sc.warm_lower.iter_mut())
+            .chain(sc.warm_upper.iter_mut())
+            .for_each(|x| *x = 0.0);
+        for (r, l) in sc.rows.iter().zip(lam) {
+            match r.kind {
+                RowKind::Friction(c) => sc.warm_friction[c] = *l,
+                RowKind::Lower(c) => sc.warm_lower[c] = *l,
+                RowKind::Upper(c) => sc.warm_upper[c] = *l,
+            }
+        }
+        sc.warm_c = *lam_c;
+    }
+
+    /// v⁺ = v_free + M̃⁻¹ (Σ rows sign λ e_c) + G_c λ_c.
+    fn velocity_from(&self, lam: &[f64], lam_c: &Vector3<f64>) -> DVector<f64> {
+        let sc = &self.scratch;
+        let mut v = sc.v_free.clone();
+        for (r, l) in sc.rows.iter().zip(lam) {
+            v.axpy(r.sign * l, &sc.minv.column(r.coord), 1.0);
+        }
+        if self.mechanism.is_some() {
+            v += &sc.gc * lam_c;
+        }
+        v
+    }
+
+    fn ball_velocity(&self, v: &DVector<f64>) -> Vector3<f64> {
+        let jv = &self.scratch.jc * v;
+        Vector3::new(jv[0], jv[1], jv[2])
+    }
+
+    /// x⁺ = x + h v⁺ (semi-implicit Euler); the mechanism follows its drive if prescribed.
+    fn integrate(&mut self, h: f64) {
+        let n = self.model.dof();
+        let lam = std::mem::take(&mut self.scratch.lam);
+        let v_plus = self.velocity_from(&lam, &self.scratch.lam_c);
+        self.scratch.lam = lam;
+        for i in 0..n {
+            self.v[i] = v_plus[i];
+            self.q[i] += h * v_plus[i];
+        }
+        match (&self.drive, self.mechanism.is_some()) {
+            (Some(d), true) => {
+                let (s, sd) = d.eval(self.time + h);
+                self.s = s;
+                self.sd = sd;
+            }
+            (None, true) => {
+                self.sd = v_plus[n];
+                self.s += h * self.sd;
+            }
+            _ => {}
+        }
+        self.handle_force = self.scratch.lam_c / h;
+    }
+
+    /// Projects (q, s) back onto p_ee(q) = h(s) (module docs).
+    fn project_loop_closure(&mut self) {
+        let Some(m) = self.mechanism else { return };
+        let n = self.model.dof();
+        let free = self.n_coords() > n;
+        for _ in 0..8 {
+            fk_unchecked(&self.model, &mut self.data, &self.q);
+            let phi = ee_position(&self.model, &self.data) - m.handle(self.s);
+            if phi.amax() < self.params.projection_tolerance {
+                break;
+            }
+            let mu = self.scratch.acc_inv * phi;
+            let dx = &self.scratch.gc * mu;
+            for i in 0..n {
+                self.q[i] -= dx[i];
+            }
+            if free {
+                self.s -= dx[n];
+            }
+        }
+    }
+
+    fn check_finite(&self) -> Result<()> {
+        let n = self.model.dof();
+        let values = self.q.iter().chain(&self.v).copied().chain([self.s, self.sd]).enumerate();
+        for (k, value) in values {
+            if !value.is_finite() {
+                let joint = if k < 2 * n { k % n } else { n };
+                let name =
+                    self.model.joints().get(joint).map_or_else(|| "mechanism".to_owned(), |j| j.name.clone());
+                return Err(SimError::Diverged { time: self.time, joint, name, value });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Simulator {
+    /// Puts the hand on the mechanism's handle at coordinate `s` by inverse kinematics from
+    /// `q_guess`, at rest. Errors if no configuration within the joint limits reaches it.
+    pub fn attach(&mut self, s: f64, q_guess: &[f64]) -> Result<()> {
+        let Some(m) = self.mechanism else {
+            return Err(SimError::Param {
+                field: "mechanism".into(),
+                value: s,
+                reason: "attach needs a mechanism".into(),
+            });
+        };
+        let q = crate::ik::solve_position(&self.model, &mut self.data, &m.handle(s), q_guess)?;
+        self.set_state(&q, &vec![0.0; q.len()])?;
+        self.set_mechanism_state(s, 0.0);
+        Ok(())
+    }
+}
