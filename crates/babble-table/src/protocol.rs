@@ -220,16 +220,23 @@ fn motion_seed(seed: u64, index: usize) -> u64 {
     seed ^ (index as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15)
 }
 
+/// Runs `motions` in parallel (rayon); motion `i` draws from `motion_seed(seed, i)`, so the
+/// result is the same for any number of threads.
+pub fn generate_motions(
+    model: &TableModel,
+    keys: &KeyPoses,
+    motions: &[Motion],
+    seed: u64,
+) -> Result<Vec<Recording>> {
+    motions.par_iter().enumerate().map(|(i, m)| run_motion(model, keys, m, motion_seed(seed, i))).collect()
+}
+
 /// Generates the protocol's 128 motions for each tool (256 for `[I, T]`, §3.3.3).
 pub fn generate_dataset(tools: &[ToolKind], params: &WorldParams, seed: u64) -> Result<Dataset> {
     let model = TableModel::new(params.clone())?;
     let keys = KeyPoses::new(&model)?;
     let motions: Vec<Motion> = tools.iter().flat_map(|&t| Motion::all_for(t)).collect();
-    let recordings = motions
-        .par_iter()
-        .enumerate()
-        .map(|(i, m)| run_motion(&model, &keys, m, motion_seed(seed, i)))
-        .collect::<Result<Vec<_>>>()?;
+    let recordings = generate_motions(&model, &keys, &motions, seed)?;
     let threshold = params.protocol.toward_threshold;
     let outcomes = recordings.iter().map(|r| Outcome::measure(r, threshold)).collect();
     let c = &params.camera;
