@@ -15,5 +15,6 @@ pub mod experiments;
 pub mod output;
 pub mod plot;
 pub mod reproduce;
+pub mod stats;
 
 pub use error::{Error, Result};
