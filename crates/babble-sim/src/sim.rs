@@ -332,6 +332,10 @@ impl Simulator {
             self.sd = sd;
         }
         self.drive = drive;
+        let nc = self.n_coords();
+        if self.scratch.mt.nrows() != nc {
+            self.scratch = Scratch::new(nc);
+        }
         Ok(())
     }
 
