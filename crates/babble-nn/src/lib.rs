@@ -7,5 +7,7 @@
 pub mod autoencoder;
 pub mod error;
 pub mod matrix;
+pub mod mtrnn;
+pub mod optim;
 
 pub use error::{Error, Result};

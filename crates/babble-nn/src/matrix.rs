@@ -241,6 +241,43 @@ pub fn gemm(
     faer::linalg::matmul::matmul(dst, accum, lhs, rhs, alpha, par.to_faer());
 }
 
+/// A row-major operand with an explicit row stride (a column block of a wider matrix):
+/// `(data, rows, cols, row_stride, op)`, `data` starting at the block's first entry.
+pub type StridedOperand<'a> = (&'a [f64], usize, usize, usize, Op);
+
+fn strided_view<'a>((data, rows, cols, stride, op): StridedOperand<'a>) -> MatRef<'a, f64> {
+    assert!(rows == 0 || data.len() >= (rows - 1) * stride + cols, "gemm_strided: operand too short");
+    let m = MatRef::from_row_major_slice_with_stride(data, rows, cols, stride);
+    match op {
+        Op::N => m,
+        Op::T => m.transpose(),
+    }
+}
+
+/// [`gemm`] on column blocks: `c` is `rows x cols` with row stride `c_stride` (`beta` is 0 or 1:
+/// 0 overwrites, 1 accumulates). Panics when the shapes do not agree.
+#[allow(clippy::too_many_arguments)]
+pub fn gemm_strided(
+    c: &mut [f64],
+    rows: usize,
+    cols: usize,
+    c_stride: usize,
+    alpha: f64,
+    a: StridedOperand<'_>,
+    b: StridedOperand<'_>,
+    beta: f64,
+    par: Parallelism,
+) {
+    assert!(beta == 0.0 || beta == 1.0, "gemm_strided: beta must be 0 or 1");
+    assert!(rows == 0 || c.len() >= (rows - 1) * c_stride + cols, "gemm_strided: output too short");
+    let (lhs, rhs) = (strided_view(a), strided_view(b));
+    let accum = if beta == 0.0 { Accum::Replace } else { Accum::Add };
+    // faer 0.24.4's `from_row_major_slice_with_stride_mut` swaps the strides (it builds a
+    // column-major view), so the row-major block is built as a transposed column-major one.
+    let dst = MatMut::from_column_major_slice_with_stride_mut(c, cols, rows, c_stride).transpose_mut();
+    faer::linalg::matmul::matmul(dst, accum, lhs, rhs, alpha, par.to_faer());
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -277,6 +314,35 @@ mod tests {
                     assert!((c[(i, j)] - w).abs() < 1e-12, "{ta:?} {tb:?}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn gemm_strided_on_column_blocks_matches_the_dense_product() {
+        // A 3x5 matrix whose columns 1..4 form the 3x3 operand; output block columns 2..4 of 3x6.
+        let wide = seq(3, 5, 4.0);
+        let block =
+            Matrix::from_vec(3, 3, (0..3).flat_map(|r| wide.row(r)[1..4].to_vec()).collect()).unwrap();
+        let b = seq(3, 2, 5.0);
+        let want = naive(&block, Op::N, &b, Op::N);
+        let mut out = Matrix::filled(3, 6, 7.0);
+        let data = out.as_mut_slice();
+        gemm_strided(
+            &mut data[2..],
+            3,
+            2,
+            6,
+            1.0,
+            (&wide.as_slice()[1..], 3, 3, 5, Op::N),
+            (b.as_slice(), 3, 2, 2, Op::N),
+            1.0,
+            Parallelism::Sequential,
+        );
+        for i in 0..3 {
+            for j in 0..2 {
+                assert!((out[(i, j + 2)] - 7.0 - want[(i, j)]).abs() < 1e-12);
+            }
+            assert_eq!((out[(i, 0)], out[(i, 1)], out[(i, 4)], out[(i, 5)]), (7.0, 7.0, 7.0, 7.0));
         }
     }
 

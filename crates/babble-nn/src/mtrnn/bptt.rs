@@ -1,0 +1,218 @@
+//! Back-propagation through time (§2.2.1, [32]): the exact gradient of the forward pass's loss
+//! with respect to every weight, bias and initial state, as a loop of [`backward_step`]s.
+//!
+//! Going back from `t = T-1` to `1`, with `dz(t) = dE/dz(t)` arriving from step `t+1`
+//! through `a(t+1) = z(t) W_rec^T + b` and `du` the carried `(1 - 1/tau) ⊙ dE/du(t+1)`:
+//!
+//! ```text
+//! g_y(t)   = dl(t)/dy + (1 - r) ⊙ dz_x(t)                     (loss + closed-loop feedback)
+//! MTRNN:    dE/du_IO(t) = du_IO + sigmoid'(y) ⊙ g_y
+//! S-MTRNN:  do_IO = tanh'(y) ⊙ g_y,  do_V = dl/dv ⊙ (v - v_min),  dz_C(t) += do W_out
+//! dE/du_C(t) = du_C + act'(C(t)) ⊙ dz_C(t)       (PB: dz_C summed over the sequence)
+//! da(t)    = (1/tau) ⊙ dE/du(t),   dz(t-1) = da(t) W_rec,   du = (1 - 1/tau) ⊙ dE/du(t)
+//! ```
+//!
+//! then `dW_rec = sum_t da(t)^T z(t-1)` and `dW_out = sum_t do(t)^T C(t)` as one gemm each over
+//! all steps, and the initial states (eq. 2.6, on `u(0)`):
+//! `dE/du(0) = du + act'(C(0)) ⊙ dz_C(0)`; for PB `act'(C_PB) ⊙ sum_t dz_PB(t)`.
+//! The loss derivatives are `dl/dy = 2 w (y - T)` (eq. 2.4) or, for minus eq. 2.16,
+//! `dl/dy = w (y - T) / v` and `dl/dv = w (1/(2v) - (T - y)^2 / (2 v^2))`.
+
+use super::data::Batch;
+use super::forward::Workspace;
+use super::params::MtrnnParams;
+use super::spec::MtrnnModel;
+use crate::matrix::{Op, Parallelism, gemm, gemm_strided};
+
+/// Writes into `grad` the gradient of the loss of the last [`super::forward`] call on the same
+/// `batch` (connectivity-masked: unconnected weights get 0; biases get 0 when the spec has none).
+pub fn backward(
+    model: &MtrnnModel,
+    params: &MtrnnParams,
+    batch: &Batch,
+    ws: &mut Workspace,
+    grad: &mut MtrnnParams,
+) {
+    reset_grad(params, grad);
+    ws.du.fill(0.0);
+    ws.dz.fill(0.0);
+    ws.dpb.fill(0.0);
+    for t in (1..batch.steps).rev() {
+        backward_step(model, params, batch, ws, t);
+    }
+    initial_state_gradients(model, batch, ws, grad);
+    weight_gradients(model, batch, ws, grad);
+}
+
+fn reset_grad(params: &MtrnnParams, grad: &mut MtrnnParams) {
+    if grad.w_rec.shape() != params.w_rec.shape()
+        || grad.init.shape() != params.init.shape()
+        || grad.w_out.shape() != params.w_out.shape()
+    {
+        *grad = params.zeros_like();
+    }
+    for (_, t) in grad.tensors_mut() {
+        t.fill(0.0);
+    }
+}
+
+/// One step of BPTT at time `t` (see the module docs); leaves `dz(t-1)` and the carried `du`.
+pub(crate) fn backward_step(
+    model: &MtrnnModel,
+    params: &MtrnnParams,
+    batch: &Batch,
+    ws: &mut Workspace,
+    t: usize,
+) {
+    let bsz = batch.batch;
+    output_deltas(model, batch, ws, t);
+    if !model.is_mtrnn() {
+        let (n_in, n_io, n_ctx, n_out) = (model.n_in(), model.n_io(), model.n_ctx(), model.n_out());
+        let dout = &ws.dout[(t - 1) * bsz * n_out..t * bsz * n_out];
+        let lhs = (dout, bsz, n_out, n_out, Op::N);
+        let rhs = (params.w_out.as_slice(), n_out, n_ctx, n_ctx, Op::N);
+        gemm_strided(&mut ws.dz[n_io..], bsz, n_ctx, n_in, 1.0, lhs, rhs, 1.0, Parallelism::Sequential);
+    }
+    let zt = &ws.z[t * bsz * model.n_in()..(t + 1) * bsz * model.n_in()];
+    context_deltas(model, zt, &ws.dz, &mut ws.du, &mut ws.dpb, bsz);
+    let n_rec = model.n_rec();
+    let da = &mut ws.da[(t - 1) * bsz * n_rec..t * bsz * n_rec];
+    for (dar, dur) in da.chunks_exact_mut(n_rec).zip(ws.du.chunks_exact_mut(n_rec)) {
+        for j in 0..n_rec {
+            dar[j] = model.inv_tau[j] * dur[j];
+            dur[j] *= model.leak[j];
+        }
+    }
+    let n_in = model.n_in();
+    gemm(
+        &mut ws.dz,
+        bsz,
+        n_in,
+        1.0,
+        (da, bsz, n_rec, Op::N),
+        (params.w_rec.as_slice(), n_rec, n_in, Op::N),
+        0.0,
+        Parallelism::Sequential,
+    );
+}
+
+/// `dE/dy(t)` (loss plus feedback through `x(t)`) pushed into `du_IO` (MTRNN) or `do(t)`.
+fn output_deltas(model: &MtrnnModel, batch: &Batch, ws: &mut Workspace, t: usize) {
+    let (n_io, n_in, n_rec, n_out, bsz) =
+        (model.n_io(), model.n_in(), model.n_rec(), model.n_out(), batch.batch);
+    let (act, floor, mtrnn) = (model.io_activation(), model.spec().variance_floor, model.is_mtrnn());
+    for b in 0..bsz {
+        let at = (t * bsz + b) * n_io;
+        let (y, tg, w) = (&ws.y[at..at + n_io], &batch.targets[at..at + n_io], &batch.weights[at..at + n_io]);
+        let dzx = &ws.dz[b * n_in..b * n_in + n_io];
+        for i in 0..n_io {
+            let d = y[i] - tg[i];
+            let feedback = (1.0 - ws.ratios[i]) * dzx[i];
+            if mtrnn {
+                let gy = 2.0 * w[i] * d + feedback;
+                ws.du[b * n_rec + i] += act.derivative_from_output(y[i]) * gy;
+            } else {
+                let v = ws.v[at + i];
+                let gy = w[i] * d / v + feedback;
+                let gv = w[i] * (0.5 / v - d * d / (2.0 * v * v));
+                let o = ((t - 1) * bsz + b) * n_out;
+                ws.dout[o + i] = act.derivative_from_output(y[i]) * gy;
+                ws.dout[o + n_io + i] = gv * (v - floor);
+            }
+        }
+    }
+}
+
+/// `du_C += act'(C(t)) ⊙ dz_C(t)` for integrating contexts; PB accumulates `dz_C` instead.
+fn context_deltas(model: &MtrnnModel, zt: &[f64], dz: &[f64], du: &mut [f64], dpb: &mut [f64], bsz: usize) {
+    let (n_in, n_io, n_rec, n_ctx) = (model.n_in(), model.n_io(), model.n_rec(), model.n_ctx());
+    for b in 0..bsz {
+        let (zb, dzb) = (&zt[b * n_in + n_io..(b + 1) * n_in], &dz[b * n_in + n_io..(b + 1) * n_in]);
+        for c in model.contexts() {
+            match &c.rec {
+                Some(rec) => {
+                    let dub = &mut du[b * n_rec + rec.start..b * n_rec + rec.end];
+                    for (k, d) in c.ctx.clone().zip(dub.iter_mut()) {
+                        *d += c.activation.derivative_from_output(zb[k]) * dzb[k];
+                    }
+                }
+                None => c.ctx.clone().for_each(|k| dpb[b * n_ctx + k] += dzb[k]),
+            }
+        }
+    }
+}
+
+/// `dE/du(0)` of the learned groups, accumulated into the sequences' rows of `grad.init`.
+fn initial_state_gradients(model: &MtrnnModel, batch: &Batch, ws: &Workspace, grad: &mut MtrnnParams) {
+    let (n_in, n_io, n_rec, n_ctx) = (model.n_in(), model.n_io(), model.n_rec(), model.n_ctx());
+    for b in 0..batch.batch {
+        let z0 = &ws.z[b * n_in + n_io..(b + 1) * n_in];
+        let dz0 = &ws.dz[b * n_in + n_io..(b + 1) * n_in];
+        let row = grad.init.row_mut(batch.init_index[b]);
+        for c in model.contexts() {
+            let Some(ir) = &c.init else { continue };
+            for (j, k) in ir.clone().zip(c.ctx.clone()) {
+                let dact = c.activation.derivative_from_output(z0[k]);
+                row[j] += match &c.rec {
+                    Some(rec) => ws.du[b * n_rec + rec.start + (k - c.ctx.start)] + dact * dz0[k],
+                    None => dact * (ws.dpb[b * n_ctx + k] + dz0[k]),
+                };
+            }
+        }
+    }
+}
+
+/// `dW_rec = sum_t da(t)^T z(t-1)`, `dW_out = sum_t do(t)^T C(t)` and the bias sums.
+fn weight_gradients(model: &MtrnnModel, batch: &Batch, ws: &Workspace, grad: &mut MtrnnParams) {
+    let (n_in, n_io, n_rec, n_ctx, n_out) =
+        (model.n_in(), model.n_io(), model.n_rec(), model.n_ctx(), model.n_out());
+    let rows = batch.steps.saturating_sub(1) * batch.batch;
+    if rows == 0 {
+        return;
+    }
+    let z = &ws.z[..rows * n_in];
+    gemm(
+        grad.w_rec.as_mut_slice(),
+        n_rec,
+        n_in,
+        1.0,
+        (&ws.da, rows, n_rec, Op::T),
+        (z, rows, n_in, Op::N),
+        0.0,
+        Parallelism::Sequential,
+    );
+    mask(grad.w_rec.as_mut_slice(), model.mask_rec.as_slice());
+    column_sums(&ws.da, n_rec, &mut grad.b_rec);
+    if n_out > 0 {
+        let c = &ws.z[batch.batch * n_in + n_io..];
+        let (lhs, rhs) = ((&ws.dout[..], rows, n_out, n_out, Op::T), (c, rows, n_ctx, n_in, Op::N));
+        gemm_strided(
+            grad.w_out.as_mut_slice(),
+            n_out,
+            n_ctx,
+            n_ctx,
+            1.0,
+            lhs,
+            rhs,
+            0.0,
+            Parallelism::Sequential,
+        );
+        mask(grad.w_out.as_mut_slice(), model.mask_out.as_slice());
+        column_sums(&ws.dout, n_out, &mut grad.b_out);
+    }
+    if !model.spec().bias {
+        grad.b_rec.fill(0.0);
+        grad.b_out.fill(0.0);
+    }
+}
+
+fn mask(g: &mut [f64], m: &[f64]) {
+    g.iter_mut().zip(m).for_each(|(g, m)| *g *= m);
+}
+
+fn column_sums(rows: &[f64], width: usize, out: &mut [f64]) {
+    out.fill(0.0);
+    for r in rows.chunks_exact(width) {
+        out.iter_mut().zip(r).for_each(|(o, v)| *o += v);
+    }
+}

@@ -1,0 +1,357 @@
+//! The forward pass: one batched step per time step, states kept in a reusable [`Workspace`].
+//!
+//! With `z(t) = [x(t), C(t)]` the `batch x n_in` layer input, one step is (eq. 2.1, 2.9)
+//!
+//! ```text
+//! a(t)   = z(t-1) W_rec^T + b_rec                       (one gemm)
+//! u(t)   = (1 - 1/tau) ⊙ u(t-1) + (1/tau) ⊙ a(t)        (integrating rows)
+//! C(t)   = act(u(t)),  C_PB(t) = C_PB(t-1)              (eq. 2.10; PB: infinite tau)
+//! MTRNN:   y(t) = sigmoid(u_IO(t))                      (eq. 2.2)
+//! S-MTRNN: o(t) = C(t) W_out^T + b_out,  y = tanh(o_IO),  v = v_min + exp(o_V)   (2.11, 2.12)
+//! x(t)   = r ⊙ T(t) + (1 - r) ⊙ y(t)                    (eq. 2.3 and the input modes)
+//! ```
+//!
+//! and the step's error is eq. 2.4, `sum_i w_i (y_i(t) - T_i(t))^2`, or for the S-MTRNN the
+//! negative of eq. 2.16 (read as a sum of logs: the printed products are a typo),
+//! `sum_i w_i [ln(2 pi v_i) / 2 + (T_i - y_i)^2 / (2 v_i)]`.
+
+use super::data::{Batch, InputMode};
+use super::params::MtrnnParams;
+use super::spec::MtrnnModel;
+use crate::error::{Error, Result};
+use crate::matrix::{Op, Parallelism, gemm, gemm_strided};
+
+/// Forward (and backward) buffers, reused across iterations; sized on demand.
+#[derive(Clone, Debug, Default)]
+pub struct Workspace {
+    pub(crate) steps: usize,
+    pub(crate) batch: usize,
+    /// `z(t) = [x(t), C(t)]`, `steps * batch * n_in`.
+    pub(crate) z: Vec<f64>,
+    /// `y(t)`, `steps * batch * n_io` (row 0 unused).
+    pub(crate) y: Vec<f64>,
+    /// `v(t)` (S-MTRNN), `steps * batch * n_io`.
+    pub(crate) v: Vec<f64>,
+    /// Current internal state `u(t)`, `batch * n_rec`.
+    pub(crate) u: Vec<f64>,
+    /// Scratch `a(t)`, `batch * n_rec`.
+    pub(crate) a: Vec<f64>,
+    /// Scratch `o(t)`, `batch * n_out`.
+    pub(crate) o: Vec<f64>,
+    /// Per-sequence loss of the last forward pass.
+    pub(crate) loss_seq: Vec<f64>,
+    /// Teacher ratios `r` of the last forward pass.
+    pub(crate) ratios: Vec<f64>,
+    /// Backward: `dE/da(t)` for `t = 1..steps`, block `t - 1`.
+    pub(crate) da: Vec<f64>,
+    /// Backward: `dE/do(t)` (S-MTRNN), block `t - 1`.
+    pub(crate) dout: Vec<f64>,
+    /// Backward: carried `(1 - 1/tau) ⊙ dE/du(t+1)`.
+    pub(crate) du: Vec<f64>,
+    /// Backward: `dE/dz(t)`.
+    pub(crate) dz: Vec<f64>,
+    /// Backward: accumulated `dE/dC_PB` over the sequence.
+    pub(crate) dpb: Vec<f64>,
+}
+
+impl Workspace {
+    /// An empty workspace; buffers grow on first use.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub(crate) fn resize(&mut self, model: &MtrnnModel, steps: usize, batch: usize) {
+        self.steps = steps;
+        self.batch = batch;
+        let sb = steps * batch;
+        let (n_in, n_io, n_rec, n_out) = (model.n_in(), model.n_io(), model.n_rec(), model.n_out());
+        let steps1 = steps.saturating_sub(1) * batch;
+        for (buf, len) in [
+            (&mut self.z, sb * n_in),
+            (&mut self.y, sb * n_io),
+            (&mut self.v, if n_out > 0 { sb * n_io } else { 0 }),
+            (&mut self.u, batch * n_rec),
+            (&mut self.a, batch * n_rec),
+            (&mut self.o, batch * n_out),
+            (&mut self.loss_seq, batch),
+            (&mut self.da, steps1 * n_rec),
+            (&mut self.dout, steps1 * n_out),
+            (&mut self.du, batch * n_rec),
+            (&mut self.dz, batch * n_in),
+            (&mut self.dpb, batch * model.n_ctx()),
+        ] {
+            buf.resize(len, 0.0);
+        }
+    }
+
+    /// `y(t)` of sequence `b` after a forward pass (`t >= 1`).
+    pub fn output(&self, n_io: usize, t: usize, b: usize) -> &[f64] {
+        let at = (t * self.batch + b) * n_io;
+        &self.y[at..at + n_io]
+    }
+
+    /// `[x(t), C(t)]` of sequence `b` after a forward pass.
+    pub fn layer_input(&self, n_in: usize, t: usize, b: usize) -> &[f64] {
+        let at = (t * self.batch + b) * n_in;
+        &self.z[at..at + n_in]
+    }
+
+    /// Per-sequence losses of the last forward pass.
+    pub fn sequence_losses(&self) -> &[f64] {
+        &self.loss_seq
+    }
+}
+
+/// Sets `z(0)` and `u(0)` of one sequence from its first input `x0` and its learned initial
+/// internal states `init_row` (see the module docs of [`super::params`]).
+pub(crate) fn initial_state(
+    model: &MtrnnModel,
+    x0: &[f64],
+    init_row: &[f64],
+    z0: &mut [f64],
+    u0: &mut [f64],
+) {
+    let n_io = model.n_io();
+    z0[..n_io].copy_from_slice(x0);
+    if model.is_mtrnn() {
+        let act = model.io_activation();
+        u0[..n_io].iter_mut().zip(x0).for_each(|(u, &x)| *u = act.inverse(x));
+    }
+    for c in model.contexts() {
+        let (zc, act) = (&mut z0[n_io + c.ctx.start..n_io + c.ctx.end], c.activation);
+        match &c.init {
+            Some(r) => zc.iter_mut().zip(&init_row[r.clone()]).for_each(|(z, &u)| *z = act.apply(u)),
+            None => zc.fill(act.apply(0.0)),
+        }
+        if let Some(rec) = &c.rec {
+            match &c.init {
+                Some(r) => u0[rec.clone()].copy_from_slice(&init_row[r.clone()]),
+                None => u0[rec.clone()].fill(0.0),
+            }
+        }
+    }
+}
+
+/// `a = z W^T + bias` for `batch` rows (`z` is `batch x n_in`, `W` is `n_out x n_in`).
+fn affine(a: &mut [f64], z: &[f64], w: &crate::matrix::Matrix, bias: &[f64], batch: usize) {
+    let (n_out, n_in) = w.shape();
+    for row in a.chunks_exact_mut(n_out) {
+        row.copy_from_slice(bias);
+    }
+    gemm(
+        a,
+        batch,
+        n_out,
+        1.0,
+        (z, batch, n_in, Op::N),
+        (w.as_slice(), n_out, n_in, Op::T),
+        1.0,
+        Parallelism::Sequential,
+    );
+}
+
+/// One forward step for the whole batch: from `z_prev = z(t-1)` and `u = u(t-1)` computes
+/// `u(t)`, the contexts `C(t)` (into the context part of `z_next`), `y(t)` and `v(t)`.
+/// The input part of `z_next` is left for [`feed_input`].
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn forward_step(
+    model: &MtrnnModel,
+    params: &MtrnnParams,
+    z_prev: &[f64],
+    z_next: &mut [f64],
+    u: &mut [f64],
+    scratch: (&mut [f64], &mut [f64]),
+    y: &mut [f64],
+    v: &mut [f64],
+    batch: usize,
+) {
+    let (a, o) = scratch;
+    affine(a, z_prev, &params.w_rec, &params.b_rec, batch);
+    integrate(model, u, a);
+    activate_contexts(model, z_prev, z_next, u, batch);
+    if model.is_mtrnn() {
+        io_outputs(model, u, y, batch);
+    } else {
+        read_out(model, params, z_next, o, y, v, batch);
+    }
+}
+
+/// `u = (1 - 1/tau) u + (1/tau) a`, row by row (eq. 2.1).
+fn integrate(model: &MtrnnModel, u: &mut [f64], a: &[f64]) {
+    let n = model.n_rec();
+    for (ur, ar) in u.chunks_exact_mut(n).zip(a.chunks_exact(n)) {
+        for (((u, &a), &l), &k) in ur.iter_mut().zip(ar).zip(&model.leak).zip(&model.inv_tau) {
+            *u = l * *u + k * a;
+        }
+    }
+}
+
+/// `C(t) = act(u(t))` per context group; PB copies its constant value forward.
+fn activate_contexts(model: &MtrnnModel, z_prev: &[f64], z_next: &mut [f64], u: &[f64], batch: usize) {
+    let (n_in, n_io, n_rec) = (model.n_in(), model.n_io(), model.n_rec());
+    for b in 0..batch {
+        let (zp, zn, ub) = (
+            &z_prev[b * n_in..(b + 1) * n_in],
+            &mut z_next[b * n_in..(b + 1) * n_in],
+            &u[b * n_rec..(b + 1) * n_rec],
+        );
+        for c in model.contexts() {
+            let cols = n_io + c.ctx.start..n_io + c.ctx.end;
+            match &c.rec {
+                Some(rec) => {
+                    zn[cols].iter_mut().zip(&ub[rec.clone()]).for_each(|(z, &u)| *z = c.activation.apply(u))
+                }
+                None => zn[cols.clone()].copy_from_slice(&zp[cols]),
+            }
+        }
+    }
+}
+
+/// MTRNN outputs `y = act(u_IO)` (eq. 2.2); the IO rows come first in the integrating layer.
+fn io_outputs(model: &MtrnnModel, u: &[f64], y: &mut [f64], batch: usize) {
+    let (n_io, n_rec, act) = (model.n_io(), model.n_rec(), model.io_activation());
+    for b in 0..batch {
+        let ub = &u[b * n_rec..b * n_rec + n_io];
+        y[b * n_io..(b + 1) * n_io].iter_mut().zip(ub).for_each(|(y, &u)| *y = act.apply(u));
+    }
+}
+
+/// S-MTRNN read-out `o = C(t) W_out^T + b_out`, `y = tanh(o_IO)`, `v = v_min + exp(o_V)`.
+#[allow(clippy::too_many_arguments)]
+fn read_out(
+    model: &MtrnnModel,
+    params: &MtrnnParams,
+    z_next: &[f64],
+    o: &mut [f64],
+    y: &mut [f64],
+    v: &mut [f64],
+    batch: usize,
+) {
+    let (n_in, n_io, n_ctx, n_out) = (model.n_in(), model.n_io(), model.n_ctx(), model.n_out());
+    for row in o.chunks_exact_mut(n_out) {
+        row.copy_from_slice(&params.b_out);
+    }
+    let lhs = (&z_next[n_io..], batch, n_ctx, n_in, Op::N);
+    let rhs = (params.w_out.as_slice(), n_out, n_ctx, n_ctx, Op::T);
+    gemm_strided(o, batch, n_out, n_out, 1.0, lhs, rhs, 1.0, Parallelism::Sequential);
+    let (act, floor) = (model.io_activation(), model.spec().variance_floor);
+    for b in 0..batch {
+        let ob = &o[b * n_out..(b + 1) * n_out];
+        for i in 0..n_io {
+            y[b * n_io + i] = act.apply(ob[i]);
+            v[b * n_io + i] = floor + ob[n_io + i].exp();
+        }
+    }
+}
+
+/// Writes `x(t) = r ⊙ T(t) + (1 - r) ⊙ y(t)` into the input part of `z_next`.
+pub(crate) fn feed_input(
+    n_io: usize,
+    n_in: usize,
+    z_next: &mut [f64],
+    y: &[f64],
+    targets: &[f64],
+    ratios: &[f64],
+    batch: usize,
+) {
+    for b in 0..batch {
+        let x = &mut z_next[b * n_in..b * n_in + n_io];
+        let (yb, tb) = (&y[b * n_io..(b + 1) * n_io], &targets[b * n_io..(b + 1) * n_io]);
+        for i in 0..n_io {
+            let r = ratios[i];
+            x[i] = if r == 0.0 { yb[i] } else { r * tb[i] + (1.0 - r) * yb[i] };
+        }
+    }
+}
+
+/// The weighted error of one step of one sequence (eq. 2.4, or minus eq. 2.16).
+pub(crate) fn step_loss(mtrnn: bool, y: &[f64], v: &[f64], t: &[f64], w: &[f64]) -> f64 {
+    let mut e = 0.0;
+    for i in 0..y.len() {
+        if w[i] == 0.0 {
+            continue;
+        }
+        let d = y[i] - t[i];
+        e += if mtrnn {
+            w[i] * d * d
+        } else {
+            w[i] * (0.5 * (std::f64::consts::TAU * v[i]).ln() + d * d / (2.0 * v[i]))
+        };
+    }
+    e
+}
+
+/// Checks that `params` and `batch` fit `model` (and the initial-state rows exist).
+pub(crate) fn check_inputs(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch) -> Result<()> {
+    params.check(model)?;
+    if batch.n_io != model.n_io() {
+        return Err(Error::Shape {
+            what: "batch width (IO size)".into(),
+            expected: model.n_io(),
+            actual: batch.n_io,
+        });
+    }
+    if let Some((k, &i)) = batch.init_index.iter().enumerate().find(|(_, i)| **i >= params.n_sequences()) {
+        return Err(Error::InvalidParameter {
+            field: format!("sequences[{k}].init_index"),
+            reason: format!("{i} but the parameters hold {} initial states", params.n_sequences()),
+        });
+    }
+    Ok(())
+}
+
+/// Runs the whole batch forward in `mode`; returns the total loss (sum over sequences, steps
+/// and dimensions of the weighted error) and leaves every state in `ws` for [`super::backward`].
+pub fn forward(
+    model: &MtrnnModel,
+    params: &MtrnnParams,
+    batch: &Batch,
+    mode: &InputMode,
+    ws: &mut Workspace,
+) -> Result<f64> {
+    check_inputs(model, params, batch)?;
+    ws.ratios = mode.ratios(model.n_io())?;
+    ws.resize(model, batch.steps, batch.batch);
+    set_initial_states(model, params, batch, ws);
+    for t in 1..batch.steps {
+        run_step(model, params, batch, ws, t);
+    }
+    ws.loss_seq.fill(0.0);
+    let mtrnn = model.is_mtrnn();
+    let n_io = model.n_io();
+    for t in 1..batch.steps {
+        for b in 0..batch.batch {
+            let at = (t * batch.batch + b) * n_io;
+            let v = if mtrnn { &[][..] } else { &ws.v[at..at + n_io] };
+            ws.loss_seq[b] += step_loss(
+                mtrnn,
+                &ws.y[at..at + n_io],
+                v,
+                &batch.targets[at..at + n_io],
+                &batch.weights[at..at + n_io],
+            );
+        }
+    }
+    Ok(ws.loss_seq.iter().sum())
+}
+
+fn set_initial_states(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, ws: &mut Workspace) {
+    let (n_in, n_rec) = (model.n_in(), model.n_rec());
+    for b in 0..batch.batch {
+        let init_row = params.init.row(batch.init_index[b]);
+        let z0 = &mut ws.z[b * n_in..(b + 1) * n_in];
+        initial_state(model, batch.target(0, b), init_row, z0, &mut ws.u[b * n_rec..(b + 1) * n_rec]);
+    }
+}
+
+fn run_step(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, ws: &mut Workspace, t: usize) {
+    let (n_in, n_io, bsz) = (model.n_in(), model.n_io(), batch.batch);
+    let (before, after) = ws.z.split_at_mut(t * bsz * n_in);
+    let z_prev = &before[(t - 1) * bsz * n_in..];
+    let z_next = &mut after[..bsz * n_in];
+    let ys = t * bsz * n_io..(t + 1) * bsz * n_io;
+    let v: &mut [f64] = if model.n_out() > 0 { &mut ws.v[ys.clone()] } else { &mut [] };
+    let y = &mut ws.y[ys.clone()];
+    forward_step(model, params, z_prev, z_next, &mut ws.u, (&mut ws.a, &mut ws.o), y, v, bsz);
+    feed_input(n_io, n_in, z_next, y, &batch.targets[ys], &ws.ratios, bsz);
+}
