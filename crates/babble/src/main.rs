@@ -31,6 +31,9 @@ enum Command {
     RunCell(cmd::reproduce::RunCellArgs),
     /// Merge a planned run's cells into summaries and the report.
     Reduce(cmd::reproduce::ReduceArgs),
+    /// The tabletop world of chapter 3: babbling dataset and episode pictures.
+    #[command(subcommand)]
+    Table(cmd::table::TableCommand),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -40,6 +43,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Plan(a) => cmd::reproduce::plan(a),
         Command::RunCell(a) => cmd::reproduce::run_cell(a),
         Command::Reduce(a) => cmd::reproduce::reduce(a),
+        Command::Table(c) => cmd::table::run(c),
     }
 }
 
