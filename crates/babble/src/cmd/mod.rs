@@ -1,5 +1,8 @@
 //! One module per subcommand.
 
+pub mod bench;
+pub mod babble;
 pub mod config;
+pub mod dynamics;
 pub mod reproduce;
 pub mod table;
