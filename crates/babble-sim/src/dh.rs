@@ -32,7 +32,7 @@ const fn row(a_mm: f64, alpha_deg: f64, d_mm: f64, theta_deg: f64) -> DhRow {
     DhRow { a: a_mm / 1000.0, alpha: alpha_deg * r, d: d_mm / 1000.0, theta: theta_deg * r }
 }
 
-/// Thesis Table 2.1: a [mm], α [deg], d [mm], θ [deg] of RARM_SHOULDER_P … RARM_WRIST_R.
+/// Thesis Table 2.1 (a in mm, α in deg, d in mm, θ in deg) of RARM_SHOULDER_P … RARM_WRIST_R.
 pub const ACTOROID_DH: [DhRow; 7] = [
     row(0.0, 90.0, 171.0, 90.0),
     row(0.0, 90.0, 0.0, 90.0),

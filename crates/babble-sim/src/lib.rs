@@ -1,8 +1,11 @@
 //! `babble-sim`: an exact, fast simulator of the flexible-joint 7-DOF ACTOROID right arm of
 //! Takahashi's thesis (§2.3.1) and of the crank, door and drawer it works (§2.3.3, §2.4).
 //!
-//! Layers: [`model`] (immutable [`ArmModel`] from URDF, [`urdf`]) → [`kinematics`] /
-//! [`dynamics`] (FK, Jacobian, RNEA, CRBA, forward dynamics on a reusable [`ArmData`]).
+//! Layers: [`model`] (immutable [`ArmModel`] from URDF, [`urdf`]; the DH reference in [`dh`]) →
+//! [`kinematics`] / [`dynamics`] (FK, Jacobian, RNEA, CRBA, forward dynamics on a reusable
+//! [`ArmData`]) → [`sim`] (the [`Simulator`]: passive joint terms, Coulomb friction, limits,
+//! [`control`], [`mechanisms`] closed by a ball constraint, prescribed [`drive`]s) →
+//! [`episode`] (scripted runs recorded with [`sensing`] noise) and task [`metrics`].
 //!
 //! ```
 //! use babble_sim::{ArmModel, ArmData, dynamics};
