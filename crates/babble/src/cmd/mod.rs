@@ -1,7 +1,5 @@
 //! One module per subcommand.
 
-pub mod bench;
-pub mod babble;
 pub mod config;
 pub mod dynamics;
 pub mod reproduce;
