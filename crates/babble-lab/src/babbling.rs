@@ -6,10 +6,17 @@
 //! 5.5–8.5 s (30 samples) is kept. In *active-passive* babbling the torque is switched off at
 //! step `n = 5` of that window (0.5 s into it); *active* babbling never switches.
 
+use babble_sim::{ArmModel, Control, PdGains, SimParams, Simulator};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::arm_channels::{ArmScalingConfig, push_row};
 use crate::config::ConfigError;
 use crate::configs::Validate;
+use crate::dataset::{Sequence, SequenceSet};
+use crate::error::Result;
 
 /// Whether babbling switches to passive motion.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -43,8 +50,15 @@ pub struct BabblingConfig {
     pub window_start: f64,
     /// Number of samples in the recorded window. Default 30 (5.5–8.5 s at 0.1 s).
     pub window_steps: usize,
-    /// Seed of the random poses and targets.
+    /// Seed of the random poses and targets. Motion `i` draws from stream `i` of this seed,
+    /// so a motion does not depend on how many others are made or on thread count.
     pub seed: u64,
+    /// PD gains and torque limits (eq. 2.7; the thesis gives no values).
+    pub gains: PdGains,
+    /// Simulator step and solver settings.
+    pub sim: SimParams,
+    /// Physical ranges mapped to [0.1, 0.9].
+    pub scaling: ArmScalingConfig,
 }
 
 impl Default for BabblingConfig {
@@ -60,6 +74,9 @@ impl Default for BabblingConfig {
             window_start: 5.5,
             window_steps: 30,
             seed: 0,
+            gains: PdGains::default(),
+            sim: SimParams::default(),
+            scaling: ArmScalingConfig::default(),
         }
     }
 }
@@ -72,7 +89,7 @@ impl BabblingConfig {
 }
 
 impl Validate for BabblingConfig {
-    fn validate(&self, origin: &str) -> Result<(), ConfigError> {
+    fn validate(&self, origin: &str) -> std::result::Result<(), ConfigError> {
         let bad = |field: &str, msg: String| Err(ConfigError::field(origin, field, msg));
         if self.robot != "actoroid" {
             return bad("robot", format!("unknown robot `{}` (known: actoroid)", self.robot));
@@ -114,9 +131,102 @@ impl Validate for BabblingConfig {
     }
 }
 
+/// The arm a babbling config names.
+pub fn robot_model(_config: &BabblingConfig) -> Result<ArmModel> {
+    Ok(ArmModel::actoroid()?)
+}
+
+/// Records `config.count` babbling motions (in parallel; each one single-threaded).
+pub fn generate(config: &BabblingConfig) -> Result<SequenceSet> {
+    config.validate("babbling config")?;
+    let model = robot_model(config)?;
+    let sequences = (0..config.count)
+        .into_par_iter()
+        .map(|i| babble_once(config, &model, i as u64))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(SequenceSet { scaling: config.scaling.scaling(&model), sequences })
+}
+
+/// The random initial pose and desired angles of motion `index`: uniform inside the limits.
+pub fn draw_motion(config: &BabblingConfig, model: &ArmModel, index: u64) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    rng.set_stream(index);
+    let (lo, hi) = model.limits();
+    let mut pose = || lo.iter().zip(&hi).map(|(l, h)| rng.random_range(*l..=*h)).collect::<Vec<f64>>();
+    let start = pose();
+    let targets = (0..config.targets_per_joint).map(|_| pose()).collect();
+    (start, targets)
+}
+
+/// Simulates motion `index` and returns its recorded window.
+fn babble_once(config: &BabblingConfig, model: &ArmModel, index: u64) -> Result<Sequence> {
+    let (start, targets) = draw_motion(config, model, index);
+    let mut sim = Simulator::new(model.clone(), None, config.sim.clone())?;
+    sim.set_gains(config.gains.clone())?;
+    sim.set_state(&start, &vec![0.0; model.dof()])?;
+    let dt = config.sample_interval;
+    let first = (config.window_start / dt).round() as usize;
+    let total = (config.duration() / dt).round() as usize;
+    let mut values = Vec::with_capacity(config.window_steps * 24);
+    for k in 0..total {
+        let t = k as f64 * dt;
+        let target = &targets[((t + 1e-9) / config.target_interval) as usize % targets.len()];
+        let passive = config.mode == BabblingMode::ActivePassive && k >= first + config.switch_step;
+        let control = if passive {
+            Control::Passive
+        } else {
+            Control::Pd { target: target.clone(), target_velocity: vec![] }
+        };
+        sim.set_control(control)?;
+        sim.step_for(dt)?;
+        if (first..first + config.window_steps).contains(&k) {
+            push_row(&mut values, &sim.sensors());
+        }
+    }
+    Ok(Sequence { values, steps: config.window_steps })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn small(mode: BabblingMode) -> BabblingConfig {
+        BabblingConfig { count: 6, mode, seed: 3, ..Default::default() }
+    }
+
+    #[test]
+    fn active_passive_babbling_turns_torque_off_at_the_switch_step() {
+        let set = generate(&small(BabblingMode::ActivePassive)).unwrap();
+        let tau = 14..21;
+        for seq in &set.sequences {
+            assert_eq!(seq.steps, 30);
+            assert!((0..5).any(|t| seq.row(t)[tau.clone()].iter().any(|v| v.abs() > 1e-6)));
+            for t in 6..30 {
+                assert!(seq.row(t)[tau.clone()].iter().all(|v| *v == 0.0), "torque at step {t}");
+            }
+        }
+    }
+
+    #[test]
+    fn babbling_stays_inside_the_fixed_scaling_ranges() {
+        for mode in [BabblingMode::ActivePassive, BabblingMode::Active] {
+            let set = generate(&small(mode)).unwrap();
+            for (i, seq) in set.scaled().iter().enumerate() {
+                for (k, v) in seq.iter().enumerate() {
+                    let ch = &set.scaling.channels[k % 24].name;
+                    assert!((0.1 - 1e-9..=0.9 + 1e-9).contains(v), "{mode:?} motion {i} {ch}: {v}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn same_seed_gives_bit_identical_babbling_and_motions_do_not_depend_on_count() {
+        let a = generate(&small(BabblingMode::ActivePassive)).unwrap();
+        let b = generate(&BabblingConfig { count: 2, ..small(BabblingMode::ActivePassive) }).unwrap();
+        assert_eq!(a.sequences[..2], b.sequences[..]);
+        assert_eq!(a, generate(&small(BabblingMode::ActivePassive)).unwrap());
+    }
 
     #[test]
     fn defaults_are_the_thesis_protocol() {

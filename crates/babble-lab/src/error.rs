@@ -33,6 +33,9 @@ pub enum Error {
         /// What went wrong.
         reason: String,
     },
+    /// The arm simulator failed.
+    #[error(transparent)]
+    Sim(#[from] babble_sim::SimError),
     /// The learning code failed.
     #[error(transparent)]
     Nn(#[from] babble_nn::Error),

@@ -6,6 +6,7 @@
 //! are the thesis values, with errors naming file, line and field) and [`output`] (run folders,
 //! atomic writes, npz / CSV / JSON / JSON-lines writers) and [`plot`] (SVG + PNG figures).
 
+pub mod arm_channels;
 pub mod babbling;
 pub mod config;
 pub mod configs;

@@ -25,6 +25,8 @@ enum Command {
     Config(cmd::config::ConfigCommand),
     /// Rigid-body dynamics of a serial arm as a JSON-lines filter (stdin → stdout).
     Dynamics(cmd::dynamics::DynamicsArgs),
+    /// Record a motor-babbling dataset of the 7-DOF arm as npz (thesis §2.3.2).
+    Babble(cmd::babble::BabbleArgs),
     /// Reproduce thesis figures: resumable, parallel, ending in a report.
     Reproduce(cmd::reproduce::ReproduceArgs),
     /// Write one `run-cell` command per independent run, plus a Slurm or shell job script.
@@ -42,6 +44,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Config(c) => cmd::config::run(c),
         Command::Dynamics(a) => cmd::dynamics::run(a),
+        Command::Babble(a) => cmd::babble::run(a),
         Command::Reproduce(a) => cmd::reproduce::run(a),
         Command::Plan(a) => cmd::reproduce::plan(a),
         Command::RunCell(a) => cmd::reproduce::run_cell(a),

@@ -250,6 +250,16 @@ pub fn output_error(loss: Loss, acts: &Activations, target: &[f64], delta: &mut 
     delta.extend(acts.output().iter().zip(target).map(|(&y, &t)| loss.dz(y, t) * scale));
 }
 
+/// Values below this magnitude are set to zero in the backward and R passes: saturated sigmoids
+/// otherwise fill the error signals with subnormal numbers, on which x86 arithmetic is ~100x
+/// slower; anything this small contributes nothing to a sum of normal-sized terms.
+const FLUSH_BELOW: f64 = 1e-150;
+
+/// `x`, or 0 when `|x| < FLUSH_BELOW`.
+fn flush_subnormal(x: f64) -> f64 {
+    if x.abs() < FLUSH_BELOW { 0.0 } else { x }
+}
+
 /// Ping-pong buffers for the backward and R passes.
 #[derive(Clone, Debug, Default)]
 pub struct Scratch {
@@ -279,7 +289,7 @@ fn backward_step(
     let (n_in, n_out) = dims;
     delta_prev.resize(batch * n_in, 0.0);
     gemm(delta_prev, batch, n_in, 1.0, (delta, batch, n_out, Op::N), (w, n_out, n_in, Op::N), 0.0, par);
-    delta_prev.iter_mut().zip(h).for_each(|(d, &y)| *d *= y * (1.0 - y));
+    delta_prev.iter_mut().zip(h).for_each(|(d, &y)| *d = flush_subnormal(*d * y * (1.0 - y)));
 }
 
 /// Backward pass: `grad = J^T delta_out`, `delta_out` being `dL/dz_L` for each case (batch x
@@ -384,7 +394,7 @@ pub fn r_forward(
         }
         if l + 1 < layout.layers() {
             let h = &acts.h[l + 1];
-            scratch.b.iter_mut().zip(h).for_each(|(r, &y)| *r *= y * (1.0 - y));
+            scratch.b.iter_mut().zip(h).for_each(|(r, &y)| *r = flush_subnormal(*r * y * (1.0 - y)));
         }
         std::mem::swap(&mut scratch.a, &mut scratch.b);
     }

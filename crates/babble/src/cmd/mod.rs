@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod babble;
 pub mod config;
 pub mod dynamics;
 pub mod reproduce;

@@ -1,0 +1,88 @@
+//! The 24 input-output channels of the chapter-2 MTRNN (Table 2.3) and their fixed physical
+//! ranges: 7 joint angles, 7 joint velocities, 7 joint torques and the 3D end-effector position.
+//!
+//! Joint-angle ranges are the model's joint limits (Table 2.1). The thesis gives no velocity,
+//! torque or workspace bounds; babble's defaults below are chosen to contain what babbling and
+//! the tasks produce on the shipped arm (the babbling test checks that they do) without wasting
+//! the network's range.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::ConfigError;
+use crate::dataset::{Channel, Scaling};
+use babble_sim::{ArmModel, Sensors};
+
+/// Physical bounds mapped to [0.1, 0.9] for the non-angle channels.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ArmScalingConfig {
+    /// Joint velocities are mapped from [-v, v] [rad/s]. Default 12.0 (babble's; not in the thesis:
+    /// active babbling on the shipped arm peaks near 11.5 rad/s, `examples/babble_stats.rs`).
+    pub velocity_bound: f64,
+    /// Joint torques are mapped from [-t, t] [N m]. Default 200.0 (the URDF effort limit).
+    pub torque_bound: f64,
+    /// End-effector box, lower corner, root frame [m]. Default (-0.7, -0.7, -0.7) (arm 0.684 m).
+    pub workspace_min: [f64; 3],
+    /// End-effector box, upper corner, root frame [m]. Default (0.7, 0.7, 0.7).
+    pub workspace_max: [f64; 3],
+}
+
+impl Default for ArmScalingConfig {
+    fn default() -> Self {
+        Self { velocity_bound: 12.0, torque_bound: 200.0, workspace_min: [-0.7; 3], workspace_max: [0.7; 3] }
+    }
+}
+
+impl ArmScalingConfig {
+    /// Refuses empty or non-finite ranges.
+    pub fn validate(&self, origin: &str) -> Result<(), ConfigError> {
+        for (field, v) in
+            [("scaling.velocity_bound", self.velocity_bound), ("scaling.torque_bound", self.torque_bound)]
+        {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ConfigError::field(origin, field, format!("must be a positive number, got {v}")));
+            }
+        }
+        for i in 0..3 {
+            if self.workspace_min[i].partial_cmp(&self.workspace_max[i]) != Some(std::cmp::Ordering::Less) {
+                return Err(ConfigError::field(
+                    origin,
+                    "scaling.workspace_min",
+                    format!(
+                        "axis {i}: min {} is not below max {}",
+                        self.workspace_min[i], self.workspace_max[i]
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The 24 channels of `model` (7 q, 7 qd, 7 tau, ee_x, ee_y, ee_z).
+    pub fn scaling(&self, model: &ArmModel) -> Scaling {
+        let (lo, hi) = model.limits();
+        let n = model.dof();
+        let mut channels = Vec::with_capacity(3 * n + 3);
+        channels.extend((0..n).map(|j| Channel { name: format!("q{}", j + 1), min: lo[j], max: hi[j] }));
+        let v = self.velocity_bound;
+        channels.extend((0..n).map(|j| Channel { name: format!("qd{}", j + 1), min: -v, max: v }));
+        let t = self.torque_bound;
+        channels.extend((0..n).map(|j| Channel { name: format!("tau{}", j + 1), min: -t, max: t }));
+        for (i, axis) in ["ee_x", "ee_y", "ee_z"].iter().enumerate() {
+            channels.push(Channel {
+                name: (*axis).into(),
+                min: self.workspace_min[i],
+                max: self.workspace_max[i],
+            });
+        }
+        Scaling { channels }
+    }
+}
+
+/// One row of the 24 channels from a sensor reading, appended to `row`.
+pub fn push_row(row: &mut Vec<f64>, s: &Sensors) {
+    row.extend_from_slice(&s.q);
+    row.extend_from_slice(&s.qd);
+    row.extend_from_slice(&s.tau);
+    row.extend_from_slice(&s.ee);
+}
