@@ -16,6 +16,7 @@
 //! `sum_i w_i [ln(2 pi v_i) / 2 + (T_i - y_i)^2 / (2 v_i)]`.
 
 use super::data::{Batch, InputMode};
+use super::math;
 use super::params::MtrnnParams;
 use super::spec::MtrnnModel;
 use crate::error::{Error, Result};
@@ -239,7 +240,7 @@ fn read_out(
         let ob = &o[b * n_out..(b + 1) * n_out];
         for i in 0..n_io {
             y[b * n_io + i] = act.apply(ob[i]);
-            v[b * n_io + i] = floor + ob[n_io + i].exp();
+            v[b * n_io + i] = floor + math::exp(ob[n_io + i]);
         }
     }
 }
@@ -275,7 +276,7 @@ pub(crate) fn step_loss(mtrnn: bool, y: &[f64], v: &[f64], t: &[f64], w: &[f64])
         e += if mtrnn {
             w[i] * d * d
         } else {
-            w[i] * (0.5 * (std::f64::consts::TAU * v[i]).ln() + d * d / (2.0 * v[i]))
+            w[i] * (0.5 * math::ln(std::f64::consts::TAU * v[i]) + d * d / (2.0 * v[i]))
         };
     }
     e

@@ -21,13 +21,21 @@
 mod bptt;
 mod data;
 mod forward;
+mod generate;
+mod inference;
+pub mod io;
+pub mod math;
 mod params;
 mod spec;
+mod train;
 
 pub use bptt::backward;
 pub use data::{Batch, InputMode, Sequence};
 pub use forward::{Workspace, forward};
+pub use generate::{Generated, Generator, InitialState, generate};
+pub use inference::{InferenceConfig, Inferred, infer_initial_state};
 pub use params::{InitConfig, MtrnnParams, TrainMask, Trainable, learned_init_groups};
 pub use spec::{
     Activation, Architecture, Connection, ContextGroup, GroupKind, GroupSpec, MtrnnModel, MtrnnSpec,
 };
+pub use train::{TrainConfig, Trainer};

@@ -28,6 +28,7 @@ use std::ops::Range;
 
 use serde::{Deserialize, Serialize};
 
+use super::math;
 use crate::error::{Error, Result};
 use crate::matrix::Matrix;
 
@@ -48,9 +49,9 @@ impl Activation {
     #[inline]
     pub fn apply(self, u: f64) -> f64 {
         match self {
-            Activation::Sigmoid => 1.0 / (1.0 + (-u).exp()),
-            Activation::Tanh => u.tanh(),
-            Activation::Exp => u.exp(),
+            Activation::Sigmoid => 1.0 / (1.0 + math::exp(-u)),
+            Activation::Tanh => math::tanh(u),
+            Activation::Exp => math::exp(u),
         }
     }
 
@@ -67,9 +68,9 @@ impl Activation {
     /// `act^-1(a)`; only defined strictly inside [`Activation::range`].
     pub fn inverse(self, a: f64) -> f64 {
         match self {
-            Activation::Sigmoid => (a / (1.0 - a)).ln(),
-            Activation::Tanh => a.atanh(),
-            Activation::Exp => a.ln(),
+            Activation::Sigmoid => math::ln(a / (1.0 - a)),
+            Activation::Tanh => 0.5 * math::ln((1.0 + a) / (1.0 - a)),
+            Activation::Exp => math::ln(a),
         }
     }
 

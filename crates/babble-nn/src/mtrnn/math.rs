@@ -1,0 +1,179 @@
+//! `exp`, `ln` and `tanh` in plain Rust arithmetic, used by every activation.
+//!
+//! Why not `f64::exp`: on this project's x86-64 machines, glibc's `exp`/`log` become ~30x
+//! slower (5 ns -> 160 ns a call) after any AVX-512 gemm kernel of faer has run, because those
+//! kernels leave the upper vector state dirty and glibc's SSE wrappers then pay a transition
+//! penalty on every call; the networks call `exp` after every product. These versions are
+//! ordinary arithmetic (no libm calls), accurate to a few ulp, and give identical bits on
+//! every platform.
+//!
+//! `exp(x) = 2^k exp(r)`, `k = round(x / ln 2)`, `|r| <= ln(2)/2`, `exp(r)` by its Taylor
+//! series to degree 13 (truncation below 1e-17); `ln(x) = e ln 2 + 2 atanh((m-1)/(m+1))`
+//! with `m` in `[sqrt(1/2), sqrt(2))`; `tanh(u) = -sign(u) m / (2 + m)`, `m = exp(-2|u|) - 1`.
+
+/// High part of ln 2 (fdlibm's split: trailing zero bits make `k * LN2_HI` exact).
+const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+/// `ln 2 - LN2_HI`.
+const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+/// `1.5 * 2^52`: adding and subtracting it rounds to the nearest integer.
+const ROUNDER: f64 = 6_755_399_441_055_744.0;
+
+/// `2^k` for an integer-valued `k` in `[-2044, 2046]`.
+#[inline]
+fn pow2(k: i64) -> f64 {
+    if (-1022..=1023).contains(&k) {
+        f64::from_bits(((k + 1023) as u64) << 52)
+    } else {
+        let h = k / 2;
+        pow2(h) * pow2(k - h)
+    }
+}
+
+/// `e^x`.
+#[inline]
+pub fn exp(x: f64) -> f64 {
+    if x.is_nan() {
+        return x;
+    }
+    if x > 709.782_712_893_384 {
+        return f64::INFINITY;
+    }
+    if x < -745.133_219_101_941_1 {
+        return 0.0;
+    }
+    let k = (x * std::f64::consts::LOG2_E + ROUNDER) - ROUNDER;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    // Horner form of sum_{n=0}^{13} r^n / n!.
+    let mut p = 1.0 / 6_227_020_800.0;
+    for d in [
+        479_001_600.0,
+        39_916_800.0,
+        3_628_800.0,
+        362_880.0,
+        40_320.0,
+        5_040.0,
+        720.0,
+        120.0,
+        24.0,
+        6.0,
+        2.0,
+        1.0,
+        1.0,
+    ] {
+        p = p * r + 1.0 / d;
+    }
+    p * pow2(k as i64)
+}
+
+/// Natural logarithm (NaN for negative input, -inf at 0).
+#[inline]
+pub fn ln(x: f64) -> f64 {
+    if x.is_nan() || x < 0.0 {
+        return f64::NAN;
+    }
+    if x == 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    if x.is_infinite() {
+        return x;
+    }
+    let (mut m, mut e) = split(x);
+    if m > std::f64::consts::SQRT_2 {
+        m *= 0.5;
+        e += 1;
+    }
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    let mut p = 1.0 / 25.0;
+    for d in [23.0, 21.0, 19.0, 17.0, 15.0, 13.0, 11.0, 9.0, 7.0, 5.0, 3.0, 1.0] {
+        p = p * s2 + 1.0 / d;
+    }
+    let e = e as f64;
+    (e * LN2_HI + 2.0 * s * p) + e * LN2_LO
+}
+
+/// `x = m 2^e` with `m` in `[1, 2)`, for positive finite `x` (subnormals included).
+fn split(x: f64) -> (f64, i64) {
+    let (x, bias) = if x < f64::MIN_POSITIVE { (x * pow2(54), 54) } else { (x, 0) };
+    let bits = x.to_bits();
+    let e = ((bits >> 52) & 0x7ff) as i64 - 1023 - bias;
+    let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    (m, e)
+}
+
+/// Hyperbolic tangent.
+#[inline]
+pub fn tanh(u: f64) -> f64 {
+    if u.is_nan() {
+        return u;
+    }
+    let a = u.abs();
+    if a > 22.0 {
+        return u.signum();
+    }
+    // With m = exp(-2a) - 1: tanh(a) = -m / (2 + m); m from the series near 0 (no cancellation).
+    let m = if a < 0.17 { expm1_small(-2.0 * a) } else { exp(-2.0 * a) - 1.0 };
+    (-m / (2.0 + m)).copysign(u)
+}
+
+/// `e^r - 1` for `|r| <= ln(2)/2` by its Taylor series to degree 14.
+#[inline]
+fn expm1_small(r: f64) -> f64 {
+    let mut p = 1.0 / 87_178_291_200.0;
+    for d in [
+        6_227_020_800.0,
+        479_001_600.0,
+        39_916_800.0,
+        3_628_800.0,
+        362_880.0,
+        40_320.0,
+        5_040.0,
+        720.0,
+        120.0,
+        24.0,
+        6.0,
+        2.0,
+        1.0,
+    ] {
+        p = p * r + 1.0 / d;
+    }
+    p * r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ulps(a: f64, b: f64) -> f64 {
+        ((a - b) / b.abs().max(f64::MIN_POSITIVE)).abs() / f64::EPSILON
+    }
+
+    #[test]
+    fn exp_agrees_with_libm_to_a_few_ulp() {
+        for i in -70_000..70_000 {
+            let x = i as f64 * 0.0101;
+            assert!(ulps(exp(x), x.exp()) < 4.0, "exp({x}) = {} vs {}", exp(x), x.exp());
+        }
+        assert_eq!((exp(800.0), exp(-800.0), exp(0.0)), (f64::INFINITY, 0.0, 1.0));
+    }
+
+    #[test]
+    fn ln_agrees_with_libm_to_a_few_ulp() {
+        for i in 1..200_000 {
+            let x = (i as f64 * 0.37).powi(3) * 1e-9;
+            assert!(ulps(ln(x), x.ln()) < 4.0 || (ln(x) - x.ln()).abs() < 1e-15, "ln({x})");
+        }
+        assert!(ulps(ln(1e-310), 1e-310f64.ln()) < 4.0);
+    }
+
+    #[test]
+    fn tanh_agrees_with_libm() {
+        for i in -30_000..30_000 {
+            let u = i as f64 * 0.001;
+            assert!(
+                (tanh(u) - u.tanh()).abs() <= 4.0 * f64::EPSILON * u.tanh().abs().max(1e-300) + 1e-300,
+                "tanh({u})"
+            );
+        }
+    }
+}
