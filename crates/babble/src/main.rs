@@ -20,6 +20,9 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Time library kernels on this machine (e.g. `bench mtrnn`).
+    #[command(subcommand)]
+    Bench(cmd::bench::BenchCommand),
     /// Print a default config or validate a config file.
     #[command(subcommand)]
     Config(cmd::config::ConfigCommand),
@@ -42,6 +45,7 @@ enum Command {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Bench(c) => cmd::bench::run(c),
         Command::Config(c) => cmd::config::run(c),
         Command::Dynamics(a) => cmd::dynamics::run(a),
         Command::Babble(a) => cmd::babble::run(a),

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod babble;
+pub mod bench;
 pub mod config;
 pub mod dynamics;
 pub mod reproduce;

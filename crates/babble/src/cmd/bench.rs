@@ -1,0 +1,121 @@
+//! `babble bench ...`: timing of library kernels on this machine, single-threaded.
+//!
+//! `babble bench mtrnn --preset ch2 --batch 150 --steps 30 [--json]` times one MTRNN training
+//! iteration (forward pass, BPTT and the optimiser update) on synthetic sequences and prints
+//! the median over the timed iterations and the network size.
+
+use std::time::Instant;
+
+use anyhow::Context;
+use babble_nn::matrix::Matrix;
+use babble_nn::mtrnn::{Batch, InitConfig, MtrnnParams, MtrnnSpec, Sequence, TrainConfig, Trainer};
+use clap::{Args, Subcommand};
+
+use crate::exit::UsageError;
+
+/// What to benchmark.
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Median time of one MTRNN training iteration (forward, BPTT, update).
+    Mtrnn(MtrnnBenchArgs),
+}
+
+/// Arguments of `babble bench mtrnn`.
+#[derive(Debug, Args)]
+pub struct MtrnnBenchArgs {
+    /// Network preset: ch2, ch2-smtrnn, ch3, ch3-body, ch3-pb.
+    #[arg(long, default_value = "ch2")]
+    pub preset: String,
+    /// Number of sequences in the batch.
+    #[arg(long, default_value_t = 1)]
+    pub batch: usize,
+    /// Steps per sequence.
+    #[arg(long, default_value_t = 979)]
+    pub steps: usize,
+    /// Timed iterations (the median is reported).
+    #[arg(long, default_value_t = 50)]
+    pub iterations: usize,
+    /// Untimed warm-up iterations.
+    #[arg(long, default_value_t = 5)]
+    pub warmup: usize,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs a bench subcommand.
+pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
+    match cmd {
+        BenchCommand::Mtrnn(a) => mtrnn(a),
+    }
+}
+
+/// Smooth synthetic sequences strictly inside the IO activation's range.
+fn synthetic(n_io: usize, lo: f64, hi: f64, batch: usize, steps: usize) -> Vec<Sequence> {
+    let (mid, amp) = ((lo + hi) / 2.0, 0.35 * (hi - lo));
+    (0..batch)
+        .map(|b| {
+            let data = (0..steps * n_io)
+                .map(|k| {
+                    let (t, i) = ((k / n_io) as f64, (k % n_io) as f64);
+                    mid + amp * (0.1 * t * (1.0 + 0.05 * i) + 0.3 * b as f64).sin()
+                })
+                .collect();
+            Sequence::new(Matrix::from_vec(steps, n_io, data).unwrap_or_default(), b)
+        })
+        .collect()
+}
+
+fn median_ms(mut samples: Vec<f64>) -> f64 {
+    samples.sort_by(f64::total_cmp);
+    let n = samples.len();
+    if n % 2 == 1 { samples[n / 2] } else { 0.5 * (samples[n / 2 - 1] + samples[n / 2]) }
+}
+
+fn mtrnn(a: MtrnnBenchArgs) -> anyhow::Result<()> {
+    if a.batch == 0 || a.steps < 2 || a.iterations == 0 {
+        return Err(UsageError(format!(
+            "--batch must be >= 1, --steps >= 2 and --iterations >= 1 (got {}, {}, {})",
+            a.batch, a.steps, a.iterations
+        ))
+        .into());
+    }
+    let spec = MtrnnSpec::preset(&a.preset).map_err(|e| UsageError(e.to_string()))?;
+    let model = spec.validate().context("validating the preset")?;
+    let params = MtrnnParams::random(&model, a.batch, &InitConfig::default());
+    let (lo, hi) = model.io_activation().range();
+    let batch = Batch::new(&model, &synthetic(model.n_io(), lo, hi, a.batch, a.steps))?;
+    let mut trainer = Trainer::new(&model, params, TrainConfig::default())?;
+    for _ in 0..a.warmup {
+        trainer.iterate(&batch)?;
+    }
+    let mut samples = Vec::with_capacity(a.iterations);
+    for _ in 0..a.iterations {
+        let start = Instant::now();
+        trainer.iterate(&batch)?;
+        samples.push(start.elapsed().as_secs_f64() * 1e3);
+    }
+    let (min, max) = samples.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &s| (lo.min(s), hi.max(s)));
+    let median = median_ms(samples);
+    let parameters = model.n_weights() + a.batch * model.n_init();
+    if a.json {
+        let out = serde_json::json!({
+            "median_ms": median, "min_ms": min, "max_ms": max, "preset": a.preset, "batch": a.batch,
+            "steps": a.steps, "iterations": a.iterations, "parameters": parameters,
+            "weights": model.n_weights(), "nodes": model.n_nodes(), "threads": 1,
+        });
+        println!("{out}");
+    } else {
+        println!(
+            "mtrnn {} batch {} x {} steps: median {median:.3} ms per iteration (min {min:.3}, max {max:.3}, {} timed)",
+            a.preset, a.batch, a.steps, a.iterations
+        );
+        println!(
+            "  {} nodes, {} weights + {} initial-state values = {parameters} parameters",
+            model.n_nodes(),
+            model.n_weights(),
+            a.batch * model.n_init()
+        );
+    }
+    Ok(())
+}
