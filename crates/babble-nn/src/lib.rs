@@ -9,5 +9,7 @@ pub mod error;
 pub mod matrix;
 pub mod mtrnn;
 pub mod optim;
+pub mod pca;
+pub mod som;
 
 pub use error::{Error, Result};
