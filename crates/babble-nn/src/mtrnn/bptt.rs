@@ -19,7 +19,7 @@
 //! `dl/dy = w (y - T) / v` and `dl/dv = w (1/(2v) - (T - y)^2 / (2 v^2))`.
 
 use super::data::Batch;
-use super::forward::Workspace;
+use super::forward::{Workspace, simd};
 use super::params::MtrnnParams;
 use super::spec::MtrnnModel;
 use crate::matrix::{Op, Parallelism, gemm, gemm_strided};
@@ -65,7 +65,7 @@ pub(crate) fn backward_step(
     t: usize,
 ) {
     let bsz = batch.batch;
-    output_deltas(model, batch, ws, t);
+    simd(|| output_deltas(model, batch, ws, t));
     if !model.is_mtrnn() {
         let (n_in, n_io, n_ctx, n_out) = (model.n_in(), model.n_io(), model.n_ctx(), model.n_out());
         let dout = &ws.dout[(t - 1) * bsz * n_out..t * bsz * n_out];
@@ -74,15 +74,13 @@ pub(crate) fn backward_step(
         gemm_strided(&mut ws.dz[n_io..], bsz, n_ctx, n_in, 1.0, lhs, rhs, 1.0, Parallelism::Sequential);
     }
     let zt = &ws.z[t * bsz * model.n_in()..(t + 1) * bsz * model.n_in()];
-    context_deltas(model, zt, &ws.dz, &mut ws.du, &mut ws.dpb, bsz);
     let n_rec = model.n_rec();
     let da = &mut ws.da[(t - 1) * bsz * n_rec..t * bsz * n_rec];
-    for (dar, dur) in da.chunks_exact_mut(n_rec).zip(ws.du.chunks_exact_mut(n_rec)) {
-        for j in 0..n_rec {
-            dar[j] = model.inv_tau[j] * dur[j];
-            dur[j] *= model.leak[j];
-        }
-    }
+    let (dz, du, dpb) = (&ws.dz, &mut ws.du, &mut ws.dpb);
+    simd(|| {
+        context_deltas(model, zt, dz, du, dpb, bsz);
+        scale_and_carry(model, da, du);
+    });
     let n_in = model.n_in();
     gemm(
         &mut ws.dz,
@@ -96,7 +94,20 @@ pub(crate) fn backward_step(
     );
 }
 
+/// `da(t) = (1/tau) ⊙ dE/du(t)`, then `du = (1 - 1/tau) ⊙ dE/du(t)` for the step before.
+#[inline(always)]
+fn scale_and_carry(model: &MtrnnModel, da: &mut [f64], du: &mut [f64]) {
+    let n_rec = model.n_rec();
+    for (dar, dur) in da.chunks_exact_mut(n_rec).zip(du.chunks_exact_mut(n_rec)) {
+        for (((a, u), &k), &l) in dar.iter_mut().zip(dur.iter_mut()).zip(&model.inv_tau).zip(&model.leak) {
+            *a = k * *u;
+            *u *= l;
+        }
+    }
+}
+
 /// `dE/dy(t)` (loss plus feedback through `x(t)`) pushed into `du_IO` (MTRNN) or `do(t)`.
+#[inline(always)]
 fn output_deltas(model: &MtrnnModel, batch: &Batch, ws: &mut Workspace, t: usize) {
     let (n_io, n_in, n_rec, n_out, bsz) =
         (model.n_io(), model.n_in(), model.n_rec(), model.n_out(), batch.batch);
@@ -124,6 +135,7 @@ fn output_deltas(model: &MtrnnModel, batch: &Batch, ws: &mut Workspace, t: usize
 }
 
 /// `du_C += act'(C(t)) ⊙ dz_C(t)` for integrating contexts; PB accumulates `dz_C` instead.
+#[inline(always)]
 fn context_deltas(model: &MtrnnModel, zt: &[f64], dz: &[f64], du: &mut [f64], dpb: &mut [f64], bsz: usize) {
     let (n_in, n_io, n_rec, n_ctx) = (model.n_in(), model.n_io(), model.n_rec(), model.n_ctx());
     for b in 0..bsz {

@@ -18,7 +18,7 @@
 use super::data::{Batch, InputMode};
 use super::math;
 use super::params::MtrnnParams;
-use super::spec::MtrnnModel;
+use super::spec::{Activation, MtrnnModel};
 use crate::error::{Error, Result};
 use crate::matrix::{Op, Parallelism, gemm, gemm_strided};
 
@@ -103,6 +103,14 @@ impl Workspace {
     }
 }
 
+/// Runs `f` compiled for the best instruction set of this CPU (AVX2 + FMA where present), so
+/// that the element-wise loops inlined into it vectorise; results do not depend on the choice
+/// beyond rounding of fused multiply-adds.
+#[inline(always)]
+pub(crate) fn simd<R>(f: impl FnOnce() -> R) -> R {
+    pulp::Arch::new().dispatch(f)
+}
+
 /// Sets `z(0)` and `u(0)` of one sequence from its first input `x0` and its learned initial
 /// internal states `init_row` (see the module docs of [`super::params`]).
 pub(crate) fn initial_state(
@@ -168,16 +176,20 @@ pub(crate) fn forward_step(
 ) {
     let (a, o) = scratch;
     affine(a, z_prev, &params.w_rec, &params.b_rec, batch);
-    integrate(model, u, a);
-    activate_contexts(model, z_prev, z_next, u, batch);
-    if model.is_mtrnn() {
-        io_outputs(model, u, y, batch);
-    } else {
+    simd(|| {
+        integrate(model, u, a);
+        activate_contexts(model, z_prev, z_next, u, batch);
+        if model.is_mtrnn() {
+            io_outputs(model, u, y, batch);
+        }
+    });
+    if !model.is_mtrnn() {
         read_out(model, params, z_next, o, y, v, batch);
     }
 }
 
 /// `u = (1 - 1/tau) u + (1/tau) a`, row by row (eq. 2.1).
+#[inline(always)]
 fn integrate(model: &MtrnnModel, u: &mut [f64], a: &[f64]) {
     let n = model.n_rec();
     for (ur, ar) in u.chunks_exact_mut(n).zip(a.chunks_exact(n)) {
@@ -188,6 +200,7 @@ fn integrate(model: &MtrnnModel, u: &mut [f64], a: &[f64]) {
 }
 
 /// `C(t) = act(u(t))` per context group; PB copies its constant value forward.
+#[inline(always)]
 fn activate_contexts(model: &MtrnnModel, z_prev: &[f64], z_next: &mut [f64], u: &[f64], batch: usize) {
     let (n_in, n_io, n_rec) = (model.n_in(), model.n_io(), model.n_rec());
     for b in 0..batch {
@@ -209,11 +222,11 @@ fn activate_contexts(model: &MtrnnModel, z_prev: &[f64], z_next: &mut [f64], u: 
 }
 
 /// MTRNN outputs `y = act(u_IO)` (eq. 2.2); the IO rows come first in the integrating layer.
+#[inline(always)]
 fn io_outputs(model: &MtrnnModel, u: &[f64], y: &mut [f64], batch: usize) {
     let (n_io, n_rec, act) = (model.n_io(), model.n_rec(), model.io_activation());
     for b in 0..batch {
-        let ub = &u[b * n_rec..b * n_rec + n_io];
-        y[b * n_io..(b + 1) * n_io].iter_mut().zip(ub).for_each(|(y, &u)| *y = act.apply(u));
+        act.apply_slice(&u[b * n_rec..b * n_rec + n_io], &mut y[b * n_io..(b + 1) * n_io]);
     }
 }
 
@@ -236,16 +249,18 @@ fn read_out(
     let rhs = (params.w_out.as_slice(), n_out, n_ctx, n_ctx, Op::T);
     gemm_strided(o, batch, n_out, n_out, 1.0, lhs, rhs, 1.0, Parallelism::Sequential);
     let (act, floor) = (model.io_activation(), model.spec().variance_floor);
-    for b in 0..batch {
-        let ob = &o[b * n_out..(b + 1) * n_out];
-        for i in 0..n_io {
-            y[b * n_io + i] = act.apply(ob[i]);
-            v[b * n_io + i] = floor + math::exp(ob[n_io + i]);
+    simd(|| {
+        for b in 0..batch {
+            let ob = &o[b * n_out..(b + 1) * n_out];
+            act.apply_slice(&ob[..n_io], &mut y[b * n_io..(b + 1) * n_io]);
+            Activation::Exp.apply_slice(&ob[n_io..], &mut v[b * n_io..(b + 1) * n_io]);
+            v[b * n_io..(b + 1) * n_io].iter_mut().for_each(|v| *v += floor);
         }
-    }
+    });
 }
 
 /// Writes `x(t) = r ⊙ T(t) + (1 - r) ⊙ y(t)` into the input part of `z_next`.
+#[inline(always)]
 pub(crate) fn feed_input(
     n_io: usize,
     n_in: usize,
@@ -266,6 +281,7 @@ pub(crate) fn feed_input(
 }
 
 /// The weighted error of one step of one sequence (eq. 2.4, or minus eq. 2.16).
+#[inline(always)]
 pub(crate) fn step_loss(mtrnn: bool, y: &[f64], v: &[f64], t: &[f64], w: &[f64]) -> f64 {
     let mut e = 0.0;
     for i in 0..y.len() {
@@ -317,23 +333,24 @@ pub fn forward(
     for t in 1..batch.steps {
         run_step(model, params, batch, ws, t);
     }
+    simd(|| accumulate_losses(model, batch, ws));
+    Ok(ws.loss_seq.iter().sum())
+}
+
+/// Per-sequence sums of [`step_loss`] over the steps.
+#[inline(always)]
+fn accumulate_losses(model: &MtrnnModel, batch: &Batch, ws: &mut Workspace) {
     ws.loss_seq.fill(0.0);
-    let mtrnn = model.is_mtrnn();
-    let n_io = model.n_io();
+    let (mtrnn, n_io) = (model.is_mtrnn(), model.n_io());
     for t in 1..batch.steps {
         for b in 0..batch.batch {
             let at = (t * batch.batch + b) * n_io;
             let v = if mtrnn { &[][..] } else { &ws.v[at..at + n_io] };
-            ws.loss_seq[b] += step_loss(
-                mtrnn,
-                &ws.y[at..at + n_io],
-                v,
-                &batch.targets[at..at + n_io],
-                &batch.weights[at..at + n_io],
-            );
+            let (y, tg, w) =
+                (&ws.y[at..at + n_io], &batch.targets[at..at + n_io], &batch.weights[at..at + n_io]);
+            ws.loss_seq[b] += step_loss(mtrnn, y, v, tg, w);
         }
     }
-    Ok(ws.loss_seq.iter().sum())
 }
 
 fn set_initial_states(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, ws: &mut Workspace) {
@@ -354,5 +371,5 @@ fn run_step(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, ws: &mut Wo
     let v: &mut [f64] = if model.n_out() > 0 { &mut ws.v[ys.clone()] } else { &mut [] };
     let y = &mut ws.y[ys.clone()];
     forward_step(model, params, z_prev, z_next, &mut ws.u, (&mut ws.a, &mut ws.o), y, v, bsz);
-    feed_input(n_io, n_in, z_next, y, &batch.targets[ys], &ws.ratios, bsz);
+    simd(|| feed_input(n_io, n_in, z_next, y, &batch.targets[ys], &ws.ratios, bsz));
 }

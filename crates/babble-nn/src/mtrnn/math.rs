@@ -29,40 +29,33 @@ fn pow2(k: i64) -> f64 {
     }
 }
 
-/// `e^x`.
-#[inline]
+/// `e^x`, branch-free so that loops over it vectorise. Saturates: arguments are clamped to
+/// `[-708, 709]` (so `exp(-800)` gives 3.3e-308 rather than 0, `exp(800)` 8.2e307 rather than
+/// inf); NaN stays NaN.
+#[inline(always)]
 pub fn exp(x: f64) -> f64 {
-    if x.is_nan() {
-        return x;
-    }
-    if x > 709.782_712_893_384 {
-        return f64::INFINITY;
-    }
-    if x < -745.133_219_101_941_1 {
-        return 0.0;
-    }
-    let k = (x * std::f64::consts::LOG2_E + ROUNDER) - ROUNDER;
+    let x = x.clamp(-708.0, 709.0);
+    let kr = x * std::f64::consts::LOG2_E + ROUNDER;
+    let k = kr - ROUNDER;
     let r = (x - k * LN2_HI) - k * LN2_LO;
     // Horner form of sum_{n=0}^{13} r^n / n!.
     let mut p = 1.0 / 6_227_020_800.0;
-    for d in [
-        479_001_600.0,
-        39_916_800.0,
-        3_628_800.0,
-        362_880.0,
-        40_320.0,
-        5_040.0,
-        720.0,
-        120.0,
-        24.0,
-        6.0,
-        2.0,
-        1.0,
-        1.0,
-    ] {
-        p = p * r + 1.0 / d;
-    }
-    p * pow2(k as i64)
+    p = p * r + 1.0 / 479_001_600.0;
+    p = p * r + 1.0 / 39_916_800.0;
+    p = p * r + 1.0 / 3_628_800.0;
+    p = p * r + 1.0 / 362_880.0;
+    p = p * r + 1.0 / 40_320.0;
+    p = p * r + 1.0 / 5_040.0;
+    p = p * r + 1.0 / 720.0;
+    p = p * r + 1.0 / 120.0;
+    p = p * r + 1.0 / 24.0;
+    p = p * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    // k sits in the low mantissa bits of kr; 2^k = bits (k + 1023) << 52 (k in [-1022, 1023]).
+    let ki = (kr.to_bits() as i64).wrapping_sub(ROUNDER.to_bits() as i64);
+    p * f64::from_bits((ki.wrapping_add(1023) as u64) << 52)
 }
 
 /// Natural logarithm (NaN for negative input, -inf at 0).
@@ -102,22 +95,19 @@ fn split(x: f64) -> (f64, i64) {
 }
 
 /// Hyperbolic tangent.
-#[inline]
+#[inline(always)]
 pub fn tanh(u: f64) -> f64 {
-    if u.is_nan() {
-        return u;
-    }
+    // Branch-free (selects only) so that loops vectorise; tanh(22) rounds to 1; NaN stays NaN.
     let a = u.abs();
-    if a > 22.0 {
-        return u.signum();
-    }
+    let a = if a > 22.0 { 22.0 } else { a };
     // With m = exp(-2a) - 1: tanh(a) = -m / (2 + m); m from the series near 0 (no cancellation).
-    let m = if a < 0.17 { expm1_small(-2.0 * a) } else { exp(-2.0 * a) - 1.0 };
+    let (small, large) = (expm1_small(-2.0 * a), exp(-2.0 * a) - 1.0);
+    let m = if a < 0.17 { small } else { large };
     (-m / (2.0 + m)).copysign(u)
 }
 
 /// `e^r - 1` for `|r| <= ln(2)/2` by its Taylor series to degree 14.
-#[inline]
+#[inline(always)]
 fn expm1_small(r: f64) -> f64 {
     let mut p = 1.0 / 87_178_291_200.0;
     for d in [
@@ -154,7 +144,8 @@ mod tests {
             let x = i as f64 * 0.0101;
             assert!(ulps(exp(x), x.exp()) < 4.0, "exp({x}) = {} vs {}", exp(x), x.exp());
         }
-        assert_eq!((exp(800.0), exp(-800.0), exp(0.0)), (f64::INFINITY, 0.0, 1.0));
+        assert_eq!(exp(0.0), 1.0);
+        assert!(exp(800.0) > 8e307 && exp(-800.0) < 4e-308 && exp(f64::NAN).is_nan());
     }
 
     #[test]

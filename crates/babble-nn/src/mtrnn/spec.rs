@@ -46,7 +46,7 @@ pub enum Activation {
 
 impl Activation {
     /// `act(u)`.
-    #[inline]
+    #[inline(always)]
     pub fn apply(self, u: f64) -> f64 {
         match self {
             Activation::Sigmoid => 1.0 / (1.0 + math::exp(-u)),
@@ -55,8 +55,19 @@ impl Activation {
         }
     }
 
+    /// `out = act(u)` element-wise (the match is outside the loop so that it vectorises).
+    #[inline(always)]
+    pub fn apply_slice(self, u: &[f64], out: &mut [f64]) {
+        let pairs = out.iter_mut().zip(u);
+        match self {
+            Activation::Sigmoid => pairs.for_each(|(o, &u)| *o = 1.0 / (1.0 + math::exp(-u))),
+            Activation::Tanh => pairs.for_each(|(o, &u)| *o = math::tanh(u)),
+            Activation::Exp => pairs.for_each(|(o, &u)| *o = math::exp(u)),
+        }
+    }
+
     /// `act'(u)` written in terms of the output `a = act(u)`.
-    #[inline]
+    #[inline(always)]
     pub fn derivative_from_output(self, a: f64) -> f64 {
         match self {
             Activation::Sigmoid => a * (1.0 - a),
