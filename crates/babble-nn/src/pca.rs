@@ -32,11 +32,19 @@ impl Pca {
     /// Fits on the rows of `data` (at least 2 rows, 1 column, finite values).
     pub fn fit(data: &Matrix) -> Result<Self> {
         if data.rows() < 2 || data.cols() == 0 {
-            return Err(Error::EmptyData { what: format!("PCA data ({} rows x {} columns; need >= 2 rows)", data.rows(), data.cols()) });
+            return Err(Error::EmptyData {
+                what: format!("PCA data ({} rows x {} columns; need >= 2 rows)", data.rows(), data.cols()),
+            });
         }
         if let Some(index) = data.as_slice().iter().position(|x| !x.is_finite()) {
             let value = data.as_slice()[index];
-            return Err(Error::OutOfRange { what: "PCA data".into(), index, value, min: f64::MIN, max: f64::MAX });
+            return Err(Error::OutOfRange {
+                what: "PCA data".into(),
+                index,
+                value,
+                min: f64::MIN,
+                max: f64::MAX,
+            });
         }
         let mean = column_means(data);
         let cov = covariance(data, &mean);
@@ -80,10 +88,17 @@ impl Pca {
     pub fn project(&self, data: &Matrix, k: usize) -> Result<Matrix> {
         let d = self.mean.len();
         if data.cols() != d {
-            return Err(Error::Shape { what: "PCA input dimension".into(), expected: d, actual: data.cols() });
+            return Err(Error::Shape {
+                what: "PCA input dimension".into(),
+                expected: d,
+                actual: data.cols(),
+            });
         }
         if k == 0 || k > d {
-            return Err(Error::InvalidParameter { field: "k".into(), reason: format!("need 1 <= k <= {d}, got {k}") });
+            return Err(Error::InvalidParameter {
+                field: "k".into(),
+                reason: format!("need 1 <= k <= {d}, got {k}"),
+            });
         }
         let mut centred = data.clone();
         for r in 0..centred.rows() {

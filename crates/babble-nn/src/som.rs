@@ -30,6 +30,8 @@
 //! assert!((p.row(0).iter().sum::<f64>() - 1.0).abs() < 1e-12);
 //! ```
 
+#![allow(clippy::neg_cmp_op_on_partial_ord, reason = "`!(x > 0.0)` deliberately rejects NaN too")]
+
 use rand::seq::SliceRandom;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -86,14 +88,20 @@ impl SomParams {
     pub fn check(&self) -> Result<()> {
         let bad = |field: &str, reason: String| Err(Error::InvalidParameter { field: field.into(), reason });
         if self.rows == 0 || self.cols == 0 || self.epochs == 0 {
-            return bad("rows", format!("rows {}, cols {} and epochs {} must be >= 1", self.rows, self.cols, self.epochs));
+            return bad(
+                "rows",
+                format!("rows {}, cols {} and epochs {} must be >= 1", self.rows, self.cols, self.epochs),
+            );
         }
         let rates = [self.initial_learning_rate, self.final_learning_rate];
         if rates.iter().any(|r| !(0.0..=1.0).contains(r)) {
             return bad("initial_learning_rate", format!("learning rates must lie in [0, 1], got {rates:?}"));
         }
         if self.initial_radius < 0.0 || !(self.final_radius > 0.0) {
-            return bad("final_radius", format!("radii must be >= 0 and > 0, got {} and {}", self.initial_radius, self.final_radius));
+            return bad(
+                "final_radius",
+                format!("radii must be >= 0 and > 0, got {} and {}", self.initial_radius, self.final_radius),
+            );
         }
         match self.sigma {
             Some(s) if !(s > 0.0) => bad("sigma", format!("must be > 0, got {s}")),
@@ -131,7 +139,13 @@ impl Som {
         }
         if let Some(index) = data.as_slice().iter().position(|x| !x.is_finite()) {
             let value = data.as_slice()[index];
-            return Err(Error::OutOfRange { what: "SOM training data".into(), index, value, min: f64::MIN, max: f64::MAX });
+            return Err(Error::OutOfRange {
+                what: "SOM training data".into(),
+                index,
+                value,
+                min: f64::MIN,
+                max: f64::MAX,
+            });
         }
         let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
         let units = params.rows * params.cols;
@@ -150,7 +164,11 @@ impl Som {
 
     /// The online Kohonen updates over all epochs.
     fn run_epochs(&mut self, data: &Matrix, params: &SomParams, rng: &mut ChaCha8Rng) {
-        let r0 = if params.initial_radius > 0.0 { params.initial_radius } else { 0.5 * self.rows.max(self.cols) as f64 };
+        let r0 = if params.initial_radius > 0.0 {
+            params.initial_radius
+        } else {
+            0.5 * self.rows.max(self.cols) as f64
+        };
         let r0 = r0.max(params.final_radius);
         let total = (params.epochs * data.rows()).max(2) as f64 - 1.0;
         let mut order: Vec<usize> = (0..data.rows()).collect();
@@ -185,10 +203,17 @@ impl Som {
     /// A map with given reference vectors (`rows * cols` of them) and `sigma`.
     pub fn from_parts(rows: usize, cols: usize, weights: Matrix, sigma: f64) -> Result<Self> {
         if weights.rows() != rows * cols {
-            return Err(Error::Shape { what: "SOM reference vectors".into(), expected: rows * cols, actual: weights.rows() });
+            return Err(Error::Shape {
+                what: "SOM reference vectors".into(),
+                expected: rows * cols,
+                actual: weights.rows(),
+            });
         }
         if !(sigma > 0.0) {
-            return Err(Error::InvalidParameter { field: "sigma".into(), reason: format!("must be > 0, got {sigma}") });
+            return Err(Error::InvalidParameter {
+                field: "sigma".into(),
+                reason: format!("must be > 0, got {sigma}"),
+            });
         }
         Ok(Self { rows, cols, weights, sigma })
     }
@@ -238,7 +263,11 @@ impl Som {
 
     fn check_dim(&self, data: &Matrix) -> Result<()> {
         if data.cols() != self.weights.cols() {
-            return Err(Error::Shape { what: "SOM input dimension".into(), expected: self.weights.cols(), actual: data.cols() });
+            return Err(Error::Shape {
+                what: "SOM input dimension".into(),
+                expected: self.weights.cols(),
+                actual: data.cols(),
+            });
         }
         Ok(())
     }
@@ -255,7 +284,8 @@ impl Som {
         self.check_dim(data)?;
         let mut out = Matrix::zeros(data.rows(), self.units());
         for i in 0..data.rows() {
-            let d: Vec<f64> = (0..self.units()).map(|u| squared_distance(self.weights.row(u), data.row(i))).collect();
+            let d: Vec<f64> =
+                (0..self.units()).map(|u| squared_distance(self.weights.row(u), data.row(i))).collect();
             let d_min = d.iter().copied().fold(f64::INFINITY, f64::min);
             let row = out.row_mut(i);
             row.iter_mut().zip(&d).for_each(|(p, d)| *p = (-(d - d_min) / self.sigma).exp());
@@ -268,7 +298,11 @@ impl Som {
     /// Inputs recovered from eq. 3.5 features: `sum_i p_i w_i` per row.
     pub fn reconstruct_from_features(&self, features: &Matrix) -> Result<Matrix> {
         if features.cols() != self.units() {
-            return Err(Error::Shape { what: "SOM features per row".into(), expected: self.units(), actual: features.cols() });
+            return Err(Error::Shape {
+                what: "SOM features per row".into(),
+                expected: self.units(),
+                actual: features.cols(),
+            });
         }
         Ok(Matrix::product(features, crate::matrix::Op::N, &self.weights, crate::matrix::Op::N))
     }

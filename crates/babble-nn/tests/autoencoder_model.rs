@@ -34,18 +34,25 @@ fn default_design_is_table_3_1() {
 fn features_span_exactly_the_scaled_range_on_the_fitting_images() {
     let mut net = small();
     let images = desk_images(40, 16, 12, &[ToolShape::Bar, ToolShape::Tee], 2);
-    assert!(matches!(net.features(&images), Err(Error::InvalidParameter { .. })), "scaling must be fitted first");
+    assert!(
+        matches!(net.features(&images), Err(Error::InvalidParameter { .. })),
+        "scaling must be fitted first"
+    );
     net.fit_scaling(&images).unwrap();
     let f = net.features(&images).unwrap();
     assert_eq!(f.shape(), (40, 6));
     for j in 0..6 {
         let col: Vec<f64> = (0..40).map(|i| f[(i, j)]).collect();
         let (lo, hi) = col.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-        assert!((lo - FEATURE_LOW).abs() < 1e-12 && (hi - FEATURE_HIGH).abs() < 1e-12, "feature {j}: [{lo}, {hi}]");
+        assert!(
+            (lo - FEATURE_LOW).abs() < 1e-12 && (hi - FEATURE_HIGH).abs() < 1e-12,
+            "feature {j}: [{lo}, {hi}]"
+        );
     }
     let direct = net.reconstruct(&images).unwrap();
     let via_features = net.images_from_features(&f).unwrap();
-    let diff = direct.as_slice().iter().zip(via_features.as_slice()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let diff =
+        direct.as_slice().iter().zip(via_features.as_slice()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     assert!(diff < 1e-12, "decoding scaled features must undo the scaling: {diff:e}");
 }
 
@@ -82,7 +89,10 @@ fn bad_designs_and_images_are_refused() {
     let wrong_input = AutoencoderConfig { layers: vec![700, 15, 768], ..AutoencoderConfig::default() };
     assert!(matches!(Autoencoder::new(wrong_input), Err(Error::InvalidParameter { .. })));
     let net = small();
-    assert!(matches!(net.encode(&Matrix::filled(2, 768, 0.5)), Err(Error::Shape { expected: 192, actual: 768, .. })));
+    assert!(matches!(
+        net.encode(&Matrix::filled(2, 768, 0.5)),
+        Err(Error::Shape { expected: 192, actual: 768, .. })
+    ));
     let mut negative = Matrix::filled(2, 192, 0.5);
     negative[(0, 3)] = -0.1;
     assert!(matches!(net.reconstruction_mse(&negative), Err(Error::OutOfRange { index: 3, .. })));

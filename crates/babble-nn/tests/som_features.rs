@@ -32,7 +32,8 @@ fn clusters(n_per: usize, seed: u64) -> (Matrix, Vec<[f64; 2]>) {
     let mut data = Matrix::zeros(4 * n_per, 2);
     for i in 0..4 * n_per {
         let c = centres[i % 4];
-        data.row_mut(i).copy_from_slice(&[c[0] + rng.random_range(-0.5..0.5), c[1] + rng.random_range(-0.5..0.5)]);
+        data.row_mut(i)
+            .copy_from_slice(&[c[0] + rng.random_range(-0.5..0.5), c[1] + rng.random_range(-0.5..0.5)]);
     }
     (data, centres)
 }

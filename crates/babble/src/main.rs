@@ -41,6 +41,9 @@ enum Command {
     /// The tabletop world of chapter 3: babbling dataset and episode pictures.
     #[command(subcommand)]
     Table(cmd::table::TableCommand),
+    /// Image features: train the deep autoencoder (Hessian-free or Adam) and encode images.
+    #[command(subcommand)]
+    Features(cmd::features::FeaturesCommand),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -54,6 +57,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::RunCell(a) => cmd::reproduce::run_cell(a),
         Command::Reduce(a) => cmd::reproduce::reduce(a),
         Command::Table(c) => cmd::table::run(c),
+        Command::Features(c) => cmd::features::run(c),
     }
 }
 

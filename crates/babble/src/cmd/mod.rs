@@ -4,5 +4,6 @@ pub mod babble;
 pub mod bench;
 pub mod config;
 pub mod dynamics;
+pub mod features;
 pub mod reproduce;
 pub mod table;
