@@ -25,8 +25,10 @@
 //! 4. **Line search**: Armijo backtracking `alpha <- 0.8 alpha` until
 //!    `f(theta + alpha p) <= f(theta) + 0.01 alpha g^T p`; no acceptable `alpha`: no step.
 //!
-//! Objective values in steps 2-4 are taken on the curvature mini-batch, so that `rho` compares
-//! the model with the function on the same data.
+//! Objective values in steps 2-4 are taken on the curvature mini-batch, and so is the gradient
+//! in `rho`'s model decrease and in the Armijo condition (it comes free with the Fisher
+//! diagonal): both sides of each comparison then see the same data. (With the large-batch
+//! gradient there, mini-batch noise made `rho` look poor and kept `lambda` needlessly high.)
 
 #![allow(clippy::neg_cmp_op_on_partial_ord, reason = "`!(x > 0.0)` deliberately rejects NaN too")]
 
@@ -461,7 +463,7 @@ fn outer_step(
     sweeps: &mut u64,
 ) -> StepReport {
     let f_old = problem.objective(eval, theta, sweeps);
-    let precond =
+    let (precond, grad_mb) =
         preconditioner(problem, theta, eval, state.damping.lambda, params.preconditioner_exponent, sweeps);
     let lambda = state.damping.lambda;
     let x0: Vec<f64> = state.warm_start.iter().map(|p| params.warm_start_decay * p).collect();
@@ -498,17 +500,26 @@ fn outer_step(
     };
     state.warm_start.clone_from(&last.x);
     let (chosen, f_new) = backtrack(&cg.saved, theta, problem, eval, sweeps);
-    let model_decrease = chosen.phi - 0.5 * lambda * dot(&chosen.x, &chosen.x);
+    let model_decrease = minibatch_model_decrease(chosen, grad, &grad_mb, lambda);
     state.damping.update(reduction_ratio(f_new, f_old, model_decrease));
-    let alpha = line_search(theta, &chosen.x, grad, f_old, f_new, problem, params, eval, sweeps);
+    let alpha = line_search(theta, &chosen.x, &grad_mb, f_old, f_new, problem, params, eval, sweeps);
     if alpha > 0.0 {
         axpy(alpha, &chosen.x, theta);
     }
     StepReport { cg_iterations: cg.iterations, alpha }
 }
 
+/// `q(p) - q(0)` of the undamped model with the mini-batch gradient: `g_mb^T p + 1/2 p^T (G + c) p`,
+/// the curvature term taken from CG's `phi = g^T p + 1/2 p^T (G + c + lambda) p`.
+fn minibatch_model_decrease(chosen: &CgIterate, grad: &[f64], grad_mb: &[f64], lambda: f64) -> f64 {
+    let p = &chosen.x;
+    let curvature = chosen.phi - dot(grad, p) - 0.5 * lambda * dot(p, p);
+    dot(grad_mb, p) + curvature
+}
+
 /// Martens' preconditioner `(diag(F) + lambda)^xi` from the empirical Fisher diagonal on the
-/// mini-batch (forward activations must be those of the mini-batch at `theta`).
+/// mini-batch (forward activations must be those of the mini-batch at `theta`), and the
+/// mini-batch gradient of the objective computed on the way.
 fn preconditioner(
     problem: &Problem<'_>,
     theta: &[f64],
@@ -516,7 +527,7 @@ fn preconditioner(
     lambda: f64,
     xi: f64,
     sweeps: &mut u64,
-) -> Vec<f64> {
+) -> (Vec<f64>, Vec<f64>) {
     let mut diag = vec![0.0; theta.len()];
     let mut grad = vec![0.0; theta.len()];
     network::output_error(problem.loss, &eval.acts, &problem.batch, &mut eval.delta);
@@ -531,7 +542,8 @@ fn preconditioner(
         problem.par,
     );
     *sweeps += problem.batch_len as u64;
-    diag.iter().map(|d| (d + lambda).powf(xi)).collect()
+    axpy(problem.weight_cost, theta, &mut grad);
+    (diag.iter().map(|d| (d + lambda).powf(xi)).collect(), grad)
 }
 
 /// Tries the saved CG iterates from the last backwards while the objective keeps falling;
