@@ -190,17 +190,13 @@ fn smtrnn_predicted_variance_tracks_the_noise_of_each_dimension() {
     // Mean predicted variance per dimension over every step t >= 1, generated on line with the
     // measured (noisy) previous value fed in as input (teacher forcing through the Generator).
     let mut mean_v = [0.0; 3];
-    for k in 0..n_seq {
-        let mut g = babble_nn::mtrnn::Generator::new(
-            &model,
-            &params,
-            InitialState::Sequence(k),
-            seqs[k].targets.row(0),
-        )
-        .unwrap();
+    for (k, seq) in seqs.iter().enumerate() {
+        let mut g =
+            babble_nn::mtrnn::Generator::new(&model, &params, InitialState::Sequence(k), seq.targets.row(0))
+                .unwrap();
         for t in 1..len {
             let prev: Vec<(usize, f64)> =
-                if t == 1 { vec![] } else { (0..3).map(|i| (i, seqs[k].targets[(t - 1, i)])).collect() };
+                if t == 1 { vec![] } else { (0..3).map(|i| (i, seq.targets[(t - 1, i)])).collect() };
             g.step(&prev).unwrap();
             (0..3).for_each(|i| mean_v[i] += g.variances()[i] / ((len - 1) * n_seq) as f64);
         }
