@@ -17,5 +17,6 @@ pub mod output;
 pub mod plot;
 pub mod reproduce;
 pub mod stats;
+pub mod training;
 
 pub use error::{Error, Result};
