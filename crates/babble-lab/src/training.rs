@@ -179,6 +179,21 @@ pub fn fresh_model(set: &SequenceSet, config: &TrainingConfig) -> Result<Trained
     Ok(TrainedModel { model, params, scaling: set.scaling.clone() })
 }
 
+/// Pre-trained weights with fresh initial states for the sequences of `set` (fine-tuning,
+/// §2.2.2): the weights carry what babbling learned; each task sequence gets its own new
+/// `Cs(0)`, drawn like a fresh network's (uniform in `±init.init_scale`, from `init.seed`).
+pub fn fine_tune_start(pretrained: &TrainedModel, set: &SequenceSet, config: &TrainingConfig) -> Result<TrainedModel> {
+    if pretrained.scaling != set.scaling {
+        return Err(Error::data("task data", "its channel scaling differs from the pre-trained model's"));
+    }
+    let mut params = pretrained.params.clone();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(config.init.seed);
+    let width = params.init.cols();
+    params.set_initial_states(Matrix::zeros(0, width))?;
+    params.append_initial_states(set.sequences.len(), config.init.init_scale, &mut rng);
+    Ok(TrainedModel { model: pretrained.model.clone(), params, scaling: pretrained.scaling.clone() })
+}
+
 /// Trains `start` on `set` (every parameter, closed loop), calling `on_log(iteration, mse)`
 /// every `log_every` iterations. With `dir`, checkpoints there and resumes from its checkpoint.
 pub fn train(

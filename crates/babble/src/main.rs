@@ -30,6 +30,8 @@ enum Command {
     Dynamics(cmd::dynamics::DynamicsArgs),
     /// Record a motor-babbling dataset of the 7-DOF arm as npz (thesis §2.3.2).
     Babble(cmd::babble::BabbleArgs),
+    /// Train an MTRNN on a dataset (npz), from scratch or fine-tuning a pre-trained model.
+    Train(cmd::train::TrainArgs),
     /// Reproduce thesis figures: resumable, parallel, ending in a report.
     Reproduce(cmd::reproduce::ReproduceArgs),
     /// Write one `run-cell` command per independent run, plus a Slurm or shell job script.
@@ -52,6 +54,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Config(c) => cmd::config::run(c),
         Command::Dynamics(a) => cmd::dynamics::run(a),
         Command::Babble(a) => cmd::babble::run(a),
+        Command::Train(a) => cmd::train::run(a),
         Command::Reproduce(a) => cmd::reproduce::run(a),
         Command::Plan(a) => cmd::reproduce::plan(a),
         Command::RunCell(a) => cmd::reproduce::run_cell(a),

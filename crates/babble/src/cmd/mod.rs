@@ -7,3 +7,4 @@ pub mod dynamics;
 pub mod features;
 pub mod reproduce;
 pub mod table;
+pub mod train;
