@@ -58,11 +58,54 @@ macro_rules! kind {
 }
 
 /// Every named config.
-pub const KINDS: &[ConfigKind] = &[kind!(
-    "babbling",
-    "active-passive motor babbling of the 7-DOF arm (thesis §2.3.2)",
-    crate::babbling::BabblingConfig
-)];
+pub const KINDS: &[ConfigKind] = &[
+    kind!(
+        "babbling",
+        "active-passive motor babbling of the 7-DOF arm (thesis §2.3.2)",
+        crate::babbling::BabblingConfig
+    ),
+    kind!(
+        "sim",
+        "one scripted episode of the 7-DOF arm, optionally holding a crank, door or drawer (§2.3.3)",
+        babble_sim::episode::EpisodeConfig
+    ),
+];
+
+/// Joints of the shipped ACTOROID arm that `babble sim` runs (Table 2.1).
+const SIM_DOF: usize = 7;
+
+impl Validate for babble_sim::episode::EpisodeConfig {
+    fn validate(&self, origin: &str) -> Result<(), ConfigError> {
+        let to_config =
+            |e: babble_sim::SimError| ConfigError::field(origin, sim_error_field(&e), e.to_string());
+        self.check(SIM_DOF).map_err(to_config)?;
+        if let Some(m) = &self.mechanism {
+            m.build().map_err(to_config)?;
+        }
+        Ok(())
+    }
+}
+
+/// The config field (dotted TOML path of an `EpisodeConfig`) a simulator error is about.
+fn sim_error_field(e: &babble_sim::SimError) -> String {
+    use babble_sim::SimError;
+    match e {
+        SimError::Param { field, .. } => match field.split_once('.') {
+            Some(("crank" | "door" | "drawer", rest)) => format!("mechanism.{rest}"),
+            _ => field.clone(),
+        },
+        SimError::Length { what, .. } => match *what {
+            "initial joint angles" => "initial_q",
+            "P gains" => "gains.p",
+            "D gains" => "gains.d",
+            "torque limits" => "gains.torque_limit",
+            "disturbance joint torques" => "disturbances.disturbance.joint_torque",
+            _ => "schedule.control",
+        }
+        .into(),
+        _ => "(episode)".into(),
+    }
+}
 
 /// The kind called `name`, or an error listing the known names.
 pub fn find(name: &str) -> Result<&'static ConfigKind, ConfigError> {

@@ -7,6 +7,7 @@
 //! atomic writes, npz / CSV / JSON / JSON-lines writers) and [`plot`] (SVG + PNG figures).
 
 pub mod arm_channels;
+pub mod arm_render;
 pub mod babbling;
 pub mod config;
 pub mod configs;

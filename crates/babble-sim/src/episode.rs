@@ -12,13 +12,14 @@
 //! assert_eq!(rec.time.len(), 3);
 //! ```
 
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{Control, Disturbance, PdGains};
 use crate::drive::Trajectory;
 use crate::error::{Result, SimError, check_len};
 use crate::ik::ACTOROID_REACH_POSTURE;
-use crate::mechanisms::MechanismConfig;
+use crate::mechanisms::{Mechanism, MechanismConfig};
 use crate::model::ArmModel;
 use crate::sensing::{MeasurementNoise, SensorModel};
 use crate::sim::{Sensors, SimParams, Simulator};
@@ -173,6 +174,17 @@ impl Recording {
             out.push(("handle_force", 3, &self.handle_force));
         }
         out
+    }
+
+    /// Loop-closure violation `|p_ee − h(s)|` (m) of every sample, from the true end-effector
+    /// and mechanism channels and the handle path of `mechanism` (the one the episode ran
+    /// with); empty when the recording has no mechanism channel.
+    pub fn loop_closure_violation(&self, mechanism: &Mechanism) -> Vec<f64> {
+        self.mechanism
+            .iter()
+            .zip(self.ee.chunks_exact(3))
+            .map(|(&s, ee)| (Vector3::new(ee[0], ee[1], ee[2]) - mechanism.handle(s)).norm())
+            .collect()
     }
 
     fn push(&mut self, truth: &Sensors, measured: &Sensors) {

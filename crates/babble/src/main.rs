@@ -30,6 +30,10 @@ enum Command {
     Dynamics(cmd::dynamics::DynamicsArgs),
     /// Record a motor-babbling dataset of the 7-DOF arm as npz (thesis §2.3.2).
     Babble(cmd::babble::BabbleArgs),
+    /// Run one scripted episode of the 7-DOF arm (crank, door, drawer or none) and record it.
+    Sim(cmd::sim::SimArgs),
+    /// Draw an episode recorded by `babble sim` as an animated GIF or a PNG strip.
+    Render(cmd::render::RenderArgs),
     /// Train an MTRNN on a dataset (npz), from scratch or fine-tuning a pre-trained model.
     Train(cmd::train::TrainArgs),
     /// Reproduce thesis figures: resumable, parallel, ending in a report.
@@ -54,6 +58,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Config(c) => cmd::config::run(c),
         Command::Dynamics(a) => cmd::dynamics::run(a),
         Command::Babble(a) => cmd::babble::run(a),
+        Command::Sim(a) => cmd::sim::run(a),
+        Command::Render(a) => cmd::render::run(a),
         Command::Train(a) => cmd::train::run(a),
         Command::Reproduce(a) => cmd::reproduce::run(a),
         Command::Plan(a) => cmd::reproduce::plan(a),

@@ -5,6 +5,8 @@ pub mod bench;
 pub mod config;
 pub mod dynamics;
 pub mod features;
+pub mod render;
 pub mod reproduce;
+pub mod sim;
 pub mod table;
 pub mod train;

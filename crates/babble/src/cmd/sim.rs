@@ -1,0 +1,190 @@
+//! `babble sim`: run one scripted episode of the 7-DOF ACTOROID arm (mechanism, controller
+//! schedule, drive, disturbances, noise; `babble_sim::episode::EpisodeConfig`) and write its
+//! recording, task metrics and plots.
+//!
+//! Output folder: `config.toml` (resolved config; `babble render` reads it back),
+//! `episode.npz` (every channel of `Recording::channels()` under its name: `time` and
+//! `mechanism` as 1-D arrays of T samples, the others T × width), `metrics.json`,
+//! `channels.{svg,png}` (joint angles) and `mechanism.{svg,png}` (the mechanism coordinate, or
+//! the end-effector position without a mechanism).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use babble_lab::configs::Validate;
+use babble_lab::output::{NpzArray, RunDir, write_json, write_npz};
+use babble_lab::plot::{LinePlot, Series, line_plot};
+use babble_sim::episode::{EpisodeConfig, Recording, run_episode};
+use babble_sim::{ArmModel, MechanismConfig, MechanismKind, metrics};
+use clap::Args;
+use serde::Serialize;
+
+use crate::exit::UsageError;
+
+/// Door cycle thresholds (deg): a cycle goes from at most 8° to at least 138° and back (§2.3.4.1).
+const DOOR_CYCLE_DEG: (f64, f64) = (8.0, 138.0);
+/// Drawer cycle length (m): out and back by at least 0.36 m (§2.4.3.1).
+const DRAWER_CYCLE_M: f64 = 0.36;
+
+/// Arguments of `babble sim`.
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    /// Episode config (see `babble config show sim`, `configs/sim_crank.toml`).
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Output folder (default results/sim-<UTC timestamp>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Task measures of one episode (`metrics.json`); `null` where they do not apply.
+#[derive(Debug, Serialize)]
+struct SimMetrics {
+    /// Recorded samples.
+    samples: usize,
+    /// Simulated duration (s).
+    duration_s: f64,
+    /// The mechanism held, if any.
+    mechanism: Option<MechanismKind>,
+    /// Full crank revolutions in the task direction (§2.3.3).
+    crank_revolutions: Option<usize>,
+    /// Door open–close cycles from ≤ 8° to ≥ 138° and back (§2.3.4.1).
+    door_cycles: Option<usize>,
+    /// Drawer out-and-back cycles of ≥ 0.36 m (§2.4.3.1).
+    drawer_cycles: Option<usize>,
+    /// Mechanism coordinate at the first and last sample (rad or m).
+    mechanism_start: Option<f64>,
+    mechanism_end: Option<f64>,
+    /// Largest |p_ee − h(s)| over the samples (m).
+    max_loop_closure_violation_m: Option<f64>,
+    /// Wall-clock time of the simulation (s).
+    wall_time_s: f64,
+}
+
+/// Loads and validates the config; every failure is a usage error naming file, line and field.
+fn load_config(path: &Path) -> anyhow::Result<EpisodeConfig> {
+    let config: EpisodeConfig = babble_lab::config::load(path).map_err(|e| UsageError(e.to_string()))?;
+    config.validate(&path.display().to_string()).map_err(|e| UsageError(e.to_string()))?;
+    Ok(config)
+}
+
+/// Runs `babble sim`.
+pub fn run(args: SimArgs) -> anyhow::Result<()> {
+    let config = load_config(&args.config)?;
+    let model = ArmModel::actoroid().context("loading the shipped ACTOROID arm")?;
+    let run = RunDir::create(args.out.clone().unwrap_or_else(|| RunDir::default_path("sim")))?;
+    run.write_config(&config)?;
+    eprintln!(
+        "sim: {} s, {} mechanism, sampled every {} s",
+        config.duration,
+        config.mechanism.as_ref().map_or("no", mechanism_name),
+        config.sample_interval
+    );
+    let started = Instant::now();
+    let rec = run_episode(&model, &config).context("simulating the episode")?;
+    let wall = started.elapsed().as_secs_f64();
+    write_episode(&run.join("episode.npz"), &rec)?;
+    let m = task_metrics(&config, &rec, wall)?;
+    write_json(&run.join("metrics.json"), &m)?;
+    plot_channels(&run, &rec, config.mechanism.as_ref())?;
+    eprintln!(
+        "wrote {} ({} samples, {wall:.1} s; max loop-closure violation {})",
+        run.path().display(),
+        rec.time.len(),
+        m.max_loop_closure_violation_m.map_or("n/a".into(), |v| format!("{v:.2e} m"))
+    );
+    Ok(())
+}
+
+fn mechanism_name(m: &MechanismConfig) -> &'static str {
+    match m {
+        MechanismConfig::Crank(_) => "crank",
+        MechanismConfig::Door(_) => "door",
+        MechanismConfig::Drawer(_) => "drawer",
+    }
+}
+
+/// Every channel under its name: 1-column channels as 1-D arrays, the others T × width.
+fn write_episode(path: &Path, rec: &Recording) -> anyhow::Result<()> {
+    let t = rec.time.len();
+    let arrays: Vec<NpzArray> = rec
+        .channels()
+        .into_iter()
+        .map(|(name, width, data)| {
+            let shape = if width == 1 { vec![t] } else { vec![t, width] };
+            NpzArray::f64(name, &shape, data)
+        })
+        .collect();
+    write_npz(path, &arrays)?;
+    Ok(())
+}
+
+/// Revolutions / cycles for the mechanism held and the loop-closure residual.
+fn task_metrics(config: &EpisodeConfig, rec: &Recording, wall: f64) -> anyhow::Result<SimMetrics> {
+    let s = &rec.mechanism;
+    let mut m = SimMetrics {
+        samples: rec.time.len(),
+        duration_s: rec.time.last().copied().unwrap_or(0.0),
+        mechanism: None,
+        crank_revolutions: None,
+        door_cycles: None,
+        drawer_cycles: None,
+        mechanism_start: s.first().copied(),
+        mechanism_end: s.last().copied(),
+        max_loop_closure_violation_m: None,
+        wall_time_s: wall,
+    };
+    let Some(mc) = &config.mechanism else { return Ok(m) };
+    let mechanism = mc.build().context("building the mechanism")?;
+    m.mechanism = Some(mechanism.kind);
+    match mc {
+        MechanismConfig::Crank(p) => m.crank_revolutions = Some(metrics::crank_revolutions(s, p.direction)),
+        MechanismConfig::Door(_) => {
+            let (lo, hi) = DOOR_CYCLE_DEG;
+            m.door_cycles = Some(metrics::range_cycles(s, lo.to_radians(), hi.to_radians()));
+        }
+        MechanismConfig::Drawer(_) => m.drawer_cycles = Some(metrics::excursion_cycles(s, DRAWER_CYCLE_M)),
+    }
+    m.max_loop_closure_violation_m = rec.loop_closure_violation(&mechanism).into_iter().reduce(f64::max);
+    Ok(m)
+}
+
+/// Column `j` of a row-major channel of `width` columns against time.
+fn series(rec: &Recording, data: &[f64], width: usize, j: usize, label: String) -> Series {
+    Series {
+        label,
+        points: rec.time.iter().zip(data.chunks_exact(width)).map(|(t, row)| (*t, row[j])).collect(),
+    }
+}
+
+/// `channels.{svg,png}` (joint angles) and `mechanism.{svg,png}`.
+fn plot_channels(run: &RunDir, rec: &Recording, mechanism: Option<&MechanismConfig>) -> anyhow::Result<()> {
+    let joints = LinePlot {
+        title: "joint angles".into(),
+        x_label: "time [s]".into(),
+        y_label: "angle [rad]".into(),
+        series: (0..rec.dof).map(|j| series(rec, &rec.q, rec.dof, j, format!("q{}", j + 1))).collect(),
+    };
+    line_plot(&run.join("channels"), &joints)?;
+    let state = match mechanism {
+        Some(mc) => LinePlot {
+            title: format!("{} coordinate", mechanism_name(mc)),
+            x_label: "time [s]".into(),
+            y_label: if matches!(mc, MechanismConfig::Drawer(_)) { "s [m]" } else { "s [rad]" }.into(),
+            series: vec![series(rec, &rec.mechanism, 1, 0, "s".into())],
+        },
+        None => LinePlot {
+            title: "end-effector position (no mechanism)".into(),
+            x_label: "time [s]".into(),
+            y_label: "position [m]".into(),
+            series: ["x", "y", "z"]
+                .iter()
+                .enumerate()
+                .map(|(j, a)| series(rec, &rec.ee, 3, j, (*a).into()))
+                .collect(),
+        },
+    };
+    line_plot(&run.join("mechanism"), &state)?;
+    Ok(())
+}
