@@ -21,7 +21,7 @@
 use super::data::Batch;
 use super::forward::{Workspace, simd};
 use super::params::MtrnnParams;
-use super::spec::MtrnnModel;
+use super::spec::{Activation, MtrnnModel};
 use crate::matrix::{Op, Parallelism, gemm, gemm_strided};
 
 /// Writes into `grad` the gradient of the loss of the last [`super::forward`] call on the same
@@ -65,7 +65,10 @@ pub(crate) fn backward_step(
     t: usize,
 ) {
     let bsz = batch.batch;
-    simd(|| output_deltas(model, batch, ws, t));
+    simd(
+        #[inline(always)]
+        || output_deltas(model, batch, ws, t),
+    );
     if !model.is_mtrnn() {
         let (n_in, n_io, n_ctx, n_out) = (model.n_in(), model.n_io(), model.n_ctx(), model.n_out());
         let dout = &ws.dout[(t - 1) * bsz * n_out..t * bsz * n_out];
@@ -77,10 +80,13 @@ pub(crate) fn backward_step(
     let n_rec = model.n_rec();
     let da = &mut ws.da[(t - 1) * bsz * n_rec..t * bsz * n_rec];
     let (dz, du, dpb) = (&ws.dz, &mut ws.du, &mut ws.dpb);
-    simd(|| {
-        context_deltas(model, zt, dz, du, dpb, bsz);
-        scale_and_carry(model, da, du);
-    });
+    simd(
+        #[inline(always)]
+        || {
+            context_deltas(model, zt, dz, du, dpb, bsz);
+            scale_and_carry(model, da, du);
+        },
+    );
     let n_in = model.n_in();
     gemm(
         &mut ws.dz,
@@ -96,12 +102,15 @@ pub(crate) fn backward_step(
 
 /// `da(t) = (1/tau) ⊙ dE/du(t)`, then `du = (1 - 1/tau) ⊙ dE/du(t)` for the step before.
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
 fn scale_and_carry(model: &MtrnnModel, da: &mut [f64], du: &mut [f64]) {
-    let n_rec = model.n_rec();
-    for (dar, dur) in da.chunks_exact_mut(n_rec).zip(du.chunks_exact_mut(n_rec)) {
-        for (((a, u), &k), &l) in dar.iter_mut().zip(dur.iter_mut()).zip(&model.inv_tau).zip(&model.leak) {
-            *a = k * *u;
-            *u *= l;
+    let n = model.n_rec();
+    let (leak, inv_tau) = (&model.leak[..n], &model.inv_tau[..n]);
+    for r in 0..du.len() / n {
+        let (dar, dur) = (&mut da[r * n..(r + 1) * n], &mut du[r * n..(r + 1) * n]);
+        for j in 0..n {
+            dar[j] = inv_tau[j] * dur[j];
+            dur[j] *= leak[j];
         }
     }
 }
@@ -144,11 +153,39 @@ fn context_deltas(model: &MtrnnModel, zt: &[f64], dz: &[f64], du: &mut [f64], dp
             match &c.rec {
                 Some(rec) => {
                     let dub = &mut du[b * n_rec + rec.start..b * n_rec + rec.end];
-                    for (k, d) in c.ctx.clone().zip(dub.iter_mut()) {
-                        *d += c.activation.derivative_from_output(zb[k]) * dzb[k];
+                    let (zc, dzc) = (&zb[c.ctx.clone()], &dzb[c.ctx.clone()]);
+                    add_derivative_times(c.activation, zc, dzc, dub);
+                }
+                None => {
+                    for k in c.ctx.clone() {
+                        dpb[b * n_ctx + k] += dzb[k];
                     }
                 }
-                None => c.ctx.clone().for_each(|k| dpb[b * n_ctx + k] += dzb[k]),
+            }
+        }
+    }
+}
+
+/// `du += act'(C) ⊙ dz` (the match is outside the loop so that it vectorises).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
+fn add_derivative_times(act: Activation, c: &[f64], dz: &[f64], du: &mut [f64]) {
+    let n = du.len().min(c.len()).min(dz.len());
+    let (c, dz, du) = (&c[..n], &dz[..n], &mut du[..n]);
+    match act {
+        Activation::Sigmoid => {
+            for i in 0..n {
+                du[i] += c[i] * (1.0 - c[i]) * dz[i];
+            }
+        }
+        Activation::Tanh => {
+            for i in 0..n {
+                du[i] += (1.0 - c[i] * c[i]) * dz[i];
+            }
+        }
+        Activation::Exp => {
+            for i in 0..n {
+                du[i] += c[i] * dz[i];
             }
         }
     }

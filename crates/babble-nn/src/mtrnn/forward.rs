@@ -176,13 +176,16 @@ pub(crate) fn forward_step(
 ) {
     let (a, o) = scratch;
     affine(a, z_prev, &params.w_rec, &params.b_rec, batch);
-    simd(|| {
-        integrate(model, u, a);
-        activate_contexts(model, z_prev, z_next, u, batch);
-        if model.is_mtrnn() {
-            io_outputs(model, u, y, batch);
-        }
-    });
+    simd(
+        #[inline(always)]
+        || {
+            integrate(model, u, a);
+            activate_contexts(model, z_prev, z_next, u, batch);
+            if model.is_mtrnn() {
+                io_outputs(model, u, y, batch);
+            }
+        },
+    );
     if !model.is_mtrnn() {
         read_out(model, params, z_next, o, y, v, batch);
     }
@@ -190,11 +193,14 @@ pub(crate) fn forward_step(
 
 /// `u = (1 - 1/tau) u + (1/tau) a`, row by row (eq. 2.1).
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
 fn integrate(model: &MtrnnModel, u: &mut [f64], a: &[f64]) {
     let n = model.n_rec();
-    for (ur, ar) in u.chunks_exact_mut(n).zip(a.chunks_exact(n)) {
-        for (((u, &a), &l), &k) in ur.iter_mut().zip(ar).zip(&model.leak).zip(&model.inv_tau) {
-            *u = l * *u + k * a;
+    let (leak, inv_tau) = (&model.leak[..n], &model.inv_tau[..n]);
+    for r in 0..u.len() / n {
+        let (ur, ar) = (&mut u[r * n..(r + 1) * n], &a[r * n..(r + 1) * n]);
+        for j in 0..n {
+            ur[j] = leak[j] * ur[j] + inv_tau[j] * ar[j];
         }
     }
 }
@@ -212,9 +218,7 @@ fn activate_contexts(model: &MtrnnModel, z_prev: &[f64], z_next: &mut [f64], u: 
         for c in model.contexts() {
             let cols = n_io + c.ctx.start..n_io + c.ctx.end;
             match &c.rec {
-                Some(rec) => {
-                    zn[cols].iter_mut().zip(&ub[rec.clone()]).for_each(|(z, &u)| *z = c.activation.apply(u))
-                }
+                Some(rec) => c.activation.apply_slice(&ub[rec.clone()], &mut zn[cols]),
                 None => zn[cols.clone()].copy_from_slice(&zp[cols]),
             }
         }
@@ -249,14 +253,17 @@ fn read_out(
     let rhs = (params.w_out.as_slice(), n_out, n_ctx, n_ctx, Op::T);
     gemm_strided(o, batch, n_out, n_out, 1.0, lhs, rhs, 1.0, Parallelism::Sequential);
     let (act, floor) = (model.io_activation(), model.spec().variance_floor);
-    simd(|| {
-        for b in 0..batch {
-            let ob = &o[b * n_out..(b + 1) * n_out];
-            act.apply_slice(&ob[..n_io], &mut y[b * n_io..(b + 1) * n_io]);
-            Activation::Exp.apply_slice(&ob[n_io..], &mut v[b * n_io..(b + 1) * n_io]);
-            v[b * n_io..(b + 1) * n_io].iter_mut().for_each(|v| *v += floor);
-        }
-    });
+    simd(
+        #[inline(always)]
+        || {
+            for b in 0..batch {
+                let ob = &o[b * n_out..(b + 1) * n_out];
+                act.apply_slice(&ob[..n_io], &mut y[b * n_io..(b + 1) * n_io]);
+                Activation::Exp.apply_slice(&ob[n_io..], &mut v[b * n_io..(b + 1) * n_io]);
+                v[b * n_io..(b + 1) * n_io].iter_mut().for_each(|v| *v += floor);
+            }
+        },
+    );
 }
 
 /// Writes `x(t) = r ⊙ T(t) + (1 - r) ⊙ y(t)` into the input part of `z_next`.
@@ -333,7 +340,10 @@ pub fn forward(
     for t in 1..batch.steps {
         run_step(model, params, batch, ws, t);
     }
-    simd(|| accumulate_losses(model, batch, ws));
+    simd(
+        #[inline(always)]
+        || accumulate_losses(model, batch, ws),
+    );
     Ok(ws.loss_seq.iter().sum())
 }
 
@@ -371,5 +381,8 @@ fn run_step(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, ws: &mut Wo
     let v: &mut [f64] = if model.n_out() > 0 { &mut ws.v[ys.clone()] } else { &mut [] };
     let y = &mut ws.y[ys.clone()];
     forward_step(model, params, z_prev, z_next, &mut ws.u, (&mut ws.a, &mut ws.o), y, v, bsz);
-    simd(|| feed_input(n_io, n_in, z_next, y, &batch.targets[ys], &ws.ratios, bsz));
+    simd(
+        #[inline(always)]
+        || feed_input(n_io, n_in, z_next, y, &batch.targets[ys], &ws.ratios, bsz),
+    );
 }

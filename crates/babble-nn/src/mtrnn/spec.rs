@@ -57,12 +57,26 @@ impl Activation {
 
     /// `out = act(u)` element-wise (the match is outside the loop so that it vectorises).
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
     pub fn apply_slice(self, u: &[f64], out: &mut [f64]) {
-        let pairs = out.iter_mut().zip(u);
+        let n = out.len().min(u.len());
+        let (u, out) = (&u[..n], &mut out[..n]);
         match self {
-            Activation::Sigmoid => pairs.for_each(|(o, &u)| *o = 1.0 / (1.0 + math::exp(-u))),
-            Activation::Tanh => pairs.for_each(|(o, &u)| *o = math::tanh(u)),
-            Activation::Exp => pairs.for_each(|(o, &u)| *o = math::exp(u)),
+            Activation::Sigmoid => {
+                for i in 0..n {
+                    out[i] = 1.0 / (1.0 + math::exp(-u[i]));
+                }
+            }
+            Activation::Tanh => {
+                for i in 0..n {
+                    out[i] = math::tanh(u[i]);
+                }
+            }
+            Activation::Exp => {
+                for i in 0..n {
+                    out[i] = math::exp(u[i]);
+                }
+            }
         }
     }
 
