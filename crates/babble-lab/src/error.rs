@@ -36,6 +36,9 @@ pub enum Error {
     /// The arm simulator failed.
     #[error(transparent)]
     Sim(#[from] babble_sim::SimError),
+    /// The tabletop simulator failed.
+    #[error(transparent)]
+    Table(#[from] babble_table::TableError),
     /// The learning code failed.
     #[error(transparent)]
     Nn(#[from] babble_nn::Error),
