@@ -1,0 +1,401 @@
+//! Image features of chapter 3: the autoencoder's reconstructions (Figure 3.13, §3.5.1.2) and
+//! the self-organising-map baseline (§3.5.1.1, Figures 3.14-3.16).
+//!
+//! Both train on the camera images of the tabletop babbling with the trained tools I and T
+//! (256 motions, 7,680 images at full size) and are scored by the reconstruction mean squared
+//! error per pixel on every tool's babbling images: the trained ones and the untrained L,
+//! reverse L, J, "|-", C and the bare hand. The SOM reconstructs an image as the eq. 3.5
+//! weighted mean of its reference vectors. The thesis states the comparison in words (the
+//! autoencoder recovers tools and object, even unknown tools; the SOM blurs the object); babble
+//! scores it by the numbers.
+
+use std::path::{Path, PathBuf};
+
+use babble_nn::autoencoder::hessian_free::{self, HfParams};
+use babble_nn::autoencoder::{Autoencoder, AutoencoderConfig, Control};
+use babble_nn::matrix::Matrix;
+use babble_nn::som::{Som, SomParams};
+use babble_table::{ToolKind, WorldParams, generate_dataset};
+use serde::Serialize;
+use serde_json::{Value, json};
+
+use crate::error::{Error, Result};
+use crate::output::{Npz, NpzArray, read_json, write_atomic, write_csv_text, write_json, write_npz};
+use crate::plot::encode_png;
+use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
+
+/// Seed of the tabletop babbling behind the image sets.
+const DATA_SEED: u64 = 0;
+
+/// Everything the trained autoencoder depends on (its cache key).
+#[derive(Debug, Clone, Serialize)]
+struct AutoencoderArtefact {
+    world: WorldParams,
+    data_seed: u64,
+    image_stride: usize,
+    autoencoder: AutoencoderConfig,
+    hf: HfParams,
+}
+
+/// Sizes of a run.
+fn artefact(settings: &Settings) -> AutoencoderArtefact {
+    let hf = if settings.quick {
+        HfParams { max_iterations: 12, curvature_batch: 256, max_cg_iterations: 60, ..HfParams::default() }
+    } else {
+        HfParams::default()
+    };
+    AutoencoderArtefact {
+        world: WorldParams::default(),
+        data_seed: DATA_SEED,
+        image_stride: if settings.quick { 4 } else { 1 },
+        autoencoder: AutoencoderConfig::default(),
+        hf,
+    }
+}
+
+/// The camera images of every protocol motion of `tool`, one image per row (every
+/// `stride`-th image), generated once per run and cached as npz.
+fn tool_images(ctx: &Context<'_>, tool: ToolKind, world: &WorldParams, stride: usize) -> Result<Matrix> {
+    let key = (world, DATA_SEED, stride, tool.name());
+    let (dir, _) = ctx.cache.get_or_compute(&format!("images-{}", tool_slug(tool)), &key, |dir| {
+        let data = generate_dataset(&[tool], world, DATA_SEED)?;
+        let images: Vec<f64> =
+            data.recordings.iter().flat_map(|r| r.images.iter()).step_by(stride).flatten().copied().collect();
+        let pixels = data.image_shape.0 * data.image_shape.1;
+        write_npz(
+            &dir.join("images.npz"),
+            &[NpzArray::f64("images", &[images.len() / pixels, pixels], &images)],
+        )
+    })?;
+    let a = Npz::read(&dir.join("images.npz"))?.get_rank("images", 2)?.clone();
+    Matrix::from_vec(a.shape[0], a.shape[1], a.data).ok_or_else(|| Error::data(&dir, "ragged images"))
+}
+
+/// A file-name-safe tool name.
+fn tool_slug(tool: ToolKind) -> &'static str {
+    if tool == ToolKind::SideBar { "sidebar" } else { tool.name() }
+}
+
+/// The training images: trained tools I and T (Table 3.1's 7,680 at stride 1).
+fn training_images(ctx: &Context<'_>, a: &AutoencoderArtefact) -> Result<Matrix> {
+    let i = tool_images(ctx, ToolKind::I, &a.world, a.image_stride)?;
+    let t = tool_images(ctx, ToolKind::T, &a.world, a.image_stride)?;
+    let mut data = i.into_vec();
+    let cols = t.cols();
+    data.extend_from_slice(t.as_slice());
+    Matrix::from_vec(data.len() / cols, cols, data)
+        .ok_or_else(|| Error::data("tabletop images", "ragged images"))
+}
+
+/// The trained autoencoder (computed once per config and cached).
+fn trained_autoencoder(ctx: &Context<'_>) -> Result<(Autoencoder, f64)> {
+    let a = artefact(ctx.settings);
+    let (dir, cached) = ctx.cache.get_or_compute("autoencoder", &a, |dir| {
+        let images = training_images(ctx, &a)?;
+        let mut net = Autoencoder::new(a.autoencoder.clone())?;
+        let started = std::time::Instant::now();
+        let total = a.hf.max_iterations as f64;
+        let report = hessian_free::train(&mut net, &images, &a.hf, |p, _| {
+            let msg = format!("HF iteration {}, loss {:.4}", p.iteration, p.loss);
+            ctx.progress.event(Event::CellProgress { experiment: "fig3.13", cell: "autoencoder", fraction: p.iteration as f64 / total, message: &msg });
+            Control::Continue
+        })?;
+        net.fit_scaling(&images)?;
+        net.save(&dir.join("model"))?;
+        let seconds = started.elapsed().as_secs_f64();
+        write_json(&dir.join("training.json"), &json!({"seconds": seconds, "images": images.rows(), "iterations": report.iterations, "history": report.history}))
+    })?;
+    ctx.progress.event(Event::Artefact { name: "autoencoder", cached });
+    let net = Autoencoder::load(&dir.join("model"))?;
+    let info: Value = read_json(&dir.join("training.json"))?;
+    Ok((net, info["seconds"].as_f64().unwrap_or(f64::NAN)))
+}
+
+/// Tools scored, trained first.
+const TOOLS: [ToolKind; 8] = [
+    ToolKind::I,
+    ToolKind::T,
+    ToolKind::L,
+    ToolKind::ReverseL,
+    ToolKind::J,
+    ToolKind::SideBar,
+    ToolKind::C,
+    ToolKind::Hand,
+];
+
+fn is_trained(t: ToolKind) -> bool {
+    matches!(t, ToolKind::I | ToolKind::T)
+}
+
+/// Per-tool reconstruction MSE with `reconstruct`.
+fn per_tool_mse(
+    ctx: &Context<'_>,
+    a: &AutoencoderArtefact,
+    reconstruct: impl Fn(&Matrix) -> Result<Matrix>,
+) -> Result<Vec<(ToolKind, f64)>> {
+    TOOLS
+        .iter()
+        .map(|&t| {
+            let images = tool_images(ctx, t, &a.world, a.image_stride)?;
+            let rec = reconstruct(&images)?;
+            Ok((t, babble_nn::autoencoder::mean_squared_error(&images, &rec)))
+        })
+        .collect()
+}
+
+fn mse_json(per_tool: &[(ToolKind, f64)]) -> Value {
+    let mean = |trained: bool| {
+        let v: Vec<f64> = per_tool.iter().filter(|(t, _)| is_trained(*t) == trained).map(|p| p.1).collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let tools: serde_json::Map<String, Value> =
+        per_tool.iter().map(|(t, m)| (t.name().to_string(), json!(m))).collect();
+    json!({"per_tool": tools, "trained_mse": mean(true), "untrained_mse": mean(false)})
+}
+
+/// The MSE of "reconstructing" every image as the mean training image: what a network that
+/// learned nothing about the scene achieves, the floor any claim of recovery must beat.
+fn mean_image_baseline(ctx: &Context<'_>, a: &AutoencoderArtefact) -> Result<Value> {
+    let train = training_images(ctx, a)?;
+    let mut mean = vec![0.0; train.cols()];
+    for r in 0..train.rows() {
+        mean.iter_mut().zip(train.row(r)).for_each(|(m, v)| *m += v / train.rows() as f64);
+    }
+    let per_tool = per_tool_mse(ctx, a, |x| {
+        let mut m = Matrix::zeros(x.rows(), x.cols());
+        (0..x.rows()).for_each(|r| m.row_mut(r).copy_from_slice(&mean));
+        Ok(m)
+    })?;
+    Ok(mse_json(&per_tool))
+}
+
+fn ratio(r: &Value, key: &str) -> f64 {
+    r[key].as_f64().unwrap_or(f64::NAN) / r["mean_image_baseline"][key].as_f64().unwrap_or(f64::NAN)
+}
+
+/// Figure 3.13: the autoencoder's reconstructions of trained and untrained tools.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Fig3_13;
+
+impl Experiment for Fig3_13 {
+    fn id(&self) -> &'static str {
+        "fig3.13"
+    }
+    fn title(&self) -> &'static str {
+        "autoencoder (Hessian-free) reconstructions of trained and untrained tools"
+    }
+    fn expected_seconds(&self, settings: &Settings) -> f64 {
+        if settings.quick { 90.0 } else { 900.0 }
+    }
+    fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
+        Ok(vec![Cell { id: "autoencoder".into(), params: json!({}) }])
+    }
+    fn run_cell(&self, ctx: &Context<'_>, _: &Cell) -> Result<Value> {
+        let (net, seconds) = trained_autoencoder(ctx)?;
+        let a = artefact(ctx.settings);
+        let mut r = mse_json(&per_tool_mse(ctx, &a, |x| Ok(net.reconstruct(x)?))?);
+        r["training_seconds"] = json!(seconds);
+        r["mean_image_baseline"] = mean_image_baseline(ctx, &a)?;
+        Ok(r)
+    }
+    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
+        let r = &results[0].1;
+        write_json(&dir.join("summary.json"), r)?;
+        write_tool_table(&dir.join("reconstruction_mse.csv"), r)?;
+        let (net, _) = trained_autoencoder(ctx)?;
+        let a = artefact(ctx.settings);
+        let figure = dir.join("reconstructions.png");
+        draw_reconstructions(ctx, &figure, &a, |x| Ok(net.reconstruct(x)?))?;
+        let (tr, un) =
+            (r["trained_mse"].as_f64().unwrap_or(f64::NAN), r["untrained_mse"].as_f64().unwrap_or(f64::NAN));
+        let (rt, ru) = (ratio(r, "trained_mse"), ratio(r, "untrained_mse"));
+        let recovers = |x: f64| x <= 0.5;
+        let recovery = Claim {
+            claim: "the autoencoder's 15 features recover the camera images".into(),
+            thesis: "qualitative (Fig. 3.13: images recovered)".into(),
+            ours: format!("MSE / mean-image MSE: trained {rt:.2}, untrained {ru:.2}; HF training {:.0} s", r["training_seconds"].as_f64().unwrap_or(f64::NAN)),
+            verdict: if recovers(rt) && recovers(ru) { Verdict::Reproduced } else if recovers(rt) { Verdict::Partly } else { Verdict::NotReproduced },
+            rule: "reproduced if MSE <= 0.5 x the mean-image baseline on trained and untrained tools; partly if on trained only".into(),
+        };
+        let unknown = Claim {
+            claim: "unknown tools are recovered as well as trained ones".into(),
+            thesis: "qualitative (Fig. 3.16: unknown tool shapes recovered)".into(),
+            ours: format!("MSE per pixel: trained {tr:.5}, untrained {un:.5}"),
+            verdict: if !recovers(rt) { Verdict::NotReproduced } else if un <= 2.0 * tr { Verdict::Reproduced } else { Verdict::Partly },
+            rule: "only if the images are recovered at all (row above); then reproduced if untrained MSE <= 2 x trained MSE, else partly".into(),
+        };
+        Ok(Reduced { claims: vec![recovery, unknown], figures: vec![relative(dir, &figure)] })
+    }
+}
+
+/// The SOM baseline (§3.5.1.1): 5 x 5 and 10 x 10 maps against the autoencoder.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SomBaseline;
+
+fn som_params(settings: &Settings, side: usize) -> SomParams {
+    SomParams { rows: side, cols: side, epochs: if settings.quick { 5 } else { 20 }, ..SomParams::default() }
+}
+
+impl Experiment for SomBaseline {
+    fn id(&self) -> &'static str {
+        "som"
+    }
+    fn title(&self) -> &'static str {
+        "self-organising-map features against the autoencoder (reconstruction error)"
+    }
+    fn depends_on(&self) -> &'static [&'static str] {
+        &["fig3.13"]
+    }
+    fn expected_seconds(&self, settings: &Settings) -> f64 {
+        if settings.quick { 30.0 } else { 300.0 }
+    }
+    fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
+        Ok([5, 10].iter().map(|s| Cell { id: format!("som{s}x{s}"), params: json!({"side": s}) }).collect())
+    }
+    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
+        let side = cell.params["side"].as_u64().unwrap_or(5) as usize;
+        let a = artefact(ctx.settings);
+        let som = Som::train(&training_images(ctx, &a)?, &som_params(ctx.settings, side))?;
+        let mut r = mse_json(&per_tool_mse(ctx, &a, |x| Ok(som.reconstruct(x)?))?);
+        r["side"] = json!(side);
+        r["reference_vectors"] = json!(som.reference_vectors().as_slice());
+        Ok(r)
+    }
+    fn reduce(&self, _: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
+        let out = dir.parent().unwrap_or(dir);
+        let ae: Value = read_json(&out.join("fig3.13").join("summary.json"))?;
+        let mut summary = json!({"autoencoder": ae.clone()});
+        let mut figures = Vec::new();
+        let mut worst_margin = f64::INFINITY;
+        let mut ours = Vec::new();
+        for (cell, r) in results {
+            let side = r["side"].as_u64().unwrap_or(0) as usize;
+            let mut r = r.clone();
+            let refs: Vec<f64> = r["reference_vectors"]
+                .as_array()
+                .map(|v| v.iter().filter_map(Value::as_f64).collect())
+                .unwrap_or_default();
+            let path = dir.join(format!("reference_vectors_{side}x{side}.png"));
+            draw_reference_vectors(&path, &refs, side)?;
+            figures.push(relative(dir, &path));
+            if let Some(o) = r.as_object_mut() {
+                o.remove("reference_vectors");
+            }
+            for key in ["trained_mse", "untrained_mse"] {
+                let (s, a) = (r[key].as_f64().unwrap_or(f64::NAN), ae[key].as_f64().unwrap_or(f64::NAN));
+                worst_margin = worst_margin.min(s / a);
+            }
+            ours.push(format!(
+                "SOM {side}x{side}: trained {:.5}, untrained {:.5}",
+                r["trained_mse"].as_f64().unwrap_or(f64::NAN),
+                r["untrained_mse"].as_f64().unwrap_or(f64::NAN)
+            ));
+            summary[cell.id.as_str()] = r;
+        }
+        write_json(&dir.join("summary.json"), &summary)?;
+        let verdict = if worst_margin > 1.0 { Verdict::Reproduced } else { Verdict::NotReproduced };
+        let claim = Claim {
+            claim: "the autoencoder's features recover images better than an SOM's".into(),
+            thesis: "qualitative (§3.5.1.2: SOM blurs the object)".into(),
+            ours: format!(
+                "{}; autoencoder: trained {:.5}, untrained {:.5}",
+                ours.join("; "),
+                ae["trained_mse"].as_f64().unwrap_or(f64::NAN),
+                ae["untrained_mse"].as_f64().unwrap_or(f64::NAN)
+            ),
+            verdict,
+            rule: "reproduced if every SOM's MSE exceeds the autoencoder's on trained and on untrained tools"
+                .into(),
+        };
+        Ok(Reduced { claims: vec![claim], figures })
+    }
+}
+
+fn relative(dir: &Path, path: &Path) -> PathBuf {
+    let out = dir.parent().unwrap_or(dir);
+    path.strip_prefix(out).map_or_else(|_| path.to_path_buf(), Path::to_path_buf)
+}
+
+fn write_tool_table(path: &Path, r: &Value) -> Result<()> {
+    let rows: Vec<Vec<String>> = TOOLS
+        .iter()
+        .map(|t| {
+            vec![
+                t.name().to_string(),
+                is_trained(*t).to_string(),
+                format!("{}", r["per_tool"][t.name()].as_f64().unwrap_or(f64::NAN)),
+            ]
+        })
+        .collect();
+    write_csv_text(path, &["tool", "trained", "mse"], &rows)
+}
+
+/// Image size of the camera (32 x 24, §3.3.3).
+const W: usize = 32;
+const H: usize = 24;
+const ZOOM: usize = 4;
+
+/// A grey canvas of `cols x rows` images, each zoomed `ZOOM` times with a 2-pixel gap.
+struct Canvas {
+    width: usize,
+    pixels: Vec<u8>,
+}
+
+impl Canvas {
+    fn new(cols: usize, rows: usize) -> Self {
+        let width = cols * (W * ZOOM + 2);
+        Self { width, pixels: vec![128; width * rows * (H * ZOOM + 2)] }
+    }
+
+    fn put(&mut self, col: usize, row: usize, image: &[f64]) {
+        let (x0, y0) = (col * (W * ZOOM + 2), row * (H * ZOOM + 2));
+        for y in 0..H * ZOOM {
+            for x in 0..W * ZOOM {
+                let v = image[(y / ZOOM) * W + x / ZOOM].clamp(0.0, 1.0);
+                self.pixels[(y0 + y) * self.width + x0 + x] = (v * 255.0).round() as u8;
+            }
+        }
+    }
+
+    fn save(&self, path: &Path) -> Result<()> {
+        let height = self.pixels.len() / self.width;
+        let png = encode_png(&self.pixels, self.width as u32, height as u32, png::ColorType::Grayscale)
+            .map_err(|e| Error::Plot { path: path.to_path_buf(), reason: e })?;
+        write_atomic(path, &png)
+    }
+}
+
+/// Rows: per tool, originals (top) and reconstructions (bottom) of 4 frames of one motion.
+fn draw_reconstructions(
+    ctx: &Context<'_>,
+    path: &Path,
+    a: &AutoencoderArtefact,
+    reconstruct: impl Fn(&Matrix) -> Result<Matrix>,
+) -> Result<()> {
+    let frames = 4;
+    let mut canvas = Canvas::new(frames, 2 * TOOLS.len());
+    for (k, &tool) in TOOLS.iter().enumerate() {
+        let images = tool_images(ctx, tool, &a.world, 1)?;
+        // Motion 37 of the protocol, frames 0, 9, 19, 29 (key poses, Figure 3.4).
+        let rows: Vec<usize> = [0, 9, 19, 29].iter().map(|f| (37 * 30 + f) % images.rows()).collect();
+        let mut picked = Matrix::zeros(frames, images.cols());
+        for (i, &r) in rows.iter().enumerate() {
+            picked.row_mut(i).copy_from_slice(images.row(r));
+        }
+        let rec = reconstruct(&picked)?;
+        for i in 0..frames {
+            canvas.put(i, 2 * k, picked.row(i));
+            canvas.put(i, 2 * k + 1, rec.row(i));
+        }
+    }
+    canvas.save(path)
+}
+
+/// The SOM's reference vectors as images on its grid (Figure 3.14).
+fn draw_reference_vectors(path: &Path, refs: &[f64], side: usize) -> Result<()> {
+    let mut canvas = Canvas::new(side, side);
+    for (u, image) in refs.chunks(W * H).enumerate().take(side * side) {
+        canvas.put(u % side, u / side, image);
+    }
+    canvas.save(path)
+}
