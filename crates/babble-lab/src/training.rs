@@ -182,7 +182,11 @@ pub fn fresh_model(set: &SequenceSet, config: &TrainingConfig) -> Result<Trained
 /// Pre-trained weights with fresh initial states for the sequences of `set` (fine-tuning,
 /// §2.2.2): the weights carry what babbling learned; each task sequence gets its own new
 /// `Cs(0)`, drawn like a fresh network's (uniform in `±init.init_scale`, from `init.seed`).
-pub fn fine_tune_start(pretrained: &TrainedModel, set: &SequenceSet, config: &TrainingConfig) -> Result<TrainedModel> {
+pub fn fine_tune_start(
+    pretrained: &TrainedModel,
+    set: &SequenceSet,
+    config: &TrainingConfig,
+) -> Result<TrainedModel> {
     if pretrained.scaling != set.scaling {
         return Err(Error::data("task data", "its channel scaling differs from the pre-trained model's"));
     }
