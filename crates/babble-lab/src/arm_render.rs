@@ -126,7 +126,7 @@ impl Image {
         Self { width, height, pixels: vec![ink as u8; width * height] }
     }
 
-    /// The ink at column `x`, row `y` (`None` outside, or for an index not in [`Ink`]).
+    /// The palette index at column `x`, row `y` (`None` outside the picture).
     pub fn ink_at(&self, x: usize, y: usize) -> Option<u8> {
         (x < self.width && y < self.height).then(|| self.pixels[y * self.width + x])
     }

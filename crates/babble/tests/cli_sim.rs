@@ -138,6 +138,21 @@ fn sim_writes_every_channel_the_resolved_config_metrics_and_plots() {
 }
 
 #[test]
+fn shipped_crank_config_turns_the_crank_10_times_in_48_95_s() {
+    // §2.3.3: 10 revolutions in 48.95 s, 979 steps of 0.05 s (980 samples with t = 0).
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/sim_crank.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let out = babble(&["sim", "--config", config, "--out", run.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(metrics["samples"], 980);
+    assert_eq!(metrics["crank_revolutions"], 10);
+    assert!(metrics["max_loop_closure_violation_m"].as_f64().unwrap() < 1e-9, "{metrics}");
+}
+
+#[test]
 fn sim_without_mechanism_has_no_mechanism_channels() {
     let dir = tempfile::tempdir().unwrap();
     let run = sim_run(dir.path(), "duration = 0.2\n");

@@ -53,8 +53,9 @@ struct SimMetrics {
     door_cycles: Option<usize>,
     /// Drawer out-and-back cycles of ≥ 0.36 m (§2.4.3.1).
     drawer_cycles: Option<usize>,
-    /// Mechanism coordinate at the first and last sample (rad or m).
+    /// Mechanism coordinate at the first sample (rad or m).
     mechanism_start: Option<f64>,
+    /// Mechanism coordinate at the last sample (rad or m).
     mechanism_end: Option<f64>,
     /// Largest |p_ee − h(s)| over the samples (m).
     max_loop_closure_violation_m: Option<f64>,
