@@ -5,6 +5,8 @@
 //! `full` trains the Table 3.1 net (768-500-250-100-50-25-15-...-768) on 7,680 synthetic 32 x 24
 //! images with both cores and prints one line per progress report, then the final full-data loss
 //! and reconstruction MSE. `small` is the 192-48-16-6 net of the HF tests, for tuning.
+//! `gd` (full-batch gradient descent, step `GD_LR`) is a third optimiser; `HF_LAMBDA0` overrides
+//! HF's initial damping.
 
 use std::time::Instant;
 
@@ -66,7 +68,10 @@ fn main() {
             let params = HfParams {
                 max_iterations: 100_000,
                 threads,
-                initial_lambda: std::env::var("HF_LAMBDA0").ok().and_then(|s| s.parse().ok()).unwrap_or(45.0),
+                initial_lambda: std::env::var("HF_LAMBDA0")
+                    .ok()
+                    .and_then(|s| s.parse().ok())
+                    .unwrap_or(HfParams::default().initial_lambda),
                 curvature_batch: if size == "small" { 200 } else { HfParams::default().curvature_batch },
                 ..HfParams::default()
             };

@@ -137,7 +137,6 @@ fn small_problem() -> (Autoencoder, Matrix) {
 fn small_hf() -> HfParams {
     HfParams {
         max_iterations: 18,
-        // Martens' 45 suits the full data; this small problem starts trusting the model sooner.
         initial_lambda: 1.0,
         curvature_batch: 120,
         max_cg_iterations: 60,

@@ -53,7 +53,10 @@ use crate::{Error, Result};
 pub struct HfParams {
     /// Outer (Newton) iterations. Default 200 (not given in the thesis).
     pub max_iterations: usize,
-    /// Initial damping `lambda` of eq. 3.3. Default 45 (Martens 2010's autoencoder runs).
+    /// Initial damping `lambda` of eq. 3.3 (the thesis gives none). Default 1: with this
+    /// objective (mean per image, summed over pixels) it reached loss 73.5 after 600 s on the
+    /// Table 3.1 net and 7,680 synthetic images, against 96.6 when starting from 45
+    /// (`benches/autoencoder_train.rs`, `HF_LAMBDA0`).
     pub initial_lambda: f64,
     /// Factor on `lambda` when `rho < 1/4`. Default 3/2 (Martens 2010 §4.1).
     pub lambda_increase: f64,
@@ -94,7 +97,7 @@ impl Default for HfParams {
     fn default() -> Self {
         Self {
             max_iterations: 200,
-            initial_lambda: 45.0,
+            initial_lambda: 1.0,
             lambda_increase: 1.5,
             lambda_decrease: 2.0 / 3.0,
             weight_cost: 2e-5,
