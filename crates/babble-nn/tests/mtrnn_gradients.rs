@@ -217,3 +217,14 @@ fn mtrnn_without_bias_has_zero_bias_gradient_and_exact_weights() {
     assert!(grad.b_rec.iter().all(|&g| g == 0.0));
     check_gradients(&model, &params, &batch, &InputMode::ClosedLoop);
 }
+
+#[test]
+fn single_sequence_gradient_matches_finite_differences() {
+    // Batch 1 takes the matrix-vector path instead of the gemm.
+    for spec in [small_mtrnn().with_extra_context(2, 4.0), small_smtrnn().with_parametric_bias(2)] {
+        let model = spec.validate().unwrap();
+        let params = random_params(&model, 13);
+        let batch = Batch::new(&model, &sequences(&model, true, 8)[..1]).unwrap();
+        check_gradients(&model, &params, &batch, &InputMode::Mix(vec![0.3, 0.0, 0.6]));
+    }
+}

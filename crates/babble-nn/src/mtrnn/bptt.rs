@@ -19,7 +19,7 @@
 //! `dl/dy = w (y - T) / v` and `dl/dv = w (1/(2v) - (T - y)^2 / (2 v^2))`.
 
 use super::data::Batch;
-use super::forward::{Workspace, simd};
+use super::forward::{Workspace, simd, vecmat};
 use super::params::MtrnnParams;
 use super::spec::{Activation, MtrnnModel};
 use crate::matrix::{Op, Parallelism, gemm, gemm_strided};
@@ -88,6 +88,14 @@ pub(crate) fn backward_step(
         },
     );
     let n_in = model.n_in();
+    if bsz == 1 {
+        let dz = &mut ws.dz;
+        simd(
+            #[inline(always)]
+            || vecmat(dz, da, params.w_rec.as_slice(), n_in),
+        );
+        return;
+    }
     gemm(
         &mut ws.dz,
         bsz,

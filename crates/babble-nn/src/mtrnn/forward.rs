@@ -159,6 +159,21 @@ fn affine(a: &mut [f64], z: &[f64], w: &crate::matrix::Matrix, bias: &[f64], bat
     );
 }
 
+/// `out = d W` for one row `d` (`W` row-major `d.len() x n_in`): a sum of scaled rows. Used by
+/// BPTT for a single sequence, where it beats the gemm (measured: 1 x 979 steps of `ch2`).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
+pub(crate) fn vecmat(out: &mut [f64], d: &[f64], w: &[f64], n_in: usize) {
+    let out = &mut out[..n_in];
+    out.fill(0.0);
+    for j in 0..d.len() {
+        let (dj, row) = (d[j], &w[j * n_in..(j + 1) * n_in]);
+        for c in 0..n_in {
+            out[c] += dj * row[c];
+        }
+    }
+}
+
 /// One forward step for the whole batch: from `z_prev = z(t-1)` and `u = u(t-1)` computes
 /// `u(t)`, the contexts `C(t)` (into the context part of `z_next`), `y(t)` and `v(t)`.
 /// The input part of `z_next` is left for [`feed_input`].
