@@ -111,17 +111,8 @@ fn trained_autoencoder(ctx: &Context<'_>) -> Result<(Autoencoder, f64)> {
     Ok((net, info["seconds"].as_f64().unwrap_or(f64::NAN)))
 }
 
-/// Tools scored, trained first.
-const TOOLS: [ToolKind; 8] = [
-    ToolKind::I,
-    ToolKind::T,
-    ToolKind::L,
-    ToolKind::ReverseL,
-    ToolKind::J,
-    ToolKind::SideBar,
-    ToolKind::C,
-    ToolKind::Hand,
-];
+/// Tools scored: every tool of the tabletop world (bare hand, I, T, L, reverse L, J, "|-", C).
+const TOOLS: [ToolKind; 8] = ToolKind::ALL;
 
 fn is_trained(t: ToolKind) -> bool {
     matches!(t, ToolKind::I | ToolKind::T)
