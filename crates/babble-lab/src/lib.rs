@@ -18,6 +18,7 @@ pub mod output;
 pub mod plot;
 pub mod reproduce;
 pub mod stats;
+pub mod tasks;
 pub mod training;
 
 pub use error::{Error, Result};

@@ -1,0 +1,180 @@
+//! The task rig owns one run of an arm attached to a mechanism, advanced one sample interval
+//! at a time under a per-sample controller, and its 24-channel recording.
+//!
+//! Each sample interval Δt (0.05 s in §2.3.3, §2.4.2.1) is `Δt / h` inner simulator steps
+//! (h = 1 ms). The controller chosen for interval k (PD of eq. 2.7, or passive τ = 0) is held
+//! for the whole interval. Row 0 of a recording is the attached arm at rest at t = 0; row k + 1
+//! is the state at the end of interval k, so a recording of `steps` rows has `steps − 1`
+//! controlled intervals. A [`Counterbalance`] (PR2-like arm) is re-evaluated at every inner
+//! step and applied as an external joint torque; it is part of the robot, not of the actuator,
+//! so the recorded torque channels never contain it.
+
+use babble_sim::{
+    ArmData, ArmModel, Control, Disturbance, Mechanism, PdGains, Sensors, SimParams, Simulator, Trajectory,
+};
+
+use super::pr2::Counterbalance;
+use crate::arm_channels::push_row;
+use crate::config::ConfigError;
+use crate::error::Result;
+
+/// Everything a task needs to build its rig.
+#[derive(Debug, Clone)]
+pub(crate) struct Setup {
+    pub model: ArmModel,
+    pub mechanism: Mechanism,
+    /// Mechanism coordinate the hand is attached at (rad or m).
+    pub s0: f64,
+    /// IK starting guess for the attachment (rad).
+    pub q_guess: Vec<f64>,
+    pub gains: PdGains,
+    pub counterbalance: Option<Counterbalance>,
+}
+
+/// One recorded run: the 24 channels per row plus the mechanism coordinate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskRecording {
+    /// Number of rows (samples).
+    pub steps: usize,
+    /// Row-major `steps × 24` (q, q̇, τ, end effector), physical units.
+    pub rows: Vec<f64>,
+    /// Mechanism coordinate per row: crank angle or door angle (rad), drawer opening (m).
+    pub mechanism: Vec<f64>,
+    /// Whether the actuators were on during interval k (`steps − 1` entries).
+    pub active: Vec<bool>,
+}
+
+impl TaskRecording {
+    /// Width of a row (24 for a 7-joint arm).
+    pub fn width(&self) -> usize {
+        self.rows.len() / self.steps.max(1)
+    }
+
+    /// Row `k`.
+    pub fn row(&self, k: usize) -> &[f64] {
+        let w = self.width();
+        &self.rows[k * w..(k + 1) * w]
+    }
+
+    /// Joint angles of row `k` (the first `dof` channels).
+    pub fn q(&self, k: usize, dof: usize) -> &[f64] {
+        &self.row(k)[..dof]
+    }
+
+    /// Fraction of the intervals with the actuators on.
+    pub fn active_fraction(&self) -> f64 {
+        self.active.iter().filter(|a| **a).count() as f64 / self.active.len().max(1) as f64
+    }
+}
+
+/// A simulator advanced per sample interval.
+#[derive(Debug)]
+pub(crate) struct Rig {
+    sim: Simulator,
+    data: ArmData,
+    counterbalance: Option<Counterbalance>,
+    per_sample: usize,
+    cb_torque: Vec<f64>,
+}
+
+impl Rig {
+    /// The arm attached to the mechanism at `setup.s0`, at rest; `drive` prescribes the
+    /// mechanism (demonstration step 1) or leaves it free (None).
+    pub fn new(
+        setup: &Setup,
+        sim: &SimParams,
+        sample_interval: f64,
+        drive: Option<Trajectory>,
+    ) -> Result<Self> {
+        let per_sample = samples_per_interval(sample_interval, sim.dt)?;
+        let mut simulator = Simulator::new(setup.model.clone(), Some(setup.mechanism), sim.clone())?;
+        simulator.set_gains(setup.gains.clone())?;
+        simulator.attach(setup.s0, &setup.q_guess)?;
+        simulator.set_drive(drive)?;
+        let n = setup.model.dof();
+        Ok(Self {
+            data: ArmData::new(&setup.model),
+            sim: simulator,
+            counterbalance: setup.counterbalance.clone(),
+            per_sample,
+            cb_torque: vec![0.0; n],
+        })
+    }
+
+    /// True readings now.
+    pub fn sensors(&mut self) -> Sensors {
+        self.sim.sensors()
+    }
+
+    /// One sample interval under `control`.
+    pub fn advance(&mut self, control: Control) -> Result<()> {
+        self.sim.set_control(control)?;
+        for _ in 0..self.per_sample {
+            self.apply_counterbalance()?;
+            self.sim.step()?;
+        }
+        Ok(())
+    }
+
+    fn apply_counterbalance(&mut self) -> Result<()> {
+        let Some(cb) = &self.counterbalance else { return Ok(()) };
+        cb.torque(self.sim.model(), &mut self.data, self.sim.q(), &mut self.cb_torque)?;
+        let d = Disturbance { joint_torque: self.cb_torque.clone(), ..Disturbance::default() };
+        self.sim.set_disturbance(d)?;
+        Ok(())
+    }
+}
+
+/// Inner steps per sample interval; the interval must be a whole number of steps.
+fn samples_per_interval(sample_interval: f64, dt: f64) -> Result<usize> {
+    let ratio = sample_interval / dt;
+    if !(ratio.is_finite() && ratio >= 1.0 && (ratio - ratio.round()).abs() < 1e-9) {
+        return Err(ConfigError::field(
+            "task parameters",
+            "sample_interval",
+            format!("{sample_interval} s is not a whole number of {dt} s simulator steps"),
+        )
+        .into());
+    }
+    Ok(ratio.round() as usize)
+}
+
+/// Runs `steps` rows: `control(k, sensors)` gives interval k's controller and whether it is active.
+pub(crate) fn record(
+    rig: &mut Rig,
+    steps: usize,
+    mut control: impl FnMut(usize, &Sensors) -> Result<(Control, bool)>,
+) -> Result<TaskRecording> {
+    let mut rec = TaskRecording {
+        steps,
+        rows: Vec::with_capacity(steps * 24),
+        mechanism: Vec::with_capacity(steps),
+        active: Vec::with_capacity(steps.saturating_sub(1)),
+    };
+    let mut sensors = rig.sensors();
+    push(&mut rec, &sensors);
+    for k in 0..steps.saturating_sub(1) {
+        let (c, active) = control(k, &sensors)?;
+        rig.advance(c)?;
+        rec.active.push(active);
+        sensors = rig.sensors();
+        push(&mut rec, &sensors);
+    }
+    Ok(rec)
+}
+
+fn push(rec: &mut TaskRecording, s: &Sensors) {
+    push_row(&mut rec.rows, s);
+    rec.mechanism.push(s.mechanism.unwrap_or(f64::NAN));
+}
+
+/// PD set point `target` for one interval (eq. 2.7). With `track_velocity` the desired
+/// velocity is the set point's backward difference `(θ_d,k − θ_d,k−1) / Δt`, else 0.
+pub(crate) fn pd(target: &[f64], previous: &[f64], dt: f64, track_velocity: bool) -> Control {
+    let target_velocity = if track_velocity {
+        target.iter().zip(previous).map(|(a, b)| (a - b) / dt).collect()
+    } else {
+        Vec::new()
+    };
+    Control::Pd { target: target.to_vec(), target_velocity }
+}
