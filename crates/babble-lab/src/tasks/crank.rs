@@ -7,13 +7,17 @@
 //! of the nearest point (s ≡ 0 mod 2π, see `babble_sim::mechanisms::crank`) or of the farthest
 //! (s ≡ π): with `r = s mod π`, active iff `min(r, π − r) ≤ w`. The thesis does not give w.
 //!
-//! **Friction caveat (measured, see `tests/task_demos.rs` and `examples/task_demo_crank.rs`).**
-//! With the thesis's joint friction (c = 10 N m on joints 1–4, 50 N m on 5–7; d = 10/50) the
-//! passive arm in babble's exact stick-slip simulator stops within a few degrees of crank angle
-//! once the torque is off, so narrow active windows stall the crank at the first window's exit.
-//! The default `active_half_width_deg` is therefore the smallest tested window that still
-//! completes the 10 turns under thesis friction (documented in the tests with the measured
-//! numbers), not a thesis value.
+//! **Friction caveat (measured with `examples/task_demo_crank.rs`, guarded by
+//! `tests/task_demos.rs`).** With the thesis's joint friction (c = 10 N m on joints 1–4, 50 N m
+//! on 5–7; d = 10 / 50 N m s/rad; 1 kg m² links) the passive arm in babble's exact stick-slip
+//! simulator coasts only 3–13° of crank angle once the torque is off: with w = 15, 30, 45, 60,
+//! 75, 85, 88° step 3 stalls for good at 0.08, 0.09, 0.14, 0.18, 0.23, 0.25, 0.25 turns. The
+//! smallest window that completes the 10 turns is w = 89° (passive gaps of ±1° around the sides
+//! of the circle, 1 % of the samples). Less friction alone does not rescue narrow windows at the
+//! thesis's speed (gravity on the 7 kg arm and the PD-only pushes also stop it): w = 70° needs
+//! c and d both × 0.01 (or c = 0, d × 0.1) to complete, with 27–33 % of the samples passive;
+//! w = 45° fails even with c = d = 0 (3.4 turns). The default w = 89° is therefore babble's
+//! minimal adjustment at the thesis friction, not a thesis value.
 
 use std::f64::consts::{PI, TAU};
 

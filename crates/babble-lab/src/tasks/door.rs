@@ -18,6 +18,12 @@
 //! 60° → inside the limits throughout). The task therefore opens to `open_deg` = 60° by default
 //! and counts a cycle when the door covers `[success_low_deg, success_high_deg]` = [8°, 53°]:
 //! the thesis's 8° margin at the closed end and its 7° margin (145° − 138°) at the open end.
+//!
+//! **Active width (measured, `examples/task_demo_door.rs`, thesis joint friction).** As for the
+//! crank, the passive arm coasts only a few degrees: w = 10° and 20° stall the door for good at
+//! 16.6° and 27.0°; w = 30°, 40°, 45° give 29 of the 30 cycles; w = 50° (the default, babble's
+//! choice; the thesis gives none) gives all 30 with 30 % of the samples passive. The door's own
+//! inertia carries it past the 60° drive target (up to 79°) in the passive parts.
 
 use babble_sim::ik::ACTOROID_REACH_POSTURE;
 use babble_sim::mechanisms::{DoorParams, MechanismConfig};
