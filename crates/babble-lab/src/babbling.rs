@@ -229,6 +229,15 @@ mod tests {
     }
 
     #[test]
+    fn config_written_to_a_run_folder_reads_back_equal() {
+        let dir = tempfile::tempdir().unwrap();
+        let run = crate::output::RunDir::create(dir.path().join("run")).unwrap();
+        let c = BabblingConfig { count: 2, mode: BabblingMode::Active, seed: 11, ..Default::default() };
+        let path = run.write_config(&c).unwrap();
+        assert_eq!(crate::config::load::<BabblingConfig>(&path).unwrap(), c);
+    }
+
+    #[test]
     fn defaults_are_the_thesis_protocol() {
         let c = BabblingConfig::default();
         assert_eq!(c.duration(), 9.0);
