@@ -40,14 +40,14 @@ struct AutoencoderArtefact {
 /// Sizes of a run.
 fn artefact(settings: &Settings) -> AutoencoderArtefact {
     let hf = if settings.quick {
-        HfParams { max_iterations: 12, curvature_batch: 256, max_cg_iterations: 60, ..HfParams::default() }
+        HfParams { max_iterations: 40, curvature_batch: 256, max_cg_iterations: 60, ..HfParams::default() }
     } else {
         HfParams::default()
     };
     AutoencoderArtefact {
         world: WorldParams::default(),
         data_seed: DATA_SEED,
-        image_stride: if settings.quick { 4 } else { 1 },
+        image_stride: if settings.quick { 8 } else { 1 },
         autoencoder: AutoencoderConfig::default(),
         hf,
     }
@@ -176,7 +176,7 @@ impl Experiment for Fig3_13 {
         "autoencoder (Hessian-free) reconstructions of trained and untrained tools"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 90.0 } else { 900.0 }
+        if settings.quick { 160.0 } else { 3600.0 }
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
         Ok(vec![Cell { id: "autoencoder".into(), params: json!({}) }])
