@@ -1,0 +1,489 @@
+//! Figure 2.6 (§2.3.4.1), crank only: how many fine-tuning iterations the MTRNN needs before
+//! its closed-loop output turns the crank, with and without babbling pre-training.
+//!
+//! Conditions: `none` (direct learning from random weights), `active150` (pre-trained on 150
+//! active-only babbling motions), `ap1`, `ap2`, `ap150` (active-passive babbling, 1, 2, 150
+//! motions). Pre-training minimises eq. 2.4 on the babbling set (eq. 2.5, 2.6) and is a cached
+//! artefact per (condition, seed); fine-tuning starts from its weights with a fresh `Cs(0)` for
+//! the crank sequence (§2.2.2). Every `check_every` iterations the network generates closed
+//! loop (eq. 2.3, `x(t+1) = y(t)`) from the crank's learned `Cs(0)` and the first teaching row;
+//! the 7 joint-angle outputs, unscaled to radians, are the PD set points of an offline run
+//! ([`execute_offline`]). The cell's result is the first checked iteration at which the crank
+//! completes all its turns; a cell that never does counts at the cap (the thesis's 160,000).
+//!
+//! Reading of the thesis: "iterations until success" is measured at the check resolution K
+//! (the thesis does not say how often it tested; K = 1000 for full size), and failed runs enter
+//! the mean at the cap, which is what a capped measurement can honestly report.
+
+use std::path::{Path, PathBuf};
+
+use babble_nn::mtrnn::{self, Batch, InitialState, InputMode, TrainConfig, Trainable, Trainer};
+use babble_nn::optim::{Method, OptimiserConfig};
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+
+use crate::babbling::{self, BabblingConfig, BabblingMode};
+use crate::dataset::SequenceSet;
+use crate::error::{Error, Result};
+use crate::output::{read_json, write_csv_text, write_json};
+use crate::plot::{Bar, BarPlot, bar_plot};
+use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
+use crate::stats::{mean, std_dev, welch_t_test};
+use crate::tasks::{CrankTask, DemoParams, Execution, Task, demonstration, execute_offline};
+use crate::training::{
+    self, Flow, TrainedModel, TrainingConfig, TrainingLog, fine_tune_start, fresh_model, nn_sequences,
+};
+
+/// Number of joint-angle channels (the first 7 IO channels, Table 2.3).
+const JOINT_ANGLES: usize = 7;
+
+/// A pre-training condition of Figure 2.6.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Condition {
+    /// Direct learning from random weights.
+    None,
+    /// 150 active-only babbling motions.
+    Active150,
+    /// 1 active-passive babbling motion.
+    Ap1,
+    /// 2 active-passive babbling motions.
+    Ap2,
+    /// 150 active-passive babbling motions.
+    Ap150,
+}
+
+impl Condition {
+    /// All conditions in the figure's order.
+    pub const ALL: [Condition; 5] = [Self::None, Self::Active150, Self::Ap1, Self::Ap2, Self::Ap150];
+
+    /// The id used in cells and summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Active150 => "active150",
+            Self::Ap1 => "ap1",
+            Self::Ap2 => "ap2",
+            Self::Ap150 => "ap150",
+        }
+    }
+
+    /// Parses [`Condition::name`].
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// Babbling mode and thesis motion count (`None` for direct learning).
+    pub fn babbling(self) -> Option<(BabblingMode, usize)> {
+        match self {
+            Self::None => None,
+            Self::Active150 => Some((BabblingMode::Active, 150)),
+            Self::Ap1 => Some((BabblingMode::ActivePassive, 1)),
+            Self::Ap2 => Some((BabblingMode::ActivePassive, 2)),
+            Self::Ap150 => Some((BabblingMode::ActivePassive, 150)),
+        }
+    }
+}
+
+/// Sizes of a run. [`Sizes::full`] is the thesis; [`Sizes::quick`] is CI-sized.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sizes {
+    /// Seeds per condition. Full 10 (§2.3.4.1).
+    pub seeds: usize,
+    /// Fine-tuning iteration cap. Full 160,000 (§2.3.4.1).
+    pub max_iterations: usize,
+    /// Closed-loop check every K iterations. Full 1000 (babble's; the thesis does not say).
+    pub check_every: usize,
+    /// Crank turns of the task. Full 10 (§2.3.3).
+    pub crank_turns: usize,
+    /// Samples of the crank teaching signal. Full 979 (§2.3.3).
+    pub crank_steps: usize,
+    /// Motions of the "150" babbling sets. Full 150 (§2.3.2).
+    pub large_babbling_count: usize,
+    /// Pre-training iteration cap. Full 160,000 (the thesis's cap; it trains babbling "until
+    /// the error is minimised").
+    pub babbling_max_iterations: usize,
+    /// Pre-training stops below this MSE per scored value. Full 1e-4 (babble's
+    /// [`TrainingConfig`] default).
+    pub babbling_target_mse: f64,
+    /// Optimiser of pre-training and fine-tuning. Full: plain gradient descent, alpha 1e-4
+    /// (eq. 2.5; [`TrainingConfig`] default).
+    pub optimiser: OptimiserConfig,
+}
+
+impl Sizes {
+    /// The thesis's sizes.
+    pub fn full() -> Self {
+        Self {
+            seeds: 10,
+            max_iterations: 160_000,
+            check_every: 1000,
+            crank_turns: 10,
+            crank_steps: 979,
+            large_babbling_count: 150,
+            babbling_max_iterations: 160_000,
+            babbling_target_mse: 1e-4,
+            optimiser: TrainingConfig::default().optimiser,
+        }
+    }
+
+    /// CI-sized: 3 seeds, 1 crank turn (98 samples, the thesis's speed), "150" babbling sets
+    /// of 10 motions pre-trained for at most 2000 iterations, Adam lr 1e-3 (plain GD at alpha
+    /// 1e-4 hardly moves in a few thousand iterations), a cap of 20,000 fine-tuning iterations
+    /// checked every 250. Measured: direct learning, seed 0, completes the turn at 8000
+    /// iterations (0.45 ms per iteration); with a cap of 3000 no condition succeeded (the
+    /// generated turn stops at 0.93: the last samples are the last to be learned).
+    pub fn quick() -> Self {
+        Self {
+            seeds: 3,
+            max_iterations: 20_000,
+            check_every: 250,
+            crank_turns: 1,
+            crank_steps: 98,
+            large_babbling_count: 10,
+            babbling_max_iterations: 2000,
+            babbling_target_mse: 1e-4,
+            optimiser: OptimiserConfig {
+                method: Method::Adam { beta1: 0.9, beta2: 0.999, epsilon: 1e-8 },
+                learning_rate: 1e-3,
+                init_learning_rate: 1e-3,
+                clip_norm: None,
+            },
+        }
+    }
+
+    /// Sizes for `settings` (quick or full; `--seeds` overrides the seed count).
+    pub fn for_settings(settings: &Settings) -> Self {
+        let base = if settings.quick { Self::quick() } else { Self::full() };
+        Self { seeds: settings.seeds_or(base.seeds), ..base }
+    }
+
+    /// The crank task at these sizes (thesis crank, fewer turns in quick runs).
+    pub fn crank(&self) -> Task {
+        Task::Crank(CrankTask { turns: self.crank_turns, steps: self.crank_steps, ..CrankTask::default() })
+    }
+
+    /// The babbling set of `condition` for `seed` (`None` for direct learning); "150" sets have
+    /// [`Sizes::large_babbling_count`] motions.
+    pub fn babbling(&self, condition: Condition, seed: u64) -> Option<BabblingConfig> {
+        let (mode, count) = condition.babbling()?;
+        let count = if count == 150 { self.large_babbling_count } else { count };
+        Some(BabblingConfig { count, mode, seed, ..BabblingConfig::default() })
+    }
+
+    /// Training config of pre-training on babbling.
+    pub fn pretraining(&self, seed: u64) -> TrainingConfig {
+        let mut c = TrainingConfig {
+            max_iterations: self.babbling_max_iterations,
+            target_mse: self.babbling_target_mse,
+            optimiser: self.optimiser.clone(),
+            ..TrainingConfig::default()
+        };
+        c.init.seed = seed;
+        c
+    }
+}
+
+/// Pre-trains on the babbling set `set` from random weights (seed in `config.init.seed`).
+pub fn pretrain(set: &SequenceSet, config: &TrainingConfig) -> Result<(TrainedModel, TrainingLog)> {
+    training::train(fresh_model(set, config)?, set, config, None, |_, _| Flow::Continue)
+}
+
+/// Generates the crank sequence closed loop from initial state 0 of `model` and runs its 7
+/// joint angles (unscaled, rows 1.. of the generation) offline on `task`.
+pub fn execute_generated(
+    task: &Task,
+    demo: &DemoParams,
+    model: &TrainedModel,
+    teaching: &SequenceSet,
+) -> Result<Execution> {
+    let scaled = teaching.scaled();
+    let steps = teaching.sequences.first().map_or(0, |s| s.steps);
+    let dims = teaching.scaling.dims();
+    let first = scaled.first().filter(|_| steps >= 2).ok_or_else(|| {
+        Error::data("crank teaching signal", format!("need one sequence of >= 2 steps, got {steps}"))
+    })?;
+    let generated =
+        mtrnn::generate(&model.model, &model.params, InitialState::Sequence(0), &first[..dims], steps)?;
+    let targets: Vec<Vec<f64>> = (1..steps)
+        .map(|t| {
+            let row = generated.outputs.row(t);
+            (0..JOINT_ANGLES).map(|c| model.scaling.unscale_value(c, row[c])).collect()
+        })
+        .collect();
+    execute_offline(task, demo, &targets)
+}
+
+/// One closed-loop check during fine-tuning.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Check {
+    /// Iterations done.
+    pub iteration: usize,
+    /// Training MSE per scored value at that iteration.
+    pub mse: f64,
+    /// Crank turns of the offline run (fractional: max displacement / 2π).
+    pub turns: f64,
+    /// Completed turns.
+    pub count: usize,
+}
+
+/// How fine-tuning ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FineTuneOutcome {
+    /// First checked iteration whose generation completes every turn; `None` = not by the cap.
+    pub success_iteration: Option<usize>,
+    /// Every check, in order.
+    pub checks: Vec<Check>,
+}
+
+/// Fine-tunes `start` on `teaching` (closed loop, every parameter) until the generated motion
+/// completes the task's turns, checking every `sizes.check_every` iterations, up to
+/// `sizes.max_iterations`. `on_check` sees each check (progress).
+pub fn fine_tune_until_success(
+    start: TrainedModel,
+    teaching: &SequenceSet,
+    task: &Task,
+    sizes: &Sizes,
+    mut on_check: impl FnMut(&Check),
+) -> Result<FineTuneOutcome> {
+    let demo = DemoParams::default();
+    let batch = Batch::new(&start.model, &nn_sequences(teaching, 0))?;
+    let scored = batch.total_weight().max(1.0);
+    let tc = TrainConfig {
+        optimiser: sizes.optimiser.clone(),
+        input_mode: InputMode::ClosedLoop,
+        trainable: Trainable::All,
+    };
+    let mut trainer = Trainer::new(&start.model, start.params.clone(), tc)?;
+    let mut current = start;
+    let turns = task_turns(task);
+    let mut checks = Vec::new();
+    let mut iteration = 0;
+    while iteration < sizes.max_iterations {
+        let mut mse = f64::NAN;
+        for _ in 0..sizes.check_every.min(sizes.max_iterations - iteration) {
+            mse = trainer.iterate(&batch)? / scored;
+            iteration += 1;
+        }
+        current.params.clone_from(trainer.params());
+        let run = execute_generated(task, &demo, &current, teaching)?;
+        let check = Check { iteration, mse, turns: run.score.progress, count: run.score.count };
+        on_check(&check);
+        checks.push(check);
+        if check.count >= turns {
+            return Ok(FineTuneOutcome { success_iteration: Some(iteration), checks });
+        }
+    }
+    Ok(FineTuneOutcome { success_iteration: None, checks })
+}
+
+fn task_turns(task: &Task) -> usize {
+    match task {
+        Task::Crank(c) => c.turns,
+        _ => 1,
+    }
+}
+
+/// Figure 2.6: iterations to a successful crank turn after each kind of babbling.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Fig2_6;
+
+/// The crank teaching signal (cached as npz).
+fn teaching_signal(ctx: &Context<'_>, task: &Task) -> Result<SequenceSet> {
+    let demo = DemoParams::default();
+    let (dir, cached) = ctx.cache.get_or_compute("crank-teaching", &(task, &demo), |dir| {
+        demonstration(task, &demo)?.write_npz(&dir.join("teaching.npz"))
+    })?;
+    ctx.progress.event(Event::Artefact { name: "crank-teaching", cached });
+    SequenceSet::read_npz(&dir.join("teaching.npz"))
+}
+
+/// The pre-trained model of (babbling, seed), cached, with its training log.
+fn pretrained(
+    ctx: &Context<'_>,
+    babbling: &BabblingConfig,
+    config: &TrainingConfig,
+) -> Result<(TrainedModel, TrainingLog)> {
+    let name = format!("fig2.6-pretrained-{:?}-{}", babbling.mode, babbling.count).to_lowercase();
+    let (dir, cached) = ctx.cache.get_or_compute(&name, &(babbling, config), |dir| {
+        let set = babbling::generate(babbling)?;
+        let (model, log) = pretrain(&set, config)?;
+        model.save(&dir.join("model"))?;
+        write_json(&dir.join("log.json"), &log)
+    })?;
+    ctx.progress.event(Event::Artefact { name: &name, cached });
+    Ok((TrainedModel::load(&dir.join("model"))?, read_json(&dir.join("log.json"))?))
+}
+
+fn cell_condition(cell: &Cell) -> Result<(Condition, u64)> {
+    let name = cell.params["condition"].as_str().unwrap_or("");
+    let condition =
+        Condition::parse(name).ok_or_else(|| Error::data(&cell.id, format!("unknown condition `{name}`")))?;
+    let seed = cell.params["seed"]
+        .as_u64()
+        .ok_or_else(|| Error::data(&cell.id, format!("seed is not a number: {}", cell.params["seed"])))?;
+    Ok((condition, seed))
+}
+
+impl Experiment for Fig2_6 {
+    fn id(&self) -> &'static str {
+        "fig2.6"
+    }
+    fn title(&self) -> &'static str {
+        "crank: fine-tuning iterations to success with and without (active-passive) babbling"
+    }
+    fn expected_seconds(&self, settings: &Settings) -> f64 {
+        if settings.quick { 80.0 } else { 50.0 * 3600.0 }
+    }
+    fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
+        let sizes = Sizes::for_settings(settings);
+        Ok(Condition::ALL
+            .iter()
+            .flat_map(|c| {
+                (0..sizes.seeds as u64).map(move |s| Cell {
+                    id: format!("crank/{}/seed{s}", c.name()),
+                    params: json!({"condition": c.name(), "seed": s}),
+                })
+            })
+            .collect())
+    }
+    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
+        let sizes = Sizes::for_settings(ctx.settings);
+        let (condition, seed) = cell_condition(cell)?;
+        let task = sizes.crank();
+        let teaching = teaching_signal(ctx, &task)?;
+        let mut tune = sizes.pretraining(seed);
+        tune.target_mse = 0.0;
+        let (start, babbling_log) = match sizes.babbling(condition, seed) {
+            Some(b) => {
+                let (model, log) = pretrained(ctx, &b, &sizes.pretraining(seed))?;
+                (fine_tune_start(&model, &teaching, &tune)?, Some(log))
+            }
+            None => (fresh_model(&teaching, &tune)?, None),
+        };
+        let cap = sizes.max_iterations as f64;
+        let outcome = fine_tune_until_success(start, &teaching, &task, &sizes, |c| {
+            let msg = format!("iteration {}, MSE {:.5}, {:.2} turns", c.iteration, c.mse, c.turns);
+            let fraction = c.iteration as f64 / cap;
+            ctx.progress.event(Event::CellProgress {
+                experiment: "fig2.6",
+                cell: &cell.id,
+                fraction,
+                message: &msg,
+            });
+        })?;
+        Ok(json!({
+            "condition": condition.name(),
+            "seed": seed,
+            "success": outcome.success_iteration.is_some(),
+            "iterations": outcome.success_iteration.unwrap_or(sizes.max_iterations),
+            "babbling_iterations": babbling_log.as_ref().map_or(0, |l| l.iterations),
+            "babbling_mse": babbling_log.as_ref().map(|l| l.mse),
+            "checks": outcome.checks,
+        }))
+    }
+    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
+        let sizes = Sizes::for_settings(ctx.settings);
+        let per = |c: Condition, key: &str| -> Vec<f64> {
+            results
+                .iter()
+                .filter(|(_, r)| r["condition"] == c.name())
+                .filter_map(|(_, r)| {
+                    r[key].as_f64().or_else(|| r[key].as_bool().map(|b| f64::from(u8::from(b))))
+                })
+                .collect()
+        };
+        let mut summary = json!({"sizes": sizes});
+        let mut bars = Vec::new();
+        for c in Condition::ALL {
+            let it = per(c, "iterations");
+            summary[c.name()] = json!({
+                "success_rate": mean(&per(c, "success")),
+                "iterations_mean": mean(&it),
+                "iterations_std": std_dev(&it),
+                "seeds": it.len(),
+                "babbling_iterations_mean": mean(&per(c, "babbling_iterations")),
+            });
+            bars.push(Bar { label: c.name().into(), mean: mean(&it), spread: std_dev(&it) });
+        }
+        let (ap, none) = (per(Condition::Ap150, "iterations"), per(Condition::None, "iterations"));
+        let reduction = 1.0 - mean(&ap) / mean(&none);
+        let p = welch_t_test(&ap, &none).map_or(f64::NAN, |t| t.p);
+        summary["reduction_ap150_vs_none"] = json!(reduction);
+        summary["p_value_ap150_vs_none"] = json!(p);
+        write_json(&dir.join("summary.json"), &summary)?;
+        write_cells_csv(&dir.join("cells.csv"), results)?;
+        let stem = dir.join("fig2_6");
+        let plot = BarPlot {
+            title: format!("Crank: fine-tuning iterations to success (cap {})", sizes.max_iterations),
+            y_label: "iterations (mean ± s.d. over seeds)".into(),
+            bars,
+        };
+        let [_, png] = bar_plot(&stem, &plot)?;
+        Ok(Reduced {
+            claims: vec![claim(&sizes, reduction, p, ctx.settings.quick)],
+            figures: vec![relative(dir, &png)],
+        })
+    }
+}
+
+/// The Figure 2.6 claim and its verdict rule.
+fn claim(sizes: &Sizes, reduction: f64, p: f64, quick: bool) -> Claim {
+    let verdict = if reduction >= 0.4 && p < 0.01 {
+        Verdict::Reproduced
+    } else if reduction > 0.0 {
+        Verdict::Partly
+    } else {
+        Verdict::NotReproduced
+    };
+    let setting = if quick {
+        format!(
+            "quick: {} turn(s), {} seeds, cap {}, check every {}, '150' sets of {} motions, Adam lr 1e-3",
+            sizes.crank_turns,
+            sizes.seeds,
+            sizes.max_iterations,
+            sizes.check_every,
+            sizes.large_babbling_count
+        )
+    } else {
+        format!(
+            "full: {} seeds, cap {}, check every {}",
+            sizes.seeds, sizes.max_iterations, sizes.check_every
+        )
+    };
+    Claim {
+        claim: "active-passive babbling (150 motions) cuts the crank's fine-tuning iterations".into(),
+        thesis: "60.7 % fewer iterations (ap150 vs none), p < 0.01 (§2.3.4.1, Fig. 2.6)".into(),
+        ours: format!("{:.1} % fewer, Welch p = {p:.3} ({setting})", 100.0 * reduction),
+        verdict,
+        rule: "reproduced if >= 40 % fewer iterations and Welch p < 0.01; partly if fewer at all; \
+               failed runs count at the cap"
+            .into(),
+    }
+}
+
+fn write_cells_csv(path: &Path, results: &[(Cell, Value)]) -> Result<()> {
+    let rows: Vec<Vec<String>> = results
+        .iter()
+        .map(|(_, r)| {
+            ["condition", "seed", "success", "iterations", "babbling_iterations", "babbling_mse"]
+                .iter()
+                .map(|k| match &r[*k] {
+                    Value::String(s) => s.clone(),
+                    v => v.to_string(),
+                })
+                .collect()
+        })
+        .collect();
+    write_csv_text(
+        path,
+        &["condition", "seed", "success", "iterations", "babbling_iterations", "babbling_mse"],
+        &rows,
+    )
+}
+
+fn relative(dir: &Path, path: &Path) -> PathBuf {
+    let out = dir.parent().unwrap_or(dir);
+    path.strip_prefix(out).map_or_else(|_| path.to_path_buf(), Path::to_path_buf)
+}
