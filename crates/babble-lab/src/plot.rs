@@ -202,24 +202,31 @@ impl Figure for BarPlot {
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(70)
-            .build_cartesian_2d(0.0..n as f64, 0.0..top)
+            .build_cartesian_2d(-0.5..n as f64 - 0.5, 0.0..top)
             .map_err(e)?;
         chart
             .configure_mesh()
             .disable_x_mesh()
             .x_labels(n)
-            .x_label_formatter(&|x| labels.get(x.floor() as usize).cloned().unwrap_or_default())
+            .x_label_formatter(&|x| {
+                let i = x.round();
+                if (x - i).abs() < 1e-6 && i >= 0.0 {
+                    labels.get(i as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
             .y_desc(&self.y_label)
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(e)?;
         for (i, b) in self.bars.iter().enumerate() {
-            let (x0, x1) = (i as f64 + 0.2, i as f64 + 0.8);
+            let (x0, x1) = (i as f64 - 0.3, i as f64 + 0.3);
             let color = PALETTE[i % PALETTE.len()];
             chart
                 .draw_series(std::iter::once(Rectangle::new([(x0, 0.0), (x1, b.mean)], color.filled())))
                 .map_err(e)?;
-            let xc = i as f64 + 0.5;
+            let xc = i as f64;
             let (lo, hi) = ((b.mean - b.spread).max(0.0), b.mean + b.spread);
             chart
                 .draw_series(std::iter::once(PathElement::new(
@@ -264,12 +271,18 @@ mod tests {
         let bars = BarPlot {
             title: "iterations".into(),
             y_label: "iterations".into(),
-            bars: vec![
-                Bar { label: "none".into(), mean: 3.0, spread: 1.0 },
-                Bar { label: "ap150".into(), mean: 1.0, spread: 0.5 },
-            ],
+            bars: ["none", "active150", "ap1", "ap2", "ap150"]
+                .iter()
+                .enumerate()
+                .map(|(i, l)| Bar { label: (*l).into(), mean: 1.0 + i as f64, spread: 0.5 })
+                .collect(),
         };
         let [_, png] = bar_plot(&dir.path().join("bars"), &bars).unwrap();
+        // Every bar is labelled (plotters' default tick placement skipped every second one).
+        let svg = std::fs::read_to_string(dir.path().join("bars.svg")).unwrap();
+        for label in ["none", "active150", "ap1", "ap2", "ap150"] {
+            assert!(svg.lines().any(|l| l.trim() == label), "missing label {label}");
+        }
         assert!(png.exists());
     }
 }
