@@ -2,69 +2,23 @@
 //! (weights, biases, Cs(0), Ce(0), PB; every input mode; weighted errors) agrees with central
 //! finite differences in f64 to a relative error below 1e-6.
 
+mod common;
+
 use babble_nn::matrix::Matrix;
 use babble_nn::mtrnn::{
-    Activation, Architecture, Batch, Connection, GroupKind, GroupSpec, InitConfig, InputMode, MtrnnModel,
-    MtrnnParams, MtrnnSpec, Sequence, Workspace, backward, forward,
+    Batch, InitConfig, InputMode, MtrnnModel, MtrnnParams, MtrnnSpec, Sequence, Workspace, backward, forward,
 };
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-fn g(name: &str, kind: GroupKind, size: usize, tau: Option<f64>, activation: Activation) -> GroupSpec {
-    GroupSpec { name: name.into(), kind, size, tau, activation }
-}
-
-fn conns(list: &[(&str, &str)]) -> Vec<Connection> {
-    list.iter().map(|(t, f)| Connection { to: t.to_string(), from: f.to_string() }).collect()
-}
-
 /// A small MTRNN with the Table 2.3 connectivity: IO 3 (tau 2), Cf 4 (tau 3), Cs 2 (tau 6).
 fn small_mtrnn() -> MtrnnSpec {
-    use Activation::Sigmoid as S;
-    MtrnnSpec {
-        architecture: Architecture::Mtrnn,
-        groups: vec![
-            g("io", GroupKind::Io, 3, Some(2.0), S),
-            g("cf", GroupKind::FastContext, 4, Some(3.0), S),
-            g("cs", GroupKind::SlowContext, 2, Some(6.0), S),
-        ],
-        connections: conns(&[
-            ("io", "io"),
-            ("io", "cf"),
-            ("cf", "io"),
-            ("cf", "cf"),
-            ("cf", "cs"),
-            ("cs", "cf"),
-            ("cs", "cs"),
-        ]),
-        bias: true,
-        variance_floor: 1e-4,
-    }
+    common::mtrnn((3, 2.0), (4, 3.0), (2, 6.0))
 }
 
 /// A small S-MTRNN with the Table 2.4 connectivity: IO 3, V 3, Cf 4 (tau 3), Cs 2 (tau 6).
 fn small_smtrnn() -> MtrnnSpec {
-    use Activation::Tanh as T;
-    MtrnnSpec {
-        architecture: Architecture::Smtrnn,
-        groups: vec![
-            g("io", GroupKind::Io, 3, None, T),
-            g("v", GroupKind::Variance, 3, None, Activation::Exp),
-            g("cf", GroupKind::FastContext, 4, Some(3.0), T),
-            g("cs", GroupKind::SlowContext, 2, Some(6.0), T),
-        ],
-        connections: conns(&[
-            ("io", "cf"),
-            ("v", "cf"),
-            ("cf", "io"),
-            ("cf", "cf"),
-            ("cf", "cs"),
-            ("cs", "cf"),
-            ("cs", "cs"),
-        ]),
-        bias: true,
-        variance_floor: 1e-2,
-    }
+    common::smtrnn(3, (4, 3.0), (2, 6.0), 1e-2)
 }
 
 /// Three sequences of lengths 6, 4, 5 (variable lengths exercise the padding masks).

@@ -3,11 +3,12 @@
 //! inference (eq. 3.4) from only the first and last steps of a pattern finds a code that
 //! regenerates that pattern; an S-MTRNN's predicted variance tracks the noise of each dimension.
 
+mod common;
+
 use babble_nn::matrix::Matrix;
 use babble_nn::mtrnn::{
-    Activation, Architecture, Batch, Connection, GroupKind, GroupSpec, InferenceConfig, InitConfig,
-    InitialState, InputMode, MtrnnModel, MtrnnParams, MtrnnSpec, Sequence, TrainConfig, Trainer, generate,
-    infer_initial_state,
+    Batch, InferenceConfig, InitConfig, InitialState, InputMode, MtrnnModel, MtrnnParams, Sequence,
+    TrainConfig, Trainer, generate, infer_initial_state,
 };
 use babble_nn::optim::OptimiserConfig;
 use rand::{RngExt, SeedableRng};
@@ -16,38 +17,9 @@ use rand_distr::{Distribution, Normal};
 
 const LEN: usize = 38;
 
-fn g(name: &str, kind: GroupKind, size: usize, tau: Option<f64>, activation: Activation) -> GroupSpec {
-    GroupSpec { name: name.into(), kind, size, tau, activation }
-}
-
-fn conns(list: &[(&str, &str)]) -> Vec<Connection> {
-    list.iter().map(|(t, f)| Connection { to: t.to_string(), from: f.to_string() }).collect()
-}
-
 /// Table 2.3's structure scaled down: IO 2 (tau 2), Cf 24 (tau 4), Cs 4 (tau 16).
 fn small_mtrnn() -> MtrnnModel {
-    use Activation::Sigmoid as S;
-    MtrnnSpec {
-        architecture: Architecture::Mtrnn,
-        groups: vec![
-            g("io", GroupKind::Io, 2, Some(2.0), S),
-            g("cf", GroupKind::FastContext, 24, Some(4.0), S),
-            g("cs", GroupKind::SlowContext, 4, Some(16.0), S),
-        ],
-        connections: conns(&[
-            ("io", "io"),
-            ("io", "cf"),
-            ("cf", "io"),
-            ("cf", "cf"),
-            ("cf", "cs"),
-            ("cs", "cf"),
-            ("cs", "cs"),
-        ]),
-        bias: true,
-        variance_floor: 1e-4,
-    }
-    .validate()
-    .unwrap()
+    common::mtrnn((2, 2.0), (24, 4.0), (4, 16.0)).validate().unwrap()
 }
 
 /// Four periodic 2-D patterns that all start at the same point (0.5, 0.8): a circle of period
@@ -134,29 +106,7 @@ fn mtrnn_learns_four_patterns_and_regenerates_each_from_its_slow_context() {
 
 /// Table 2.4's structure scaled down: IO 3, V 3, Cf 16 (tau 4), Cs 2 (tau 20), tanh.
 fn small_smtrnn() -> MtrnnModel {
-    use Activation::Tanh as T;
-    MtrnnSpec {
-        architecture: Architecture::Smtrnn,
-        groups: vec![
-            g("io", GroupKind::Io, 3, None, T),
-            g("v", GroupKind::Variance, 3, None, Activation::Exp),
-            g("cf", GroupKind::FastContext, 16, Some(4.0), T),
-            g("cs", GroupKind::SlowContext, 2, Some(20.0), T),
-        ],
-        connections: conns(&[
-            ("io", "cf"),
-            ("v", "cf"),
-            ("cf", "io"),
-            ("cf", "cf"),
-            ("cf", "cs"),
-            ("cs", "cf"),
-            ("cs", "cs"),
-        ]),
-        bias: true,
-        variance_floor: 1e-4,
-    }
-    .validate()
-    .unwrap()
+    common::smtrnn(3, (16, 4.0), (2, 20.0), 1e-4).validate().unwrap()
 }
 
 #[test]
