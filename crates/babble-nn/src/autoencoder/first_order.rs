@@ -174,24 +174,12 @@ pub fn train_adam(
                 (period_loss, period_steps) = (0.0, 0);
                 history.push(progress.clone());
                 if callback(&progress, model) == Control::Stop {
-                    return Ok(TrainReport {
-                        outcome: Outcome::Stopped,
-                        iterations: step,
-                        case_sweeps: sweeps,
-                        elapsed_s: start.elapsed().as_secs_f64(),
-                        history,
-                    });
+                    return Ok(TrainReport::finish(Outcome::Stopped, step, sweeps, start, history));
                 }
             }
         }
     }
-    Ok(TrainReport {
-        outcome: Outcome::Completed,
-        iterations: step,
-        case_sweeps: sweeps,
-        elapsed_s: start.elapsed().as_secs_f64(),
-        history,
-    })
+    Ok(TrainReport::finish(Outcome::Completed, step, sweeps, start, history))
 }
 
 /// Full-batch gradient descent with a fixed step `learning_rate`, stopped once `max_sweeps`
@@ -247,20 +235,8 @@ pub fn train_gradient_descent(
         };
         history.push(progress.clone());
         if callback(&progress, model) == Control::Stop {
-            return Ok(TrainReport {
-                outcome: Outcome::Stopped,
-                iterations: step,
-                case_sweeps: sweeps,
-                elapsed_s: start.elapsed().as_secs_f64(),
-                history,
-            });
+            return Ok(TrainReport::finish(Outcome::Stopped, step, sweeps, start, history));
         }
     }
-    Ok(TrainReport {
-        outcome: Outcome::Completed,
-        iterations: step,
-        case_sweeps: sweeps,
-        elapsed_s: start.elapsed().as_secs_f64(),
-        history,
-    })
+    Ok(TrainReport::finish(Outcome::Completed, step, sweeps, start, history))
 }

@@ -445,13 +445,7 @@ pub fn train(
             break;
         }
     }
-    Ok(TrainReport {
-        outcome,
-        iterations: iteration,
-        case_sweeps: sweeps,
-        elapsed_s: start.elapsed().as_secs_f64(),
-        history,
-    })
+    Ok(TrainReport::finish(outcome, iteration, sweeps, start, history))
 }
 
 /// One outer iteration: CG on the damped model, backtracking, damping update, line search and

@@ -69,6 +69,19 @@ pub struct TrainReport {
     pub history: Vec<Progress>,
 }
 
+impl TrainReport {
+    /// The report of a run that ended with `outcome` after `iterations`, timed from `start`.
+    pub(crate) fn finish(
+        outcome: Outcome,
+        iterations: usize,
+        case_sweeps: u64,
+        start: std::time::Instant,
+        history: Vec<Progress>,
+    ) -> Self {
+        Self { outcome, iterations, case_sweeps, elapsed_s: start.elapsed().as_secs_f64(), history }
+    }
+}
+
 /// Copies the listed rows of `images` into `out` (row-major).
 pub(crate) fn gather_rows(images: &Matrix, rows: &[usize], out: &mut Vec<f64>) {
     out.clear();
