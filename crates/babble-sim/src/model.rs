@@ -204,14 +204,15 @@ impl ArmModel {
         self
     }
 
+    /// Joint `i`, or an error naming the number of joints.
+    fn joint_mut(&mut self, i: usize) -> Result<&mut Joint> {
+        let n = self.dof();
+        self.joints.get_mut(i).ok_or(SimError::Length { what: "joint index below", expected: n, actual: i })
+    }
+
     /// The same model with the passive terms of joint `i` replaced.
     pub fn with_passive(mut self, i: usize, passive: JointPassive) -> Result<Self> {
-        let n = self.dof();
-        let joint = self.joints.get_mut(i).ok_or(SimError::Length {
-            what: "joint index below",
-            expected: n,
-            actual: i,
-        })?;
+        let joint = self.joint_mut(i)?;
         passive.check(&joint.name)?;
         joint.passive = passive;
         Ok(self)
@@ -227,12 +228,7 @@ impl ArmModel {
 
     /// The same model with joint `i`'s limits replaced (rad or m; ±∞ for none).
     pub fn with_limits(mut self, i: usize, lower: f64, upper: f64) -> Result<Self> {
-        let n = self.dof();
-        let joint = self.joints.get_mut(i).ok_or(SimError::Length {
-            what: "joint index below",
-            expected: n,
-            actual: i,
-        })?;
+        let joint = self.joint_mut(i)?;
         if lower.is_nan() || upper.is_nan() || lower > upper {
             return Err(SimError::BadJoint {
                 joint: joint.name.clone(),

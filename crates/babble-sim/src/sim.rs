@@ -634,12 +634,8 @@ impl Simulator {
     }
 
     fn store_warm_start(&mut self, lam: &[f64], lam_c: &Vector3<f64>) {
+        self.reset_warm_start();
         let sc = &mut self.scratch;
-        sc.warm_friction
-            .iter_mut()
-            .chain(sc.warm_lower.iter_mut())
-            .chain(sc.warm_upper.iter_mut())
-            .for_each(|x| *x = 0.0);
         for (r, l) in sc.rows.iter().zip(lam) {
             match r.kind {
                 RowKind::Friction(c) => sc.warm_friction[c] = *l,
