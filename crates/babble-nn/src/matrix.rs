@@ -278,6 +278,67 @@ pub fn gemm_strided(
     faer::linalg::matmul::matmul(dst, accum, lhs, rhs, alpha, par.to_faer());
 }
 
+/// Rounds a row length up to a whole number of 8-wide vectors (the padded leading dimension
+/// of [`vecmat_padded`] operands).
+pub fn padded_len(n: usize) -> usize {
+    n.div_ceil(8) * 8
+}
+
+/// Copies the row-major `rows x cols` matrix `m` (or its transpose, `op = Op::T`) into `out`
+/// with its rows zero-padded to [`padded_len`] columns, the layout [`vecmat_padded`] reads.
+pub fn pad_rows(m: &[f64], rows: usize, cols: usize, op: Op, out: &mut Vec<f64>) {
+    let (r_out, c_out) = if op == Op::N { (rows, cols) } else { (cols, rows) };
+    let ld = padded_len(c_out);
+    out.clear();
+    out.resize(r_out * ld, 0.0);
+    for r in 0..rows {
+        for c in 0..cols {
+            let (i, j) = if op == Op::N { (r, c) } else { (c, r) };
+            out[i * ld + j] = m[r * cols + c];
+        }
+    }
+}
+
+/// `out += x M` for one row `x` (`M` is `x.len() x ld`, row-major, `ld = out.len()`, as built
+/// by [`pad_rows`]): the vector-matrix product of a single sequence, where a library gemm
+/// spends more on dispatch than on arithmetic. Columns go in register blocks of 32 (then 8),
+/// each accumulated over all rows with fused multiply-adds, so every block of `M` is read once
+/// and `out` stays in registers. Inline it into a SIMD context (see `mtrnn::forward::simd`).
+#[inline(always)]
+pub fn vecmat_padded(out: &mut [f64], x: &[f64], m: &[f64]) {
+    let ld = out.len();
+    assert!(m.len() >= x.len() * ld, "vecmat_padded: matrix too short");
+    let mut c0 = 0;
+    while c0 + 32 <= ld {
+        column_block::<32>(out, x, m, c0);
+        c0 += 32;
+    }
+    while c0 + 8 <= ld {
+        column_block::<8>(out, x, m, c0);
+        c0 += 8;
+    }
+    while c0 < ld {
+        column_block::<1>(out, x, m, c0);
+        c0 += 1;
+    }
+}
+
+/// `out[c0..c0 + W] += sum_k x[k] M[k, c0..c0 + W]` with the `W` sums held in registers.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
+fn column_block<const W: usize>(out: &mut [f64], x: &[f64], m: &[f64], c0: usize) {
+    let ld = out.len();
+    let mut acc = [0.0; W];
+    acc.copy_from_slice(&out[c0..c0 + W]);
+    for (k, &xk) in x.iter().enumerate() {
+        let row = &m[k * ld + c0..k * ld + c0 + W];
+        for l in 0..W {
+            acc[l] = xk.mul_add(row[l], acc[l]);
+        }
+    }
+    out[c0..c0 + W].copy_from_slice(&acc);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -352,5 +413,32 @@ mod tests {
         let mut c = Matrix::filled(4, 4, f64::NAN);
         c.gemm(1.0, &a, Op::N, &Matrix::identity(4), Op::N, 0.0);
         assert_eq!(c, a);
+    }
+
+    #[test]
+    fn vecmat_padded_matches_the_naive_product_for_both_layouts() {
+        // x (1 x 37) times W^T and W (W is 45 x 37): column counts 45 and 37 exercise the 32-,
+        // 8- and 1-wide blocks; the naive triple loop is the reference.
+        let w = seq(45, 37, 6.0);
+        let x = seq(1, 37, 7.0);
+        let want = naive(&x, Op::N, &w, Op::T);
+        let mut wt = Vec::new();
+        pad_rows(w.as_slice(), 45, 37, Op::T, &mut wt);
+        let mut out = vec![0.0; padded_len(45)];
+        out[..45].fill(1.0);
+        vecmat_padded(&mut out, x.as_slice(), &wt);
+        for j in 0..45 {
+            assert!((out[j] - 1.0 - want[(0, j)]).abs() < 1e-12, "column {j}");
+        }
+        assert!(out[45..].iter().all(|&v| v == 0.0));
+        let d = seq(1, 45, 8.0);
+        let want = naive(&d, Op::N, &w, Op::N);
+        let mut wp = Vec::new();
+        pad_rows(w.as_slice(), 45, 37, Op::N, &mut wp);
+        let mut out = vec![0.0; padded_len(37)];
+        vecmat_padded(&mut out, d.as_slice(), &wp);
+        for j in 0..37 {
+            assert!((out[j] - want[(0, j)]).abs() < 1e-12, "column {j}");
+        }
     }
 }

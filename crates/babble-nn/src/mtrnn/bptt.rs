@@ -19,10 +19,10 @@
 //! `dl/dy = w (y - T) / v` and `dl/dv = w (1/(2v) - (T - y)^2 / (2 v^2))`.
 
 use super::data::Batch;
-use super::forward::{Workspace, simd, vecmat};
+use super::forward::{Workspace, simd, uniform_activation};
 use super::params::MtrnnParams;
 use super::spec::{Activation, MtrnnModel};
-use crate::matrix::{Op, Parallelism, gemm, gemm_strided};
+use crate::matrix::{Op, Parallelism, gemm, gemm_strided, pad_rows, padded_len, vecmat_padded};
 
 /// Writes into `grad` the gradient of the loss of the last [`super::forward`] call on the same
 /// `batch` (connectivity-masked: unconnected weights get 0; biases get 0 when the spec has none).
@@ -37,8 +37,17 @@ pub fn backward(
     ws.du.fill(0.0);
     ws.dz.fill(0.0);
     ws.dpb.fill(0.0);
+    if batch.batch == 1 {
+        let (n_rec, n_in) = params.w_rec.shape();
+        pad_rows(params.w_rec.as_slice(), n_rec, n_in, Op::N, &mut ws.w_padded);
+        ws.row_padded.resize(padded_len(n_in), 0.0);
+    }
+    let uniform = uniform_activation(model);
     for t in (1..batch.steps).rev() {
-        backward_step(model, params, batch, ws, t);
+        match uniform {
+            Some(act) => backward_step_fused(model, params, batch, ws, t, act),
+            None => backward_step(model, params, batch, ws, t),
+        }
     }
     initial_state_gradients(model, batch, ws, grad);
     weight_gradients(model, batch, ws, grad);
@@ -87,17 +96,34 @@ pub(crate) fn backward_step(
             scale_and_carry(model, da, du);
         },
     );
-    let n_in = model.n_in();
+    let (dz, w_padded, row) = (&mut ws.dz, &ws.w_padded, &mut ws.row_padded);
+    input_deltas(params, da, dz, w_padded, row, bsz);
+}
+
+/// `dz(t-1) = da(t) W_rec`: one gemm for a batch, [`vecmat_padded`] for a single sequence
+/// (`w_padded` and `row` as set up by [`backward`]).
+fn input_deltas(
+    params: &MtrnnParams,
+    da: &[f64],
+    dz: &mut [f64],
+    w_padded: &[f64],
+    row: &mut [f64],
+    bsz: usize,
+) {
+    let (n_rec, n_in) = params.w_rec.shape();
     if bsz == 1 {
-        let dz = &mut ws.dz;
         simd(
             #[inline(always)]
-            || vecmat(dz, da, params.w_rec.as_slice(), n_in),
+            || {
+                row.fill(0.0);
+                vecmat_padded(row, da, w_padded);
+                dz[..n_in].copy_from_slice(&row[..n_in]);
+            },
         );
         return;
     }
     gemm(
-        &mut ws.dz,
+        dz,
         bsz,
         n_in,
         1.0,
@@ -106,6 +132,78 @@ pub(crate) fn backward_step(
         0.0,
         Parallelism::Sequential,
     );
+}
+
+/// [`backward_step`] for a network with a [`uniform_activation`] (`du`, `dz` and `z` share one
+/// column layout): per sequence the IO deltas `act'(y) ⊙ (dl/dy + (1 - r) ⊙ dz_x)` and the
+/// context deltas `act'(C) ⊙ dz_C` go into `du` in one pass, then `da` and the carried `du`
+/// in one flat pass over the batch.
+fn backward_step_fused(
+    model: &MtrnnModel,
+    params: &MtrnnParams,
+    batch: &Batch,
+    ws: &mut Workspace,
+    t: usize,
+    act: Activation,
+) {
+    let (n_in, n_io, bsz) = (model.n_in(), model.n_io(), batch.batch);
+    let ys = t * bsz * n_io..(t + 1) * bsz * n_io;
+    let (y, tg, w) = (&ws.y[ys.clone()], &batch.targets[ys.clone()], &batch.weights[ys]);
+    let zt = &ws.z[t * bsz * n_in..(t + 1) * bsz * n_in];
+    let da = &mut ws.da[(t - 1) * bsz * n_in..t * bsz * n_in];
+    let (dz, du, ratios) = (&mut ws.dz, &mut ws.du, &ws.ratios);
+    let (leak, inv_tau) = (&ws.leak_tiled, &ws.inv_tau_tiled);
+    simd(
+        #[inline(always)]
+        || {
+            for b in 0..bsz {
+                let (rows, io) = (b * n_in..(b + 1) * n_in, b * n_io..(b + 1) * n_io);
+                let (dub, dzb, zb) = (&mut du[rows.clone()], &dz[rows.clone()], &zt[rows]);
+                io_deltas(
+                    act,
+                    &mut dub[..n_io],
+                    &dzb[..n_io],
+                    (&y[io.clone()], &tg[io.clone()], &w[io]),
+                    ratios,
+                );
+                add_derivative_times(act, &zb[n_io..], &dzb[n_io..], &mut dub[n_io..]);
+            }
+            scale_and_carry_flat(da, du, leak, inv_tau);
+        },
+    );
+    let (w_padded, row) = (&ws.w_padded, &mut ws.row_padded);
+    input_deltas(params, da, dz, w_padded, row, bsz);
+}
+
+/// `du_IO += act'(y) ⊙ (2 w (y - T) + (1 - r) ⊙ dz_x)` for one sequence (eq. 2.4 and the
+/// feedback of eq. 2.3).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
+fn io_deltas(
+    act: Activation,
+    du: &mut [f64],
+    dzx: &[f64],
+    (y, tg, w): (&[f64], &[f64], &[f64]),
+    ratios: &[f64],
+) {
+    let n = du.len();
+    let (dzx, y, tg, w, ratios) = (&dzx[..n], &y[..n], &tg[..n], &w[..n], &ratios[..n]);
+    for i in 0..n {
+        let gy = 2.0 * w[i] * (y[i] - tg[i]) + (1.0 - ratios[i]) * dzx[i];
+        du[i] += act.derivative_from_output(y[i]) * gy;
+    }
+}
+
+/// [`scale_and_carry`] over flat `batch * n_rec` buffers with the tiled time constants.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
+fn scale_and_carry_flat(da: &mut [f64], du: &mut [f64], leak: &[f64], inv_tau: &[f64]) {
+    let n = du.len();
+    let (da, leak, inv_tau) = (&mut da[..n], &leak[..n], &inv_tau[..n]);
+    for k in 0..n {
+        da[k] = inv_tau[k] * du[k];
+        du[k] *= leak[k];
+    }
 }
 
 /// `da(t) = (1/tau) ⊙ dE/du(t)`, then `du = (1 - 1/tau) ⊙ dE/du(t)` for the step before.

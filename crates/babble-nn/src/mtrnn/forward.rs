@@ -20,7 +20,7 @@ use super::math;
 use super::params::MtrnnParams;
 use super::spec::{Activation, MtrnnModel};
 use crate::error::{Error, Result};
-use crate::matrix::{Op, Parallelism, gemm, gemm_strided};
+use crate::matrix::{Op, Parallelism, gemm, gemm_strided, pad_rows, padded_len, vecmat_padded};
 
 /// Forward (and backward) buffers, reused across iterations; sized on demand.
 #[derive(Clone, Debug, Default)]
@@ -53,6 +53,16 @@ pub struct Workspace {
     pub(crate) dz: Vec<f64>,
     /// Backward: accumulated `dE/dC_PB` over the sequence.
     pub(crate) dpb: Vec<f64>,
+    /// `1 - 1/tau` of every integrating node, repeated for each sequence (`batch * n_rec`), so
+    /// that the element-wise passes run over the whole batch as one flat, vectorised loop.
+    pub(crate) leak_tiled: Vec<f64>,
+    /// `1/tau` repeated the same way.
+    pub(crate) inv_tau_tiled: Vec<f64>,
+    /// Single-sequence products: a weight matrix with zero-padded rows
+    /// ([`crate::matrix::pad_rows`]), `W_rec^T` in the forward pass and `W_rec` in BPTT.
+    pub(crate) w_padded: Vec<f64>,
+    /// Single-sequence products: the padded output row.
+    pub(crate) row_padded: Vec<f64>,
 }
 
 impl Workspace {
@@ -83,6 +93,8 @@ impl Workspace {
         ] {
             buf.resize(len, 0.0);
         }
+        tile(&model.leak, batch, &mut self.leak_tiled);
+        tile(&model.inv_tau, batch, &mut self.inv_tau_tiled);
     }
 
     /// `y(t)` of sequence `b` after a forward pass (`t >= 1`).
@@ -101,6 +113,27 @@ impl Workspace {
     pub fn sequence_losses(&self) -> &[f64] {
         &self.loss_seq
     }
+}
+
+/// `out = row` repeated `times` times.
+fn tile(row: &[f64], times: usize, out: &mut Vec<f64>) {
+    out.clear();
+    for _ in 0..times {
+        out.extend_from_slice(row);
+    }
+}
+
+/// The activation shared by every node of an MTRNN whose integrating layer covers its whole
+/// input in the same order (no PB nodes, so `n_in == n_rec` and row `j` of `u` is column `j`
+/// of `z`), or `None`. Such a network (every preset but `ch3-pb` and the S-MTRNN) takes the
+/// fused passes: `[y(t), C(t)] = act(u(t))` in one flat loop over the batch.
+pub(crate) fn uniform_activation(model: &MtrnnModel) -> Option<Activation> {
+    let act = model.io_activation();
+    let n_io = model.n_io();
+    let same = |c: &super::spec::ContextGroup| {
+        c.activation == act && c.rec == Some(n_io + c.ctx.start..n_io + c.ctx.end)
+    };
+    (model.is_mtrnn() && model.n_in() == model.n_rec() && model.contexts().iter().all(same)).then_some(act)
 }
 
 /// Runs `f` compiled for the best instruction set of this CPU (AVX2 + FMA where present), so
@@ -157,21 +190,6 @@ fn affine(a: &mut [f64], z: &[f64], w: &crate::matrix::Matrix, bias: &[f64], bat
         1.0,
         Parallelism::Sequential,
     );
-}
-
-/// `out = d W` for one row `d` (`W` row-major `d.len() x n_in`): a sum of scaled rows. Used by
-/// BPTT for a single sequence, where it beats the gemm (measured: 1 x 979 steps of `ch2`).
-#[inline(always)]
-#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
-pub(crate) fn vecmat(out: &mut [f64], d: &[f64], w: &[f64], n_in: usize) {
-    let out = &mut out[..n_in];
-    out.fill(0.0);
-    for j in 0..d.len() {
-        let (dj, row) = (d[j], &w[j * n_in..(j + 1) * n_in]);
-        for c in 0..n_in {
-            out[c] += dj * row[c];
-        }
-    }
 }
 
 /// One forward step for the whole batch: from `z_prev = z(t-1)` and `u = u(t-1)` computes
@@ -296,8 +314,9 @@ pub(crate) fn feed_input(
         let x = &mut z_next[b * n_in..b * n_in + n_io];
         let (yb, tb) = (&y[b * n_io..(b + 1) * n_io], &targets[b * n_io..(b + 1) * n_io]);
         for i in 0..n_io {
-            let r = ratios[i];
-            x[i] = if r == 0.0 { yb[i] } else { r * tb[i] + (1.0 - r) * yb[i] };
+            // Both sides computed, then selected: the loop vectorises; `r = 0` passes y exactly.
+            let (r, mixed) = (ratios[i], ratios[i] * tb[i] + (1.0 - ratios[i]) * yb[i]);
+            x[i] = if r == 0.0 { yb[i] } else { mixed };
         }
     }
 }
@@ -352,6 +371,11 @@ pub fn forward(
     ws.ratios = mode.ratios(model.n_io())?;
     ws.resize(model, batch.steps, batch.batch);
     set_initial_states(model, params, batch, ws);
+    if batch.batch == 1 && uniform_activation(model).is_some() {
+        let (n_rec, n_in) = params.w_rec.shape();
+        pad_rows(params.w_rec.as_slice(), n_rec, n_in, Op::T, &mut ws.w_padded);
+        ws.row_padded.resize(padded_len(n_rec), 0.0);
+    }
     for t in 1..batch.steps {
         run_step(model, params, batch, ws, t);
     }
@@ -388,6 +412,9 @@ fn set_initial_states(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, w
 }
 
 fn run_step(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, ws: &mut Workspace, t: usize) {
+    if let Some(act) = uniform_activation(model) {
+        return run_step_fused(model, params, batch, ws, t, act);
+    }
     let (n_in, n_io, bsz) = (model.n_in(), model.n_io(), batch.batch);
     let (before, after) = ws.z.split_at_mut(t * bsz * n_in);
     let z_prev = &before[(t - 1) * bsz * n_in..];
@@ -400,4 +427,90 @@ fn run_step(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, ws: &mut Wo
         #[inline(always)]
         || feed_input(n_io, n_in, z_next, y, &batch.targets[ys], &ws.ratios, bsz),
     );
+}
+
+/// [`run_step`] for a network with a [`uniform_activation`]: `a(t)` by one gemm (or, for a
+/// single sequence, [`vecmat_padded`] on `W_rec^T`), then eq. 2.1 and 2.2 fused in one flat
+/// pass, `u = (1 - 1/tau) u + (1/tau) a` and `[y, C] = act(u)` written straight into `z(t)`,
+/// then `y(t)` copied out and `x(t)` fed in.
+fn run_step_fused(
+    model: &MtrnnModel,
+    params: &MtrnnParams,
+    batch: &Batch,
+    ws: &mut Workspace,
+    t: usize,
+    act: Activation,
+) {
+    let (n_in, n_io, bsz) = (model.n_in(), model.n_io(), batch.batch);
+    let (before, after) = ws.z.split_at_mut(t * bsz * n_in);
+    let z_prev = &before[(t - 1) * bsz * n_in..];
+    let z_next = &mut after[..bsz * n_in];
+    let ys = t * bsz * n_io..(t + 1) * bsz * n_io;
+    let y = &mut ws.y[ys.clone()];
+    let (u, a, targets, ratios) = (&mut ws.u, &mut ws.a, &batch.targets[ys], &ws.ratios);
+    let (leak, inv_tau) = (&ws.leak_tiled, &ws.inv_tau_tiled);
+    let (w_padded, row) = (&ws.w_padded, &mut ws.row_padded);
+    if bsz > 1 {
+        affine(a, z_prev, &params.w_rec, &params.b_rec, bsz);
+    }
+    simd(
+        #[inline(always)]
+        || {
+            let a: &[f64] = if bsz == 1 {
+                single_affine(row, z_prev, w_padded, &params.b_rec);
+                &row[..n_in]
+            } else {
+                &a[..]
+            };
+            integrate_activate(act, u, a, leak, inv_tau, z_next);
+            for b in 0..bsz {
+                y[b * n_io..(b + 1) * n_io].copy_from_slice(&z_next[b * n_in..b * n_in + n_io]);
+            }
+            feed_input(n_io, n_in, z_next, y, targets, ratios, bsz);
+        },
+    );
+}
+
+/// `row = bias + W z` for one sequence, `W^T` given padded in `w_t` (the padding stays 0).
+#[inline(always)]
+fn single_affine(row: &mut [f64], z: &[f64], w_t: &[f64], bias: &[f64]) {
+    row[..bias.len()].copy_from_slice(bias);
+    row[bias.len()..].fill(0.0);
+    vecmat_padded(row, z, w_t);
+}
+
+/// `u = leak ⊙ u + inv_tau ⊙ a` and `out = act(u)` over flat `batch * n_rec` buffers (eq. 2.1,
+/// 2.2); the match is outside the loops so that each vectorises.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
+fn integrate_activate(
+    act: Activation,
+    u: &mut [f64],
+    a: &[f64],
+    leak: &[f64],
+    inv_tau: &[f64],
+    out: &mut [f64],
+) {
+    let n = u.len();
+    let (a, leak, inv_tau, out) = (&a[..n], &leak[..n], &inv_tau[..n], &mut out[..n]);
+    match act {
+        Activation::Sigmoid => {
+            for k in 0..n {
+                u[k] = leak[k] * u[k] + inv_tau[k] * a[k];
+                out[k] = 1.0 / (1.0 + math::exp(-u[k]));
+            }
+        }
+        Activation::Tanh => {
+            for k in 0..n {
+                u[k] = leak[k] * u[k] + inv_tau[k] * a[k];
+                out[k] = math::tanh(u[k]);
+            }
+        }
+        Activation::Exp => {
+            for k in 0..n {
+                u[k] = leak[k] * u[k] + inv_tau[k] * a[k];
+                out[k] = math::exp(u[k]);
+            }
+        }
+    }
 }
