@@ -336,8 +336,13 @@ fn weight_gradients(model: &MtrnnModel, batch: &Batch, ws: &Workspace, grad: &mu
         0.0,
         Parallelism::Sequential,
     );
-    mask(grad.w_rec.as_mut_slice(), model.mask_rec.as_slice());
-    column_sums(&ws.da, n_rec, &mut grad.b_rec);
+    simd(
+        #[inline(always)]
+        || {
+            mask(grad.w_rec.as_mut_slice(), model.mask_rec.as_slice());
+            column_sums(&ws.da, n_rec, &mut grad.b_rec);
+        },
+    );
     if n_out > 0 {
         let c = &ws.z[batch.batch * n_in + n_io..];
         let (lhs, rhs) = ((&ws.dout[..], rows, n_out, n_out, Op::T), (c, rows, n_ctx, n_in, Op::N));
@@ -361,13 +366,20 @@ fn weight_gradients(model: &MtrnnModel, batch: &Batch, ws: &Workspace, grad: &mu
     }
 }
 
+#[inline(always)]
 fn mask(g: &mut [f64], m: &[f64]) {
     g.iter_mut().zip(m).for_each(|(g, m)| *g *= m);
 }
 
+/// `out = sum of the rows` (the bias gradients); inlined into the SIMD context.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
 fn column_sums(rows: &[f64], width: usize, out: &mut [f64]) {
+    let out = &mut out[..width];
     out.fill(0.0);
     for r in rows.chunks_exact(width) {
-        out.iter_mut().zip(r).for_each(|(o, v)| *o += v);
+        for c in 0..width {
+            out[c] += r[c];
+        }
     }
 }

@@ -463,12 +463,36 @@ fn run_step_fused(
                 &a[..]
             };
             integrate_activate(act, u, a, leak, inv_tau, z_next);
-            for b in 0..bsz {
-                y[b * n_io..(b + 1) * n_io].copy_from_slice(&z_next[b * n_in..b * n_in + n_io]);
-            }
-            feed_input(n_io, n_in, z_next, y, targets, ratios, bsz);
+            feed_input_from_outputs(n_io, n_in, z_next, y, targets, ratios);
         },
     );
+}
+
+/// For each sequence: moves `y(t)`, which [`integrate_activate`] left in the input part of
+/// `z(t)`, to `y` and writes `x(t) = r ⊙ T(t) + (1 - r) ⊙ y(t)` in its place (one pass, as
+/// [`feed_input`]).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
+fn feed_input_from_outputs(
+    n_io: usize,
+    n_in: usize,
+    z: &mut [f64],
+    y: &mut [f64],
+    targets: &[f64],
+    ratios: &[f64],
+) {
+    let ratios = &ratios[..n_io];
+    for ((zb, yb), tb) in
+        z.chunks_exact_mut(n_in).zip(y.chunks_exact_mut(n_io)).zip(targets.chunks_exact(n_io))
+    {
+        let (x, yb, tb) = (&mut zb[..n_io], &mut yb[..n_io], &tb[..n_io]);
+        for i in 0..n_io {
+            let (r, yi) = (ratios[i], x[i]);
+            yb[i] = yi;
+            let mixed = r * tb[i] + (1.0 - r) * yi;
+            x[i] = if r == 0.0 { yi } else { mixed };
+        }
+    }
 }
 
 /// `row = bias + W z` for one sequence, `W^T` given padded in `w_t` (the padding stays 0).
@@ -480,7 +504,9 @@ fn single_affine(row: &mut [f64], z: &[f64], w_t: &[f64], bias: &[f64]) {
 }
 
 /// `u = leak ⊙ u + inv_tau ⊙ a` and `out = act(u)` over flat `batch * n_rec` buffers (eq. 2.1,
-/// 2.2); the match is outside the loops so that each vectorises.
+/// 2.2); the match is outside the loops so that each vectorises. The exponential is
+/// [`math::exp_fma`] (this runs in the SIMD context), so `act` differs from
+/// [`Activation::apply`] by at most an ulp or two of rounding.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
 fn integrate_activate(
@@ -497,7 +523,7 @@ fn integrate_activate(
         Activation::Sigmoid => {
             for k in 0..n {
                 u[k] = leak[k] * u[k] + inv_tau[k] * a[k];
-                out[k] = 1.0 / (1.0 + math::exp(-u[k]));
+                out[k] = 1.0 / (1.0 + math::exp_fma(-u[k]));
             }
         }
         Activation::Tanh => {
@@ -509,7 +535,7 @@ fn integrate_activate(
         Activation::Exp => {
             for k in 0..n {
                 u[k] = leak[k] * u[k] + inv_tau[k] * a[k];
-                out[k] = math::exp(u[k]);
+                out[k] = math::exp_fma(u[k]);
             }
         }
     }

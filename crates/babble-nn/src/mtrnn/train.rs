@@ -87,10 +87,10 @@ impl Trainer {
         }
         let finite = self.grad.is_finite();
         self.check_finite(finite, "gradient")?;
-        self.backup.clone_from(&self.params);
+        copy_params(&mut self.backup, &self.params);
         self.update();
         if !self.params.is_finite() {
-            self.params.clone_from(&self.backup);
+            copy_params(&mut self.params, &self.backup);
             return Err(Error::Diverged { iteration: self.iteration, what: "parameters".into() });
         }
         self.iteration += 1;
@@ -153,5 +153,20 @@ impl Trainer {
     /// The model.
     pub fn model(&self) -> &MtrnnModel {
         &self.model
+    }
+}
+
+/// `dst = src` without reallocating when the shapes agree (every iteration keeps a backup).
+fn copy_params(dst: &mut MtrnnParams, src: &MtrnnParams) {
+    let same = dst.tensors().iter().zip(src.tensors()).all(|((_, d), (_, s))| d.len() == s.len())
+        && dst.w_rec.shape() == src.w_rec.shape()
+        && dst.w_out.shape() == src.w_out.shape()
+        && dst.init.shape() == src.init.shape();
+    if !same {
+        dst.clone_from(src);
+        return;
+    }
+    for ((_, d), (_, s)) in dst.tensors_mut().into_iter().zip(src.tensors()) {
+        d.copy_from_slice(s);
     }
 }

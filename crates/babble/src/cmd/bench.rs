@@ -2,7 +2,9 @@
 //!
 //! `babble bench mtrnn --preset ch2 --batch 150 --steps 30 [--json]` times one MTRNN training
 //! iteration (forward pass, BPTT and the optimiser update) on synthetic sequences and prints
-//! the median over the timed iterations and the network size.
+//! the median over the timed iterations and the network size, and for the three sizes of issue
+//! #3's speed targets the target and whether the median meets it (`--json`: `target_ms`,
+//! `target_met`, both `null` for other sizes).
 
 use std::time::Instant;
 
@@ -66,6 +68,16 @@ fn synthetic(n_io: usize, lo: f64, hi: f64, batch: usize, steps: usize) -> Vec<S
         .collect()
 }
 
+/// Issue #3's speed targets on the project's 2-core machine, single thread:
+/// `(preset, batch, steps, median at most this many ms)`.
+const TARGETS: [(&str, usize, usize, f64); 3] =
+    [("ch2", 1, 979, 5.0), ("ch2", 150, 30, 5.0), ("ch3", 256, 30, 10.0)];
+
+/// The target for this size, if it is one of [`TARGETS`].
+fn target_ms(preset: &str, batch: usize, steps: usize) -> Option<f64> {
+    TARGETS.iter().find(|t| (t.0, t.1, t.2) == (preset, batch, steps)).map(|t| t.3)
+}
+
 fn median_ms(mut samples: Vec<f64>) -> f64 {
     samples.sort_by(f64::total_cmp);
     let n = samples.len();
@@ -98,11 +110,14 @@ fn mtrnn(a: MtrnnBenchArgs) -> anyhow::Result<()> {
     let (min, max) = samples.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &s| (lo.min(s), hi.max(s)));
     let median = median_ms(samples);
     let parameters = model.n_weights() + a.batch * model.n_init();
+    let target = target_ms(&a.preset, a.batch, a.steps);
+    let met = target.map(|t| median <= t);
     if a.json {
         let out = serde_json::json!({
             "median_ms": median, "min_ms": min, "max_ms": max, "preset": a.preset, "batch": a.batch,
             "steps": a.steps, "iterations": a.iterations, "parameters": parameters,
             "weights": model.n_weights(), "nodes": model.n_nodes(), "threads": 1,
+            "target_ms": target, "target_met": met,
         });
         println!("{out}");
     } else {
@@ -116,6 +131,10 @@ fn mtrnn(a: MtrnnBenchArgs) -> anyhow::Result<()> {
             model.n_weights(),
             a.batch * model.n_init()
         );
+        if let Some(t) = target {
+            let verdict = if median <= t { "met" } else { "MISSED" };
+            println!("  target (issue #3): median <= {t} ms: {verdict}");
+        }
     }
     Ok(())
 }
