@@ -18,6 +18,7 @@
 //! assert_eq!(net.reconstruct(&images).unwrap().shape(), (2, 12));
 //! ```
 
+mod fast_exp;
 pub mod first_order;
 pub mod hessian_free;
 mod io;

@@ -22,6 +22,7 @@
 //! Parameters are one `Vec<f64>`: for each layer the weights `W_l` (`n_{l+1} x n_l`, row-major)
 //! then the bias `b_l` (`n_{l+1}`), so that CG works on plain vectors.
 
+use super::fast_exp::sigmoid_in_place;
 use crate::matrix::{Op, Parallelism, gemm};
 
 /// Where each layer's weights and bias sit in the flat parameter vector.
@@ -94,15 +95,7 @@ impl Layout {
     }
 }
 
-/// The logistic sigmoid.
-pub fn sigmoid(z: f64) -> f64 {
-    1.0 / (1.0 + (-z).exp())
-}
-
-/// `ln(1 + e^z)` without overflow.
-pub fn softplus(z: f64) -> f64 {
-    if z > 0.0 { z + (-z).exp().ln_1p() } else { z.exp().ln_1p() }
-}
+pub use super::fast_exp::{sigmoid, softplus};
 
 /// The training loss on the output layer, as a function of its pre-activation `z_L`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -211,7 +204,7 @@ pub fn forward(
         if l + 1 == layout.layers() {
             acts.z_out.copy_from_slice(out);
         }
-        out.iter_mut().for_each(|x| *x = sigmoid(*x));
+        sigmoid_in_place(out);
     }
 }
 
@@ -230,7 +223,7 @@ pub fn propagate(
         let (w, b) = layout.layer(theta, l);
         let mut out = vec![0.0; batch * layout.sizes[l + 1]];
         affine_step(&mut out, &h, w, b, batch, par);
-        out.iter_mut().for_each(|x| *x = sigmoid(*x));
+        sigmoid_in_place(&mut out);
         h = out;
     }
     h
