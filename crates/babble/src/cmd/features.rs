@@ -25,6 +25,32 @@ pub enum FeaturesCommand {
     Train(TrainArgs),
     /// Encode the images of an npz file into 15 features scaled to [0.1, 0.9] (and reconstruct).
     Encode(EncodeArgs),
+    /// Train by Hessian-free and by Adam from the same initial weights for equal wall time and
+    /// plot both reconstruction-MSE curves (`compare.png`, `compare.csv`, `summary.json`).
+    Compare(CompareArgs),
+}
+
+/// Arguments of `babble features compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Input npz with the images.
+    #[arg(long)]
+    data: PathBuf,
+    /// Name of the image array in the npz.
+    #[arg(long, default_value = "images")]
+    array: String,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Training config as TOML (as for `features train`; `optimizer` is ignored).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Wall-time budget of each optimiser, seconds of training (evaluation time excluded).
+    #[arg(long, default_value_t = 600.0)]
+    seconds: f64,
+    /// Every this-many-th image is in the evaluation subset of the MSE curves.
+    #[arg(long, default_value_t = 5)]
+    eval_stride: usize,
 }
 
 /// Which optimiser trains the autoencoder.
@@ -116,6 +142,7 @@ pub fn run(command: FeaturesCommand) -> anyhow::Result<()> {
     match command {
         FeaturesCommand::Train(args) => train_command(args),
         FeaturesCommand::Encode(args) => encode_command(args),
+        FeaturesCommand::Compare(args) => compare_command(args),
     }
 }
 
@@ -302,5 +329,111 @@ fn encode_command(args: EncodeArgs) -> anyhow::Result<()> {
         features.cols(),
         args.out.display()
     );
+    Ok(())
+}
+
+/// One point of a comparison curve: training seconds (evaluations excluded) and the
+/// reconstruction MSE per pixel on the evaluation subset.
+#[derive(Debug, Clone, Copy, Serialize)]
+struct CurvePoint {
+    train_s: f64,
+    mse: f64,
+}
+
+/// Trains `net` with `optimizer` for `seconds` of training time, evaluating the MSE on `eval`
+/// after every progress report (the evaluation's own time is taken off the clock).
+fn timed_curve(
+    net: &mut Autoencoder,
+    images: &Matrix,
+    eval: &Matrix,
+    config: &FeaturesTrainConfig,
+    optimizer: Optimizer,
+    seconds: f64,
+) -> anyhow::Result<(Vec<CurvePoint>, TrainReport)> {
+    let mut curve = vec![CurvePoint { train_s: 0.0, mse: net.reconstruction_mse(eval)? }];
+    let mut eval_s = 0.0;
+    let bar = indicatif::ProgressBar::new_spinner();
+    let callback = |p: &Progress, model: &Autoencoder| {
+        let started = std::time::Instant::now();
+        let mse = model.reconstruction_mse(eval).unwrap_or(f64::NAN);
+        eval_s += started.elapsed().as_secs_f64();
+        let train_s = p.elapsed_s - eval_s;
+        curve.push(CurvePoint { train_s, mse });
+        bar.set_message(format!("{optimizer:?}: {train_s:.0} s, MSE {mse:.5}"));
+        bar.tick();
+        if train_s >= seconds { Control::Stop } else { Control::Continue }
+    };
+    let mut hf = config.hf.clone();
+    hf.max_iterations = usize::MAX;
+    let mut adam = config.adam.clone();
+    adam.epochs = usize::MAX / 2;
+    let report = match optimizer {
+        Optimizer::Hf => train(net, images, &hf, callback),
+        Optimizer::Adam => train_adam(net, images, &adam, callback),
+    }?;
+    bar.finish_and_clear();
+    Ok((curve, report))
+}
+
+fn compare_command(args: CompareArgs) -> anyhow::Result<()> {
+    let config: FeaturesTrainConfig = match &args.config {
+        Some(path) => babble_lab::config::load(path)?,
+        None => FeaturesTrainConfig::default(),
+    };
+    if args.seconds.is_nan() || args.seconds <= 0.0 || args.eval_stride == 0 {
+        return Err(UsageError("--seconds must be > 0 and --eval-stride >= 1".into()).into());
+    }
+    let (w, h) = (config.autoencoder.image_width, config.autoencoder.image_height);
+    let (images, _) = read_images(&args.data, &args.array, w, h)?;
+    let eval_rows: Vec<usize> = (0..images.rows()).step_by(args.eval_stride).collect();
+    let mut eval = Matrix::zeros(eval_rows.len(), images.cols());
+    for (i, &r) in eval_rows.iter().enumerate() {
+        eval.row_mut(i).copy_from_slice(images.row(r));
+    }
+    let run = RunDir::create(&args.out)?;
+    run.write_config(&config)?;
+    let mut series = Vec::new();
+    let mut rows = Vec::new();
+    let mut summary = serde_json::Map::new();
+    for optimizer in [Optimizer::Hf, Optimizer::Adam] {
+        let mut net = Autoencoder::new(config.autoencoder.clone()).map_err(|e| UsageError(e.to_string()))?;
+        net.set_parallelism(Parallelism::Threads(config.hf.threads.max(config.adam.threads)));
+        let (curve, report) = timed_curve(&mut net, &images, &eval, &config, optimizer, args.seconds)?;
+        let full_mse = net.reconstruction_mse(&images)?;
+        println!(
+            "{optimizer:?}: {} iterations, {:.0} s of training, reconstruction MSE {full_mse:.5} on all {} images",
+            report.iterations,
+            curve.last().map_or(0.0, |p| p.train_s),
+            images.rows()
+        );
+        let code = if optimizer == Optimizer::Hf { 0.0 } else { 1.0 };
+        rows.extend(curve.iter().map(|p| vec![code, p.train_s, p.mse]));
+        series.push(Series {
+            label: format!("{optimizer:?}"),
+            points: curve.iter().map(|p| (p.train_s, p.mse)).collect(),
+        });
+        let name = format!("{optimizer:?}").to_lowercase();
+        summary.insert(
+            name,
+            serde_json::json!({
+                "iterations": report.iterations,
+                "train_seconds": curve.last().map_or(0.0, |p| p.train_s),
+                "reconstruction_mse_all_images": full_mse,
+                "curve": curve,
+            }),
+        );
+    }
+    write_csv(&run.join("compare.csv"), &["optimizer_hf0_adam1", "train_s", "mse"], &rows)?;
+    let plot = LinePlot {
+        title: format!("autoencoder: Hessian-free vs Adam, {} images", images.rows()),
+        x_label: "training wall time [s]".into(),
+        y_label: "reconstruction MSE per pixel".into(),
+        series,
+    };
+    line_plot(&run.join("compare"), &plot)?;
+    summary.insert("images".into(), serde_json::json!(images.rows()));
+    summary.insert("eval_images".into(), serde_json::json!(eval.rows()));
+    write_json(&run.join("summary.json"), &serde_json::Value::Object(summary))?;
+    println!("curves in {}", run.path().display());
     Ok(())
 }
