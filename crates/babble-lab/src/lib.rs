@@ -14,6 +14,7 @@ pub mod configs;
 pub mod dataset;
 pub mod error;
 pub mod experiments;
+pub mod explore;
 pub mod output;
 pub mod plot;
 pub mod reproduce;

@@ -1,11 +1,12 @@
 //! One module per thesis figure or claim, each an [`Experiment`] of the reproduce runner.
 
 pub mod features;
+pub mod fig2_12;
 pub mod fig2_6;
 
 use crate::reproduce::Experiment;
 
 /// Every experiment `babble reproduce` knows, in the thesis's order.
 pub fn registry() -> Vec<&'static dyn Experiment> {
-    vec![&fig2_6::Fig2_6, &features::Fig3_13, &features::SomBaseline]
+    vec![&fig2_6::Fig2_6, &fig2_12::Fig2_12, &features::Fig3_13, &features::SomBaseline]
 }
