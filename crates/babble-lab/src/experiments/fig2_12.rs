@@ -110,7 +110,8 @@ pub struct Sizes {
     pub crank_turns: usize,
     /// Door cycles. Full 10 (§2.5.2.3).
     pub door_cycles: usize,
-    /// Adam learning rate of babbling and fine-tuning. Full 1e-3 (babble's).
+    /// Adam learning rate of babbling and fine-tuning. Full 3e-3 (babble's: at 1e-3 no quick
+    /// cell succeeded within 3000 iterations; at 3e-3 the door did, `none` at 2250).
     pub learning_rate: f64,
     /// σ² of eq. 2.17 and its reading.
     pub exploration: ExplorationConfig,
@@ -127,18 +128,18 @@ impl Sizes {
             check_every: 250,
             crank_turns: 5,
             door_cycles: 10,
-            learning_rate: 1e-3,
+            learning_rate: 3e-3,
             exploration: ExplorationConfig::default(),
         }
     }
 
     /// CI-sized: 1 seed, 1 crank turn and 1 door cycle (the thesis's speeds), 2000 babbling
-    /// iterations per phase, cap 3000 checked every 250.
+    /// iterations per phase, cap 6000 checked every 250 (about 60 s wall with 2 jobs).
     pub fn quick() -> Self {
         Self {
             seeds: 1,
             babbling_iterations: 2000,
-            max_iterations: 3000,
+            max_iterations: 6000,
             crank_turns: 1,
             door_cycles: 1,
             ..Self::full()
@@ -183,7 +184,7 @@ fn first_phase(
     seed: u64,
 ) -> Result<(SequenceSet, Vec<MotionPlan>, TrainedModel)> {
     let (b, t) = (sizes.babbling(seed, 0), sizes.smtrnn(seed));
-    let (dir, cached) = ctx.cache.get_or_compute("fig2.12-random15", &(&b, &t), |dir| {
+    let (dir, cached) = ctx.cache.get_or_compute("fig2_12-random15", &(&b, &t), |dir| {
         let plans = babbling::random_plans(&b)?;
         let set = babbling::execute_plans(&b, &plans)?;
         let (model, curve) = train_smtrnn(fresh_smtrnn(&set, &t)?, &set, &t)?;
@@ -192,7 +193,7 @@ fn first_phase(
         write_json(&dir.join("curve.json"), &curve)?;
         model.save(&dir.join("model"))
     })?;
-    ctx.progress.event(Event::Artefact { name: "fig2.12-random15", cached });
+    ctx.progress.event(Event::Artefact { name: "fig2_12-random15", cached });
     Ok((
         SequenceSet::read_npz(&dir.join("babbling.npz"))?,
         read_json(&dir.join("plans.json"))?,
@@ -226,7 +227,7 @@ pub struct VarianceRecord {
 
 /// The second-phase network of `condition` (random or exploratory) for `seed`, cached.
 fn second_phase(ctx: &Context<'_>, sizes: &Sizes, condition: Condition, seed: u64) -> Result<TrainedModel> {
-    let name = format!("fig2.12-{}-union", condition.name());
+    let name = format!("fig2_12-{}-union", condition.name());
     let key = (sizes.babbling(seed, 0), sizes.smtrnn(seed), &sizes.exploration, condition);
     let (dir, cached) = ctx.cache.get_or_compute(&name, &key, |dir| {
         let (set_a, plans_a, model_a) = first_phase(ctx, sizes, seed)?;
@@ -285,7 +286,7 @@ fn explore(
 /// The exploratory artefact's variance record for `seed` (computes it if needed).
 pub fn variance_record(ctx: &Context<'_>, sizes: &Sizes, seed: u64) -> Result<VarianceRecord> {
     second_phase(ctx, sizes, Condition::Exploratory, seed)?;
-    let name = "fig2.12-exploratory-union";
+    let name = "fig2_12-exploratory-union";
     let key = (sizes.babbling(seed, 0), sizes.smtrnn(seed), &sizes.exploration, Condition::Exploratory);
     let (dir, _) = ctx.cache.get_or_compute(name, &key, |_| Ok(()))?;
     read_json(&dir.join("variance.json"))
@@ -294,7 +295,7 @@ pub fn variance_record(ctx: &Context<'_>, sizes: &Sizes, seed: u64) -> Result<Va
 /// The teaching signal of `task` (cached) and the demonstration's mechanism angles.
 fn teaching(ctx: &Context<'_>, task: &PlanarTask) -> Result<(SequenceSet, Vec<f64>)> {
     let planar = PlanarConfig::default();
-    let (dir, cached) = ctx.cache.get_or_compute("fig2.12-teaching", &(task, &planar), |dir| {
+    let (dir, cached) = ctx.cache.get_or_compute("fig2_12-teaching", &(task, &planar), |dir| {
         let (set, demo) = teaching_signal(task, &planar)?;
         if !task.succeeded(&demo.score) {
             return Err(Error::data(
@@ -308,7 +309,7 @@ fn teaching(ctx: &Context<'_>, task: &PlanarTask) -> Result<(SequenceSet, Vec<f6
         set.write_npz(&dir.join("teaching.npz"))?;
         write_json(&dir.join("mechanism.json"), &demo.recording.mechanism)
     })?;
-    ctx.progress.event(Event::Artefact { name: "fig2.12-teaching", cached });
+    ctx.progress.event(Event::Artefact { name: "fig2_12-teaching", cached });
     Ok((SequenceSet::read_npz(&dir.join("teaching.npz"))?, read_json(&dir.join("mechanism.json"))?))
 }
 
@@ -442,9 +443,10 @@ impl Experiment for Fig2_12 {
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let sizes = Sizes::for_settings(settings);
         let mut cells = Vec::new();
-        for task in TASKS {
-            for c in Condition::ALL {
-                for s in 0..sizes.seeds as u64 {
+        // Seed-major, so that a partial (resumable) full run covers every task and condition.
+        for s in 0..sizes.seeds as u64 {
+            for task in TASKS {
+                for c in Condition::ALL {
                     cells.push(Cell {
                         id: format!("{}/{}/seed{s}", task_name(task), c.name()),
                         params: json!({"task": task_name(task), "condition": c.name(), "seed": s}),
@@ -622,22 +624,30 @@ fn claims_for(
     } else {
         Verdict::NotReproduced
     };
-    vec![
-        Claim {
+    let mut claims = vec![Claim {
             claim: format!("{t}: exploratory babbling needs fewer learning cycles than random babbling"),
             thesis: format!("{thesis_red} % fewer, t-test p < 0.05 (§2.5.3, Fig. 2.12)"),
             ours: format!("{:.1} % fewer, Welch p = {p:.3} ({setting})", 100.0 * reduction),
             verdict,
             rule: "reproduced if >= 50 % fewer and Welch p < 0.05; partly if fewer at all; failed runs count at the cap".into(),
-        },
-        Claim {
-            claim: format!("{t}: wall time of the learning cycle (none / random / exploratory)"),
-            thesis: format!("{} / {} / {} s on an i7-4790 (§2.5.3)", thesis_secs[0], thesis_secs[1], thesis_secs[2]),
-            ours: format!("{:.1} / {:.1} / {:.1} s ({setting})", secs[0], secs[1], secs[2]),
-            verdict: speed_verdict,
-            rule: "reproduced if every mean is at least 10x below the thesis's (babble's goal)".into(),
-        },
-    ]
+        }];
+    if quick {
+        // Quick runs are a different protocol (1 turn or cycle, small cap): no time claim.
+        return claims;
+    }
+    claims.push(Claim {
+        claim: format!("{t}: wall time of the learning cycle (none / random / exploratory)"),
+        thesis: format!(
+            "{} / {} / {} s on an i7-4790 (§2.5.3)",
+            thesis_secs[0], thesis_secs[1], thesis_secs[2]
+        ),
+        ours: format!("{:.1} / {:.1} / {:.1} s ({setting})", secs[0], secs[1], secs[2]),
+        verdict: speed_verdict,
+        rule: "reproduced if every mean is at least 10x below the thesis's (babble's goal); \
+                   a failed cell's time is that of its capped run"
+            .into(),
+    });
+    claims
 }
 
 fn write_cells_csv(path: &Path, results: &[(Cell, Value)]) -> Result<()> {
