@@ -19,6 +19,7 @@ pub mod plot;
 pub mod reproduce;
 pub mod stats;
 pub mod tasks;
+pub mod toolbody;
 pub mod training;
 
 pub use error::{Error, Result};

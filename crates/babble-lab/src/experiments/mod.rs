@@ -2,10 +2,12 @@
 
 pub mod features;
 pub mod fig2_6;
+pub mod fig3_12;
+pub mod fig3_17;
 
 use crate::reproduce::Experiment;
 
 /// Every experiment `babble reproduce` knows, in the thesis's order.
 pub fn registry() -> Vec<&'static dyn Experiment> {
-    vec![&fig2_6::Fig2_6, &features::Fig3_13, &features::SomBaseline]
+    vec![&fig2_6::Fig2_6, &fig3_12::Fig3_12, &features::Fig3_13, &features::SomBaseline, &fig3_17::Fig3_17]
 }

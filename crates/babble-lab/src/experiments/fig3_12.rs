@@ -1,0 +1,341 @@
+//! Figure 3.12 (§3.4.5): success of moving the object to the target with motions generated from
+//! the initial state and a target image only, for trained (I, T) and untrained (L, reverse L,
+//! J, "|-", C) tools.
+//!
+//! For each tool and each tested grasping motion of the protocol (64 per tool, Figure 3.4), the
+//! target image is the motion's recorded camera image at `st = 30` and the target position is
+//! where the object ended in that recording. Eq. 3.4 infers `Cs(0)`, `Ce(0)` of the modulated
+//! network (§3.2.3), the generated joint angles and grasp signal are executed in the tabletop
+//! world, and a motion succeeds within `n d` when `‖p_final − p_target‖ ≤ n d`, `d = 0.08` m
+//! (the object's diameter), `n = 1..5`.
+//!
+//! Chance baseline: the same execution from a training code drawn at random (seeded) instead of
+//! the inferred one — what the network does when the target image is ignored.
+
+use std::path::{Path, PathBuf};
+
+use babble_nn::mtrnn::{MtrnnModel, MtrnnParams};
+use babble_table::{TableModel, ToolKind};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+
+use crate::error::{Error, Result};
+use crate::output::{write_csv_text, write_json};
+use crate::plot::{LinePlot, Series, line_plot};
+use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
+use crate::toolbody::data::feature_dims;
+use crate::toolbody::{
+    Ch3Config, Goal, Modulator, Pipeline, ToolData, execute, infer_motion, random_code_motion,
+};
+
+/// Object diameter `d` (m), §3.3.2.
+pub const DIAMETER: f64 = 0.08;
+/// The tools of Figure 3.12 in its order.
+pub const TOOLS: [ToolKind; 7] =
+    [ToolKind::I, ToolKind::T, ToolKind::L, ToolKind::ReverseL, ToolKind::J, ToolKind::SideBar, ToolKind::C];
+
+/// Whether `tool` is in the teaching data (§3.3.2).
+pub fn is_trained(tool: ToolKind) -> bool {
+    matches!(tool, ToolKind::I | ToolKind::T)
+}
+
+/// The pipeline config of a run.
+pub fn config(settings: &Settings) -> Ch3Config {
+    if settings.quick { Ch3Config::quick() } else { Ch3Config::full() }
+}
+
+/// One tested motion.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MotionResult {
+    /// Index in the tool's `Motion::all_for`.
+    pub motion: usize,
+    /// Object start to target (m).
+    pub initial_distance: f64,
+    /// Final object to target with the inferred code (m).
+    pub distance: f64,
+    /// Final object to target with a random training code (m).
+    pub baseline_distance: f64,
+    /// Whether the executed generated motion grasped the tool.
+    pub grasped: bool,
+    /// Eq. 3.4 error of the inferred code.
+    pub loss: f64,
+}
+
+/// Runs the Figure 3.12 test of `tool` on the modulated network (the pipeline's artefacts).
+pub fn test_tool(
+    pipeline: &Pipeline<'_>,
+    model: &MtrnnModel,
+    params: &MtrnnParams,
+    tool: ToolKind,
+) -> Result<Vec<MotionResult>> {
+    let c = &pipeline.config;
+    let ae = pipeline.autoencoder()?;
+    let data = pipeline.tool_data(tool, &c.test_indices())?;
+    let features = data.features(&ae)?;
+    let table = TableModel::new(c.world.clone())?;
+    (0..data.len())
+        .into_par_iter()
+        .map(|k| test_motion(c, &table, &data, &features, model, params, k))
+        .collect()
+}
+
+fn test_motion(
+    c: &Ch3Config,
+    table: &TableModel,
+    data: &ToolData,
+    features: &babble_nn::matrix::Matrix,
+    model: &MtrnnModel,
+    params: &MtrnnParams,
+    k: usize,
+) -> Result<MotionResult> {
+    let seq = data.sequence(k, features);
+    let st = c.generation.st;
+    if st > data.steps {
+        return Err(Error::data("fig3.12", format!("st = {st} beyond the {} recorded samples", data.steps)));
+    }
+    let goal = Goal::new(seq.row(0).to_vec(), seq.row(st - 1)[feature_dims()].to_vec(), st, data.steps)?;
+    let target = data.object_at(k, st - 1);
+    let scene = data.scene(k, &c.world);
+    let dist = |p: [f64; 2]| (p[0] - target[0]).hypot(p[1] - target[1]);
+    let trial = infer_motion(model, params, &goal, &c.generation)?;
+    let rec = execute(table, scene, &trial.outputs)?;
+    let mut rng =
+        ChaCha8Rng::seed_from_u64(c.data_seed ^ (data.motion_index[k] as u64 + 1).wrapping_mul(0x9E37_79B9));
+    let row = rng.random_range(0..params.n_sequences());
+    let base = execute(table, scene, &random_code_motion(model, params, &goal, row)?.outputs)?;
+    let last = |r: &babble_table::Recording| r.object_pose.last().map_or([f64::NAN; 2], |p| [p[0], p[1]]);
+    Ok(MotionResult {
+        motion: data.motion_index[k],
+        initial_distance: dist(data.object_at(k, 0)),
+        distance: dist(last(&rec)),
+        baseline_distance: dist(last(&base)),
+        grasped: rec.grasped_at.is_some(),
+        loss: trial.loss,
+    })
+}
+
+/// Fraction of `distances` within `n d`.
+pub fn within(distances: &[f64], n: f64) -> f64 {
+    if distances.is_empty() {
+        return f64::NAN;
+    }
+    distances.iter().filter(|&&x| x <= n * DIAMETER).count() as f64 / distances.len() as f64
+}
+
+/// Figure 3.12.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Fig3_12;
+
+impl Experiment for Fig3_12 {
+    fn id(&self) -> &'static str {
+        "fig3.12"
+    }
+    fn title(&self) -> &'static str {
+        "object moved to a target shown as an image, trained and untrained tools (eq. 3.4)"
+    }
+    fn expected_seconds(&self, settings: &Settings) -> f64 {
+        if settings.quick { 90.0 } else { 3.0 * 3600.0 }
+    }
+    fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
+        Ok(TOOLS
+            .iter()
+            .map(|t| Cell {
+                id: format!("tool/{}", crate::toolbody::artefacts::tool_slug(*t)),
+                params: json!({"tool": t}),
+            })
+            .collect())
+    }
+    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
+        let tool: ToolKind = serde_json::from_value(cell.params["tool"].clone())
+            .map_err(|e| Error::data(&cell.id, format!("tool: {e}")))?;
+        let pipeline = Pipeline::new(config(ctx.settings), ctx.cache, ctx.progress);
+        let ae = pipeline.autoencoder()?;
+        let teaching = pipeline.teaching(&ae)?;
+        let net = pipeline.modulated(&teaching, Modulator::Ce, 0)?;
+        let results = test_tool(&pipeline, &net.model, &net.params, tool)?;
+        Ok(json!({"tool": tool, "motions": results}))
+    }
+    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
+        let per_tool = parse_results(results)?;
+        let summary = summarise(&per_tool, &config(ctx.settings));
+        write_json(&dir.join("summary.json"), &summary)?;
+        write_motions_csv(&dir.join("motions.csv"), &per_tool)?;
+        let png = plot(dir, &per_tool)?;
+        Ok(Reduced { claims: claims(&summary, ctx.settings.quick), figures: vec![relative(dir, &png)] })
+    }
+}
+
+fn parse_results(results: &[(Cell, Value)]) -> Result<Vec<(ToolKind, Vec<MotionResult>)>> {
+    results
+        .iter()
+        .map(|(cell, r)| {
+            let tool = serde_json::from_value(r["tool"].clone())
+                .map_err(|e| Error::data(&cell.id, e.to_string()))?;
+            let m = serde_json::from_value(r["motions"].clone())
+                .map_err(|e| Error::data(&cell.id, e.to_string()))?;
+            Ok((tool, m))
+        })
+        .collect()
+}
+
+fn field(ms: &[MotionResult], f: fn(&MotionResult) -> f64) -> Vec<f64> {
+    ms.iter().map(f).collect()
+}
+
+fn pooled(
+    per_tool: &[(ToolKind, Vec<MotionResult>)],
+    trained: bool,
+    f: fn(&MotionResult) -> f64,
+) -> Vec<f64> {
+    per_tool.iter().filter(|(t, _)| is_trained(*t) == trained).flat_map(|(_, m)| field(m, f)).collect()
+}
+
+/// `summary.json`: per tool `within_1d`..`within_5d` (and the baseline's), the pooled means.
+pub fn summarise(per_tool: &[(ToolKind, Vec<MotionResult>)], config: &Ch3Config) -> Value {
+    let mut tools = serde_json::Map::new();
+    for (t, ms) in per_tool {
+        let (d, b) = (field(ms, |m| m.distance), field(ms, |m| m.baseline_distance));
+        let mut o = json!({"trained": is_trained(*t), "motions": ms.len()});
+        for n in 1..=5 {
+            o[format!("within_{n}d")] = json!(within(&d, n as f64));
+            o[format!("baseline_within_{n}d")] = json!(within(&b, n as f64));
+        }
+        o["toward_target"] = json!(
+            ms.iter().filter(|m| m.distance < m.initial_distance).count() as f64 / ms.len().max(1) as f64
+        );
+        o["baseline_toward_target"] = json!(
+            ms.iter().filter(|m| m.baseline_distance < m.initial_distance).count() as f64
+                / ms.len().max(1) as f64
+        );
+        o["grasped"] = json!(ms.iter().filter(|m| m.grasped).count() as f64 / ms.len().max(1) as f64);
+        tools.insert(t.name().to_string(), o);
+    }
+    let all_d: Vec<f64> = per_tool.iter().flat_map(|(_, m)| field(m, |x| x.distance)).collect();
+    let all_b: Vec<f64> = per_tool.iter().flat_map(|(_, m)| field(m, |x| x.baseline_distance)).collect();
+    json!({
+        "tools": tools,
+        "trained_within_1d": within(&pooled(per_tool, true, |m| m.distance), 1.0),
+        "untrained_within_1d": within(&pooled(per_tool, false, |m| m.distance), 1.0),
+        "trained_within_2d": within(&pooled(per_tool, true, |m| m.distance), 2.0),
+        "untrained_within_2d": within(&pooled(per_tool, false, |m| m.distance), 2.0),
+        "all_within_1d": within(&all_d, 1.0),
+        "all_within_2d": within(&all_d, 2.0),
+        "baseline_within_1d": within(&all_b, 1.0),
+        "baseline_within_2d": within(&all_b, 2.0),
+        "test_motions_per_tool": config.test_motions,
+        "config": config,
+    })
+}
+
+fn num(v: &Value, key: &str) -> f64 {
+    v[key].as_f64().unwrap_or(f64::NAN)
+}
+
+fn claims(s: &Value, quick: bool) -> Vec<Claim> {
+    let size = if quick { "quick" } else { "full" };
+    let (w1, w2, b1, b2) = (
+        num(s, "all_within_1d"),
+        num(s, "all_within_2d"),
+        num(s, "baseline_within_1d"),
+        num(s, "baseline_within_2d"),
+    );
+    let (tr, un) = (num(s, "trained_within_2d"), num(s, "untrained_within_2d"));
+    let pct = |x: f64| format!("{:.0} %", 100.0 * x);
+    let within_d = Claim {
+        claim: "generated motions bring the object within d of the target".into(),
+        thesis: "about 20-35 % within d (Fig. 3.12)".into(),
+        ours: format!("{} within d (random code: {}) [{size}]", pct(w1), pct(b1)),
+        verdict: if (0.2..=0.35).contains(&w1) && w1 > b1 {
+            Verdict::Reproduced
+        } else if w1 > b1 {
+            Verdict::Partly
+        } else {
+            Verdict::NotReproduced
+        },
+        rule: "reproduced if 20-35 % and above the random-code baseline; partly if only above it".into(),
+    };
+    let within_2d = Claim {
+        claim: "more than half within 2d, untrained tools too".into(),
+        thesis: "> 50 % within 2d for trained and untrained tools (Fig. 3.12)".into(),
+        ours: format!("trained {}, untrained {}, random code {} [{size}]", pct(tr), pct(un), pct(b2)),
+        verdict: if tr > 0.5 && un > 0.5 && w2 > b2 {
+            Verdict::Reproduced
+        } else if w2 > b2 {
+            Verdict::Partly
+        } else {
+            Verdict::NotReproduced
+        },
+        rule: "reproduced if both > 50 % and above the random-code baseline; partly if only above it".into(),
+    };
+    let gap = Claim {
+        claim: "no gap between trained and untrained tools".into(),
+        thesis: "no difference in success rate (§3.4.5)".into(),
+        ours: format!("within 2d: trained {}, untrained {} [{size}]", pct(tr), pct(un)),
+        verdict: if (tr - un).abs() <= 0.15 && w2 > b2 {
+            Verdict::Reproduced
+        } else {
+            Verdict::NotReproduced
+        },
+        rule: "reproduced if |trained - untrained| <= 15 points and the motions beat the random code".into(),
+    };
+    vec![within_d, within_2d, gap]
+}
+
+fn write_motions_csv(path: &Path, per_tool: &[(ToolKind, Vec<MotionResult>)]) -> Result<()> {
+    let rows: Vec<Vec<String>> = per_tool
+        .iter()
+        .flat_map(|(t, ms)| {
+            ms.iter().map(move |m| {
+                vec![
+                    t.name().to_string(),
+                    m.motion.to_string(),
+                    m.initial_distance.to_string(),
+                    m.distance.to_string(),
+                    m.baseline_distance.to_string(),
+                    m.grasped.to_string(),
+                    m.loss.to_string(),
+                ]
+            })
+        })
+        .collect();
+    write_csv_text(
+        path,
+        &[
+            "tool",
+            "motion",
+            "initial_distance_m",
+            "distance_m",
+            "baseline_distance_m",
+            "grasped",
+            "eq3_4_loss",
+        ],
+        &rows,
+    )
+}
+
+/// Success rate against `n` per tool (Figure 3.12), plus the random-code baseline.
+fn plot(dir: &Path, per_tool: &[(ToolKind, Vec<MotionResult>)]) -> Result<PathBuf> {
+    let curve = |d: &[f64]| (1..=5).map(|n| (n as f64, 100.0 * within(d, n as f64))).collect();
+    let mut series: Vec<Series> = per_tool
+        .iter()
+        .map(|(t, ms)| Series { label: t.name().to_string(), points: curve(&field(ms, |m| m.distance)) })
+        .collect();
+    let base: Vec<f64> = per_tool.iter().flat_map(|(_, m)| field(m, |x| x.baseline_distance)).collect();
+    series.push(Series { label: "random code (all tools)".into(), points: curve(&base) });
+    let p = LinePlot {
+        title: "Fig. 3.12: object within n x d of the target (d = 8 cm)".into(),
+        x_label: "n (object diameters)".into(),
+        y_label: "success rate (%)".into(),
+        series,
+    };
+    let [_, png] = line_plot(&dir.join("fig3_12"), &p)?;
+    Ok(png)
+}
+
+fn relative(dir: &Path, path: &Path) -> PathBuf {
+    let out = dir.parent().unwrap_or(dir);
+    path.strip_prefix(out).map_or_else(|_| path.to_path_buf(), Path::to_path_buf)
+}

@@ -1,0 +1,181 @@
+//! Figure 3.17 (§3.5.2): the body modulation trained with parametric-bias nodes instead of
+//! extra-context nodes, three seeds each; the closed-loop training error of the grasp signal.
+//!
+//! Both variants start from the same body model and train only their modulating group (weights
+//! and per-sequence initial values, §3.2.2) on the 256 grasping and non-grasping motions of I
+//! and T. The grasp error is `Σ_k Σ_{t ≥ 1} (y_g(t) − T_g(t))² / count` of the closed-loop
+//! regeneration of every training motion from its own code, recorded during training. The thesis
+//! says PB, constant over a sequence, cannot express the switch from not grasping (0.4) to
+//! grasping (0.6), so its grasp error stays high.
+
+use std::path::{Path, PathBuf};
+
+use serde_json::{Value, json};
+
+use crate::error::{Error, Result};
+use crate::output::{write_csv_text, write_json};
+use crate::plot::{LinePlot, Series, line_plot};
+use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
+use crate::stats::{mean, std_dev};
+use crate::toolbody::model::Record;
+use crate::toolbody::{Modulator, Pipeline};
+
+use super::fig3_12::config;
+
+/// Seeds per variant (§3.5.2: three runs).
+pub const SEEDS: usize = 3;
+
+/// Figure 3.17.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Fig3_17;
+
+fn modulator_of(cell: &Cell) -> Result<(Modulator, u64)> {
+    let m = serde_json::from_value(cell.params["modulator"].clone())
+        .map_err(|e| Error::data(&cell.id, format!("modulator: {e}")))?;
+    let seed = cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
+    Ok((m, seed))
+}
+
+impl Experiment for Fig3_17 {
+    fn id(&self) -> &'static str {
+        "fig3.17"
+    }
+    fn title(&self) -> &'static str {
+        "body modulation with PB nodes instead of Ce: grasp-signal training error"
+    }
+    fn expected_seconds(&self, settings: &Settings) -> f64 {
+        if settings.quick { 60.0 } else { 6.0 * 1800.0 }
+    }
+    fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
+        let seeds = settings.seeds_or(SEEDS) as u64;
+        Ok([Modulator::Ce, Modulator::Pb]
+            .iter()
+            .flat_map(|m| {
+                (0..seeds).map(move |s| Cell {
+                    id: format!("{}/seed{s}", m.group()),
+                    params: json!({"modulator": m, "seed": s}),
+                })
+            })
+            .collect())
+    }
+    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
+        let (modulator, seed) = modulator_of(cell)?;
+        let pipeline = Pipeline::new(config(ctx.settings), ctx.cache, ctx.progress);
+        let ae = pipeline.autoencoder()?;
+        let teaching = pipeline.teaching(&ae)?;
+        let net = pipeline.modulated(&teaching, modulator, seed)?;
+        let last = net.records.last().copied();
+        Ok(json!({
+            "modulator": modulator,
+            "seed": seed,
+            "final_grasp_mse": last.map_or(f64::NAN, |r| r.grasp_mse),
+            "final_mse": last.map_or(f64::NAN, |r| r.mse),
+            "records": net.records,
+        }))
+    }
+    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
+        let finals = |m: Modulator, key: &str| -> Vec<f64> {
+            results
+                .iter()
+                .filter(|(_, r)| r["modulator"] == json!(m))
+                .filter_map(|(_, r)| r[key].as_f64())
+                .collect()
+        };
+        let mut summary = json!({"seeds": results.len() / 2, "config": config(ctx.settings)});
+        for m in [Modulator::Ce, Modulator::Pb] {
+            let g = finals(m, "final_grasp_mse");
+            summary[m.group()] = json!({
+                "final_grasp_mse": mean(&g),
+                "final_grasp_mse_std": std_dev(&g),
+                "final_grasp_mse_per_seed": g,
+                "final_mse": mean(&finals(m, "final_mse")),
+            });
+        }
+        write_json(&dir.join("summary.json"), &summary)?;
+        let curves = curves(results)?;
+        write_curves_csv(&dir.join("grasp_error.csv"), &curves)?;
+        let png = plot(dir, &curves)?;
+        let (ce, pb) = (finals(Modulator::Ce, "final_grasp_mse"), finals(Modulator::Pb, "final_grasp_mse"));
+        Ok(Reduced { claims: vec![claim(&ce, &pb, ctx.settings.quick)], figures: vec![relative(dir, &png)] })
+    }
+}
+
+/// The mean grasp error of one modulator against iteration.
+type Curve = (Modulator, Vec<(f64, f64)>);
+
+/// Per modulator: the grasp error against iteration, averaged over seeds.
+fn curves(results: &[(Cell, Value)]) -> Result<Vec<Curve>> {
+    let mut out = Vec::new();
+    for m in [Modulator::Ce, Modulator::Pb] {
+        let runs: Vec<Vec<Record>> = results
+            .iter()
+            .filter(|(_, r)| r["modulator"] == json!(m))
+            .map(|(c, r)| {
+                serde_json::from_value(r["records"].clone()).map_err(|e| Error::data(&c.id, e.to_string()))
+            })
+            .collect::<Result<_>>()?;
+        let n = runs.iter().map(Vec::len).min().unwrap_or(0);
+        let points = (0..n)
+            .map(|i| {
+                let g: Vec<f64> = runs.iter().map(|r| r[i].grasp_mse).collect();
+                (runs[0][i].iteration as f64, mean(&g))
+            })
+            .collect();
+        out.push((m, points));
+    }
+    Ok(out)
+}
+
+fn claim(ce: &[f64], pb: &[f64], quick: bool) -> Claim {
+    let max_ce = ce.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let min_pb = pb.iter().copied().fold(f64::INFINITY, f64::min);
+    let (mc, mp) = (mean(ce), mean(pb));
+    Claim {
+        claim: "PB nodes cannot learn the switch to grasping: their grasp error stays high".into(),
+        thesis: "grasp-signal training error of PB stays high, Ce's falls (Fig. 3.17, 3 runs)".into(),
+        ours: format!(
+            "final grasp MSE: Ce {mc:.2e}, PB {mp:.2e} ({} seeds each) [{}]",
+            ce.len(),
+            if quick { "quick" } else { "full" }
+        ),
+        verdict: if min_pb >= 2.0 * max_ce {
+            Verdict::Reproduced
+        } else if mp > mc {
+            Verdict::Partly
+        } else {
+            Verdict::NotReproduced
+        },
+        rule: "reproduced if every PB seed ends at >= 2x the worst Ce seed; partly if PB's mean is higher"
+            .into(),
+    }
+}
+
+fn write_curves_csv(path: &Path, curves: &[Curve]) -> Result<()> {
+    let rows: Vec<Vec<String>> = curves
+        .iter()
+        .flat_map(|(m, pts)| {
+            pts.iter().map(move |(i, g)| vec![m.group().to_string(), i.to_string(), g.to_string()])
+        })
+        .collect();
+    write_csv_text(path, &["modulator", "iteration", "grasp_mse_mean"], &rows)
+}
+
+fn plot(dir: &Path, curves: &[Curve]) -> Result<PathBuf> {
+    let series = curves
+        .iter()
+        .map(|(m, pts)| Series { label: m.group().to_uppercase(), points: pts.clone() })
+        .collect();
+    let p = LinePlot {
+        title: "Fig. 3.17: grasp-signal training error, Ce vs PB (mean of seeds)".into(),
+        x_label: "training iteration".into(),
+        y_label: "grasp-signal MSE (closed loop)".into(),
+        series,
+    };
+    let [_, png] = line_plot(&dir.join("fig3_17"), &p)?;
+    Ok(png)
+}
+
+fn relative(dir: &Path, path: &Path) -> PathBuf {
+    let out = dir.parent().unwrap_or(dir);
+    path.strip_prefix(out).map_or_else(|_| path.to_path_buf(), Path::to_path_buf)
+}

@@ -1,0 +1,312 @@
+//! The shared artefacts of the chapter-3 experiments, each computed once per config and cached
+//! through [`ArtefactCache`]: the babbling recordings per tool, the autoencoder, the body model
+//! and the body modulation (Ce or PB, per seed).
+//!
+//! [`Ch3Config::full`] is the thesis's setting where it gives one (Table 3.1's 7,680 training
+//! images and Hessian-free training, Table 3.2's network, 64 grasping motions per tool) and
+//! babble's where it does not (iteration counts, learning rates). [`Ch3Config::quick`] is
+//! CI-sized: a smaller autoencoder (768-100-15-100-768) trained by Adam on every fourth image,
+//! and a few hundred BPTT iterations.
+
+use std::path::Path;
+
+use babble_nn::autoencoder::first_order::{AdamParams, train_adam};
+use babble_nn::autoencoder::hessian_free::{self, HfParams};
+use babble_nn::autoencoder::{Autoencoder, AutoencoderConfig, Control};
+use babble_nn::matrix::Matrix;
+use babble_nn::mtrnn::{self, MtrnnModel, MtrnnParams};
+use babble_nn::optim::OptimiserConfig;
+use babble_table::{Motion, ToolKind, WorldParams};
+use serde::{Deserialize, Serialize};
+
+use super::data::ToolData;
+use super::generation::GenerationConfig;
+use super::model::{
+    Modulator, Record, TrainSettings, Trained, body_model, embed_body, modulation, twin_index,
+};
+use crate::error::{Error, Result};
+use crate::output::{read_json, write_json};
+use crate::reproduce::{ArtefactCache, Event, Progress};
+
+/// How the autoencoder is trained.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum AeTrainer {
+    /// Hessian-free (the thesis's method, §3.2.1.1).
+    HessianFree(HfParams),
+    /// Adam (a faster stand-in for quick runs).
+    Adam(AdamParams),
+}
+
+/// The autoencoder artefact's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AeSettings {
+    /// Network design. Full: Table 3.1.
+    pub network: AutoencoderConfig,
+    /// Trainer. Full: Hessian-free with babble's defaults.
+    pub trainer: AeTrainer,
+    /// Every `image_stride`-th training image is used. Full 1 (7,680 images, Table 3.1).
+    pub image_stride: usize,
+}
+
+/// Everything the chapter-3 pipeline depends on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ch3Config {
+    /// The tabletop world. Default: babble-table's (§3.3).
+    pub world: WorldParams,
+    /// Seed of the babbling recordings. Default 0.
+    pub data_seed: u64,
+    /// Tools of the teaching data. Default I, T (§3.3.3).
+    pub trained_tools: Vec<ToolKind>,
+    /// Autoencoder.
+    pub autoencoder: AeSettings,
+    /// Body-model training (§3.2.1).
+    pub body: TrainSettings,
+    /// Modulation training (§3.2.2).
+    pub modulation: TrainSettings,
+    /// Motion generation (§3.2.3).
+    pub generation: GenerationConfig,
+    /// Grasping test motions per tool (Figure 3.12). Full 64 (§3.4.5).
+    pub test_motions: usize,
+}
+
+impl Default for Ch3Config {
+    fn default() -> Self {
+        Self::full()
+    }
+}
+
+impl Ch3Config {
+    /// Thesis-sized (module doc).
+    pub fn full() -> Self {
+        Self {
+            world: WorldParams::default(),
+            data_seed: 0,
+            trained_tools: vec![ToolKind::I, ToolKind::T],
+            autoencoder: AeSettings {
+                network: AutoencoderConfig::default(),
+                trainer: AeTrainer::HessianFree(HfParams::default()),
+                image_stride: 1,
+            },
+            body: TrainSettings::default(),
+            modulation: TrainSettings { iterations: 5_000, ..TrainSettings::default() },
+            generation: GenerationConfig::default(),
+            test_motions: 64,
+        }
+    }
+
+    /// CI-sized (module doc).
+    pub fn quick() -> Self {
+        let fast =
+            OptimiserConfig { learning_rate: 3e-3, init_learning_rate: 3e-2, ..OptimiserConfig::default() };
+        Self {
+            autoencoder: AeSettings {
+                network: AutoencoderConfig {
+                    layers: vec![768, 100, 15, 100, 768],
+                    ..AutoencoderConfig::default()
+                },
+                trainer: AeTrainer::Adam(AdamParams { epochs: 15, batch_size: 50, ..AdamParams::default() }),
+                image_stride: 4,
+            },
+            body: TrainSettings { iterations: 400, optimiser: fast.clone(), seed: 0, record_every: 0 },
+            modulation: TrainSettings { iterations: 200, optimiser: fast, seed: 0, record_every: 0 },
+            generation: GenerationConfig { iterations: 60, candidates: 8, ..GenerationConfig::default() },
+            test_motions: 4,
+            ..Self::full()
+        }
+    }
+
+    /// Indices (into [`Motion::all_for`]) of the grasping test motions: `test_motions` of the 64,
+    /// evenly spaced.
+    pub fn test_indices(&self) -> Vec<usize> {
+        let n = self.test_motions.clamp(1, 64);
+        (0..n).map(|i| 64 + i * 64 / n).collect()
+    }
+}
+
+/// A file-name-safe tool name.
+pub fn tool_slug(tool: ToolKind) -> &'static str {
+    if tool == ToolKind::SideBar { "sidebar" } else { tool.name() }
+}
+
+/// The teaching data: motions and sequences of the trained tools.
+#[derive(Debug, Clone)]
+pub struct Teaching {
+    /// Every motion of the trained tools (I then T, Motion::all_for order each).
+    pub motions: Vec<Motion>,
+    /// Their sequences (`30 x 19`).
+    pub sequences: Vec<Matrix>,
+}
+
+impl Teaching {
+    /// The non-grasping motions and sequences (the body model's data).
+    pub fn non_grasping(&self) -> (Vec<Motion>, Vec<Matrix>) {
+        self.motions
+            .iter()
+            .zip(&self.sequences)
+            .filter(|(m, _)| !m.grasp)
+            .map(|(m, s)| (*m, s.clone()))
+            .unzip()
+    }
+}
+
+/// The cached pipeline of one config.
+pub struct Pipeline<'a> {
+    /// The config.
+    pub config: Ch3Config,
+    cache: &'a ArtefactCache,
+    progress: &'a dyn Progress,
+}
+
+impl std::fmt::Debug for Pipeline<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Pipeline").field("config", &self.config).finish_non_exhaustive()
+    }
+}
+
+impl<'a> Pipeline<'a> {
+    /// A pipeline over `cache`.
+    pub fn new(config: Ch3Config, cache: &'a ArtefactCache, progress: &'a dyn Progress) -> Self {
+        Self { config, cache, progress }
+    }
+
+    fn announce(&self, name: &str, cached: bool) {
+        self.progress.event(Event::Artefact { name, cached });
+    }
+
+    fn report(&self, name: &str, fraction: f64, message: &str) {
+        self.progress.event(Event::CellProgress { experiment: "ch3", cell: name, fraction, message });
+    }
+
+    /// The recordings of `indices` of `tool` (all 128 for a trained tool).
+    pub fn tool_data(&self, tool: ToolKind, indices: &[usize]) -> Result<ToolData> {
+        let c = &self.config;
+        let name = format!("ch3-tabletop-{}", tool_slug(tool));
+        let key = (&c.world, c.data_seed, tool.name(), indices);
+        let (dir, cached) = self.cache.get_or_compute(&name, &key, |dir| {
+            ToolData::generate(tool, indices, &c.world, c.data_seed)?.save(&dir.join("data.npz"))
+        })?;
+        self.announce(&name, cached);
+        ToolData::load(tool, &dir.join("data.npz"))
+    }
+
+    /// Every motion of a trained tool.
+    pub fn training_tool(&self, tool: ToolKind) -> Result<ToolData> {
+        self.tool_data(tool, &(0..128).collect::<Vec<_>>())
+    }
+
+    /// The trained autoencoder with its feature scaling.
+    pub fn autoencoder(&self) -> Result<Autoencoder> {
+        let c = &self.config;
+        let key = (&c.world, c.data_seed, &c.trained_tools, &c.autoencoder);
+        let (dir, cached) = self.cache.get_or_compute("ch3-autoencoder", &key, |dir| {
+            let images = self.training_images()?;
+            let mut net = Autoencoder::new(c.autoencoder.network.clone())?;
+            let started = std::time::Instant::now();
+            let iterations = self.train_autoencoder(&mut net, &images)?;
+            net.fit_scaling(&images)?;
+            net.save(&dir.join("model"))?;
+            let info = serde_json::json!({"seconds": started.elapsed().as_secs_f64(), "images": images.rows(),
+                "iterations": iterations, "mse": net.reconstruction_mse(&images)?});
+            write_json(&dir.join("training.json"), &info)
+        })?;
+        self.announce("ch3-autoencoder", cached);
+        Ok(Autoencoder::load(&dir.join("model"))?)
+    }
+
+    fn train_autoencoder(&self, net: &mut Autoencoder, images: &Matrix) -> Result<usize> {
+        let report = match &self.config.autoencoder.trainer {
+            AeTrainer::HessianFree(p) => {
+                let total = p.max_iterations.max(1) as f64;
+                hessian_free::train(net, images, p, |pr, _| {
+                    self.report(
+                        "autoencoder",
+                        pr.iteration as f64 / total,
+                        &format!("HF loss {:.3}", pr.loss),
+                    );
+                    Control::Continue
+                })?
+            }
+            AeTrainer::Adam(p) => train_adam(net, images, p, |pr, _| {
+                self.report("autoencoder", 0.0, &format!("Adam step {}, loss {:.3}", pr.iteration, pr.loss));
+                Control::Continue
+            })?,
+        };
+        Ok(report.iterations)
+    }
+
+    fn training_images(&self) -> Result<Matrix> {
+        let stride = self.config.autoencoder.image_stride.max(1);
+        let mut data = Vec::new();
+        let mut px = 0;
+        for &t in &self.config.trained_tools {
+            let d = self.training_tool(t)?;
+            px = d.pixels;
+            data.extend(d.images.chunks(d.pixels).step_by(stride).flatten());
+        }
+        Matrix::from_vec(data.len() / px.max(1), px, data)
+            .ok_or_else(|| Error::data("ch3 images", "ragged images"))
+    }
+
+    /// The teaching sequences of the trained tools.
+    pub fn teaching(&self, ae: &Autoencoder) -> Result<Teaching> {
+        let (mut motions, mut sequences) = (Vec::new(), Vec::new());
+        for &t in &self.config.trained_tools {
+            let d = self.training_tool(t)?;
+            let f = d.features(ae)?;
+            motions.extend_from_slice(&d.motions);
+            sequences.extend((0..d.len()).map(|k| d.sequence(k, &f)));
+        }
+        Ok(Teaching { motions, sequences })
+    }
+
+    /// The body model (§3.2.1) with the motions of its rows.
+    pub fn body(&self, teaching: &Teaching) -> Result<(Trained, Vec<Motion>)> {
+        let c = &self.config;
+        let key = (&c.world, c.data_seed, &c.trained_tools, &c.autoencoder, &c.body);
+        let (motions, seqs) = teaching.non_grasping();
+        let (dir, cached) = self.cache.get_or_compute("ch3-body", &key, |dir| {
+            let total = c.body.iterations.max(1) as f64;
+            let t = body_model(&seqs, &c.body, &mut |it, mse| {
+                self.report("body", it as f64 / total, &format!("iteration {it}, MSE {mse:.5}"));
+            })?;
+            save_trained(dir, &t)
+        })?;
+        self.announce("ch3-body", cached);
+        Ok((load_trained(&dir)?, motions))
+    }
+
+    /// The body modulation with `modulator` and `seed` (§3.2.2, §3.5.2).
+    pub fn modulated(&self, teaching: &Teaching, modulator: Modulator, seed: u64) -> Result<Trained> {
+        let c = &self.config;
+        let settings = TrainSettings { seed, ..c.modulation.clone() };
+        let key = (&c.world, c.data_seed, &c.trained_tools, &c.autoencoder, &c.body, &settings, modulator);
+        let name = format!("ch3-modulation-{}", modulator.group());
+        let (body, body_motions) = self.body(teaching)?;
+        let (dir, cached) = self.cache.get_or_compute(&name, &key, |dir| {
+            let twin = twin_index(&body_motions, &teaching.motions)?;
+            let (model, params) = embed_body(&body.model, &body.params, modulator, &twin, seed)?;
+            let total = settings.iterations.max(1) as f64;
+            let t = modulation(model, params, modulator, &teaching.sequences, &settings, &mut |it, mse| {
+                self.report(&name, it as f64 / total, &format!("iteration {it}, MSE {mse:.5}"));
+            })?;
+            save_trained(dir, &t)
+        })?;
+        self.announce(&name, cached);
+        load_trained(&dir)
+    }
+}
+
+fn save_trained(dir: &Path, t: &Trained) -> Result<()> {
+    mtrnn::io::save(&t.model, &t.params, &dir.join("weights.safetensors"), &dir.join("model.json"))?;
+    write_json(&dir.join("records.json"), &t.records)
+}
+
+fn load_trained(dir: &Path) -> Result<Trained> {
+    let (model, params): (MtrnnModel, MtrnnParams) =
+        mtrnn::io::load(&dir.join("weights.safetensors"), &dir.join("model.json"))?;
+    let records: Vec<Record> = read_json(&dir.join("records.json"))?;
+    Ok(Trained { model, params, records })
+}
