@@ -9,8 +9,12 @@
 //! world, and a motion succeeds within `n d` when `‖p_final − p_target‖ ≤ n d`, `d = 0.08` m
 //! (the object's diameter), `n = 1..5`.
 //!
-//! Chance baseline: the same execution from a training code drawn at random (seeded) instead of
-//! the inferred one — what the network does when the target image is ignored.
+//! Baselines: (a) chance, the same execution from a training code drawn at random (seeded)
+//! instead of the inferred one — what the network does when the target image is ignored; (b)
+//! "stay", the object left where it starts (many protocol motions never reach the object, so
+//! their target is the start and a motion that misses it "succeeds"). "Toward the target" counts,
+//! among motions whose target lies more than `MOVED` from the start, those that end closer to it
+//! than the object started.
 
 use std::path::{Path, PathBuf};
 
@@ -36,6 +40,9 @@ pub const DIAMETER: f64 = 0.08;
 /// The tools of Figure 3.12 in its order.
 pub const TOOLS: [ToolKind; 7] =
     [ToolKind::I, ToolKind::T, ToolKind::L, ToolKind::ReverseL, ToolKind::J, ToolKind::SideBar, ToolKind::C];
+
+/// Targets closer than this to the start (m) do not count for "toward the target".
+pub const MOVED: f64 = 0.02;
 
 /// Whether `tool` is in the teaching data (§3.3.2).
 pub fn is_trained(tool: ToolKind) -> bool {
@@ -137,7 +144,10 @@ impl Experiment for Fig3_12 {
         "object moved to a target shown as an image, trained and untrained tools (eq. 3.4)"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 90.0 } else { 3.0 * 3600.0 }
+        // Quick: measured about 50 s on 2 shared cores. Full: estimated, not measured: the
+        // Hessian-free autoencoder (about 1 h, fig3.13's estimate), 50,000 body and 20,000
+        // modulation iterations (6-15 ms and 15-25 ms each) and 448 inferences (about 2 s each).
+        if settings.quick { 60.0 } else { 3600.0 + 300.0 + 400.0 + 900.0 }
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
         Ok(TOOLS
@@ -203,19 +213,22 @@ pub fn summarise(per_tool: &[(ToolKind, Vec<MotionResult>)], config: &Ch3Config)
             o[format!("within_{n}d")] = json!(within(&d, n as f64));
             o[format!("baseline_within_{n}d")] = json!(within(&b, n as f64));
         }
-        o["toward_target"] = json!(
-            ms.iter().filter(|m| m.distance < m.initial_distance).count() as f64 / ms.len().max(1) as f64
-        );
-        o["baseline_toward_target"] = json!(
-            ms.iter().filter(|m| m.baseline_distance < m.initial_distance).count() as f64
-                / ms.len().max(1) as f64
-        );
+        o["stay_within_2d"] = json!(within(&field(ms, |m| m.initial_distance), 2.0));
+        o["toward_target"] = json!(toward(ms, |m| m.distance));
+        o["baseline_toward_target"] = json!(toward(ms, |m| m.baseline_distance));
         o["grasped"] = json!(ms.iter().filter(|m| m.grasped).count() as f64 / ms.len().max(1) as f64);
         tools.insert(t.name().to_string(), o);
     }
     let all_d: Vec<f64> = per_tool.iter().flat_map(|(_, m)| field(m, |x| x.distance)).collect();
     let all_b: Vec<f64> = per_tool.iter().flat_map(|(_, m)| field(m, |x| x.baseline_distance)).collect();
+    let all_s: Vec<f64> = per_tool.iter().flat_map(|(_, m)| field(m, |x| x.initial_distance)).collect();
+    let all: Vec<MotionResult> = per_tool.iter().flat_map(|(_, m)| m.iter().copied()).collect();
     json!({
+        "stay_within_1d": within(&all_s, 1.0),
+        "stay_within_2d": within(&all_s, 2.0),
+        "toward_target": toward(&all, |m| m.distance),
+        "baseline_toward_target": toward(&all, |m| m.baseline_distance),
+        "moved_targets": all.iter().filter(|m| m.initial_distance > MOVED).count(),
         "tools": tools,
         "trained_within_1d": within(&pooled(per_tool, true, |m| m.distance), 1.0),
         "untrained_within_1d": within(&pooled(per_tool, false, |m| m.distance), 1.0),
@@ -228,6 +241,16 @@ pub fn summarise(per_tool: &[(ToolKind, Vec<MotionResult>)], config: &Ch3Config)
         "test_motions_per_tool": config.test_motions,
         "config": config,
     })
+}
+
+/// Among motions whose target moved more than [`MOVED`], the fraction for which `distance`
+/// ends below the starting distance.
+pub fn toward(ms: &[MotionResult], distance: fn(&MotionResult) -> f64) -> f64 {
+    let moved: Vec<&MotionResult> = ms.iter().filter(|m| m.initial_distance > MOVED).collect();
+    if moved.is_empty() {
+        return f64::NAN;
+    }
+    moved.iter().filter(|m| distance(m) < m.initial_distance).count() as f64 / moved.len() as f64
 }
 
 fn num(v: &Value, key: &str) -> f64 {
@@ -247,7 +270,12 @@ fn claims(s: &Value, quick: bool) -> Vec<Claim> {
     let within_d = Claim {
         claim: "generated motions bring the object within d of the target".into(),
         thesis: "about 20-35 % within d (Fig. 3.12)".into(),
-        ours: format!("{} within d (random code: {}) [{size}]", pct(w1), pct(b1)),
+        ours: format!(
+            "{} within d (random code: {}, object left in place: {}) [{size}]",
+            pct(w1),
+            pct(b1),
+            pct(num(s, "stay_within_1d"))
+        ),
         verdict: if (0.2..=0.35).contains(&w1) && w1 > b1 {
             Verdict::Reproduced
         } else if w1 > b1 {
@@ -260,7 +288,13 @@ fn claims(s: &Value, quick: bool) -> Vec<Claim> {
     let within_2d = Claim {
         claim: "more than half within 2d, untrained tools too".into(),
         thesis: "> 50 % within 2d for trained and untrained tools (Fig. 3.12)".into(),
-        ours: format!("trained {}, untrained {}, random code {} [{size}]", pct(tr), pct(un), pct(b2)),
+        ours: format!(
+            "trained {}, untrained {}, random code {}, object left in place {} [{size}]",
+            pct(tr),
+            pct(un),
+            pct(b2),
+            pct(num(s, "stay_within_2d"))
+        ),
         verdict: if tr > 0.5 && un > 0.5 && w2 > b2 {
             Verdict::Reproduced
         } else if w2 > b2 {
@@ -281,7 +315,20 @@ fn claims(s: &Value, quick: bool) -> Vec<Claim> {
         },
         rule: "reproduced if |trained - untrained| <= 15 points and the motions beat the random code".into(),
     };
-    vec![within_d, within_2d, gap]
+    let (to, tb) = (num(s, "toward_target"), num(s, "baseline_toward_target"));
+    let toward = Claim {
+        claim: "the inferred motion, not any motion, moves the object toward the target".into(),
+        thesis: "implied by Fig. 3.12 (motion generated from the target image)".into(),
+        ours: format!(
+            "{} of {} moved targets approached, random code {} [{size}]",
+            pct(to),
+            s["moved_targets"],
+            pct(tb)
+        ),
+        verdict: if to > tb { Verdict::Reproduced } else { Verdict::NotReproduced },
+        rule: "reproduced if the inferred motions approach moved targets more often than random codes".into(),
+    };
+    vec![within_d, within_2d, gap, toward]
 }
 
 fn write_motions_csv(path: &Path, per_tool: &[(ToolKind, Vec<MotionResult>)]) -> Result<()> {

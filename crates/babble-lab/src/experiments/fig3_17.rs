@@ -20,7 +20,18 @@ use crate::stats::{mean, std_dev};
 use crate::toolbody::model::Record;
 use crate::toolbody::{Modulator, Pipeline};
 
-use super::fig3_12::config;
+use crate::toolbody::Ch3Config;
+
+/// The pipeline config: fig3.12's, except that the quick run trains each modulation for 400
+/// iterations (six networks instead of one), recording every 50.
+pub fn config(settings: &Settings) -> Ch3Config {
+    let mut c = super::fig3_12::config(settings);
+    if settings.quick {
+        c.modulation.iterations = 400;
+        c.modulation.record_every = 50;
+    }
+    c
+}
 
 /// Seeds per variant (§3.5.2: three runs).
 pub const SEEDS: usize = 3;
@@ -44,7 +55,9 @@ impl Experiment for Fig3_17 {
         "body modulation with PB nodes instead of Ce: grasp-signal training error"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 60.0 } else { 6.0 * 1800.0 }
+        // Measured quick: about 10 s per cell alone on 2 shared cores (400 iterations of 256
+        // sequences); full: estimated from 15-25 ms per iteration x 20,000 per cell.
+        if settings.quick { 80.0 } else { 6.0 * 400.0 }
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let seeds = settings.seeds_or(SEEDS) as u64;

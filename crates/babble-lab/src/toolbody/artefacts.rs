@@ -90,8 +90,8 @@ impl Ch3Config {
                 trainer: AeTrainer::HessianFree(HfParams::default()),
                 image_stride: 1,
             },
-            body: TrainSettings::default(),
-            modulation: TrainSettings { iterations: 5_000, ..TrainSettings::default() },
+            body: TrainSettings { iterations: 50_000, ..TrainSettings::default() },
+            modulation: TrainSettings { iterations: 20_000, record_every: 1_000, ..TrainSettings::default() },
             generation: GenerationConfig::default(),
             test_motions: 64,
         }
@@ -107,22 +107,23 @@ impl Ch3Config {
                     layers: vec![768, 100, 15, 100, 768],
                     ..AutoencoderConfig::default()
                 },
-                trainer: AeTrainer::Adam(AdamParams { epochs: 15, batch_size: 50, ..AdamParams::default() }),
+                trainer: AeTrainer::Adam(AdamParams { epochs: 10, batch_size: 50, ..AdamParams::default() }),
                 image_stride: 4,
             },
-            body: TrainSettings { iterations: 400, optimiser: fast.clone(), seed: 0, record_every: 0 },
-            modulation: TrainSettings { iterations: 200, optimiser: fast, seed: 0, record_every: 0 },
+            body: TrainSettings { iterations: 1500, optimiser: fast.clone(), seed: 0, record_every: 0 },
+            modulation: TrainSettings { iterations: 800, optimiser: fast, seed: 0, record_every: 100 },
             generation: GenerationConfig { iterations: 60, candidates: 8, ..GenerationConfig::default() },
-            test_motions: 4,
+            test_motions: 8,
             ..Self::full()
         }
     }
 
-    /// Indices (into [`Motion::all_for`]) of the grasping test motions: `test_motions` of the 64,
-    /// evenly spaced.
+    /// Indices (into [`Motion::all_for`]) of the grasping test motions: the first
+    /// `test_motions` of the permutation `i -> 37 i mod 64` of the 64 grasping motions (all 64
+    /// at full size; a subset that varies location, touch, stretch and finish otherwise).
     pub fn test_indices(&self) -> Vec<usize> {
         let n = self.test_motions.clamp(1, 64);
-        (0..n).map(|i| 64 + i * 64 / n).collect()
+        (0..n).map(|i| 64 + (37 * i) % 64).collect()
     }
 }
 

@@ -57,7 +57,8 @@ impl Modulator {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainSettings {
-    /// BPTT iterations over the whole batch. Default 10,000.
+    /// BPTT iterations over the whole batch. Default 10,000 (measured: about 12 ms per
+    /// iteration for the 128 body sequences on one core).
     pub iterations: usize,
     /// Optimiser (eq. 2.5 / 2.6 rates). Default Adam, weights 1e-3, initial states 1e-2.
     pub optimiser: OptimiserConfig,
