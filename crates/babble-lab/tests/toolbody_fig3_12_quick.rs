@@ -1,7 +1,7 @@
-//! Figure 3.12's quick run end to end (about 80 s on 2 cores shared with other jobs, load 8): the motions generated
-//! from an initial state and a target image (eq. 3.4), executed in the tabletop world, bring
-//! the object toward the target more often than motions from a random training code, and the
-//! summary carries the Figure 3.12 keys.
+//! Figure 3.12's quick run end to end (measured 79 s on 2 cores shared with other jobs at load
+//! 8; estimated 40 s alone): the motions generated from an initial state and a target image
+//! (eq. 3.4), executed in the tabletop world, bring the object toward the target more often
+//! than motions from a random training code, and the summary carries the Figure 3.12 keys.
 
 use babble_lab::experiments::registry;
 use babble_lab::output::read_json;

@@ -55,9 +55,9 @@ impl Experiment for Fig3_17 {
         "body modulation with PB nodes instead of Ce: grasp-signal training error"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        // Measured quick: about 10 s per cell alone on 2 shared cores (400 iterations of 256
+        // Measured quick: about 27 s per cell, two at a time on 2 shared cores (400 iterations of 256
         // sequences); full: estimated from 15-25 ms per iteration x 20,000 per cell.
-        if settings.quick { 80.0 } else { 6.0 * 400.0 }
+        if settings.quick { 160.0 } else { 6.0 * 400.0 }
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let seeds = settings.seeds_or(SEEDS) as u64;

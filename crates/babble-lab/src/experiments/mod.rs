@@ -1,5 +1,6 @@
 //! One module per thesis figure or claim, each an [`Experiment`] of the reproduce runner.
 
+pub mod ch3_pca;
 pub mod features;
 pub mod fig2_6;
 pub mod fig3_12;
@@ -9,5 +10,13 @@ use crate::reproduce::Experiment;
 
 /// Every experiment `babble reproduce` knows, in the thesis's order.
 pub fn registry() -> Vec<&'static dyn Experiment> {
-    vec![&fig2_6::Fig2_6, &fig3_12::Fig3_12, &features::Fig3_13, &features::SomBaseline, &fig3_17::Fig3_17]
+    vec![
+        &fig2_6::Fig2_6,
+        &ch3_pca::Fig3_5,
+        &ch3_pca::Fig3_7,
+        &fig3_12::Fig3_12,
+        &features::Fig3_13,
+        &features::SomBaseline,
+        &fig3_17::Fig3_17,
+    ]
 }
