@@ -1,7 +1,7 @@
 //! `babble plan` + any scheduler + `babble reduce` gives the same summaries as one `babble
 //! reproduce`: the plan's cells are run here by the generated shell script (`xargs -P 2`).
 //!
-//! It trains the quick fig2.6 (one seed) twice: about 50 s on 2 cores.
+//! It trains the quick fig2.6 (one seed, crank and door) twice: about 80 s on 2 cores.
 
 use std::process::Command;
 
@@ -17,7 +17,7 @@ fn plan_run_by_xargs_then_reduce_equals_reproduce() {
     let out = babble(&["plan", "fig2.6", "--quick", "--seeds", "1", "--format", "shell", "--out", p]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let commands = std::fs::read_to_string(planned.join("plan/commands.txt")).unwrap();
-    assert_eq!(commands.lines().count(), 5, "one command per condition");
+    assert_eq!(commands.lines().count(), 10, "one command per task (crank, door) and condition");
     let run = Command::new("bash").arg(planned.join("plan/run.sh")).env("JOBS", "2").output().unwrap();
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let out =

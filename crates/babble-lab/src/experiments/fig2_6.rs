@@ -1,5 +1,6 @@
-//! Figure 2.6 (§2.3.4.1), crank only: how many fine-tuning iterations the MTRNN needs before
-//! its closed-loop output turns the crank, with and without babbling pre-training.
+//! Figure 2.6 (§2.3.4.1): how many fine-tuning iterations the MTRNN needs before its
+//! closed-loop output turns the crank, or opens and closes the door, with and without babbling
+//! pre-training.
 //!
 //! Conditions: `none` (direct learning from random weights), `active150` (pre-trained on 150
 //! active-only babbling motions), `ap1`, `ap2`, `ap150` (active-passive babbling, 1, 2, 150
@@ -9,7 +10,11 @@
 //! loop (eq. 2.3, `x(t+1) = y(t)`) from the crank's learned `Cs(0)` and the first teaching row;
 //! the 7 joint-angle outputs, unscaled to radians, are the PD set points of an offline run
 //! ([`execute_offline`]). The cell's result is the first checked iteration at which the crank
-//! completes all its turns; a cell that never does counts at the cap (the thesis's 160,000).
+//! completes all its turns (the door: all its cycles over the success range, see
+//! [`crate::tasks::door`]); a cell that never does counts at the cap (the thesis's 160,000).
+//!
+//! Cells are `crank/<condition>/seed<s>` and `door/<condition>/seed<s>`; both tasks share the
+//! cached pre-trained models of a (condition, seed), since babbling does not know the task.
 //!
 //! Reading of the thesis: "iterations until success" is measured at the check resolution K
 //! (the thesis does not say how often it tested; K = 1000 for full size), and failed runs enter
@@ -29,13 +34,57 @@ use crate::output::{read_json, write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
 use crate::stats::{mean, std_dev, welch_t_test};
-use crate::tasks::{CrankTask, DemoParams, Execution, Task, demonstration, execute_offline};
+use crate::tasks::{CrankTask, DemoParams, DoorTask, Execution, Task, demonstration, execute_offline};
 use crate::training::{
     self, Flow, TrainedModel, TrainingConfig, TrainingLog, fine_tune_start, fresh_model, nn_sequences,
 };
 
 /// Number of joint-angle channels (the first 7 IO channels, Table 2.3).
 const JOINT_ANGLES: usize = 7;
+
+/// Quick door: 2 of the 30 cycles at the thesis's speed (1339 samples / 30 cycles = 44.6
+/// samples per cycle, so 2 cycles take 90 samples).
+const DOOR_QUICK_CYCLES: usize = 2;
+/// Samples of the quick door (see [`DOOR_QUICK_CYCLES`]).
+const DOOR_QUICK_STEPS: usize = 90;
+/// Fine-tuning cap of the quick door.
+const DOOR_QUICK_CAP: usize = 20_000;
+
+/// The two tasks of Figure 2.6.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TaskKind {
+    /// Crank turning (§2.3.3).
+    Crank,
+    /// Door opening and closing (§2.3.3).
+    Door,
+}
+
+impl TaskKind {
+    /// Both tasks, in the figure's order.
+    pub const ALL: [TaskKind; 2] = [Self::Crank, Self::Door];
+
+    /// The id used in cells and summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Crank => "crank",
+            Self::Door => "door",
+        }
+    }
+
+    /// Parses [`TaskKind::name`].
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// Thesis reduction of ap150 vs none (§2.3.4.1, Fig. 2.6).
+    fn thesis_reduction(self) -> &'static str {
+        match self {
+            Self::Crank => "60.7 %",
+            Self::Door => "66.0 %",
+        }
+    }
+}
 
 /// A pre-training condition of Figure 2.6.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -99,6 +148,12 @@ pub struct Sizes {
     pub crank_turns: usize,
     /// Samples of the crank teaching signal. Full 979 (§2.3.3).
     pub crank_steps: usize,
+    /// Open-close cycles of the door task. Full 30 (§2.3.3).
+    pub door_cycles: usize,
+    /// Samples of the door teaching signal. Full 1339 (§2.3.3).
+    pub door_steps: usize,
+    /// Fine-tuning iteration cap of the door. Full 160,000 (§2.3.4.1).
+    pub door_max_iterations: usize,
     /// Motions of the "150" babbling sets. Full 150 (§2.3.2).
     pub large_babbling_count: usize,
     /// Pre-training iteration cap. Full 160,000 (the thesis's cap; it trains babbling "until
@@ -121,6 +176,9 @@ impl Sizes {
             check_every: 1000,
             crank_turns: 10,
             crank_steps: 979,
+            door_cycles: 30,
+            door_steps: 1339,
+            door_max_iterations: 160_000,
             large_babbling_count: 150,
             babbling_max_iterations: 160_000,
             babbling_target_mse: 1e-4,
@@ -141,6 +199,9 @@ impl Sizes {
             check_every: 250,
             crank_turns: 1,
             crank_steps: 98,
+            door_cycles: DOOR_QUICK_CYCLES,
+            door_steps: DOOR_QUICK_STEPS,
+            door_max_iterations: DOOR_QUICK_CAP,
             large_babbling_count: 10,
             babbling_max_iterations: 2000,
             babbling_target_mse: 1e-4,
@@ -162,6 +223,27 @@ impl Sizes {
     /// The crank task at these sizes (thesis crank, fewer turns in quick runs).
     pub fn crank(&self) -> Task {
         Task::Crank(CrankTask { turns: self.crank_turns, steps: self.crank_steps, ..CrankTask::default() })
+    }
+
+    /// The door task at these sizes (babble's door, fewer cycles in quick runs).
+    pub fn door(&self) -> Task {
+        Task::Door(DoorTask { cycles: self.door_cycles, steps: self.door_steps, ..DoorTask::default() })
+    }
+
+    /// The task of `kind` at these sizes.
+    pub fn task(&self, kind: TaskKind) -> Task {
+        match kind {
+            TaskKind::Crank => self.crank(),
+            TaskKind::Door => self.door(),
+        }
+    }
+
+    /// The fine-tuning sizes of `kind` (the door has its own cap).
+    pub fn for_task(&self, kind: TaskKind) -> Sizes {
+        match kind {
+            TaskKind::Crank => self.clone(),
+            TaskKind::Door => Sizes { max_iterations: self.door_max_iterations, ..self.clone() },
+        }
     }
 
     /// The babbling set of `condition` for `seed` (`None` for direct learning); "150" sets have
@@ -222,9 +304,10 @@ pub struct Check {
     pub iteration: usize,
     /// Training MSE per scored value at that iteration.
     pub mse: f64,
-    /// Crank turns of the offline run (fractional: max displacement / 2π).
+    /// Progress of the offline run: crank turns (fractional: max displacement / 2π); door:
+    /// largest angle [deg] (the field keeps its crank name so older cell files still read).
     pub turns: f64,
-    /// Completed turns.
+    /// Completed turns (door: completed cycles).
     pub count: usize,
 }
 
@@ -245,8 +328,20 @@ pub fn fine_tune_until_success(
     teaching: &SequenceSet,
     task: &Task,
     sizes: &Sizes,
-    mut on_check: impl FnMut(&Check),
+    on_check: impl FnMut(&Check),
 ) -> Result<FineTuneOutcome> {
+    fine_tune_to_model(start, teaching, task, sizes, on_check).map(|(outcome, _)| outcome)
+}
+
+/// [`fine_tune_until_success`], also returning the model at the last check (the successful
+/// one, or the one at the cap).
+pub fn fine_tune_to_model(
+    start: TrainedModel,
+    teaching: &SequenceSet,
+    task: &Task,
+    sizes: &Sizes,
+    mut on_check: impl FnMut(&Check),
+) -> Result<(FineTuneOutcome, TrainedModel)> {
     let demo = DemoParams::default();
     let batch = Batch::new(&start.model, &nn_sequences(teaching, 0))?;
     let scored = batch.total_weight().max(1.0);
@@ -272,16 +367,18 @@ pub fn fine_tune_until_success(
         on_check(&check);
         checks.push(check);
         if check.count >= turns {
-            return Ok(FineTuneOutcome { success_iteration: Some(iteration), checks });
+            return Ok((FineTuneOutcome { success_iteration: Some(iteration), checks }, current));
         }
     }
-    Ok(FineTuneOutcome { success_iteration: None, checks })
+    Ok((FineTuneOutcome { success_iteration: None, checks }, current))
 }
 
-fn task_turns(task: &Task) -> usize {
+/// Count of [`crate::tasks::TaskScore::count`] that is a success: every turn or cycle.
+pub fn task_turns(task: &Task) -> usize {
     match task {
         Task::Crank(c) => c.turns,
-        _ => 1,
+        Task::Door(d) => d.cycles,
+        Task::Drawer(d) => d.cycles,
     }
 }
 
@@ -289,18 +386,19 @@ fn task_turns(task: &Task) -> usize {
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Fig2_6;
 
-/// The crank teaching signal (cached as npz).
-fn teaching_signal(ctx: &Context<'_>, task: &Task) -> Result<SequenceSet> {
+/// The teaching signal of `task` (cached as npz under `<kind>-teaching`).
+pub fn teaching_signal(ctx: &Context<'_>, kind: TaskKind, task: &Task) -> Result<SequenceSet> {
     let demo = DemoParams::default();
-    let (dir, cached) = ctx.cache.get_or_compute("crank-teaching", &(task, &demo), |dir| {
+    let name = format!("{}-teaching", kind.name());
+    let (dir, cached) = ctx.cache.get_or_compute(&name, &(task, &demo), |dir| {
         demonstration(task, &demo)?.write_npz(&dir.join("teaching.npz"))
     })?;
-    ctx.progress.event(Event::Artefact { name: "crank-teaching", cached });
+    ctx.progress.event(Event::Artefact { name: &name, cached });
     SequenceSet::read_npz(&dir.join("teaching.npz"))
 }
 
 /// The pre-trained model of (babbling, seed), cached, with its training log.
-fn pretrained(
+pub fn pretrained(
     ctx: &Context<'_>,
     babbling: &BabblingConfig,
     config: &TrainingConfig,
@@ -314,6 +412,12 @@ fn pretrained(
     })?;
     ctx.progress.event(Event::Artefact { name: &name, cached });
     Ok((TrainedModel::load(&dir.join("model"))?, read_json(&dir.join("log.json"))?))
+}
+
+/// The task of a cell: `params.task`, `crank` when absent (the crank cells predate the door).
+fn cell_task(cell: &Cell) -> Result<TaskKind> {
+    let name = cell.params["task"].as_str().unwrap_or("crank");
+    TaskKind::parse(name).ok_or_else(|| Error::data(&cell.id, format!("unknown task `{name}`")))
 }
 
 fn cell_condition(cell: &Cell) -> Result<(Condition, u64)> {
@@ -331,28 +435,34 @@ impl Experiment for Fig2_6 {
         "fig2.6"
     }
     fn title(&self) -> &'static str {
-        "crank: fine-tuning iterations to success with and without (active-passive) babbling"
+        "crank and door: fine-tuning iterations to success with and without (active-passive) babbling"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 80.0 } else { 50.0 * 3600.0 }
+        if settings.quick { 150.0 } else { 100.0 * 3600.0 }
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let sizes = Sizes::for_settings(settings);
-        Ok(Condition::ALL
-            .iter()
-            .flat_map(|c| {
-                (0..sizes.seeds as u64).map(move |s| Cell {
-                    id: format!("crank/{}/seed{s}", c.name()),
-                    params: json!({"condition": c.name(), "seed": s}),
-                })
+        let seeds = sizes.seeds as u64;
+        let crank = Condition::ALL.iter().flat_map(|c| {
+            (0..seeds).map(move |s| Cell {
+                id: format!("crank/{}/seed{s}", c.name()),
+                params: json!({"condition": c.name(), "seed": s}),
             })
-            .collect())
+        });
+        let door = Condition::ALL.iter().flat_map(|c| {
+            (0..seeds).map(move |s| Cell {
+                id: format!("door/{}/seed{s}", c.name()),
+                params: json!({"task": "door", "condition": c.name(), "seed": s}),
+            })
+        });
+        Ok(crank.chain(door).collect())
     }
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
-        let sizes = Sizes::for_settings(ctx.settings);
+        let kind = cell_task(cell)?;
+        let sizes = Sizes::for_settings(ctx.settings).for_task(kind);
         let (condition, seed) = cell_condition(cell)?;
-        let task = sizes.crank();
-        let teaching = teaching_signal(ctx, &task)?;
+        let task = sizes.task(kind);
+        let teaching = teaching_signal(ctx, kind, &task)?;
         let mut tune = sizes.pretraining(seed);
         tune.target_mse = 0.0;
         let (start, babbling_log) = match sizes.babbling(condition, seed) {
@@ -364,7 +474,7 @@ impl Experiment for Fig2_6 {
         };
         let cap = sizes.max_iterations as f64;
         let outcome = fine_tune_until_success(start, &teaching, &task, &sizes, |c| {
-            let msg = format!("iteration {}, MSE {:.5}, {:.2} turns", c.iteration, c.mse, c.turns);
+            let msg = format!("iteration {}, MSE {:.5}, progress {:.2}", c.iteration, c.mse, c.turns);
             let fraction = c.iteration as f64 / cap;
             ctx.progress.event(Event::CellProgress {
                 experiment: "fig2.6",
@@ -373,7 +483,7 @@ impl Experiment for Fig2_6 {
                 message: &msg,
             });
         })?;
-        Ok(json!({
+        let mut result = json!({
             "condition": condition.name(),
             "seed": seed,
             "success": outcome.success_iteration.is_some(),
@@ -381,55 +491,76 @@ impl Experiment for Fig2_6 {
             "babbling_iterations": babbling_log.as_ref().map_or(0, |l| l.iterations),
             "babbling_mse": babbling_log.as_ref().map(|l| l.mse),
             "checks": outcome.checks,
-        }))
+        });
+        if kind != TaskKind::Crank {
+            result["task"] = json!(kind.name());
+        }
+        Ok(result)
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
         let sizes = Sizes::for_settings(ctx.settings);
-        let per = |c: Condition, key: &str| -> Vec<f64> {
-            results
-                .iter()
-                .filter(|(_, r)| r["condition"] == c.name())
-                .filter_map(|(_, r)| {
-                    r[key].as_f64().or_else(|| r[key].as_bool().map(|b| f64::from(u8::from(b))))
-                })
-                .collect()
-        };
         let mut summary = json!({"sizes": sizes});
-        let mut bars = Vec::new();
-        for c in Condition::ALL {
-            let it = per(c, "iterations");
-            summary[c.name()] = json!({
-                "success_rate": mean(&per(c, "success")),
-                "iterations_mean": mean(&it),
-                "iterations_std": std_dev(&it),
-                "seeds": it.len(),
-                "babbling_iterations_mean": mean(&per(c, "babbling_iterations")),
-            });
-            bars.push(Bar { label: c.name().into(), mean: mean(&it), spread: std_dev(&it) });
+        let mut reduced = Reduced::default();
+        for kind in TaskKind::ALL {
+            let mine: Vec<&Value> =
+                results.iter().map(|(_, r)| r).filter(|r| result_task(r) == kind.name()).collect();
+            let (task_summary, bars, reduction, p) = summarise_task(&mine);
+            summary[kind.name()] = task_summary;
+            let cap = sizes.for_task(kind).max_iterations;
+            let stem = dir.join(format!("fig2_6_{}", kind.name()));
+            let plot = BarPlot {
+                title: format!("{}: fine-tuning iterations to success (cap {cap})", kind.name()),
+                y_label: "iterations (mean ± s.d. over seeds)".into(),
+                bars,
+            };
+            let [_, png] = bar_plot(&stem, &plot)?;
+            reduced.figures.push(relative(dir, &png));
+            reduced.claims.push(claim(kind, &sizes, reduction, p, ctx.settings.quick));
         }
-        let (ap, none) = (per(Condition::Ap150, "iterations"), per(Condition::None, "iterations"));
-        let reduction = 1.0 - mean(&ap) / mean(&none);
-        let p = welch_t_test(&ap, &none).map_or(f64::NAN, |t| t.p);
-        summary["reduction_ap150_vs_none"] = json!(reduction);
-        summary["p_value_ap150_vs_none"] = json!(p);
         write_json(&dir.join("summary.json"), &summary)?;
         write_cells_csv(&dir.join("cells.csv"), results)?;
-        let stem = dir.join("fig2_6");
-        let plot = BarPlot {
-            title: format!("Crank: fine-tuning iterations to success (cap {})", sizes.max_iterations),
-            y_label: "iterations (mean ± s.d. over seeds)".into(),
-            bars,
-        };
-        let [_, png] = bar_plot(&stem, &plot)?;
-        Ok(Reduced {
-            claims: vec![claim(&sizes, reduction, p, ctx.settings.quick)],
-            figures: vec![relative(dir, &png)],
-        })
+        Ok(reduced)
     }
 }
 
-/// The Figure 2.6 claim and its verdict rule.
-fn claim(sizes: &Sizes, reduction: f64, p: f64, quick: bool) -> Claim {
+/// The task a cell result belongs to (`crank` when it has no `task` key).
+fn result_task(r: &Value) -> &str {
+    r["task"].as_str().unwrap_or("crank")
+}
+
+/// One task's summary (per condition, plus `reduction_ap150_vs_none` and
+/// `p_value_ap150_vs_none`), its bars, the reduction and the Welch p-value.
+fn summarise_task(results: &[&Value]) -> (Value, Vec<Bar>, f64, f64) {
+    let per = |c: Condition, key: &str| -> Vec<f64> {
+        results
+            .iter()
+            .filter(|r| r["condition"] == c.name())
+            .filter_map(|r| r[key].as_f64().or_else(|| r[key].as_bool().map(|b| f64::from(u8::from(b)))))
+            .collect()
+    };
+    let mut summary = json!({});
+    let mut bars = Vec::new();
+    for c in Condition::ALL {
+        let it = per(c, "iterations");
+        summary[c.name()] = json!({
+            "success_rate": mean(&per(c, "success")),
+            "iterations_mean": mean(&it),
+            "iterations_std": std_dev(&it),
+            "seeds": it.len(),
+            "babbling_iterations_mean": mean(&per(c, "babbling_iterations")),
+        });
+        bars.push(Bar { label: c.name().into(), mean: mean(&it), spread: std_dev(&it) });
+    }
+    let (ap, none) = (per(Condition::Ap150, "iterations"), per(Condition::None, "iterations"));
+    let reduction = 1.0 - mean(&ap) / mean(&none);
+    let p = welch_t_test(&ap, &none).map_or(f64::NAN, |t| t.p);
+    summary["reduction_ap150_vs_none"] = json!(reduction);
+    summary["p_value_ap150_vs_none"] = json!(p);
+    (summary, bars, reduction, p)
+}
+
+/// The Figure 2.6 claim of `kind` and its verdict rule.
+fn claim(kind: TaskKind, sizes: &Sizes, reduction: f64, p: f64, quick: bool) -> Claim {
     let verdict = if reduction >= 0.4 && p < 0.01 {
         Verdict::Reproduced
     } else if reduction > 0.0 {
@@ -438,11 +569,14 @@ fn claim(sizes: &Sizes, reduction: f64, p: f64, quick: bool) -> Claim {
         Verdict::NotReproduced
     };
     let setting = if quick {
+        let length = match kind {
+            TaskKind::Crank => format!("{} turn(s)", sizes.crank_turns),
+            TaskKind::Door => format!("{} cycle(s)", sizes.door_cycles),
+        };
         format!(
-            "quick: {} turn(s), {} seeds, cap {}, check every {}, '150' sets of {} motions, Adam lr 1e-3",
-            sizes.crank_turns,
+            "quick: {length}, {} seeds, cap {}, check every {}, '150' sets of {} motions, Adam lr 1e-3",
             sizes.seeds,
-            sizes.max_iterations,
+            sizes.for_task(kind).max_iterations,
             sizes.check_every,
             sizes.large_babbling_count
         )
@@ -453,8 +587,14 @@ fn claim(sizes: &Sizes, reduction: f64, p: f64, quick: bool) -> Claim {
         )
     };
     Claim {
-        claim: "active-passive babbling (150 motions) cuts the crank's fine-tuning iterations".into(),
-        thesis: "60.7 % fewer iterations (ap150 vs none), p < 0.01 (§2.3.4.1, Fig. 2.6)".into(),
+        claim: format!(
+            "active-passive babbling (150 motions) cuts the {}'s fine-tuning iterations",
+            kind.name()
+        ),
+        thesis: format!(
+            "{} fewer iterations (ap150 vs none), p < 0.01 (§2.3.4.1, Fig. 2.6)",
+            kind.thesis_reduction()
+        ),
         ours: format!("{:.1} % fewer, Welch p = {p:.3} ({setting})", 100.0 * reduction),
         verdict,
         rule: "reproduced if >= 40 % fewer iterations and Welch p < 0.01; partly if fewer at all; \
@@ -467,23 +607,27 @@ fn write_cells_csv(path: &Path, results: &[(Cell, Value)]) -> Result<()> {
     let rows: Vec<Vec<String>> = results
         .iter()
         .map(|(_, r)| {
-            ["condition", "seed", "success", "iterations", "babbling_iterations", "babbling_mse"]
-                .iter()
-                .map(|k| match &r[*k] {
-                    Value::String(s) => s.clone(),
-                    v => v.to_string(),
-                })
+            std::iter::once(result_task(r).to_string())
+                .chain(
+                    ["condition", "seed", "success", "iterations", "babbling_iterations", "babbling_mse"]
+                        .iter()
+                        .map(|k| match &r[*k] {
+                            Value::String(s) => s.clone(),
+                            v => v.to_string(),
+                        }),
+                )
                 .collect()
         })
         .collect();
     write_csv_text(
         path,
-        &["condition", "seed", "success", "iterations", "babbling_iterations", "babbling_mse"],
+        &["task", "condition", "seed", "success", "iterations", "babbling_iterations", "babbling_mse"],
         &rows,
     )
 }
 
-fn relative(dir: &Path, path: &Path) -> PathBuf {
+/// `path` relative to the run folder holding `dir` (for the report's figure links).
+pub(crate) fn relative(dir: &Path, path: &Path) -> PathBuf {
     let out = dir.parent().unwrap_or(dir);
     path.strip_prefix(out).map_or_else(|_| path.to_path_buf(), Path::to_path_buf)
 }

@@ -30,6 +30,7 @@
 pub mod crank;
 pub mod door;
 pub mod drawer;
+pub mod online;
 pub mod pr2;
 mod rig;
 
@@ -39,6 +40,7 @@ use serde::{Deserialize, Serialize};
 pub use crank::CrankTask;
 pub use door::DoorTask;
 pub use drawer::DrawerTask;
+pub use online::{SensorNoise, check_reachable, execute_measured, pd_replay};
 pub use rig::TaskRecording;
 
 use crate::arm_channels::ArmScalingConfig;

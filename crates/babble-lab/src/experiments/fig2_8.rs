@@ -1,0 +1,300 @@
+//! Figure 2.8 (§2.3.4.2): online crank turning on cranks the network never saw (diameters
+//! 0.18 and 0.14 m beside the trained 0.30 m), after no, active or active-passive babbling.
+//!
+//! Each cell pre-trains on its babbling set (cached, shared with Figure 2.6 in the same run),
+//! fine-tunes on the 0.30 m crank until the offline generation turns it (Figure 2.6's rule;
+//! the thesis uses the network "with minimum training iterations"), then runs the network
+//! **online** on every diameter: at each step k the measured joint angles θ_k and end-effector
+//! position p_k replace the corresponding inputs of eq. 2.3,
+//!
+//! `x_i(t) = scale(θ_k, p_k)_i` for the 7 angle and 3 position nodes, `x_i(t) = y_i(t−1)`
+//! otherwise,
+//!
+//! and the predicted joint angles `y_θ(t)`, unscaled, are the PD set points of interval k
+//! ([`mtrnn_online`]). Success: the crank completes every turn of the task (10 at full size).
+//!
+//! Reading of the thesis: the thesis does not say how the first input is formed on an unseen
+//! crank; babble feeds the measured attached state at rest (all 24 channels) as `x(0)` and
+//! uses the trained sequence's `Cs(0)`.
+
+use std::path::Path;
+
+use babble_nn::mtrnn::{Generator, InitialState};
+use serde_json::{Value, json};
+
+use crate::babbling::{BabblingConfig, BabblingMode};
+use crate::error::{Error, Result};
+use crate::output::{write_csv_text, write_json};
+use crate::plot::{Bar, BarPlot, bar_plot};
+use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
+use crate::stats::mean;
+use crate::tasks::{CrankTask, DemoParams, Execution, SensorNoise, Task, check_reachable, execute_measured};
+use crate::training::{TrainedModel, fine_tune_start, fresh_model};
+
+use super::fig2_6::{self, Sizes, TaskKind, fine_tune_to_model, pretrained, teaching_signal};
+
+/// Joint-angle channels (0..7) of the 24 IO nodes (Table 2.3).
+pub const ANGLE_DIMS: std::ops::Range<usize> = 0..7;
+/// End-effector channels (21..24) of the 24 IO nodes (Table 2.3).
+pub const EE_DIMS: std::ops::Range<usize> = 21..24;
+
+/// Crank diameters of Figure 2.8 [m] (§2.3.4.2): the trained one first.
+pub const DIAMETERS: [f64; 3] = [0.30, 0.18, 0.14];
+
+/// Conditions of Figure 2.8 (§2.3.4.2, caption): name and babbling (mode, thesis count).
+pub const CONDITIONS: [(&str, Option<(BabblingMode, usize)>); 5] = [
+    ("none", None),
+    ("active1", Some((BabblingMode::Active, 1))),
+    ("ap1", Some((BabblingMode::ActivePassive, 1))),
+    ("active150", Some((BabblingMode::Active, 150))),
+    ("ap150", Some((BabblingMode::ActivePassive, 150))),
+];
+
+/// Which measured channels an online run feeds back into the network.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Feedback {
+    /// Feed the measured joint angles (nodes 0..7).
+    pub joints: bool,
+    /// Feed the measured end-effector position (nodes 21..24).
+    pub ee: bool,
+}
+
+impl Feedback {
+    /// Joint angles and end effector (§2.3.4.2).
+    pub const FULL: Feedback = Feedback { joints: true, ee: true };
+}
+
+/// The scaled input node values of a measured state (clamped into (0, 1), the IO range).
+fn measured_inputs(model: &TrainedModel, s: &babble_sim::Sensors, feedback: Feedback) -> Vec<(usize, f64)> {
+    let scale = |c: usize, v: f64| model.scaling.scale_value(c, v).clamp(0.01, 0.99);
+    let mut out = Vec::with_capacity(10);
+    if feedback.joints {
+        out.extend(ANGLE_DIMS.zip(&s.q).map(|(c, v)| (c, scale(c, *v))));
+    }
+    if feedback.ee {
+        out.extend(EE_DIMS.zip(&s.ee).map(|(c, v)| (c, scale(c, *v))));
+    }
+    out
+}
+
+/// The full scaled 24-channel row of a measured state (the first input `x(0)`).
+fn measured_row(model: &TrainedModel, s: &babble_sim::Sensors) -> Vec<f64> {
+    let mut row = Vec::with_capacity(24);
+    crate::arm_channels::push_row(&mut row, s);
+    row.iter().enumerate().map(|(c, v)| model.scaling.scale_value(c, *v).clamp(0.01, 0.99)).collect()
+}
+
+/// Runs `model` online on `task` for `steps` rows from initial state `init` (module docs),
+/// feeding back the measured channels `feedback`; the sensors are imperfect as `noise` says.
+pub fn mtrnn_online(
+    task: &Task,
+    demo: &DemoParams,
+    noise: &SensorNoise,
+    model: &TrainedModel,
+    init: InitialState<'_>,
+    steps: usize,
+    feedback: Feedback,
+) -> Result<Execution> {
+    let mut generator: Option<Generator<'_>> = None;
+    execute_measured(task, demo, noise, steps, |k, measured| {
+        let y = match generator.as_mut() {
+            Some(g) => g.step(&measured_inputs(model, measured, feedback))?,
+            None => {
+                let x0 = measured_row(model, measured);
+                let g = generator.insert(Generator::new(&model.model, &model.params, init, &x0)?);
+                if k > 0 {
+                    return Err(Error::data("online generation", "the generator starts at step 0"));
+                }
+                g.step(&[])?
+            }
+        };
+        Ok(ANGLE_DIMS.map(|c| model.scaling.unscale_value(c, y[c])).collect())
+    })
+}
+
+/// The crank of `sizes` with diameter `d` [m].
+pub fn crank_with_diameter(sizes: &Sizes, d: f64) -> Task {
+    let mut crank = CrankTask { turns: sizes.crank_turns, steps: sizes.crank_steps, ..CrankTask::default() };
+    crank.crank.diameter = d;
+    Task::Crank(crank)
+}
+
+/// The babbling set of condition `name` for `seed` (`None` for direct learning).
+fn babbling_of(sizes: &Sizes, name: &str, seed: u64) -> Result<Option<BabblingConfig>> {
+    let (_, b) = CONDITIONS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .ok_or_else(|| Error::data("fig2.8", format!("unknown condition `{name}`")))?;
+    Ok(b.map(|(mode, count)| {
+        let count = if count == 150 { sizes.large_babbling_count } else { count };
+        BabblingConfig { count, mode, seed, ..BabblingConfig::default() }
+    }))
+}
+
+/// A model fine-tuned on the crank of `sizes` after the babbling of `babbling` (none: direct
+/// learning), with the first successful iteration (`None`: not by the cap).
+pub fn fine_tuned_crank(
+    ctx: &Context<'_>,
+    experiment: &str,
+    cell: &str,
+    sizes: &Sizes,
+    babbling: Option<&BabblingConfig>,
+    seed: u64,
+) -> Result<(TrainedModel, Option<usize>)> {
+    let task = sizes.crank();
+    let teaching = teaching_signal(ctx, TaskKind::Crank, &task)?;
+    let mut tune = sizes.pretraining(seed);
+    tune.target_mse = 0.0;
+    let start = match babbling {
+        Some(b) => fine_tune_start(&pretrained(ctx, b, &sizes.pretraining(seed))?.0, &teaching, &tune)?,
+        None => fresh_model(&teaching, &tune)?,
+    };
+    let cap = sizes.max_iterations as f64;
+    let (outcome, last) = fine_tune_to_model(start, &teaching, &task, sizes, |c| {
+        let msg = format!("iteration {}, MSE {:.5}, {:.2} turns", c.iteration, c.mse, c.turns);
+        let fraction = c.iteration as f64 / cap;
+        ctx.progress.event(Event::CellProgress { experiment, cell, fraction, message: &msg });
+    })?;
+    Ok((last, outcome.success_iteration))
+}
+
+/// Figure 2.8: online crank turning at three diameters.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Fig2_8;
+
+fn diameter_key(d: f64) -> String {
+    format!("{d:.2}")
+}
+
+impl Experiment for Fig2_8 {
+    fn id(&self) -> &'static str {
+        "fig2.8"
+    }
+    fn title(&self) -> &'static str {
+        "crank: online generation on unseen diameters (0.18, 0.14 m) after babbling"
+    }
+    fn expected_seconds(&self, settings: &Settings) -> f64 {
+        if settings.quick { 80.0 } else { 30.0 * 3600.0 }
+    }
+    fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
+        let sizes = Sizes::for_settings(settings);
+        let demo = DemoParams::default();
+        for d in DIAMETERS {
+            check_reachable(&crank_with_diameter(&sizes, d), &demo)?;
+        }
+        Ok(CONDITIONS
+            .iter()
+            .flat_map(|(name, _)| {
+                (0..sizes.seeds as u64).map(move |s| Cell {
+                    id: format!("{name}/seed{s}"),
+                    params: json!({"condition": name, "seed": s}),
+                })
+            })
+            .collect())
+    }
+    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
+        let sizes = Sizes::for_settings(ctx.settings);
+        let name = cell.params["condition"].as_str().unwrap_or("");
+        let seed =
+            cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
+        let babbling = babbling_of(&sizes, name, seed)?;
+        let (model, success) = fine_tuned_crank(ctx, "fig2.8", &cell.id, &sizes, babbling.as_ref(), seed)?;
+        let demo = DemoParams::default();
+        let mut online = json!({});
+        for d in DIAMETERS {
+            let task = crank_with_diameter(&sizes, d);
+            let run = mtrnn_online(
+                &task,
+                &demo,
+                &SensorNoise::default(),
+                &model,
+                InitialState::Sequence(0),
+                sizes.crank_steps,
+                Feedback::FULL,
+            )?;
+            online[diameter_key(d)] = json!({
+                "success": run.score.count >= sizes.crank_turns,
+                "turns": run.score.progress,
+            });
+        }
+        Ok(json!({
+            "condition": name,
+            "seed": seed,
+            "offline_success": success.is_some(),
+            "iterations": success.unwrap_or(sizes.max_iterations),
+            "online": online,
+        }))
+    }
+    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
+        let sizes = Sizes::for_settings(ctx.settings);
+        let mut summary = json!({"sizes": sizes, "diameters": DIAMETERS});
+        let mut bars = Vec::new();
+        let mut rows = Vec::new();
+        for (name, _) in CONDITIONS {
+            let mine: Vec<&Value> =
+                results.iter().map(|(_, r)| r).filter(|r| r["condition"] == name).collect();
+            for d in DIAMETERS {
+                let key = diameter_key(d);
+                let wins: Vec<f64> =
+                    mine.iter().map(|r| f64::from(u8::from(r["online"][&key]["success"] == true))).collect();
+                let turns: Vec<f64> =
+                    mine.iter().filter_map(|r| r["online"][&key]["turns"].as_f64()).collect();
+                let rate = mean(&wins);
+                summary[name][&key] =
+                    json!({"success_rate": rate, "turns_mean": mean(&turns), "seeds": wins.len()});
+                bars.push(Bar { label: format!("{name} {key}"), mean: rate, spread: 0.0 });
+                rows.push(vec![name.to_string(), key, rate.to_string(), mean(&turns).to_string()]);
+            }
+        }
+        write_json(&dir.join("summary.json"), &summary)?;
+        write_csv_text(
+            &dir.join("success.csv"),
+            &["condition", "diameter", "success_rate", "turns_mean"],
+            &rows,
+        )?;
+        let plot = BarPlot {
+            title: "Crank, online generation: success rate by condition and diameter [m]".into(),
+            y_label: "success rate".into(),
+            bars,
+        };
+        let [_, png] = bar_plot(&dir.join("fig2_8"), &plot)?;
+        Ok(Reduced { claims: vec![claim(&summary, &sizes)], figures: vec![fig2_6::relative(dir, &png)] })
+    }
+}
+
+/// The Figure 2.8 claim: no babbling fails on the smaller cranks, babbling does not always.
+fn claim(summary: &Value, sizes: &Sizes) -> Claim {
+    let rate = |c: &str, d: f64| summary[c][diameter_key(d)]["success_rate"].as_f64().unwrap_or(0.0);
+    let small = [0.18, 0.14];
+    let none_small = small.iter().map(|d| rate("none", *d)).fold(0.0, f64::max);
+    let babbled_small =
+        CONDITIONS[1..].iter().flat_map(|(c, _)| small.iter().map(move |d| rate(c, *d))).fold(0.0, f64::max);
+    let verdict = if none_small == 0.0 && babbled_small > 0.0 {
+        Verdict::Reproduced
+    } else if babbled_small > none_small {
+        Verdict::Partly
+    } else {
+        Verdict::NotReproduced
+    };
+    let cells: Vec<String> = CONDITIONS
+        .iter()
+        .map(|(c, _)| {
+            let r: Vec<String> = DIAMETERS.iter().map(|d| format!("{:.0}", 100.0 * rate(c, *d))).collect();
+            format!("{c} {}", r.join("/"))
+        })
+        .collect();
+    Claim {
+        claim: "after babbling, online generation turns cranks of unseen diameters".into(),
+        thesis: "none: 0 % at 0.18 and 0.14 m; with babbling above 0 % (§2.3.4.2, Fig. 2.8)".into(),
+        ours: format!(
+            "success % at 0.30/0.18/0.14 m: {} ({} seed(s), {} turn(s))",
+            cells.join(", "),
+            sizes.seeds,
+            sizes.crank_turns
+        ),
+        verdict,
+        rule: "reproduced if none succeeds on no smaller crank and some babbling condition does; \
+               partly if babbling does better than none there"
+            .into(),
+    }
+}
