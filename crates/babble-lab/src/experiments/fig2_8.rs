@@ -24,7 +24,7 @@ use serde_json::{Value, json};
 
 use crate::babbling::{BabblingConfig, BabblingMode};
 use crate::error::{Error, Result};
-use crate::output::{write_csv_text, write_json};
+use crate::output::{read_json, write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
 use crate::stats::mean;
@@ -120,7 +120,7 @@ pub fn crank_with_diameter(sizes: &Sizes, d: f64) -> Task {
 }
 
 /// The babbling set of condition `name` for `seed` (`None` for direct learning).
-fn babbling_of(sizes: &Sizes, name: &str, seed: u64) -> Result<Option<BabblingConfig>> {
+pub fn babbling_of(sizes: &Sizes, name: &str, seed: u64) -> Result<Option<BabblingConfig>> {
     let (_, b) = CONDITIONS
         .iter()
         .find(|(n, _)| *n == name)
@@ -132,8 +132,31 @@ fn babbling_of(sizes: &Sizes, name: &str, seed: u64) -> Result<Option<BabblingCo
 }
 
 /// A model fine-tuned on the crank of `sizes` after the babbling of `babbling` (none: direct
-/// learning), with the first successful iteration (`None`: not by the cap).
+/// learning), with the first successful iteration (`None`: not by the cap). Cached per
+/// (babbling, seed, sizes), so Figure 2.8 and the PD comparison share it within a run.
 pub fn fine_tuned_crank(
+    ctx: &Context<'_>,
+    experiment: &str,
+    cell: &str,
+    sizes: &Sizes,
+    babbling: Option<&BabblingConfig>,
+    seed: u64,
+) -> Result<(TrainedModel, Option<usize>)> {
+    let name = match babbling {
+        Some(b) => format!("crank-finetuned-{:?}-{}", b.mode, b.count).to_lowercase(),
+        None => "crank-finetuned-none".into(),
+    };
+    let key = (babbling, seed, sizes);
+    let (dir, cached) = ctx.cache.get_or_compute(&name, &key, |dir| {
+        let (model, success) = fine_tune_crank(ctx, experiment, cell, sizes, babbling, seed)?;
+        model.save(&dir.join("model"))?;
+        write_json(&dir.join("success.json"), &success)
+    })?;
+    ctx.progress.event(Event::Artefact { name: &name, cached });
+    Ok((TrainedModel::load(&dir.join("model"))?, read_json(&dir.join("success.json"))?))
+}
+
+fn fine_tune_crank(
     ctx: &Context<'_>,
     experiment: &str,
     cell: &str,

@@ -1,0 +1,205 @@
+//! The PD comparison of §2.3.4.3: the MTRNN fine-tuned on the crank after one active-passive
+//! babbling motion, run online (measured joint angles and end effector fed back, see
+//! [`super::fig2_8`]), against PD control replaying the teaching signal's joint angles, on the
+//! nominal 0.30 m crank under three disturbances the teaching never had:
+//!
+//! 1. `noise5`: uniform noise of ±5° on every measured joint angle (the thesis's "random noise
+//!    between 0 to 5°"), drawn per sample interval, seen by the network's input *and* by the
+//!    PD loop (both close on the measured angles, [`crate::tasks::online`]);
+//! 2. `friction2`: Coulomb friction c = 2.0 N m on the crank;
+//! 3. `torque2`: a constant 2.0 N m torque against the turning direction.
+//!
+//! plus `nominal` (no disturbance) as the reference. PD replay: the set point of interval k is
+//! the teaching row k + 1 (`θ²_{k+1}` of §2.3.3, the same tracking as the demonstration's step
+//! 2, active throughout). Success: every turn of the task. The thesis: the MTRNN succeeds in 100 %
+//! of 10 seeds in every situation, PD fails.
+
+use std::path::Path;
+
+use babble_nn::mtrnn::InitialState;
+use serde_json::{Value, json};
+
+use crate::babbling::BabblingMode;
+use crate::dataset::SequenceSet;
+use crate::error::{Error, Result};
+use crate::output::{write_csv_text, write_json};
+use crate::plot::{Bar, BarPlot, bar_plot};
+use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
+use crate::stats::mean;
+use crate::tasks::{CrankTask, DemoParams, Execution, SensorNoise, Task, pd_replay};
+use crate::training::TrainedModel;
+
+use super::fig2_6::{self, Sizes, TaskKind, teaching_signal};
+use super::fig2_8::{Feedback, babbling_of, fine_tuned_crank, mtrnn_online};
+
+/// Joint-angle noise amplitude of `noise5` [deg] (§2.3.4.3).
+pub const NOISE_DEG: f64 = 5.0;
+/// Crank Coulomb friction of `friction2` [N m] (§2.3.4.3).
+pub const CRANK_FRICTION: f64 = 2.0;
+/// Resisting torque of `torque2` [N m] (§2.3.4.3).
+pub const RESISTING_TORQUE: f64 = 2.0;
+
+/// The situations of the comparison, the reference first.
+pub const DISTURBANCES: [&str; 4] = ["nominal", "noise5", "friction2", "torque2"];
+
+/// The crank of `sizes` under `disturbance`, and the sensor noise of the run (seed `seed`).
+pub fn disturbed(sizes: &Sizes, disturbance: &str, seed: u64) -> Result<(Task, SensorNoise)> {
+    let mut crank = CrankTask { turns: sizes.crank_turns, steps: sizes.crank_steps, ..CrankTask::default() };
+    let mut noise = SensorNoise { seed, ..SensorNoise::default() };
+    match disturbance {
+        "nominal" => {}
+        "noise5" => noise.joint_deg = NOISE_DEG,
+        "friction2" => crank.crank.friction = CRANK_FRICTION,
+        "torque2" => crank.crank.resisting_torque = RESISTING_TORQUE,
+        other => return Err(Error::data("pd-compare", format!("unknown disturbance `{other}`"))),
+    }
+    Ok((Task::Crank(crank), noise))
+}
+
+/// The teaching signal's joint angles, rows 1.. (PD replay set points) [rad].
+pub fn replay_targets(teaching: &SequenceSet) -> Result<Vec<Vec<f64>>> {
+    let seq = teaching.sequences.first().ok_or_else(|| Error::data("pd replay", "empty teaching set"))?;
+    Ok((1..seq.steps).map(|t| seq.row(t)[..7].to_vec()).collect())
+}
+
+/// One run of `method` (`mtrnn` with `model`, or `pd`) under `disturbance`.
+fn run(
+    method: &str,
+    model: Option<&TrainedModel>,
+    teaching: &SequenceSet,
+    sizes: &Sizes,
+    disturbance: &str,
+    seed: u64,
+) -> Result<Execution> {
+    let (task, noise) = disturbed(sizes, disturbance, seed)?;
+    let demo = DemoParams::default();
+    match model {
+        Some(m) => mtrnn_online(
+            &task,
+            &demo,
+            &noise,
+            m,
+            InitialState::Sequence(0),
+            sizes.crank_steps,
+            Feedback::FULL,
+        ),
+        None if method == "pd" => pd_replay(&task, &demo, &noise, &replay_targets(teaching)?),
+        None => Err(Error::data("pd-compare", format!("method `{method}` needs a model"))),
+    }
+}
+
+/// The comparison of §2.3.4.3.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PdCompare;
+
+impl Experiment for PdCompare {
+    fn id(&self) -> &'static str {
+        "pd-compare"
+    }
+    fn title(&self) -> &'static str {
+        "crank under joint noise, crank friction and a resisting torque: MTRNN (ap1) vs PD replay"
+    }
+    fn expected_seconds(&self, settings: &Settings) -> f64 {
+        if settings.quick { 40.0 } else { 10.0 * 3600.0 }
+    }
+    fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
+        let sizes = Sizes::for_settings(settings);
+        Ok(["mtrnn", "pd"]
+            .iter()
+            .flat_map(|m| {
+                (0..sizes.seeds as u64).map(move |s| Cell {
+                    id: format!("{m}/seed{s}"),
+                    params: json!({"method": m, "seed": s}),
+                })
+            })
+            .collect())
+    }
+    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
+        let sizes = Sizes::for_settings(ctx.settings);
+        let method = cell.params["method"].as_str().unwrap_or("");
+        let seed =
+            cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
+        let teaching = teaching_signal(ctx, TaskKind::Crank, &sizes.crank())?;
+        let model = match method {
+            "mtrnn" => {
+                let babbling = babbling_of(&sizes, "ap1", seed)?;
+                debug_assert_eq!(babbling.as_ref().map(|b| b.mode), Some(BabblingMode::ActivePassive));
+                Some(fine_tuned_crank(ctx, "pd-compare", &cell.id, &sizes, babbling.as_ref(), seed)?.0)
+            }
+            "pd" => None,
+            other => return Err(Error::data(&cell.id, format!("unknown method `{other}`"))),
+        };
+        let mut out = json!({"method": method, "seed": seed});
+        for d in DISTURBANCES {
+            let r = run(method, model.as_ref(), &teaching, &sizes, d, seed)?;
+            out[d] = json!({"success": r.score.count >= sizes.crank_turns, "turns": r.score.progress});
+        }
+        Ok(out)
+    }
+    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
+        let sizes = Sizes::for_settings(ctx.settings);
+        let mut summary = json!({"sizes": sizes});
+        let (mut bars, mut rows) = (Vec::new(), Vec::new());
+        for m in ["mtrnn", "pd"] {
+            let mine: Vec<&Value> = results.iter().map(|(_, r)| r).filter(|r| r["method"] == m).collect();
+            for d in DISTURBANCES {
+                let wins: Vec<f64> =
+                    mine.iter().map(|r| f64::from(u8::from(r[d]["success"] == true))).collect();
+                let turns: Vec<f64> = mine.iter().filter_map(|r| r[d]["turns"].as_f64()).collect();
+                let rate = mean(&wins);
+                summary[m][d] =
+                    json!({"success_rate": rate, "turns_mean": mean(&turns), "seeds": wins.len()});
+                bars.push(Bar { label: format!("{m} {d}"), mean: rate, spread: 0.0 });
+                rows.push(vec![m.to_string(), d.to_string(), rate.to_string(), mean(&turns).to_string()]);
+            }
+        }
+        write_json(&dir.join("summary.json"), &summary)?;
+        write_csv_text(
+            &dir.join("success.csv"),
+            &["method", "disturbance", "success_rate", "turns_mean"],
+            &rows,
+        )?;
+        let plot = BarPlot {
+            title: "Crank under disturbances: success rate, MTRNN (ap1, online) vs PD replay".into(),
+            y_label: "success rate".into(),
+            bars,
+        };
+        let [_, png] = bar_plot(&dir.join("pd_compare"), &plot)?;
+        Ok(Reduced { claims: vec![claim(&summary, &sizes)], figures: vec![fig2_6::relative(dir, &png)] })
+    }
+}
+
+/// The §2.3.4.3 claim: the MTRNN succeeds under every disturbance, PD under none.
+fn claim(summary: &Value, sizes: &Sizes) -> Claim {
+    let rate = |m: &str, d: &str| summary[m][d]["success_rate"].as_f64().unwrap_or(0.0);
+    let hard = &DISTURBANCES[1..];
+    let mtrnn_min = hard.iter().map(|d| rate("mtrnn", d)).fold(1.0, f64::min);
+    let pd_max = hard.iter().map(|d| rate("pd", d)).fold(0.0, f64::max);
+    let better = hard.iter().filter(|d| rate("mtrnn", d) > rate("pd", d)).count();
+    let verdict = if mtrnn_min == 1.0 && pd_max == 0.0 {
+        Verdict::Reproduced
+    } else if better > 0 {
+        Verdict::Partly
+    } else {
+        Verdict::NotReproduced
+    };
+    let show = |m: &str| -> String {
+        DISTURBANCES.iter().map(|d| format!("{d} {:.0}", 100.0 * rate(m, d))).collect::<Vec<_>>().join(", ")
+    };
+    Claim {
+        claim: "under joint noise, crank friction and a resisting torque the MTRNN turns the crank, PD replay does not"
+            .into(),
+        thesis: "MTRNN (ap1) 100 % in all three situations, PD control fails (§2.3.4.3)".into(),
+        ours: format!(
+            "success %: MTRNN {}; PD {} ({} seed(s), {} turn(s))",
+            show("mtrnn"),
+            show("pd"),
+            sizes.seeds,
+            sizes.crank_turns
+        ),
+        verdict,
+        rule: "reproduced if the MTRNN succeeds in every seed of every disturbance and PD in none; \
+               partly if the MTRNN beats PD in at least one"
+            .into(),
+    }
+}
