@@ -5,6 +5,10 @@
 //! torques and the end-effector position are sampled every 0.1 s for 9.0 s, and the window
 //! 5.5–8.5 s (30 samples) is kept. In *active-passive* babbling the torque is switched off at
 //! step `n = 5` of that window (0.5 s into it); *active* babbling never switches.
+//!
+//! The PR2-like arm (`robot = "pr2-like"`, §2.4.2, [`BabblingConfig::pr2_like`]) keeps 4.0–7.0 s
+//! and switches at `n = 20` (2.0 s into the window); its passive counterbalance
+//! ([`crate::tasks::pr2`]) acts at every simulator step, as on the robot.
 
 use babble_sim::{ArmModel, Control, PdGains, SimParams, Simulator};
 use rand::{RngExt, SeedableRng};
@@ -32,7 +36,8 @@ pub enum BabblingMode {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BabblingConfig {
-    /// Robot model: `actoroid` (the shipped 7-DOF arm). Default `actoroid` (§2.3.1).
+    /// Robot model: `actoroid` (the shipped 7-DOF arm, §2.3.1) or `pr2-like` (the PR2-like
+    /// arm of §2.4.1 with its counterbalance). Default `actoroid`.
     pub robot: String,
     /// Number of babbling motions. Default 150; the thesis also uses 1 and 2 (§2.3.2).
     pub count: usize,
@@ -82,6 +87,25 @@ impl Default for BabblingConfig {
 }
 
 impl BabblingConfig {
+    /// The PR2 protocol of §2.4.2: window 4.0–7.0 s (30 samples at 0.1 s), switch at n = 20,
+    /// one motion; the drawer task's PD gains and channel ranges (so the tasks transfer).
+    pub fn pr2_like() -> Self {
+        let drawer = crate::tasks::DrawerTask::default();
+        Self {
+            robot: "pr2-like".into(),
+            count: 1,
+            switch_step: 20,
+            window_start: 4.0,
+            gains: drawer.gains,
+            scaling: drawer.scaling,
+            ..Self::default()
+        }
+    }
+
+    fn is_pr2_like(&self) -> bool {
+        self.robot == "pr2-like"
+    }
+
     /// Total simulated time [s]: the targets' span (9.0 s by default).
     pub fn duration(&self) -> f64 {
         self.targets_per_joint as f64 * self.target_interval
@@ -91,8 +115,8 @@ impl BabblingConfig {
 impl Validate for BabblingConfig {
     fn validate(&self, origin: &str) -> std::result::Result<(), ConfigError> {
         let bad = |field: &str, msg: String| Err(ConfigError::field(origin, field, msg));
-        if self.robot != "actoroid" {
-            return bad("robot", format!("unknown robot `{}` (known: actoroid)", self.robot));
+        if self.robot != "actoroid" && !self.is_pr2_like() {
+            return bad("robot", format!("unknown robot `{}` (known: actoroid, pr2-like)", self.robot));
         }
         if self.count == 0 {
             return bad("count", "a babbling dataset needs at least 1 motion, got 0".into());
@@ -132,8 +156,8 @@ impl Validate for BabblingConfig {
 }
 
 /// The arm a babbling config names.
-pub fn robot_model(_config: &BabblingConfig) -> Result<ArmModel> {
-    Ok(ArmModel::actoroid()?)
+pub fn robot_model(config: &BabblingConfig) -> Result<ArmModel> {
+    if config.is_pr2_like() { crate::tasks::pr2::pr2_like_arm() } else { Ok(ArmModel::actoroid()?) }
 }
 
 /// Records `config.count` babbling motions (in parallel; each one single-threaded).
@@ -163,6 +187,8 @@ fn babble_once(config: &BabblingConfig, model: &ArmModel, index: u64) -> Result<
     let (start, targets) = draw_motion(config, model, index);
     let mut sim = Simulator::new(model.clone(), None, config.sim.clone())?;
     sim.set_gains(config.gains.clone())?;
+    let counterbalance = config.is_pr2_like().then(crate::tasks::pr2::Counterbalance::pr2);
+    let mut data = babble_sim::ArmData::new(model);
     sim.set_state(&start, &vec![0.0; model.dof()])?;
     let dt = config.sample_interval;
     let first = (config.window_start / dt).round() as usize;
@@ -178,12 +204,31 @@ fn babble_once(config: &BabblingConfig, model: &ArmModel, index: u64) -> Result<
             Control::Pd { target: target.clone(), target_velocity: vec![] }
         };
         sim.set_control(control)?;
-        sim.step_for(dt)?;
+        match &counterbalance {
+            Some(cb) => step_with_counterbalance(&mut sim, cb, &mut data, dt / config.sim.dt)?,
+            None => sim.step_for(dt)?,
+        }
         if (first..first + config.window_steps).contains(&k) {
             push_row(&mut values, &sim.sensors());
         }
     }
     Ok(Sequence { values, steps: config.window_steps })
+}
+
+/// `steps` simulator steps with the counterbalance torque re-evaluated before each.
+fn step_with_counterbalance(
+    sim: &mut Simulator,
+    cb: &crate::tasks::pr2::Counterbalance,
+    data: &mut babble_sim::ArmData,
+    steps: f64,
+) -> Result<()> {
+    let mut torque = vec![0.0; sim.model().dof()];
+    for _ in 0..steps.round() as usize {
+        cb.torque(sim.model(), data, sim.q(), &mut torque)?;
+        sim.set_disturbance(babble_sim::Disturbance { joint_torque: torque.clone(), ..Default::default() })?;
+        sim.step()?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -243,6 +288,18 @@ mod tests {
         assert_eq!(c.duration(), 9.0);
         assert_eq!(c.window_start + c.window_steps as f64 * c.sample_interval, 8.5);
         assert_eq!((c.count, c.switch_step), (150, 5));
+    }
+
+    #[test]
+    fn pr2_like_babbling_switches_at_step_20_and_stays_in_its_ranges() {
+        let set = generate(&BabblingConfig { count: 2, ..BabblingConfig::pr2_like() }).unwrap();
+        let tau = 14..21;
+        for (seq, scaled) in set.sequences.iter().zip(set.scaled()) {
+            assert_eq!(seq.steps, 30);
+            assert!((0..20).any(|t| seq.row(t)[tau.clone()].iter().any(|v| v.abs() > 1e-6)));
+            assert!((21..30).all(|t| seq.row(t)[tau.clone()].iter().all(|v| *v == 0.0)));
+            assert!(scaled.iter().all(|v| (0.1 - 1e-6..=0.9 + 1e-6).contains(v)), "outside [0.1, 0.9]");
+        }
     }
 
     #[test]

@@ -1,13 +1,23 @@
 //! One module per thesis figure or claim, each an [`Experiment`] of the reproduce runner.
 
+pub mod drawer_gen;
 pub mod features;
 pub mod fig2_6;
 pub mod fig2_8;
+pub mod fig2_9;
 pub mod pd_compare;
 
 use crate::reproduce::Experiment;
 
 /// Every experiment `babble reproduce` knows, in the thesis's order.
 pub fn registry() -> Vec<&'static dyn Experiment> {
-    vec![&fig2_6::Fig2_6, &fig2_8::Fig2_8, &pd_compare::PdCompare, &features::Fig3_13, &features::SomBaseline]
+    vec![
+        &fig2_6::Fig2_6,
+        &fig2_8::Fig2_8,
+        &pd_compare::PdCompare,
+        &fig2_9::Fig2_9,
+        &drawer_gen::DrawerGen,
+        &features::Fig3_13,
+        &features::SomBaseline,
+    ]
 }

@@ -1,0 +1,226 @@
+//! Drawer generalisation (§2.4.3.2) on the PR2-like arm, with the models fine-tuned for
+//! Figure 2.9 (`none`, `ap1`; cached, [`super::fig2_9`]) and PD replay as the baseline:
+//!
+//! - `repeat4`: four open-close cycles instead of the trained two: the network generates
+//!   closed loop (eq. 2.3) for 2 × 400 − 1 samples from its trained `Cs(0)`, executed offline on a
+//!   drawer task of 4 cycles in 800 samples; success: 4 cycles over 0.36 m;
+//! - `ee_only`: `Cs(0)` inferred from the teaching signal's end-effector positions alone (eq.
+//!   2.6 on the initial state with the weights fixed, error on the 3 EE nodes at every step,
+//!   [`babble_nn::mtrnn::infer_initial_state`]), then online generation feeding back only the
+//!   measured EE position; `ee_noise25` adds uniform ±25 mm to that measurement, `ee_delay50`
+//!   delays it by 50 samples (the thesis's "Gaussian noise of the interval of −25 and 25 mm":
+//!   babble draws uniformly in that interval);
+//! - `joint_noise10`: online generation feeding back only the measured joint angles, with
+//!   uniform ±10° noise (the PD loop closes on the same noisy angles); PD replay of the
+//!   teaching signal under the same noise is the comparison.
+//!
+//! Success everywhere: the drawer's cycles (2, or 4 for `repeat4`) over 0.36 m. Thesis: without
+//! babbling 0 % in (a) and (b), with babbling 100 % in all; PD fails in (c).
+
+use std::path::Path;
+
+use babble_nn::matrix::Matrix;
+use babble_nn::mtrnn::{self, InferenceConfig, InitialState};
+use serde_json::{Value, json};
+
+use crate::dataset::SequenceSet;
+use crate::error::{Error, Result};
+use crate::output::{write_csv_text, write_json};
+use crate::plot::{Bar, BarPlot, bar_plot};
+use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
+use crate::stats::mean;
+use crate::tasks::{DemoParams, DrawerTask, Execution, SensorNoise, Task, execute_offline, pd_replay};
+use crate::training::TrainedModel;
+
+use super::fig2_6;
+use super::fig2_8::{EE_DIMS, Feedback, mtrnn_online};
+use super::fig2_9::{drawer_sizes, drawer_task, drawer_teaching, fine_tuned_drawer};
+use super::pd_compare::replay_targets;
+
+/// The situations of §2.4.3.2.
+pub const SITUATIONS: [&str; 5] = ["repeat4", "ee_only", "ee_noise25", "ee_delay50", "joint_noise10"];
+/// End-effector noise of `ee_noise25` [m] (§2.4.3.2).
+pub const EE_NOISE_M: f64 = 0.025;
+/// End-effector delay of `ee_delay50` [samples] (§2.4.3.2).
+pub const EE_DELAY: usize = 50;
+/// Joint-angle noise of `joint_noise10` [deg] (§2.4.3.2).
+pub const JOINT_NOISE_DEG: f64 = 10.0;
+/// Methods compared.
+pub const METHODS: [&str; 3] = ["none", "ap1", "pd"];
+
+/// `Cs(0)` fitted to the end-effector rows of `teaching` alone (module docs).
+pub fn infer_from_ee(model: &TrainedModel, teaching: &SequenceSet) -> Result<Vec<f64>> {
+    let seq = teaching.sequences.first().ok_or_else(|| Error::data("drawer", "empty teaching set"))?;
+    let scaled = teaching.scaled().remove(0);
+    let targets = Matrix::from_vec(seq.steps, teaching.scaling.dims(), scaled)
+        .ok_or_else(|| Error::data("drawer", "teaching rows do not match the channels"))?;
+    let steps: Vec<usize> = (1..seq.steps).collect();
+    let dims: Vec<usize> = EE_DIMS.collect();
+    let target = mtrnn::Sequence::scored_at(targets, 0, &steps, &dims);
+    Ok(mtrnn::infer_initial_state(&model.model, &model.params, &target, &InferenceConfig::default())?.code)
+}
+
+/// The four-cycle drawer (twice the trained length at the trained speed).
+fn drawer_four() -> Task {
+    Task::Drawer(DrawerTask { cycles: 4, steps: 800, ..DrawerTask::default() })
+}
+
+/// Offline closed-loop generation of `steps` rows from `Cs(0)` row 0, run on `task`.
+fn offline_longer(
+    model: &TrainedModel,
+    teaching: &SequenceSet,
+    task: &Task,
+    steps: usize,
+) -> Result<Execution> {
+    let x0 = teaching.scaled().remove(0);
+    let dims = teaching.scaling.dims();
+    let g = mtrnn::generate(&model.model, &model.params, InitialState::Sequence(0), &x0[..dims], steps)?;
+    let targets: Vec<Vec<f64>> = (1..steps)
+        .map(|t| (0..7).map(|c| model.scaling.unscale_value(c, g.outputs.row(t)[c])).collect())
+        .collect();
+    execute_offline(task, &DemoParams::default(), &targets)
+}
+
+/// One situation for a network.
+fn run_mtrnn(model: &TrainedModel, teaching: &SequenceSet, situation: &str, seed: u64) -> Result<Execution> {
+    let demo = DemoParams::default();
+    let task = drawer_task();
+    let steps = task.steps();
+    let ee = Feedback { joints: false, ee: true };
+    let online = |noise: SensorNoise, code: &[f64]| {
+        mtrnn_online(&task, &demo, &noise, model, InitialState::Code(code), steps, ee)
+    };
+    match situation {
+        "repeat4" => offline_longer(model, teaching, &drawer_four(), 800),
+        "ee_only" | "ee_noise25" | "ee_delay50" => {
+            let code = infer_from_ee(model, teaching)?;
+            let mut noise = SensorNoise { seed, ..SensorNoise::default() };
+            match situation {
+                "ee_noise25" => noise.ee_m = EE_NOISE_M,
+                "ee_delay50" => noise.ee_delay = EE_DELAY,
+                _ => {}
+            }
+            online(noise, &code)
+        }
+        "joint_noise10" => {
+            let joints = Feedback { joints: true, ee: false };
+            let noise = SensorNoise::joints(JOINT_NOISE_DEG, seed);
+            mtrnn_online(&task, &demo, &noise, model, InitialState::Sequence(0), steps, joints)
+        }
+        other => Err(Error::data("drawer-generalization", format!("unknown situation `{other}`"))),
+    }
+}
+
+/// The cycles a situation needs.
+fn needed(situation: &str) -> usize {
+    if situation == "repeat4" { 4 } else { 2 }
+}
+
+/// Drawer generalisation of §2.4.3.2.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DrawerGen;
+
+impl Experiment for DrawerGen {
+    fn id(&self) -> &'static str {
+        "drawer-generalization"
+    }
+    fn title(&self) -> &'static str {
+        "drawer: four cycles, EE-only generation (noise, delay), joint noise vs PD"
+    }
+    fn expected_seconds(&self, settings: &Settings) -> f64 {
+        if settings.quick { 60.0 } else { 20.0 * 3600.0 }
+    }
+    fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
+        let seeds = drawer_sizes(settings).seeds as u64;
+        Ok(METHODS
+            .iter()
+            .flat_map(|m| {
+                (0..seeds).map(move |s| Cell {
+                    id: format!("{m}/seed{s}"),
+                    params: json!({"method": m, "seed": s}),
+                })
+            })
+            .collect())
+    }
+    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
+        let sizes = drawer_sizes(ctx.settings);
+        let method = cell.params["method"].as_str().unwrap_or("");
+        let seed =
+            cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
+        let teaching = drawer_teaching(ctx, &drawer_task())?;
+        let mut out = json!({"method": method, "seed": seed});
+        if method == "pd" {
+            let noise = SensorNoise::joints(JOINT_NOISE_DEG, seed);
+            let r = pd_replay(&drawer_task(), &DemoParams::default(), &noise, &replay_targets(&teaching)?)?;
+            out["joint_noise10"] = json!({"success": r.score.count >= 2, "opening": r.score.progress});
+            return Ok(out);
+        }
+        let (model, _) = fine_tuned_drawer(ctx, &cell.id, &sizes, method, seed)?;
+        for s in SITUATIONS {
+            let r = run_mtrnn(&model, &teaching, s, seed)?;
+            out[s] = json!({"success": r.score.count >= needed(s), "opening": r.score.progress, "cycles": r.score.count});
+        }
+        Ok(out)
+    }
+    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
+        let sizes = drawer_sizes(ctx.settings);
+        let mut summary = json!({"sizes": sizes});
+        let (mut bars, mut rows) = (Vec::new(), Vec::new());
+        for m in METHODS {
+            let mine: Vec<&Value> = results.iter().map(|(_, r)| r).filter(|r| r["method"] == m).collect();
+            for s in SITUATIONS {
+                if mine.iter().all(|r| r[s].is_null()) {
+                    continue;
+                }
+                let wins: Vec<f64> =
+                    mine.iter().map(|r| f64::from(u8::from(r[s]["success"] == true))).collect();
+                let rate = mean(&wins);
+                summary[m][s] = json!({"success_rate": rate, "seeds": wins.len()});
+                bars.push(Bar { label: format!("{m} {s}"), mean: rate, spread: 0.0 });
+                rows.push(vec![m.to_string(), s.to_string(), rate.to_string()]);
+            }
+        }
+        write_json(&dir.join("summary.json"), &summary)?;
+        write_csv_text(&dir.join("success.csv"), &["method", "situation", "success_rate"], &rows)?;
+        let plot = BarPlot {
+            title: "Drawer generalisation: success rate by method and situation".into(),
+            y_label: "success rate".into(),
+            bars,
+        };
+        let [_, png] = bar_plot(&dir.join("drawer_generalization"), &plot)?;
+        Ok(Reduced { claims: vec![claim(&summary, &sizes)], figures: vec![fig2_6::relative(dir, &png)] })
+    }
+}
+
+fn claim(summary: &Value, sizes: &fig2_6::Sizes) -> Claim {
+    let rate = |m: &str, s: &str| summary[m][s]["success_rate"].as_f64().unwrap_or(0.0);
+    let ap_all = SITUATIONS.iter().all(|s| rate("ap1", s) == 1.0);
+    let none_ab = ["repeat4", "ee_only"].iter().map(|s| rate("none", s)).fold(0.0, f64::max);
+    let pd = rate("pd", "joint_noise10");
+    let verdict = if ap_all && none_ab == 0.0 && pd == 0.0 {
+        Verdict::Reproduced
+    } else if SITUATIONS.iter().any(|s| rate("ap1", s) > rate("none", s)) || rate("ap1", "joint_noise10") > pd
+    {
+        Verdict::Partly
+    } else {
+        Verdict::NotReproduced
+    };
+    let show =
+        |m: &str| SITUATIONS.iter().map(|s| format!("{s} {:.0}", 100.0 * rate(m, s))).collect::<Vec<_>>();
+    Claim {
+        claim: "after babbling the drawer generalises (4 cycles, EE-only with noise and delay, joint noise); PD does not"
+            .into(),
+        thesis: "ap1 100 % in all; none 0 % for 4 cycles and EE-only; PD fails under 10° joint noise (§2.4.3.2)".into(),
+        ours: format!(
+            "success %: ap1 {}; none {}; PD joint_noise10 {:.0} ({} seed(s))",
+            show("ap1").join(", "),
+            show("none").join(", "),
+            100.0 * pd,
+            sizes.seeds
+        ),
+        verdict,
+        rule: "reproduced if ap1 succeeds everywhere, none fails 4 cycles and EE-only, and PD fails; \
+               partly if ap1 beats none or PD anywhere"
+            .into(),
+    }
+}

@@ -1,0 +1,230 @@
+//! Figure 2.9 (§2.4.3.1): fine-tuning iterations until the PR2-like arm's offline generation
+//! opens and closes the drawer twice over 0.36 m, directly from random weights (`none`) and
+//! after one active-passive babbling motion of the PR2-like arm (`ap1`, §2.4.2: window 4.0–7.0
+//! s, switch at n = 20).
+//!
+//! The pipeline is Figure 2.6's ([`super::fig2_6`]): pre-training on the babbling (eq. 2.4–2.6,
+//! cached), fine-tuning on the drawer's teaching signal (§2.4.2.1) from a fresh `Cs(0)`, a
+//! closed-loop check every K iterations executed offline on the drawer (with the arm's
+//! counterbalance, [`crate::tasks::pr2`]); failed runs count at the cap. The fine-tuned model
+//! of each (condition, seed) is cached for [`super::drawer_gen`].
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+
+use crate::babbling::BabblingConfig;
+use crate::dataset::SequenceSet;
+use crate::error::{Error, Result};
+use crate::output::{read_json, write_csv_text, write_json};
+use crate::plot::{Bar, BarPlot, bar_plot};
+use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
+use crate::stats::{mean, std_dev, welch_t_test};
+use crate::tasks::{DemoParams, DrawerTask, Task, demonstration};
+use crate::training::{TrainedModel, fine_tune_start, fresh_model};
+
+use super::fig2_6::{self, Sizes, fine_tune_to_model, pretrained};
+
+/// Conditions of Figure 2.9.
+pub const CONDITIONS: [&str; 2] = ["none", "ap1"];
+
+/// Sizes of the drawer runs: Figure 2.6's training sizes with the drawer's seed count (5
+/// full, §2.4.3.1; 1 quick), a quick cap of 4000 (measured: direct learning succeeds at 1000,
+/// ap1 not by 10,000), and the drawer at its thesis length (2 cycles, 400 samples) in both.
+pub fn drawer_sizes(settings: &Settings) -> Sizes {
+    let base = if settings.quick { Sizes::quick() } else { Sizes::full() };
+    let seeds = settings.seeds_or(if settings.quick { 1 } else { 5 });
+    Sizes { seeds, max_iterations: if settings.quick { 4000 } else { base.max_iterations }, ..base }
+}
+
+/// The drawer task (thesis defaults: 2 cycles, 400 samples).
+pub fn drawer_task() -> Task {
+    Task::Drawer(DrawerTask::default())
+}
+
+/// The babbling of `condition` (PR2 protocol) for `seed`.
+pub fn drawer_babbling(condition: &str, seed: u64) -> Result<Option<BabblingConfig>> {
+    match condition {
+        "none" => Ok(None),
+        "ap1" => Ok(Some(BabblingConfig { seed, ..BabblingConfig::pr2_like() })),
+        other => Err(Error::data("fig2.9", format!("unknown condition `{other}`"))),
+    }
+}
+
+/// The drawer teaching signal (cached).
+pub fn drawer_teaching(ctx: &Context<'_>, task: &Task) -> Result<SequenceSet> {
+    let demo = DemoParams::default();
+    let (dir, cached) = ctx.cache.get_or_compute("drawer-teaching", &(task, &demo), |dir| {
+        demonstration(task, &demo)?.write_npz(&dir.join("teaching.npz"))
+    })?;
+    ctx.progress.event(Event::Artefact { name: "drawer-teaching", cached });
+    SequenceSet::read_npz(&dir.join("teaching.npz"))
+}
+
+/// How a drawer fine-tuning ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DrawerOutcome {
+    /// First successful check; `None` = not by the cap.
+    pub success_iteration: Option<usize>,
+    /// Pre-training iterations (0 for direct learning).
+    pub babbling_iterations: usize,
+}
+
+/// The model fine-tuned on the drawer after `condition`'s babbling, cached per (condition,
+/// seed, sizes).
+pub fn fine_tuned_drawer(
+    ctx: &Context<'_>,
+    cell: &str,
+    sizes: &Sizes,
+    condition: &str,
+    seed: u64,
+) -> Result<(TrainedModel, DrawerOutcome)> {
+    let babbling = drawer_babbling(condition, seed)?;
+    let name = format!("drawer-finetuned-{condition}");
+    let (dir, cached) = ctx.cache.get_or_compute(&name, &(&babbling, seed, sizes), |dir| {
+        let (model, outcome) = fine_tune_drawer(ctx, cell, sizes, babbling.as_ref(), seed)?;
+        model.save(&dir.join("model"))?;
+        write_json(&dir.join("outcome.json"), &outcome)
+    })?;
+    ctx.progress.event(Event::Artefact { name: &name, cached });
+    Ok((TrainedModel::load(&dir.join("model"))?, read_json(&dir.join("outcome.json"))?))
+}
+
+fn fine_tune_drawer(
+    ctx: &Context<'_>,
+    cell: &str,
+    sizes: &Sizes,
+    babbling: Option<&BabblingConfig>,
+    seed: u64,
+) -> Result<(TrainedModel, DrawerOutcome)> {
+    let task = drawer_task();
+    let teaching = drawer_teaching(ctx, &task)?;
+    let mut tune = sizes.pretraining(seed);
+    tune.target_mse = 0.0;
+    let (start, babbling_iterations) = match babbling {
+        Some(b) => {
+            let (model, log) = pretrained(ctx, b, &sizes.pretraining(seed))?;
+            (fine_tune_start(&model, &teaching, &tune)?, log.iterations)
+        }
+        None => (fresh_model(&teaching, &tune)?, 0),
+    };
+    let cap = sizes.max_iterations as f64;
+    let (outcome, model) = fine_tune_to_model(start, &teaching, &task, sizes, |c| {
+        let msg = format!("iteration {}, MSE {:.5}, opening {:.3} m", c.iteration, c.mse, c.turns);
+        let fraction = c.iteration as f64 / cap;
+        ctx.progress.event(Event::CellProgress { experiment: "fig2.9", cell, fraction, message: &msg });
+    })?;
+    Ok((model, DrawerOutcome { success_iteration: outcome.success_iteration, babbling_iterations }))
+}
+
+/// Figure 2.9.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Fig2_9;
+
+impl Experiment for Fig2_9 {
+    fn id(&self) -> &'static str {
+        "fig2.9"
+    }
+    fn title(&self) -> &'static str {
+        "drawer (PR2-like arm): fine-tuning iterations to success with and without babbling"
+    }
+    fn expected_seconds(&self, settings: &Settings) -> f64 {
+        if settings.quick { 60.0 } else { 20.0 * 3600.0 }
+    }
+    fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
+        let seeds = drawer_sizes(settings).seeds as u64;
+        Ok(CONDITIONS
+            .iter()
+            .flat_map(|c| {
+                (0..seeds).map(move |s| Cell {
+                    id: format!("{c}/seed{s}"),
+                    params: json!({"condition": c, "seed": s}),
+                })
+            })
+            .collect())
+    }
+    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
+        let sizes = drawer_sizes(ctx.settings);
+        let condition = cell.params["condition"].as_str().unwrap_or("");
+        let seed =
+            cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
+        let (_, outcome) = fine_tuned_drawer(ctx, &cell.id, &sizes, condition, seed)?;
+        Ok(json!({
+            "condition": condition,
+            "seed": seed,
+            "success": outcome.success_iteration.is_some(),
+            "iterations": outcome.success_iteration.unwrap_or(sizes.max_iterations),
+            "babbling_iterations": outcome.babbling_iterations,
+        }))
+    }
+    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
+        let sizes = drawer_sizes(ctx.settings);
+        let per = |c: &str, key: &str| -> Vec<f64> {
+            results
+                .iter()
+                .map(|(_, r)| r)
+                .filter(|r| r["condition"] == c)
+                .filter_map(|r| r[key].as_f64().or_else(|| r[key].as_bool().map(|b| f64::from(u8::from(b)))))
+                .collect()
+        };
+        let mut summary = json!({"sizes": sizes});
+        let (mut bars, mut rows) = (Vec::new(), Vec::new());
+        for c in CONDITIONS {
+            let it = per(c, "iterations");
+            summary[c] = json!({
+                "success_rate": mean(&per(c, "success")),
+                "iterations_mean": mean(&it),
+                "iterations_std": std_dev(&it),
+                "seeds": it.len(),
+                "babbling_iterations_mean": mean(&per(c, "babbling_iterations")),
+            });
+            bars.push(Bar { label: c.into(), mean: mean(&it), spread: std_dev(&it) });
+            rows.push(vec![c.to_string(), mean(&per(c, "success")).to_string(), mean(&it).to_string()]);
+        }
+        let (ap, none) = (per("ap1", "iterations"), per("none", "iterations"));
+        let reduction = 1.0 - mean(&ap) / mean(&none);
+        let p = welch_t_test(&ap, &none).map_or(f64::NAN, |t| t.p);
+        summary["reduction_ap1_vs_none"] = json!(reduction);
+        summary["p_value_ap1_vs_none"] = json!(p);
+        write_json(&dir.join("summary.json"), &summary)?;
+        write_csv_text(
+            &dir.join("iterations.csv"),
+            &["condition", "success_rate", "iterations_mean"],
+            &rows,
+        )?;
+        let plot = BarPlot {
+            title: format!(
+                "Drawer (PR2-like arm): fine-tuning iterations to success (cap {})",
+                sizes.max_iterations
+            ),
+            y_label: "iterations (mean ± s.d. over seeds)".into(),
+            bars,
+        };
+        let [_, png] = bar_plot(&dir.join("fig2_9"), &plot)?;
+        let verdict = if reduction >= 0.3 && p < 0.01 {
+            Verdict::Reproduced
+        } else if reduction > 0.0 {
+            Verdict::Partly
+        } else {
+            Verdict::NotReproduced
+        };
+        let claim = Claim {
+            claim: "one active-passive babbling motion cuts the drawer's fine-tuning iterations".into(),
+            thesis: "51.5 % fewer iterations (ap1 vs none), p < 0.01 (§2.4.3.1, Fig. 2.9)".into(),
+            ours: format!(
+                "{:.1} % fewer, Welch p = {p:.3} ({} seed(s), cap {}, check every {}, {})",
+                100.0 * reduction,
+                sizes.seeds,
+                sizes.max_iterations,
+                sizes.check_every,
+                if ctx.settings.quick { "Adam lr 1e-3" } else { "plain GD" }
+            ),
+            verdict,
+            rule: "reproduced if >= 30 % fewer iterations and Welch p < 0.01; partly if fewer at all; \
+                   failed runs count at the cap"
+                .into(),
+        };
+        Ok(Reduced { claims: vec![claim], figures: vec![fig2_6::relative(dir, &png)] })
+    }
+}
