@@ -3,7 +3,8 @@
 //! learning of the crank teaching signal (TURNS turns, 98 samples per turn), ITERS iterations
 //! each; prints the MSE per scored value at 10 points and whether it diverged.
 //!
-//! `cargo run --release -p babble-lab --example lr_probe -- COUNT TURNS ITERS LR...`
+//! `cargo run --release -p babble-lab --example lr_probe -- COUNT TURNS ITERS LR...` (COUNT or
+//! TURNS 0 skips that probe).
 
 use babble_lab::babbling::{BabblingConfig, generate};
 use babble_lab::dataset::SequenceSet;
@@ -40,12 +41,17 @@ fn main() -> babble_lab::error::Result<()> {
     let turns: usize = a.get(1).and_then(|s| s.parse().ok()).unwrap_or(1);
     let iters: usize = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(2000);
     let lrs: Vec<f64> = a.iter().skip(3).filter_map(|s| s.parse().ok()).collect();
-    let babbling = generate(&BabblingConfig { count, ..Default::default() })?;
-    let crank = CrankTask { turns, steps: (979 * turns).div_ceil(10), ..CrankTask::default() };
+    let babbling = generate(&BabblingConfig { count: count.max(1), ..Default::default() })?;
+    let crank =
+        CrankTask { turns: turns.max(1), steps: (979 * turns.max(1)).div_ceil(10), ..CrankTask::default() };
     let teaching = demonstration(&Task::Crank(crank), &DemoParams::default())?;
     for lr in &lrs {
-        probe(&format!("babbling {count}x30"), &babbling, iters, *lr);
-        probe(&format!("crank {}", teaching.sequences[0].steps), &teaching, iters, *lr);
+        if count > 0 {
+            probe(&format!("babbling {count}x30"), &babbling, iters, *lr);
+        }
+        if turns > 0 {
+            probe(&format!("crank {}", teaching.sequences[0].steps), &teaching, iters, *lr);
+        }
     }
     Ok(())
 }

@@ -64,3 +64,38 @@ fn pd_compare_cells_pair_each_method_with_every_seed() {
     let ids: Vec<&str> = cells.iter().map(|c| c.id.as_str()).collect();
     assert_eq!(ids, ["mtrnn/seed0", "mtrnn/seed1", "pd/seed0", "pd/seed1"]);
 }
+
+/// Quick sizes, ap1 seed 0: pre-training (52 iterations to MSE 1e-4) then crank fine-tuning;
+/// `reproduce fig2.6 --quick` measured the first turning check at 8500 iterations and
+/// `reproduce fig2.8 --quick` 0.996 turns online on the 0.30 m crank. About 10 s.
+#[test]
+fn fine_tuned_after_one_babbling_motion_the_quick_crank_turns_offline_and_online() {
+    use babble_lab::babbling;
+    use babble_lab::experiments::fig2_6::{Condition, fine_tune_to_model, pretrain};
+    use babble_lab::experiments::fig2_8::{Feedback, mtrnn_online};
+    use babble_lab::training::fine_tune_start;
+    use babble_nn::mtrnn::InitialState;
+
+    let sizes = Sizes::quick();
+    let task = sizes.crank();
+    let teaching = demonstration(&task, &DemoParams::default()).unwrap();
+    let set = babbling::generate(&sizes.babbling(Condition::Ap1, 0).unwrap()).unwrap();
+    let (model, _) = pretrain(&set, &sizes.pretraining(0)).unwrap();
+    let mut tune = sizes.pretraining(0);
+    tune.target_mse = 0.0;
+    let start = fine_tune_start(&model, &teaching, &tune).unwrap();
+    let (outcome, tuned) = fine_tune_to_model(start, &teaching, &task, &sizes, |_| {}).unwrap();
+    let at = outcome.success_iteration.expect("the offline crank should turn within the quick cap");
+    assert!(at <= sizes.max_iterations);
+    let online = mtrnn_online(
+        &task,
+        &DemoParams::default(),
+        &SensorNoise::default(),
+        &tuned,
+        InitialState::Sequence(0),
+        sizes.crank_steps,
+        Feedback::FULL,
+    )
+    .unwrap();
+    assert!(online.score.progress > 0.9, "online run turned only {:.3}", online.score.progress);
+}

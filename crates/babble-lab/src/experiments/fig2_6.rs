@@ -438,7 +438,14 @@ impl Experiment for Fig2_6 {
         "crank and door: fine-tuning iterations to success with and without (active-passive) babbling"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 150.0 } else { 100.0 * 3600.0 }
+        if settings.quick {
+            150.0
+        } else {
+            // Per seed, unloaded 2 cores, plain GD (measured per-iteration costs: 150 x 30
+            // babbling ~20 ms, crank 979 steps ~8 ms): two 150-motion pre-trainings to the
+            // 160,000 cap (~50 min each) plus ten fine-tunings of up to 160,000 iterations.
+            Sizes::for_settings(settings).seeds as f64 * 5.0 * 3600.0
+        }
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let sizes = Sizes::for_settings(settings);

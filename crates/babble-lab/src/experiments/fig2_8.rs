@@ -112,6 +112,13 @@ pub fn mtrnn_online(
     })
 }
 
+/// Figure 2.6's sizes with this experiment's seed count: 10 full (as Figure 2.6; the thesis
+/// gives none for Figure 2.8), 1 quick (to keep `reproduce --quick` short).
+pub fn generalization_sizes(settings: &Settings) -> Sizes {
+    let base = if settings.quick { Sizes::quick() } else { Sizes::full() };
+    Sizes { seeds: settings.seeds_or(if settings.quick { 1 } else { 10 }), ..base }
+}
+
 /// The crank of `sizes` with diameter `d` [m].
 pub fn crank_with_diameter(sizes: &Sizes, d: f64) -> Task {
     let mut crank = CrankTask { turns: sizes.crank_turns, steps: sizes.crank_steps, ..CrankTask::default() };
@@ -200,7 +207,7 @@ impl Experiment for Fig2_8 {
         if settings.quick { 80.0 } else { 30.0 * 3600.0 }
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
-        let sizes = Sizes::for_settings(settings);
+        let sizes = generalization_sizes(settings);
         let demo = DemoParams::default();
         for d in DIAMETERS {
             check_reachable(&crank_with_diameter(&sizes, d), &demo)?;
@@ -216,7 +223,7 @@ impl Experiment for Fig2_8 {
             .collect())
     }
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
-        let sizes = Sizes::for_settings(ctx.settings);
+        let sizes = generalization_sizes(ctx.settings);
         let name = cell.params["condition"].as_str().unwrap_or("");
         let seed =
             cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
@@ -249,7 +256,7 @@ impl Experiment for Fig2_8 {
         }))
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
-        let sizes = Sizes::for_settings(ctx.settings);
+        let sizes = generalization_sizes(ctx.settings);
         let mut summary = json!({"sizes": sizes, "diameters": DIAMETERS});
         let mut bars = Vec::new();
         let mut rows = Vec::new();

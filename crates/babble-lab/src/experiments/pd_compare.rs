@@ -30,7 +30,7 @@ use crate::tasks::{CrankTask, DemoParams, Execution, SensorNoise, Task, pd_repla
 use crate::training::TrainedModel;
 
 use super::fig2_6::{self, Sizes, TaskKind, teaching_signal};
-use super::fig2_8::{Feedback, babbling_of, fine_tuned_crank, mtrnn_online};
+use super::fig2_8::{Feedback, babbling_of, fine_tuned_crank, generalization_sizes, mtrnn_online};
 
 /// Joint-angle noise amplitude of `noise5` [deg] (§2.3.4.3).
 pub const NOISE_DEG: f64 = 5.0;
@@ -103,7 +103,7 @@ impl Experiment for PdCompare {
         if settings.quick { 40.0 } else { 10.0 * 3600.0 }
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
-        let sizes = Sizes::for_settings(settings);
+        let sizes = generalization_sizes(settings);
         Ok(["mtrnn", "pd"]
             .iter()
             .flat_map(|m| {
@@ -115,7 +115,7 @@ impl Experiment for PdCompare {
             .collect())
     }
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
-        let sizes = Sizes::for_settings(ctx.settings);
+        let sizes = generalization_sizes(ctx.settings);
         let method = cell.params["method"].as_str().unwrap_or("");
         let seed =
             cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
@@ -137,7 +137,7 @@ impl Experiment for PdCompare {
         Ok(out)
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
-        let sizes = Sizes::for_settings(ctx.settings);
+        let sizes = generalization_sizes(ctx.settings);
         let mut summary = json!({"sizes": sizes});
         let (mut bars, mut rows) = (Vec::new(), Vec::new());
         for m in ["mtrnn", "pd"] {
