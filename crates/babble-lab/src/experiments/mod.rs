@@ -1,11 +1,15 @@
 //! One module per thesis figure or claim, each an [`Experiment`] of the reproduce runner.
 
 pub mod ch3_pca;
+pub mod drawer_gen;
 pub mod features;
 pub mod fig2_12;
 pub mod fig2_6;
+pub mod fig2_8;
+pub mod fig2_9;
 pub mod fig3_12;
 pub mod fig3_17;
+pub mod pd_compare;
 
 use crate::reproduce::Experiment;
 
@@ -13,6 +17,10 @@ use crate::reproduce::Experiment;
 pub fn registry() -> Vec<&'static dyn Experiment> {
     vec![
         &fig2_6::Fig2_6,
+        &fig2_8::Fig2_8,
+        &pd_compare::PdCompare,
+        &fig2_9::Fig2_9,
+        &drawer_gen::DrawerGen,
         &fig2_12::Fig2_12,
         &ch3_pca::Fig3_5,
         &ch3_pca::Fig3_7,
