@@ -108,3 +108,20 @@ fn target_image_of_the_wrong_size_is_refused() {
     let e = Goal::from_images(&ae, [0.5; 3], &good, 0.4, &[0.5; 320], 30, 30).unwrap_err().to_string();
     assert!(e.contains("target image has 320 pixels, expected 768 (32 x 24)"), "{e}");
 }
+
+#[test]
+fn executing_a_recorded_motion_as_generated_output_replays_the_recording() {
+    use babble_lab::toolbody::{ToolData, execute};
+    use babble_table::{TableModel, WorldParams};
+    // Motion 64 + 21: a grasping motion; features are irrelevant to execution (0.5 here).
+    let world = WorldParams::default();
+    let data = ToolData::generate(ToolKind::T, &[85], &world, 0).unwrap();
+    let features = Matrix::filled(data.steps, 15, 0.5);
+    let outputs = data.sequence(0, &features);
+    let table = TableModel::new(world.clone()).unwrap();
+    let rec = execute(&table, data.scene(0, &world), &outputs).unwrap();
+    let (a, b) = (rec.object_pose.last().unwrap(), data.object_at(0, data.steps - 1));
+    assert!((a[0] - b[0]).hypot(a[1] - b[1]) < 1e-9, "replayed {a:?}, recorded {b:?}");
+    let recorded_grasp: Vec<f64> = (0..data.steps).map(|t| data.grasp[t]).collect();
+    assert_eq!(rec.grasp, recorded_grasp, "the commanded grasp signal grasps when the recording did");
+}
