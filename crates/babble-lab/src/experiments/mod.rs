@@ -1,6 +1,7 @@
 //! One module per thesis figure or claim, each an [`Experiment`] of the reproduce runner.
 
 pub mod ch3_pca;
+pub mod ch3_tool_function;
 pub mod features;
 pub mod fig2_6;
 pub mod fig3_12;
@@ -14,6 +15,7 @@ pub fn registry() -> Vec<&'static dyn Experiment> {
         &fig2_6::Fig2_6,
         &ch3_pca::Fig3_5,
         &ch3_pca::Fig3_7,
+        &ch3_tool_function::Fig3_10,
         &fig3_12::Fig3_12,
         &features::Fig3_13,
         &features::SomBaseline,
