@@ -38,7 +38,13 @@ pub struct TrainingConfig {
     /// the thesis, which trains until "the error is minimised").
     pub target_mse: f64,
     /// Optimiser. Default plain gradient descent (eq. 2.5, 2.6) with alpha = 1e-4 on the summed
-    /// error of eq. 2.4 (the thesis gives no alpha).
+    /// error of eq. 2.4 (the thesis gives no alpha). GD's stable step shrinks with the number of
+    /// scored values in the sum; on 150 babbling motions x 30 steps (`examples/lr_probe.rs`,
+    /// MSE at 200 -> 2000 iterations) 3e-5 descends smoothly (1.61e-2 -> 1.58e-2), 1e-4 is at
+    /// the edge of stability (down to 1.48e-2, oscillating), 1e-3 and above are worse or
+    /// diverge. No rate reaches `target_mse` within 2000 iterations, nor, extrapolated, by the
+    /// 160,000 cap; 1e-4 is kept as the fastest stable-on-average rate. Fine-tuning on one task
+    /// sequence uses a larger rate (`experiments::fig2_6::FINE_TUNE_ALPHA`). `configs/training.toml`.
     pub optimiser: OptimiserConfig,
     /// Weight and initial-state initialisation (and its seed).
     pub init: InitConfig,
@@ -352,5 +358,17 @@ mod tests {
         let back = TrainedModel::load(dir.path()).unwrap();
         assert_eq!(back.params, m.params);
         assert_eq!(back.scaling, m.scaling);
+    }
+}
+
+#[cfg(test)]
+mod config_file_tests {
+    use super::TrainingConfig;
+
+    #[test]
+    fn shipped_training_toml_is_the_default_config() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/training.toml");
+        let parsed: TrainingConfig = crate::config::load(std::path::Path::new(path)).unwrap();
+        assert_eq!(parsed, TrainingConfig::default());
     }
 }

@@ -162,9 +162,29 @@ pub struct Sizes {
     /// Pre-training stops below this MSE per scored value. Full 1e-4 (babble's
     /// [`TrainingConfig`] default).
     pub babbling_target_mse: f64,
-    /// Optimiser of pre-training and fine-tuning. Full: plain gradient descent, alpha 1e-4
-    /// (eq. 2.5; [`TrainingConfig`] default).
+    /// Optimiser of pre-training. Full: plain gradient descent (eq. 2.5, 2.6) with the
+    /// [`TrainingConfig`] default alpha (its docs give the measurements behind it).
     pub optimiser: OptimiserConfig,
+    /// Optimiser of fine-tuning. Full: plain gradient descent with alpha
+    /// [`FINE_TUNE_ALPHA`]; quick: the pre-training optimiser (Adam).
+    pub fine_tune_optimiser: OptimiserConfig,
+}
+
+/// Plain-GD learning rate of fine-tuning on one task sequence (979 / 1339 samples), on the
+/// summed error of eq. 2.4. GD's stable step shrinks with the number of scored values the sum
+/// runs over, so one sequence tolerates a far larger alpha than 150 babbling sequences.
+/// Measured with `examples/lr_probe.rs` on the 979-sample crank, direct learning, 2000
+/// iterations (MSE at 200 -> 2000): 1e-3 1.76e-3 -> 1.75e-3, 3e-3 1.80e-3 -> 1.75e-3, 1e-2
+/// 2.06e-3 -> 1.79e-3 (an initial jump), 3e-2 diverges to the saturated 0.217.
+pub const FINE_TUNE_ALPHA: f64 = 3e-3;
+
+fn gradient_descent(alpha: f64) -> OptimiserConfig {
+    OptimiserConfig {
+        method: Method::GradientDescent,
+        learning_rate: alpha,
+        init_learning_rate: alpha,
+        clip_norm: None,
+    }
 }
 
 impl Sizes {
@@ -183,6 +203,7 @@ impl Sizes {
             babbling_max_iterations: 160_000,
             babbling_target_mse: 1e-4,
             optimiser: TrainingConfig::default().optimiser,
+            fine_tune_optimiser: gradient_descent(FINE_TUNE_ALPHA),
         }
     }
 
@@ -205,12 +226,8 @@ impl Sizes {
             large_babbling_count: 10,
             babbling_max_iterations: 2000,
             babbling_target_mse: 1e-4,
-            optimiser: OptimiserConfig {
-                method: Method::Adam { beta1: 0.9, beta2: 0.999, epsilon: 1e-8 },
-                learning_rate: 1e-3,
-                init_learning_rate: 1e-3,
-                clip_norm: None,
-            },
+            optimiser: quick_adam(),
+            fine_tune_optimiser: quick_adam(),
         }
     }
 
@@ -264,6 +281,16 @@ impl Sizes {
         };
         c.init.seed = seed;
         c
+    }
+}
+
+/// Adam with rate 1e-3 (the quick runs' optimiser).
+fn quick_adam() -> OptimiserConfig {
+    OptimiserConfig {
+        method: Method::Adam { beta1: 0.9, beta2: 0.999, epsilon: 1e-8 },
+        learning_rate: 1e-3,
+        init_learning_rate: 1e-3,
+        clip_norm: None,
     }
 }
 
@@ -346,7 +373,7 @@ pub fn fine_tune_to_model(
     let batch = Batch::new(&start.model, &nn_sequences(teaching, 0))?;
     let scored = batch.total_weight().max(1.0);
     let tc = TrainConfig {
-        optimiser: sizes.optimiser.clone(),
+        optimiser: sizes.fine_tune_optimiser.clone(),
         input_mode: InputMode::ClosedLoop,
         trainable: Trainable::All,
     };
