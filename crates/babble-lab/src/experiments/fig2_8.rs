@@ -309,7 +309,11 @@ fn claim(summary: &Value, sizes: &Sizes) -> Claim {
     let cells: Vec<String> = CONDITIONS
         .iter()
         .map(|(c, _)| {
-            let r: Vec<String> = DIAMETERS.iter().map(|d| format!("{:.0}", 100.0 * rate(c, *d))).collect();
+            let turns = |d: f64| summary[c][diameter_key(d)]["turns_mean"].as_f64().unwrap_or(f64::NAN);
+            let r: Vec<String> = DIAMETERS
+                .iter()
+                .map(|d| format!("{:.0} ({:.3} turns)", 100.0 * rate(c, *d), turns(*d)))
+                .collect();
             format!("{c} {}", r.join("/"))
         })
         .collect();
@@ -317,7 +321,8 @@ fn claim(summary: &Value, sizes: &Sizes) -> Claim {
         claim: "after babbling, online generation turns cranks of unseen diameters".into(),
         thesis: "none: 0 % at 0.18 and 0.14 m; with babbling above 0 % (§2.3.4.2, Fig. 2.8)".into(),
         ours: format!(
-            "success % at 0.30/0.18/0.14 m: {} ({} seed(s), {} turn(s))",
+            "success % (mean turns) at 0.30/0.18/0.14 m: {} ({} seed(s), {} turn(s); a turn counts \
+             from 0.995)",
             cells.join(", "),
             sizes.seeds,
             sizes.crank_turns

@@ -184,7 +184,12 @@ fn claim(summary: &Value, sizes: &Sizes) -> Claim {
         Verdict::NotReproduced
     };
     let show = |m: &str| -> String {
-        DISTURBANCES.iter().map(|d| format!("{d} {:.0}", 100.0 * rate(m, d))).collect::<Vec<_>>().join(", ")
+        let turns = |d: &str| summary[m][d]["turns_mean"].as_f64().unwrap_or(f64::NAN);
+        DISTURBANCES
+            .iter()
+            .map(|d| format!("{d} {:.0} ({:.3} turns)", 100.0 * rate(m, d), turns(d)))
+            .collect::<Vec<_>>()
+            .join(", ")
     };
     Claim {
         claim: "under joint noise, crank friction and a resisting torque the MTRNN turns the crank, PD replay does not"
