@@ -177,8 +177,9 @@ pub struct Sizes {
 /// iterations (MSE at 200 -> 2000): 1e-3 1.76e-3 -> 1.75e-3, 3e-3 1.80e-3 -> 1.75e-3, 1e-2
 /// 2.06e-3 -> 1.79e-3 (an initial jump), 3e-2 diverges to the saturated 0.217; 3e-3 over
 /// 20,000 iterations: 1.75e-3 (2000) -> 1.70e-3 (10,000) -> 1.57e-3 (20,000), steady and
-/// accelerating. Whether it reaches a turning crank by the 160,000 cap is what the full run
-/// measures.
+/// accelerating; 1e-2 over 20,000: 1.79e-3 -> 1.64e-3 -> 1.49e-3, a little faster after its
+/// initial jump but within 3x of the diverging 3e-2, so 3e-3 keeps the stability margin.
+/// Whether either reaches a turning crank by the 160,000 cap is what the full run measures.
 pub const FINE_TUNE_ALPHA: f64 = 3e-3;
 
 fn gradient_descent(alpha: f64) -> OptimiserConfig {
