@@ -21,7 +21,7 @@ use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::output::{Npz, NpzArray, read_json, write_atomic, write_csv_text, write_json, write_npz};
-use crate::plot::encode_png;
+use crate::plot::{LinePlot, Series, encode_png, line_plot};
 use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
 
 /// Seed of the tabletop babbling behind the image sets.
@@ -87,8 +87,9 @@ fn training_images(ctx: &Context<'_>, a: &AutoencoderArtefact) -> Result<Matrix>
         .ok_or_else(|| Error::data("tabletop images", "ragged images"))
 }
 
-/// The trained autoencoder (computed once per config and cached).
-fn trained_autoencoder(ctx: &Context<'_>) -> Result<(Autoencoder, f64)> {
+/// The trained autoencoder (computed once per config and cached) and its `training.json`
+/// (seconds, images, iterations, the progress history).
+fn trained_autoencoder(ctx: &Context<'_>) -> Result<(Autoencoder, Value)> {
     let a = artefact(ctx.settings);
     let (dir, cached) = ctx.cache.get_or_compute("autoencoder", &a, |dir| {
         let images = training_images(ctx, &a)?;
@@ -108,7 +109,7 @@ fn trained_autoencoder(ctx: &Context<'_>) -> Result<(Autoencoder, f64)> {
     ctx.progress.event(Event::Artefact { name: "autoencoder", cached });
     let net = Autoencoder::load(&dir.join("model"))?;
     let info: Value = read_json(&dir.join("training.json"))?;
-    Ok((net, info["seconds"].as_f64().unwrap_or(f64::NAN)))
+    Ok((net, info))
 }
 
 /// Tools scored: every tool of the tabletop world (bare hand, I, T, L, reverse L, J, "|-", C).
@@ -182,7 +183,8 @@ impl Experiment for Fig3_13 {
         Ok(vec![Cell { id: "autoencoder".into(), params: json!({}) }])
     }
     fn run_cell(&self, ctx: &Context<'_>, _: &Cell) -> Result<Value> {
-        let (net, seconds) = trained_autoencoder(ctx)?;
+        let (net, info) = trained_autoencoder(ctx)?;
+        let seconds = info["seconds"].as_f64().unwrap_or(f64::NAN);
         let a = artefact(ctx.settings);
         let mut r = mse_json(&per_tool_mse(ctx, &a, |x| Ok(net.reconstruct(x)?))?);
         r["training_seconds"] = json!(seconds);
@@ -193,10 +195,11 @@ impl Experiment for Fig3_13 {
         let r = &results[0].1;
         write_json(&dir.join("summary.json"), r)?;
         write_tool_table(&dir.join("reconstruction_mse.csv"), r)?;
-        let (net, _) = trained_autoencoder(ctx)?;
+        let (net, info) = trained_autoencoder(ctx)?;
         let a = artefact(ctx.settings);
         let figure = dir.join("reconstructions.png");
         draw_reconstructions(ctx, &figure, &a, |x| Ok(net.reconstruct(x)?))?;
+        let [_, loss_png] = draw_training_curve(&dir.join("training_loss"), &info)?;
         let (tr, un) =
             (r["trained_mse"].as_f64().unwrap_or(f64::NAN), r["untrained_mse"].as_f64().unwrap_or(f64::NAN));
         let (rt, ru) = (ratio(r, "trained_mse"), ratio(r, "untrained_mse"));
@@ -215,7 +218,8 @@ impl Experiment for Fig3_13 {
             verdict: if !recovers(rt) { Verdict::NotReproduced } else if un <= 2.0 * tr { Verdict::Reproduced } else { Verdict::Partly },
             rule: "only if the images are recovered at all (row above); then reproduced if untrained MSE <= 2 x trained MSE, else partly".into(),
         };
-        Ok(Reduced { claims: vec![recovery, unknown], figures: vec![relative(dir, &figure)] })
+        let figures = vec![relative(dir, &figure), relative(dir, &loss_png)];
+        Ok(Reduced { claims: vec![recovery, unknown], figures })
     }
 }
 
@@ -382,6 +386,21 @@ fn draw_reconstructions(
     canvas.save(path)
 }
 
+/// The HF training objective against wall time, from `training.json`'s history.
+fn draw_training_curve(stem: &Path, info: &Value) -> Result<[PathBuf; 2]> {
+    let points: Vec<(f64, f64)> = info["history"]
+        .as_array()
+        .map(|h| h.iter().filter_map(|p| Some((p["elapsed_s"].as_f64()?, p["loss"].as_f64()?))).collect())
+        .unwrap_or_default();
+    let plot = LinePlot {
+        title: "autoencoder training by Hessian-free".into(),
+        x_label: "wall time [s]".into(),
+        y_label: "objective (cross-entropy per image + weight cost)".into(),
+        series: vec![Series { label: "Hessian-free".into(), points }],
+    };
+    line_plot(stem, &plot)
+}
+
 /// The SOM's reference vectors as images on its grid (Figure 3.14).
 fn draw_reference_vectors(path: &Path, refs: &[f64], side: usize) -> Result<()> {
     let mut canvas = Canvas::new(side, side);
@@ -389,4 +408,23 @@ fn draw_reference_vectors(path: &Path, refs: &[f64], side: usize) -> Result<()> 
         canvas.put(u % side, u / side, image);
     }
     canvas.save(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn training_curve_is_drawn_from_the_training_history() {
+        let dir = tempfile::tempdir().unwrap();
+        let info = json!({"history": [
+            {"elapsed_s": 1.0, "loss": 90.0},
+            {"elapsed_s": 2.0, "loss": 60.0},
+            {"elapsed_s": 3.5, "loss": 45.0},
+        ]});
+        let [svg, png] = draw_training_curve(&dir.path().join("training_loss"), &info).unwrap();
+        assert!(png.exists() && std::fs::metadata(&png).unwrap().len() > 0);
+        let text = std::fs::read_to_string(svg).unwrap();
+        assert!(text.contains("Hessian-free"), "the legend names the optimiser");
+    }
 }
