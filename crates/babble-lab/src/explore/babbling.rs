@@ -24,6 +24,12 @@
 //! in (0, 1/sqrt(2πσ²)] = (0, 0.103] degrees: always positive and far below the PD tracking
 //! error, i.e. no exploration; it is kept as an option. Perturbed angles are clamped into the
 //! joint limits.
+//!
+//! **Measured consequence of the deg² reading** (quick fig2.12, seed 0): the S-MTRNN's
+//! closed-loop variances are 10²–10⁴ deg², so `a_i` acts as a switch: 0 for the 7 of 15
+//! motions below the mean (replayed unchanged) and 18–1013 for the others, whose commanded
+//! angles move by 14–81° on average (mostly clamped at the limits). Reading v in the network's
+//! scaled units instead would give `a_i ≈ 1` for every motion (uniform N(0, 15 deg²) noise).
 
 use babble_sim::{Control, Simulator};
 use rand::{RngExt, SeedableRng};
