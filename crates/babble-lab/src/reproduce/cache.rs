@@ -53,7 +53,7 @@ impl ArtefactCache {
         if dir.is_dir() {
             return Ok((dir, true));
         }
-        let tmp = dir.with_extension(format!("tmp{}", std::process::id()));
+        let tmp = temporary_folder(&dir);
         let _ = std::fs::remove_dir_all(&tmp);
         std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
         crate::output::write_json(&tmp.join("artefact-config.json"), config)?;
@@ -73,6 +73,14 @@ impl ArtefactCache {
         let mut locks = self.locks.lock().unwrap_or_else(|p| p.into_inner());
         locks.entry(dir.display().to_string()).or_default().clone()
     }
+}
+
+/// Where `dir` is computed before it is renamed into place: a hidden sibling named after the
+/// whole folder name and this process. (Not `Path::with_extension`: artefact names contain
+/// dots, `fig2.6-pretrain-…`, and every such name would share one temporary folder.)
+fn temporary_folder(dir: &Path) -> PathBuf {
+    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    dir.with_file_name(format!(".{name}.tmp{}", std::process::id()))
 }
 
 #[cfg(test)]
@@ -102,6 +110,30 @@ mod tests {
         assert!(!cached_a && cached_b);
         assert_eq!(calls.load(Ordering::SeqCst), 1);
         assert!(a.join("x.txt").exists());
+    }
+
+    #[test]
+    fn dotted_names_computed_at_once_do_not_share_a_temporary_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = ArtefactCache::new(dir.path());
+        let barrier = std::sync::Barrier::new(2);
+        let make = |tag: &'static str| {
+            let barrier = &barrier;
+            move |d: &Path| {
+                std::fs::write(d.join("tag.txt"), tag).map_err(|e| Error::io(d, e))?;
+                // Both computations are in flight before either is renamed into place.
+                barrier.wait();
+                Ok(())
+            }
+        };
+        let (a, b) = std::thread::scope(|s| {
+            let a = s.spawn(|| cache.get_or_compute("fig2.6-pretrain-ap1", &1, make("ap1")));
+            let b = s.spawn(|| cache.get_or_compute("fig2.6-pretrain-ap2", &1, make("ap2")));
+            (a.join().unwrap().unwrap().0, b.join().unwrap().unwrap().0)
+        });
+        assert_ne!(a, b);
+        assert_eq!(std::fs::read_to_string(a.join("tag.txt")).unwrap(), "ap1");
+        assert_eq!(std::fs::read_to_string(b.join("tag.txt")).unwrap(), "ap2");
     }
 
     #[test]
