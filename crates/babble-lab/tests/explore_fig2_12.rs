@@ -51,10 +51,8 @@ fn cells_cover_both_tasks_every_condition_and_seed() {
     assert_eq!(Condition::ALL.len(), 3);
 }
 
-/// The whole quick experiment (about 60 s wall on 2 idle cores, longer when shared):
-/// `cargo test --release -p babble-lab --test explore_fig2_12 -- --ignored`.
+/// The whole quick experiment (15 s wall on 2 idle cores, 60-90 s when shared).
 #[test]
-#[ignore = "runs the quick fig2.12 experiment, about 60-90 s"]
 fn quick_fig2_12_writes_the_summary_and_figures() {
     let dir = tempfile::tempdir().unwrap();
     let experiments = babble_lab::experiments::registry();

@@ -1,6 +1,5 @@
-//! Figure 3.12's quick run end to end (measured 79 s and 116 s on 2 cores shared with other
-//! jobs at load 8, hence `#[ignore]`: `cargo test --release -p babble-lab --test
-//! toolbody_fig3_12_quick -- --ignored`): the motions generated from an initial state and a target image
+//! Figure 3.12's quick run end to end (21 s on 2 idle cores; 79-116 s when shared at load 8):
+//! the motions generated from an initial state and a target image
 //! (eq. 3.4), executed in the tabletop world, bring the object toward the target more often
 //! than motions from a random training code, and the summary carries the Figure 3.12 keys.
 
@@ -10,7 +9,6 @@ use babble_lab::reproduce::{Silent, run_experiments};
 use serde_json::Value;
 
 #[test]
-#[ignore = "slow: 79-116 s measured on 2 shared cores (load 8); run with --ignored"]
 fn inferred_motions_approach_the_target_more_often_than_random_codes() {
     let dir = tempfile::tempdir().unwrap();
     run_experiments(&registry(), &["fig3.12".to_string()], true, None, dir.path(), 2, &Silent).unwrap();
