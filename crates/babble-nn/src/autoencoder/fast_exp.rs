@@ -1,55 +1,14 @@
-//! A branch-free `exp` for the sigmoid, the autoencoder's hottest element-wise kernel.
+//! The autoencoder's element-wise kernels (sigmoid, softplus) on babble's branch-free `exp`.
 //!
 //! Profiling (`benches/autoencoder_train.rs profile`, perf) showed glibc's `exp` taking 64 % of
 //! a full-batch gradient of the Table 3.1 net: one call per unit and image, ~0.35 us each on
-//! this machine, against ~0.03 s for all the matrix products of a 768-image forward pass. This
-//! version is plain arithmetic that the compiler vectorises. With `k = round(x / ln 2)` and
-//! `r = x - k ln 2` (Cody-Waite split of `ln 2`, `|r| <= ln 2 / 2`),
-//!
-//! ```text
-//! e^x = 2^k e^r,      e^r = sum_{j=0}^{13} r^j / j!   (truncation < 0.347^14 / 14! < 1e-17)
-//! ```
-//!
-//! and `2^k` is built from its exponent bits. Arguments are clamped to `[-708, 709]`, where
-//! `e^x` is a normal number, so the result stays finite and normal (the sigmoid of `|z| > 708`
-//! is then within 1e-307 of 0 or 1). Relative error against `f64::exp`: below 1e-15 (tested).
+//! this machine, against ~0.03 s for all the matrix products of a 768-image forward pass. The
+//! `exp` used here is [`crate::mtrnn::math::exp`] (plain arithmetic the compiler vectorises:
+//! `e^x = 2^k e^r`, Cody-Waite split of `ln 2`, Taylor series of `e^r` to degree 13; arguments
+//! clamped to `[-708, 709]`, so the sigmoid of `|z| > 708` is within 1e-307 of 0 or 1).
+//! Relative error against `f64::exp`: below 1e-15 (tested below).
 
-/// `ln 2` split so that `k * LN2_HI` is exact for `|k| < 2^11` (fdlibm's `ln2_hi`, `ln2_lo`).
-const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
-const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
-/// `1.5 * 2^52`: adding it rounds a double of magnitude < 2^51 to an integer held in the low
-/// mantissa bits.
-const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
-/// Taylor coefficients `1/j!`, `j = 13 .. 0` (Horner order).
-const COEFFS: [f64; 14] = [
-    1.0 / 6_227_020_800.0,
-    1.0 / 479_001_600.0,
-    1.0 / 39_916_800.0,
-    1.0 / 3_628_800.0,
-    1.0 / 362_880.0,
-    1.0 / 40_320.0,
-    1.0 / 5_040.0,
-    1.0 / 720.0,
-    1.0 / 120.0,
-    1.0 / 24.0,
-    1.0 / 6.0,
-    0.5,
-    1.0,
-    1.0,
-];
-
-/// `e^x` for `x` clamped to `[-708, 709]` (see the module docs); NaN stays NaN.
-#[inline(always)]
-pub fn exp(x: f64) -> f64 {
-    let x = x.clamp(-708.0, 709.0);
-    let shifted = x * std::f64::consts::LOG2_E + ROUND_MAGIC;
-    let k = shifted - ROUND_MAGIC;
-    let r = (x - k * LN2_HI) - k * LN2_LO;
-    let poly = COEFFS.iter().fold(0.0, |acc, &c| acc * r + c);
-    let k_int = shifted.to_bits().wrapping_sub(ROUND_MAGIC.to_bits()) as i64;
-    // |k| <= 1023 on the clamped range (709 / ln 2 = 1022.9), so 2^k is a normal double.
-    poly * f64::from_bits(((k_int + 1023) as u64) << 52)
-}
+pub use crate::mtrnn::math::exp;
 
 /// The logistic sigmoid `1 / (1 + e^-z)` with [`exp`].
 #[inline(always)]
