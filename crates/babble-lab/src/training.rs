@@ -16,7 +16,8 @@ use std::path::Path;
 
 use babble_nn::matrix::Matrix;
 use babble_nn::mtrnn::{
-    self, Batch, InitConfig, InputMode, MtrnnModel, MtrnnParams, MtrnnSpec, TrainConfig, Trainable, Trainer,
+    self, Batch, InitConfig, InitialState, InputMode, MtrnnModel, MtrnnParams, MtrnnSpec, TrainConfig,
+    Trainable, Trainer,
 };
 use babble_nn::optim::{Method, OptimiserConfig};
 use serde::{Deserialize, Serialize};
@@ -106,6 +107,31 @@ pub struct TrainedModel {
 }
 
 impl TrainedModel {
+    /// Closed-loop generation (eq. 2.3) of `steps` rows from initial state 0, started from the
+    /// first row of `teaching`'s first sequence; rows `1..steps` of the first `channels` outputs,
+    /// unscaled to physical units: the set points of an offline run. `what` names the teaching
+    /// signal in the error when it has no sequence or `steps < 2`.
+    pub fn offline_targets(
+        &self,
+        teaching: &SequenceSet,
+        steps: usize,
+        channels: usize,
+        what: &str,
+    ) -> Result<Vec<Vec<f64>>> {
+        let dims = teaching.scaling.dims();
+        let scaled = teaching.scaled();
+        let first = scaled.first().filter(|_| steps >= 2).ok_or_else(|| {
+            Error::data(what, format!("need one sequence and >= 2 steps to generate, got {steps} steps"))
+        })?;
+        let g = mtrnn::generate(&self.model, &self.params, InitialState::Sequence(0), &first[..dims], steps)?;
+        Ok((1..steps)
+            .map(|t| {
+                let row = g.outputs.row(t);
+                (0..channels).map(|c| self.scaling.unscale_value(c, row[c])).collect()
+            })
+            .collect())
+    }
+
     /// Writes `model.safetensors`, `model.json` and `scaling.json` into `dir`.
     pub fn save(&self, dir: &Path) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;

@@ -72,12 +72,7 @@ fn offline_longer(
     task: &Task,
     steps: usize,
 ) -> Result<Execution> {
-    let x0 = teaching.scaled().remove(0);
-    let dims = teaching.scaling.dims();
-    let g = mtrnn::generate(&model.model, &model.params, InitialState::Sequence(0), &x0[..dims], steps)?;
-    let targets: Vec<Vec<f64>> = (1..steps)
-        .map(|t| (0..7).map(|c| model.scaling.unscale_value(c, g.outputs.row(t)[c])).collect())
-        .collect();
+    let targets = model.offline_targets(teaching, steps, 7, "drawer teaching signal")?;
     execute_offline(task, &DemoParams::default(), &targets)
 }
 

@@ -27,9 +27,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use babble_nn::mtrnn::{
-    self, Batch, InferenceConfig, InitialState, InputMode, TrainConfig, Trainable, Trainer,
-};
+use babble_nn::mtrnn::{Batch, InferenceConfig, InputMode, TrainConfig, Trainable, Trainer};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
@@ -320,18 +318,11 @@ pub fn execute_generated(
     model: &TrainedModel,
     teaching: &SequenceSet,
 ) -> Result<PlanarExecution> {
-    let scaled = teaching.scaled();
     let steps = teaching.sequences.first().map_or(0, |s| s.steps);
-    let dims = teaching.scaling.dims();
-    let first = scaled.first().filter(|_| steps >= 2).ok_or_else(|| {
-        Error::data("planar teaching signal", format!("need one sequence of >= 2 steps, got {steps}"))
-    })?;
-    let g = mtrnn::generate(&model.model, &model.params, InitialState::Sequence(0), &first[..dims], steps)?;
-    let targets: Vec<[f64; 3]> = (1..steps)
-        .map(|t| {
-            let row = g.outputs.row(t);
-            std::array::from_fn(|c| model.scaling.unscale_value(c, row[c]))
-        })
+    let targets: Vec<[f64; 3]> = model
+        .offline_targets(teaching, steps, 3, "planar teaching signal")?
+        .into_iter()
+        .map(|row| [row[0], row[1], row[2]])
         .collect();
     execute_offline(task, &PlanarConfig::default(), &targets)
 }

@@ -22,7 +22,7 @@
 
 use std::path::{Path, PathBuf};
 
-use babble_nn::mtrnn::{self, Batch, InitialState, InputMode, TrainConfig, Trainable, Trainer};
+use babble_nn::mtrnn::{Batch, InputMode, TrainConfig, Trainable, Trainer};
 use babble_nn::optim::{Method, OptimiserConfig};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
@@ -311,20 +311,8 @@ pub fn execute_generated(
     model: &TrainedModel,
     teaching: &SequenceSet,
 ) -> Result<Execution> {
-    let scaled = teaching.scaled();
     let steps = teaching.sequences.first().map_or(0, |s| s.steps);
-    let dims = teaching.scaling.dims();
-    let first = scaled.first().filter(|_| steps >= 2).ok_or_else(|| {
-        Error::data("crank teaching signal", format!("need one sequence of >= 2 steps, got {steps}"))
-    })?;
-    let generated =
-        mtrnn::generate(&model.model, &model.params, InitialState::Sequence(0), &first[..dims], steps)?;
-    let targets: Vec<Vec<f64>> = (1..steps)
-        .map(|t| {
-            let row = generated.outputs.row(t);
-            (0..JOINT_ANGLES).map(|c| model.scaling.unscale_value(c, row[c])).collect()
-        })
-        .collect();
+    let targets = model.offline_targets(teaching, steps, JOINT_ANGLES, "crank teaching signal")?;
     execute_offline(task, demo, &targets)
 }
 
