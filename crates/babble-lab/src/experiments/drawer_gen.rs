@@ -147,13 +147,13 @@ impl Experiment for DrawerGen {
         if method == "pd" {
             let noise = SensorNoise::joints(JOINT_NOISE_DEG, seed);
             let r = pd_replay(&drawer_task(), &DemoParams::default(), &noise, &replay_targets(&teaching)?)?;
-            out["joint_noise10"] = json!({"success": r.score.count >= 2, "opening": r.score.progress});
+            out["joint_noise10"] = json!({"success": r.score.completes(2), "opening": r.score.progress});
             return Ok(out);
         }
         let (model, _) = fine_tuned_drawer(ctx, &cell.id, &sizes, method, seed)?;
         for s in SITUATIONS {
             let r = run_mtrnn(&model, &teaching, s, seed)?;
-            out[s] = json!({"success": r.score.count >= needed(s), "opening": r.score.progress, "cycles": r.score.count});
+            out[s] = json!({"success": r.score.completes(needed(s)), "opening": r.score.progress, "cycles": r.score.count});
         }
         Ok(out)
     }

@@ -333,7 +333,8 @@ pub struct Check {
 /// How fine-tuning ended.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FineTuneOutcome {
-    /// First checked iteration whose generation completes every turn; `None` = not by the cap.
+    /// First checked iteration whose generation completes exactly the taught turns or cycles
+    /// ([`crate::tasks::TaskScore::completes`]); `None` = not by the cap.
     pub success_iteration: Option<usize>,
     /// Every check, in order.
     pub checks: Vec<Check>,
@@ -385,14 +386,15 @@ pub fn fine_tune_to_model(
         let check = Check { iteration, mse, turns: run.score.progress, count: run.score.count };
         on_check(&check);
         checks.push(check);
-        if check.count >= turns {
+        if run.score.completes(turns) {
             return Ok((FineTuneOutcome { success_iteration: Some(iteration), checks }, current));
         }
     }
     Ok((FineTuneOutcome { success_iteration: None, checks }, current))
 }
 
-/// Count of [`crate::tasks::TaskScore::count`] that is a success: every turn or cycle.
+/// Count of [`crate::tasks::TaskScore::count`] that is a success: every taught turn or cycle,
+/// no more ([`crate::tasks::TaskScore::completes`]).
 pub fn task_turns(task: &Task) -> usize {
     match task {
         Task::Crank(c) => c.turns,

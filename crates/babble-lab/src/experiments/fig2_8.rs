@@ -243,7 +243,7 @@ impl Experiment for Fig2_8 {
                 Feedback::FULL,
             )?;
             online[diameter_key(d)] = json!({
-                "success": run.score.count >= sizes.crank_turns,
+                "success": run.score.completes(sizes.crank_turns),
                 "turns": run.score.progress,
             });
         }

@@ -132,7 +132,7 @@ impl Experiment for PdCompare {
         let mut out = json!({"method": method, "seed": seed});
         for d in DISTURBANCES {
             let r = run(method, model.as_ref(), &teaching, &sizes, d, seed)?;
-            out[d] = json!({"success": r.score.count >= sizes.crank_turns, "turns": r.score.progress});
+            out[d] = json!({"success": r.score.completes(sizes.crank_turns), "turns": r.score.progress});
         }
         Ok(out)
     }

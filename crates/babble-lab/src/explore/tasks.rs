@@ -167,9 +167,9 @@ impl PlanarTask {
         }
     }
 
-    /// Whether `score` completes every turn or cycle.
+    /// Whether `score` completes exactly the taught turns or cycles ([`TaskScore::completes`]).
     pub fn succeeded(&self, score: &TaskScore) -> bool {
-        score.count >= self.repetitions
+        score.completes(self.repetitions)
     }
 }
 

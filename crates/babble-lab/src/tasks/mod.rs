@@ -184,6 +184,20 @@ pub struct TaskScore {
     pub progress: f64,
 }
 
+impl TaskScore {
+    /// Whether the run did the task of `required` turns or cycles: exactly that many.
+    ///
+    /// Chapter 2's success (§2.3.4.1: "the crank turns 10 times", "the door completes 30
+    /// cycles") is read as reproducing the taught motion, so *more* turns or cycles in the same
+    /// duration fail too: a generated door flapping through 33 short cycles in a 10-cycle
+    /// window (measured in fig2.12, planar door, 250 iterations after random babbling) is a
+    /// different, faster motion, not the task. The demonstrations themselves count exactly
+    /// `required` (they drive the mechanism through that many), which the experiments check.
+    pub fn completes(&self, required: usize) -> bool {
+        self.count == required
+    }
+}
+
 /// One recorded stage of a demonstration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stage {
@@ -388,4 +402,18 @@ pub(crate) fn check_in_range(field: &str, value: f64, lo: f64, hi: f64) -> Resul
         return Err(ConfigError::field("task", field, format!("must be in [{lo}, {hi}], got {value}")).into());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::TaskScore;
+
+    #[test]
+    fn success_is_exactly_the_taught_count_not_more_nor_fewer() {
+        let score = |count| TaskScore { count, progress: 0.0 };
+        assert!(score(10).completes(10));
+        assert!(!score(9).completes(10), "one cycle short");
+        // The fig2.12 door that flapped through 33 short cycles in a 10-cycle window.
+        assert!(!score(33).completes(10), "a faster, different motion");
+    }
 }
