@@ -103,15 +103,19 @@ impl CrankTask {
 
     /// Full turns in the turning direction, and the fractional turns (max displacement / 2π).
     ///
-    /// A turn counts when completed to within half a sample's travel at the demonstration
-    /// speed, `ω Δt / 2` (1.84° for the defaults): the resolution of the sampled recording, so
-    /// that a run which tracks the demonstration to within one sample completes its 10 turns.
-    /// (`babble_sim::metrics::crank_revolutions` is the same count without this resolution.)
+    /// A turn counts when completed to within one sample's travel at the demonstration speed,
+    /// `ω Δt` (3.68° for the defaults, 1.5° for the planar crank of §2.5): a recording of `N`
+    /// samples ends one sample short of the last turn, and a PD run follows its set points about
+    /// one sample behind, so a run that tracks the demonstration to within one sample completes
+    /// its turns. Half a sample was too tight: PD replay of the planar crank's own teaching
+    /// signal reaches 1799.0° of 1800° (the demonstration 1799.5°) and failed by 0.25°
+    /// (`examples/fig2_12_probe.rs`). (`babble_sim::metrics::crank_revolutions` is the same
+    /// count without this resolution.)
     pub fn score(&self, angle: &[f64], sample_interval: f64) -> TaskScore {
         let d = self.direction();
         let s0 = angle.first().copied().unwrap_or(0.0);
         let best = angle.iter().map(|s| d * (s - s0)).fold(0.0, f64::max);
-        let resolution = 0.5 * self.angular_speed(sample_interval) * sample_interval;
+        let resolution = self.angular_speed(sample_interval) * sample_interval;
         let count = ((best + resolution) / TAU).floor() as usize;
         TaskScore { count, progress: best / TAU }
     }
