@@ -18,7 +18,8 @@
 //! fresh random draws). The union keeps the first 15 so the second phase does not forget them.
 //!
 //! Fine-tuning (like Figure 2.6): the pre-trained weights with a fresh `Cs(0)` for the task
-//! sequence, trained closed loop on the teaching signal; every `check_every` iterations the
+//! sequence, trained on the teaching signal with half-teacher-forced input
+//! ([`teacher_forced_mode`], as on babbling); every `check_every` iterations the
 //! network regenerates the sequence from its `Cs(0)` and the first teaching row, and the
 //! three joint-angle outputs, unscaled, are the PD set points of an offline run. A cell's
 //! result is the first checked iteration at which the run succeeds (failed cells count at the
@@ -27,7 +28,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use babble_nn::mtrnn::{Batch, InferenceConfig, InputMode, TrainConfig, Trainable, Trainer};
+use babble_nn::mtrnn::{Batch, InferenceConfig, TrainConfig, Trainable, Trainer};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
@@ -39,8 +40,8 @@ use crate::explore::babbling::{
 use crate::explore::planar::PlanarConfig;
 use crate::explore::tasks::{PlanarExecution, PlanarTask, PlanarTaskKind, execute_offline, teaching_signal};
 use crate::explore::variance::{
-    SmtrnnTraining, adam, fresh_smtrnn, sequence_means, train_smtrnn, trained_variance, unseen_variance,
-    with_more_sequences,
+    SmtrnnTraining, adam, fresh_smtrnn, sequence_means, teacher_forced_mode, train_smtrnn, trained_variance,
+    unseen_variance, with_more_sequences,
 };
 use crate::output::{read_json, write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, LinePlot, Series, bar_plot, line_plot};
@@ -113,6 +114,9 @@ pub struct Sizes {
     pub learning_rate: f64,
     /// σ² of eq. 2.17 and its reading.
     pub exploration: ExplorationConfig,
+    /// Teacher ratio of the S-MTRNN's training input, babbling and fine-tuning. Full 0.5
+    /// (babble's reading and its measurements: [`teacher_forced_mode`]).
+    pub teacher_ratio: f64,
 }
 
 impl Sizes {
@@ -128,6 +132,7 @@ impl Sizes {
             door_cycles: 10,
             learning_rate: 3e-3,
             exploration: ExplorationConfig::default(),
+            teacher_ratio: SmtrnnTraining::default().teacher_ratio,
         }
     }
 
@@ -168,6 +173,7 @@ impl Sizes {
         let mut t = SmtrnnTraining {
             iterations: self.babbling_iterations,
             optimiser: adam(self.learning_rate),
+            teacher_ratio: self.teacher_ratio,
             ..Default::default()
         };
         t.init.seed = seed;
@@ -366,7 +372,7 @@ pub fn fine_tune_until_success(
     let scored = batch.total_weight().max(1.0);
     let tc = TrainConfig {
         optimiser: adam(sizes.learning_rate),
-        input_mode: InputMode::ClosedLoop,
+        input_mode: teacher_forced_mode(sizes.teacher_ratio, start.model.n_io()),
         trainable: Trainable::All,
     };
     let mut trainer = Trainer::new(&start.model, start.params.clone(), tc)?;

@@ -40,12 +40,31 @@ pub struct SmtrnnTraining {
     pub optimiser: OptimiserConfig,
     /// Weight and initial-state initialisation (seed included).
     pub init: InitConfig,
+    /// Teacher ratio `r` of the training input, `x = r T + (1 - r) y` on every IO channel.
+    /// Default 0.5 (babble's reading, see [`teacher_forced_mode`]).
+    pub teacher_ratio: f64,
 }
 
 impl Default for SmtrnnTraining {
     fn default() -> Self {
-        Self { iterations: 10_000, optimiser: adam(1e-3), init: InitConfig::default() }
+        Self { iterations: 10_000, optimiser: adam(1e-3), init: InitConfig::default(), teacher_ratio: 0.5 }
     }
+}
+
+/// The S-MTRNN's training input: `x(t) = r T(t) + (1 - r) y(t-1)` on all `n_io` channels.
+///
+/// **Reading.** Eq. 2.13 (`x(t+1) = y(t)`) is how the thesis *generates*; its likelihood,
+/// eq. 2.14, is conditioned on the inputs `x(1..t)`, which in the S-CTRNN it builds on
+/// (Murata et al., its refs. 95-96) are the recorded states (open loop). Measured on the planar
+/// tasks of §2.5 (`examples/fig2_12_probe.rs`, fresh network, Adam 3e-3): trained closed loop
+/// (`r = 0`) the network settles in the "all noise" optimum, a smooth mean with variance
+/// ~1e-2 (crank and door: closed-loop joint MSE stays at 0.020 and 0.010 over 8000
+/// iterations, the crank never passes 0.1 turns); trained open loop (`r = 1`) the variance
+/// falls to the floor but closed-loop generation is unstable (joint MSE jumping between
+/// 1.6e-4 and 2.8e-1 from one check to the next); `r = 0.5` learns the crank to a closed-loop
+/// joint MSE of 1e-5 by 11,000 iterations and opens the door through all cycles at 3500.
+pub fn teacher_forced_mode(r: f64, n_io: usize) -> InputMode {
+    if r == 0.0 { InputMode::ClosedLoop } else { InputMode::Mix(vec![r; n_io]) }
 }
 
 /// Adam with the usual moments at learning rate `lr` (weights and initial states).
@@ -84,7 +103,7 @@ pub fn train_smtrnn(
     let scored = batch.total_weight().max(1.0);
     let tc = TrainConfig {
         optimiser: config.optimiser.clone(),
-        input_mode: InputMode::ClosedLoop,
+        input_mode: teacher_forced_mode(config.teacher_ratio, start.model.n_io()),
         trainable: Trainable::All,
     };
     let mut trainer = Trainer::new(&start.model, start.params.clone(), tc)?;
