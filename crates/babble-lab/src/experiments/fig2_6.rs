@@ -425,12 +425,17 @@ pub fn pretrained(
     config: &TrainingConfig,
 ) -> Result<(TrainedModel, TrainingLog)> {
     let name = format!("fig2.6-pretrained-{:?}-{}", babbling.mode, babbling.count).to_lowercase();
-    let (dir, cached) = ctx.cache.get_or_compute(&name, &(babbling, config), |dir| {
+    let key = (babbling, config);
+    let (dir, cached) = ctx.cache.get_or_compute(&name, &key, |dir| {
         let set = babbling::generate(babbling)?;
-        let (model, log) = pretrain(&set, config)?;
+        // Checkpoints in the cache's work folder: a killed run resumes the pre-training.
+        let work = ctx.cache.work_folder(&name, &key)?;
+        let start = fresh_model(&set, config)?;
+        let (model, log) = training::train(start, &set, config, Some(&work), |_, _| Flow::Continue)?;
         model.save(&dir.join("model"))?;
         write_json(&dir.join("log.json"), &log)
     })?;
+    ctx.cache.finish_work(&name, &key);
     ctx.progress.event(Event::Artefact { name: &name, cached });
     Ok((TrainedModel::load(&dir.join("model"))?, read_json(&dir.join("log.json"))?))
 }

@@ -69,6 +69,21 @@ impl ArtefactCache {
         }
     }
 
+    /// A stable folder where the computation of artefact `name` for `config` may keep
+    /// checkpoints, so that a killed run resumes it (`babble reproduce --resume`) instead of
+    /// starting over: `.<name>-<key>.work` beside the artefact, created on demand. Call
+    /// [`ArtefactCache::finish_work`] once the artefact has landed.
+    pub fn work_folder<T: Serialize>(&self, name: &str, config: &T) -> Result<PathBuf> {
+        let work = self.root.join(format!(".{name}-{}.work", cache_key(name, config)));
+        std::fs::create_dir_all(&work).map_err(|e| Error::io(&work, e))?;
+        Ok(work)
+    }
+
+    /// Removes the checkpoints of [`ArtefactCache::work_folder`] (the artefact is complete).
+    pub fn finish_work<T: Serialize>(&self, name: &str, config: &T) {
+        let _ = std::fs::remove_dir_all(self.root.join(format!(".{name}-{}.work", cache_key(name, config))));
+    }
+
     fn lock_for(&self, dir: &Path) -> Arc<Mutex<()>> {
         let mut locks = self.locks.lock().unwrap_or_else(|p| p.into_inner());
         locks.entry(dir.display().to_string()).or_default().clone()
@@ -93,6 +108,32 @@ mod tests {
         assert_eq!(cache_key("a", &(1, 2)), cache_key("a", &(1, 2)));
         assert_ne!(cache_key("a", &(1, 2)), cache_key("a", &(1, 3)));
         assert_ne!(cache_key("a", &(1, 2)), cache_key("b", &(1, 2)));
+    }
+
+    #[test]
+    fn a_killed_computation_finds_its_checkpoints_in_the_same_work_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = ArtefactCache::new(dir.path());
+        // First process: fails (is killed) after writing a checkpoint.
+        let failed = cache.get_or_compute("model", &3, |_| {
+            let work = cache.work_folder("model", &3)?;
+            std::fs::write(work.join("ckpt"), "iteration 1000").map_err(|e| Error::io(&work, e))?;
+            Err(Error::data("test", "killed"))
+        });
+        assert!(failed.is_err());
+        // The rerun sees the checkpoint; a different config does not.
+        let (_, cached) = cache
+            .get_or_compute("model", &3, |out| {
+                let work = cache.work_folder("model", &3)?;
+                let seen = std::fs::read_to_string(work.join("ckpt")).map_err(|e| Error::io(&work, e))?;
+                assert_eq!(seen, "iteration 1000");
+                std::fs::write(out.join("m"), seen).map_err(|e| Error::io(out, e))
+            })
+            .unwrap();
+        assert!(!cached);
+        assert!(!cache.work_folder("model", &4).unwrap().join("ckpt").exists());
+        cache.finish_work("model", &3);
+        assert!(!cache.root.join(format!(".model-{}.work", cache_key("model", &3))).exists());
     }
 
     #[test]
