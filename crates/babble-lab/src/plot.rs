@@ -16,8 +16,8 @@ use crate::output::write_atomic;
 const FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 const SIZE: (u32, u32) = (800, 500);
 
-/// Registers the shipped font with plotters once per process.
-fn register_font() {
+/// Registers the shipped font with plotters once per process (every babble plot calls it).
+pub fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The font is compiled in; failing to parse it would be a packaging bug.

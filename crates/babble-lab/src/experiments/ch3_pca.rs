@@ -8,28 +8,26 @@
 //! * `fig3.7`: `Ce(0)` of grasping and non-grasping motions with `st = 30`, coloured by grasp
 //!   state; plotted PC1-PC4 of `Ce(0)` and PC1-PC6 of the features (Table 3.3).
 //!
-//! Cluster score (labels used only to score): nearest-centroid accuracy in the two plotted
-//! components, `acc = (1/N) Σ_k [argmin_c ‖z_k − μ_c‖ = label_k]`, with the centroids `μ_c` of
-//! all points (resubstitution), for the network's codes and for the raw image features; the
-//! thesis claims the recurrent codes separate better. Chance is the largest class's share.
+//! Cluster score ([`super::ch3_common`], labels used only to score): nearest-centroid accuracy
+//! in the two plotted components, for the network's codes and for the raw image features; the
+//! thesis claims the recurrent codes separate better. The codes are the cached
+//! [`Pipeline::trials`] of the test motions (shared with Figures 3.8-3.12).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use babble_nn::matrix::Matrix;
-use babble_nn::pca::Pca;
-use babble_table::ToolKind;
-use plotters::prelude::*;
-use rayon::prelude::*;
+use babble_table::{Motion, ToolKind};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::output::write_json;
 use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
-use crate::toolbody::data::feature_dims;
-use crate::toolbody::{Goal, Modulator, Pipeline, infer_motion};
+use crate::toolbody::{Pipeline, TargetImage};
 
-use super::fig3_12::{TOOLS, config};
+use super::ch3_common::{
+    Scatter, cell_tool, chance, nearest_centroid_accuracy, project, relative, scatter, tool_cells,
+};
+use super::fig3_12::config;
 
 /// Which figure.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -72,81 +70,27 @@ struct Point {
 }
 
 fn run_tool(ctx: &Context<'_>, which: Which, tool: ToolKind) -> Result<Vec<Point>> {
-    let mut c = config(ctx.settings);
-    c.generation.st = which.st();
+    let c = config(ctx.settings);
     let pipeline = Pipeline::new(c.clone(), ctx.cache, ctx.progress);
-    let ae = pipeline.autoencoder()?;
-    let teaching = pipeline.teaching(&ae)?;
-    let net = pipeline.modulated(&teaching, Modulator::Ce, 0)?;
-    let mut indices = c.test_indices();
-    if which == Which::GraspState {
-        indices.extend(c.test_indices().iter().map(|i| i - 64));
-    }
-    let data = pipeline.tool_data(tool, &indices)?;
-    let f = data.features(&ae)?;
-    (0..data.len())
-        .into_par_iter()
-        .map(|k| {
-            let seq = data.sequence(k, &f);
-            let st = which.st();
-            let target = seq.row(st - 1)[feature_dims()].to_vec();
-            let goal = Goal::new(seq.row(0).to_vec(), target.clone(), st, data.steps)?;
-            let trial = infer_motion(&net.model, &net.params, &goal, &c.generation)?;
-            let act: Vec<f64> = trial.code.iter().map(|u| 1.0 / (1.0 + (-u).exp())).collect();
-            let m = data.motions[k];
+    let indices = if which == Which::GraspState { c.test_pairs() } else { c.test_indices() };
+    let trials = pipeline.trials(tool, &indices, which.st(), TargetImage::Recorded)?;
+    let all = Motion::all_for(tool);
+    trials
+        .iter()
+        .map(|t| {
+            let m =
+                all.get(t.motion).ok_or_else(|| Error::data(tool.name(), format!("motion {}", t.motion)))?;
+            let act = t.activations();
             Ok(Point {
                 tool,
                 touch: m.touch,
                 grasp: m.grasp,
                 cs0: act[..5].to_vec(),
                 ce0: act[5..].to_vec(),
-                features: target,
+                features: t.target_features.clone(),
             })
         })
         .collect()
-}
-
-/// Nearest-centroid accuracy of `labels` for the rows of `z` (module doc).
-pub fn nearest_centroid_accuracy(z: &[[f64; 2]], labels: &[usize]) -> f64 {
-    let classes = labels.iter().max().map_or(0, |m| m + 1);
-    let mut sum = vec![[0.0; 2]; classes];
-    let mut count = vec![0.0; classes];
-    for (p, &l) in z.iter().zip(labels) {
-        sum[l][0] += p[0];
-        sum[l][1] += p[1];
-        count[l] += 1.0;
-    }
-    let mu: Vec<Option<[f64; 2]>> =
-        sum.iter().zip(&count).map(|(s, &n)| (n > 0.0).then(|| [s[0] / n, s[1] / n])).collect();
-    let nearest = |p: &[f64; 2]| {
-        (0..classes)
-            .filter_map(|c| mu[c].map(|m| (c, (p[0] - m[0]).powi(2) + (p[1] - m[1]).powi(2))))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .map_or(0, |(c, _)| c)
-    };
-    let hits = z.iter().zip(labels).filter(|(p, l)| nearest(p) == **l).count();
-    hits as f64 / z.len().max(1) as f64
-}
-
-/// Projects `rows` on components `pcs`; returns the points and their contribution ratios.
-fn project(rows: &[Vec<f64>], pcs: [usize; 2]) -> Result<(Vec<[f64; 2]>, [f64; 2])> {
-    let d = rows.first().map_or(0, Vec::len);
-    let m =
-        Matrix::from_vec(rows.len(), d, rows.concat()).ok_or_else(|| Error::data("pca", "ragged codes"))?;
-    let pca = Pca::fit(&m)?;
-    let k = pcs[1] + 1;
-    let z = pca.project(&m, k.min(d))?;
-    let ratios = pca.contribution_ratios();
-    let get = |r: usize, c: usize| if c < z.cols() { z[(r, c)] } else { 0.0 };
-    let pts = (0..z.rows()).map(|r| [get(r, pcs[0]), get(r, pcs[1])]).collect();
-    let rat = [ratios.get(pcs[0]).copied().unwrap_or(0.0), ratios.get(pcs[1]).copied().unwrap_or(0.0)];
-    Ok((pts, rat))
-}
-
-fn chance(labels: &[usize]) -> f64 {
-    let classes = labels.iter().max().map_or(0, |m| m + 1);
-    let best = (0..classes).map(|c| labels.iter().filter(|&&l| l == c).count()).max().unwrap_or(0);
-    best as f64 / labels.len().max(1) as f64
 }
 
 fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> Result<Reduced> {
@@ -188,20 +132,25 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
     write_json(&dir.join("summary.json"), &summary)?;
     let a = dir.join(format!("{}_{code_name}.png", which.id().replace('.', "_")));
     let b = dir.join(format!("{}_features.png", which.id().replace('.', "_")));
-    scatter(
-        &a,
-        &format!("{}: {code_name} PC{}-PC{}", which.id(), pc_code[0] + 1, pc_code[1] + 1),
-        &zc,
-        &labels,
-        &trained,
-    )?;
-    scatter(
-        &b,
-        &format!("{}: AE features PC{}-PC{}", which.id(), pc_feat[0] + 1, pc_feat[1] + 1),
-        &zf,
-        &labels,
-        &trained,
-    )?;
+    let classes: &[&str] = if which == Which::GraspPosition {
+        &["touch 0", "touch 1", "touch 2", "touch 3"]
+    } else {
+        &["no grasp", "grasp"]
+    };
+    let title =
+        |what: &str, pcs: [usize; 2]| format!("{}: {what} PC{}-PC{}", which.id(), pcs[0] + 1, pcs[1] + 1);
+    let mut plot = Scatter {
+        title: title(code_name, pc_code),
+        points: &zc,
+        labels: &labels,
+        filled: &trained,
+        classes,
+        tags: &[],
+    };
+    scatter(&a, &plot)?;
+    plot.title = title("AE features", pc_feat);
+    plot.points = &zf;
+    scatter(&b, &plot)?;
     let what = if which == Which::GraspPosition { "grasping positions" } else { "grasp states" };
     let claim = Claim {
         claim: format!("the network's {code_name} separates {what} better than the image features"),
@@ -217,75 +166,11 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
         verdict: if ac > af && ac > chance(&labels) { Verdict::Reproduced } else { Verdict::NotReproduced },
         rule: "reproduced if the code's accuracy in its plotted PCs beats the features' and chance".into(),
     };
-    let rel = |p: &Path| {
-        p.strip_prefix(dir.parent().unwrap_or(dir)).map_or_else(|_| p.to_path_buf(), Path::to_path_buf)
-    };
-    Ok(Reduced { claims: vec![claim], figures: vec![rel(&a), rel(&b)] })
-}
-
-/// The font every babble plot uses (plot.rs registers the same file under the same name).
-const FONT: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
-
-fn register_font() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        // Registering the shipped font cannot fail in a way worth reporting: on failure the
-        // plot reports FontUnavailable with its path.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    });
-}
-
-const COLOURS: [RGBColor; 4] =
-    [RGBColor(220, 50, 47), RGBColor(38, 139, 210), RGBColor(133, 153, 0), RGBColor(211, 54, 130)];
-
-/// A scatter plot: colour = label, filled = trained tool, ring = untrained tool.
-fn scatter(path: &Path, title: &str, z: &[[f64; 2]], labels: &[usize], trained: &[bool]) -> Result<PathBuf> {
-    let err = |e: &dyn std::fmt::Display| Error::Plot { path: path.to_path_buf(), reason: e.to_string() };
-    let (mut x0, mut x1, mut y0, mut y1) =
-        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-    for p in z {
-        (x0, x1, y0, y1) = (x0.min(p[0]), x1.max(p[0]), y0.min(p[1]), y1.max(p[1]));
-    }
-    let pad = |a: f64, b: f64| ((b - a).abs() * 0.1).max(1e-6);
-    let (px, py) = (pad(x0, x1), pad(y0, y1));
-    register_font();
-    let mut rgb = vec![0u8; 640 * 480 * 3];
-    {
-        let root = BitMapBackend::with_buffer(&mut rgb, (640, 480)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(&e))?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 18))
-            .margin(10)
-            .x_label_area_size(30)
-            .y_label_area_size(40)
-            .build_cartesian_2d(x0 - px..x1 + px, y0 - py..y1 + py)
-            .map_err(|e| err(&e))?;
-        chart.configure_mesh().draw().map_err(|e| err(&e))?;
-        for ((p, &l), &t) in z.iter().zip(labels).zip(trained) {
-            let c = COLOURS[l % COLOURS.len()];
-            let style = if t { c.filled() } else { c.stroke_width(2) };
-            chart.draw_series(std::iter::once(Circle::new((p[0], p[1]), 4, style))).map_err(|e| err(&e))?;
-        }
-        root.present().map_err(|e| err(&e))?;
-    }
-    let png = crate::plot::encode_png(&rgb, 640, 480, png::ColorType::Rgb).map_err(|e| err(&e))?;
-    crate::output::write_atomic(path, &png)?;
-    Ok(path.to_path_buf())
-}
-
-fn cells() -> Vec<Cell> {
-    TOOLS
-        .iter()
-        .map(|t| Cell {
-            id: format!("tool/{}", crate::toolbody::artefacts::tool_slug(*t)),
-            params: json!({"tool": t}),
-        })
-        .collect()
+    Ok(Reduced { claims: vec![claim], figures: vec![relative(dir, &a), relative(dir, &b)] })
 }
 
 fn run(ctx: &Context<'_>, which: Which, cell: &Cell) -> Result<Value> {
-    let tool: ToolKind = serde_json::from_value(cell.params["tool"].clone())
-        .map_err(|e| Error::data(&cell.id, e.to_string()))?;
+    let tool = cell_tool(cell)?;
     Ok(json!({"tool": tool, "points": run_tool(ctx, which, tool)?}))
 }
 
@@ -304,7 +189,7 @@ impl Experiment for Fig3_5 {
         if settings.quick { 30.0 } else { 1000.0 }
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
-        Ok(cells())
+        Ok(tool_cells())
     }
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
         run(ctx, Which::GraspPosition, cell)
@@ -329,7 +214,7 @@ impl Experiment for Fig3_7 {
         if settings.quick { 40.0 } else { 2000.0 }
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
-        Ok(cells())
+        Ok(tool_cells())
     }
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
         run(ctx, Which::GraspState, cell)

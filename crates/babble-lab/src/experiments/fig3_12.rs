@@ -31,8 +31,9 @@ use crate::output::{write_csv_text, write_json};
 use crate::plot::{LinePlot, Series, line_plot};
 use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
 use crate::toolbody::data::feature_dims;
+use crate::toolbody::pictures;
 use crate::toolbody::{
-    Ch3Config, Goal, Modulator, Pipeline, ToolData, execute, infer_motion, random_code_motion,
+    Ch3Config, Goal, Modulator, Pipeline, TargetImage, ToolData, TrialRecord, execute, random_code_motion,
 };
 
 /// Object diameter `d` (m), §3.3.2.
@@ -71,7 +72,8 @@ pub struct MotionResult {
     pub loss: f64,
 }
 
-/// Runs the Figure 3.12 test of `tool` on the modulated network (the pipeline's artefacts).
+/// Runs the Figure 3.12 test of `tool` on the modulated network (the pipeline's artefacts):
+/// the grasping test motions' cached [`Pipeline::trials`] and their random-code baselines.
 pub fn test_tool(
     pipeline: &Pipeline<'_>,
     model: &MtrnnModel,
@@ -79,13 +81,23 @@ pub fn test_tool(
     tool: ToolKind,
 ) -> Result<Vec<MotionResult>> {
     let c = &pipeline.config;
+    if c.generation.st > c.world.protocol.steps {
+        let steps = c.world.protocol.steps;
+        return Err(Error::data(
+            "fig3.12",
+            format!("st = {} beyond the {steps} recorded samples", c.generation.st),
+        ));
+    }
+    let pairs = c.test_pairs();
+    let trials = pipeline.trials(tool, &pairs, c.generation.st, TargetImage::Recorded)?;
     let ae = pipeline.autoencoder()?;
-    let data = pipeline.tool_data(tool, &c.test_indices())?;
+    let data = pipeline.tool_data(tool, &pairs)?;
     let features = data.features(&ae)?;
     let table = TableModel::new(c.world.clone())?;
-    (0..data.len())
+    let grasping = c.test_indices().len();
+    (0..grasping)
         .into_par_iter()
-        .map(|k| test_motion(c, &table, &data, &features, model, params, k))
+        .map(|k| test_motion(c, &table, &data, &features, (model, params), &trials[k], k))
         .collect()
 }
 
@@ -94,32 +106,27 @@ fn test_motion(
     table: &TableModel,
     data: &ToolData,
     features: &babble_nn::matrix::Matrix,
-    model: &MtrnnModel,
-    params: &MtrnnParams,
+    (model, params): (&MtrnnModel, &MtrnnParams),
+    trial: &TrialRecord,
     k: usize,
 ) -> Result<MotionResult> {
     let seq = data.sequence(k, features);
     let st = c.generation.st;
-    if st > data.steps {
-        return Err(Error::data("fig3.12", format!("st = {st} beyond the {} recorded samples", data.steps)));
-    }
     let goal = Goal::new(seq.row(0).to_vec(), seq.row(st - 1)[feature_dims()].to_vec(), st, data.steps)?;
-    let target = data.object_at(k, st - 1);
+    let target = trial.target_object;
     let scene = data.scene(k, &c.world);
     let dist = |p: [f64; 2]| (p[0] - target[0]).hypot(p[1] - target[1]);
-    let trial = infer_motion(model, params, &goal, &c.generation)?;
-    let rec = execute(table, scene, &trial.outputs)?;
     let mut rng =
         ChaCha8Rng::seed_from_u64(c.data_seed ^ (data.motion_index[k] as u64 + 1).wrapping_mul(0x9E37_79B9));
     let row = rng.random_range(0..params.n_sequences());
     let base = execute(table, scene, &random_code_motion(model, params, &goal, row)?.outputs)?;
     let last = |r: &babble_table::Recording| r.object_pose.last().map_or([f64::NAN; 2], |p| [p[0], p[1]]);
     Ok(MotionResult {
-        motion: data.motion_index[k],
-        initial_distance: dist(data.object_at(k, 0)),
-        distance: dist(last(&rec)),
+        motion: trial.motion,
+        initial_distance: dist(trial.initial_object),
+        distance: dist(trial.final_object),
         baseline_distance: dist(last(&base)),
-        grasped: rec.grasped_at.is_some(),
+        grasped: trial.grasped_at.is_some(),
         loss: trial.loss,
     })
 }
@@ -174,8 +181,36 @@ impl Experiment for Fig3_12 {
         write_json(&dir.join("summary.json"), &summary)?;
         write_motions_csv(&dir.join("motions.csv"), &per_tool)?;
         let png = plot(dir, &per_tool)?;
+        write_gifs(ctx, &dir.join("episodes"), &per_tool)?;
         Ok(Reduced { claims: claims(&summary, ctx.settings.quick), figures: vec![relative(dir, &png)] })
     }
+}
+
+/// Episode GIFs written per tool by `fig3.12` (the first tested motions).
+pub const GIFS_PER_TOOL: usize = 2;
+
+/// `episodes/<tool>-<motion>.gif` for the first [`GIFS_PER_TOOL`] tested motions of each tool:
+/// the initial image, the target image and the executed generated motion
+/// ([`crate::toolbody::pictures::episode_gif`]).
+fn write_gifs(ctx: &Context<'_>, dir: &Path, per_tool: &[(ToolKind, Vec<MotionResult>)]) -> Result<()> {
+    let c = config(ctx.settings);
+    let pipeline = Pipeline::new(c.clone(), ctx.cache, ctx.progress);
+    let table = TableModel::new(c.world.clone())?;
+    let pairs = c.test_pairs();
+    for (tool, _) in per_tool {
+        let trials = pipeline.trials(*tool, &pairs, c.generation.st, TargetImage::Recorded)?;
+        let data = pipeline.tool_data(*tool, &pairs)?;
+        let ks: Vec<usize> = (0..GIFS_PER_TOOL.min(c.test_indices().len())).collect();
+        pictures::write_episode_gifs(
+            dir,
+            &table,
+            &data,
+            &trials,
+            &ks,
+            (c.generation.st, TargetImage::Recorded),
+        )?;
+    }
+    Ok(())
 }
 
 fn parse_results(results: &[(Cell, Value)]) -> Result<Vec<(ToolKind, Vec<MotionResult>)>> {

@@ -1,6 +1,8 @@
 //! One module per thesis figure or claim, each an [`Experiment`] of the reproduce runner.
 
+pub mod ch3_common;
 pub mod ch3_pca;
+pub mod ch3_tool_codes;
 pub mod ch3_tool_function;
 pub mod drawer_gen;
 pub mod features;
@@ -10,6 +12,8 @@ pub mod fig2_8;
 pub mod fig2_9;
 pub mod fig3_12;
 pub mod fig3_17;
+pub mod fig3_6;
+pub mod fig3_8;
 pub mod pd_compare;
 
 use crate::reproduce::Experiment;
@@ -24,8 +28,12 @@ pub fn registry() -> Vec<&'static dyn Experiment> {
         &drawer_gen::DrawerGen,
         &fig2_12::Fig2_12,
         &ch3_pca::Fig3_5,
+        &fig3_6::Fig3_6,
         &ch3_pca::Fig3_7,
+        &fig3_8::Fig3_8,
+        &ch3_tool_codes::Fig3_9,
         &ch3_tool_function::Fig3_10,
+        &ch3_tool_codes::Fig3_11,
         &fig3_12::Fig3_12,
         &features::Fig3_13,
         &features::SomBaseline,

@@ -24,6 +24,7 @@ use super::generation::GenerationConfig;
 use super::model::{
     Modulator, Record, TrainSettings, Trained, body_model, embed_body, modulation, twin_index,
 };
+use super::trials::{TargetImage, TrialInputs, TrialRecord, run_trials};
 use crate::error::{Error, Result};
 use crate::output::{read_json, write_json};
 use crate::reproduce::{ArtefactCache, Event, Progress};
@@ -124,6 +125,13 @@ impl Ch3Config {
     pub fn test_indices(&self) -> Vec<usize> {
         let n = self.test_motions.clamp(1, 64);
         (0..n).map(|i| 64 + (37 * i) % 64).collect()
+    }
+
+    /// The test pairs: [`Ch3Config::test_indices`] (grasping) followed by their non-grasping
+    /// twins (the same indices − 64), the motion set of Figures 3.7-3.9 and 3.11.
+    pub fn test_pairs(&self) -> Vec<usize> {
+        let grasping = self.test_indices();
+        grasping.iter().copied().chain(grasping.iter().map(|i| i - 64)).collect()
     }
 }
 
@@ -297,6 +305,43 @@ impl<'a> Pipeline<'a> {
         })?;
         self.announce(&name, cached);
         load_trained(&dir)
+    }
+
+    /// The Ce-modulated network (seed 0) shown motions `indices` of `tool` with their target
+    /// image at sample `st`: inferred codes, generated motions and their executions
+    /// ([`super::trials`]), cached per tool, motion set, `st` and target image.
+    pub fn trials(
+        &self,
+        tool: ToolKind,
+        indices: &[usize],
+        st: usize,
+        target: TargetImage,
+    ) -> Result<Vec<TrialRecord>> {
+        let c = &self.config;
+        let generation = GenerationConfig { st, ..c.generation.clone() };
+        let name = format!("ch3-trials-{}", tool_slug(tool));
+        let key = (
+            (&c.world, c.data_seed, &c.trained_tools, &c.autoencoder, &c.body, &c.modulation),
+            (&generation, tool.name(), indices, target),
+        );
+        let (dir, cached) = self.cache.get_or_compute(&name, &key, |dir| {
+            let ae = self.autoencoder()?;
+            let teaching = self.teaching(&ae)?;
+            let net = self.modulated(&teaching, Modulator::Ce, 0)?;
+            let data = self.tool_data(tool, indices)?;
+            let table = babble_table::TableModel::new(c.world.clone())?;
+            let inputs = TrialInputs {
+                table: &table,
+                ae: &ae,
+                model: &net.model,
+                params: &net.params,
+                generation: &generation,
+                target,
+            };
+            write_json(&dir.join("trials.json"), &run_trials(&inputs, &data)?)
+        })?;
+        self.announce(&name, cached);
+        read_json(&dir.join("trials.json"))
     }
 }
 

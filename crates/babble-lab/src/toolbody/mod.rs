@@ -21,15 +21,20 @@
 //!    features at `t = st`, generate closed loop, execute the joint angles in the tabletop world,
 //!    grasping when the generated grasp signal exceeds the threshold, and measure the distance of
 //!    the object to the target.
-//! 4. [`artefacts`]: the cached shared artefacts of `babble reproduce` (datasets, autoencoder,
+//! 4. [`trials`]: the test motions' inferred codes, generated motions and executions.
+//! 5. [`pictures`]: setup pictures and episode GIFs of generated motions.
+//! 6. [`artefacts`]: the cached shared artefacts of `babble reproduce` (datasets, autoencoder,
 //!    body model, modulation).
 
 pub mod artefacts;
 pub mod data;
 pub mod generation;
 pub mod model;
+pub mod pictures;
+pub mod trials;
 
 pub use artefacts::{Ch3Config, Pipeline};
 pub use data::{GRASP_DIM, IO_DIMS, JOINT_DIMS, ToolData, feature_dims};
 pub use generation::{GenerationConfig, Goal, Trial, execute, infer_motion, random_code_motion};
 pub use model::{Modulator, TrainSettings, body_model, embed_body, modulation, twin_index};
+pub use trials::{TargetImage, TrialRecord};

@@ -1,0 +1,179 @@
+//! What the chapter-3 PCA figures (3.5, 3.7, 3.8, 3.9, 3.11) share: projection on chosen
+//! principal components, the nearest-centroid cluster score, scatter plots and the per-tool
+//! cells.
+//!
+//! Cluster score (labels used only to score): nearest-centroid accuracy in the plotted
+//! components, `acc = (1/N) Σ_k [argmin_c ‖z_k − μ_c‖ = label_k]`, with the centroids `μ_c` of
+//! all points (resubstitution). Chance is the largest class's share.
+
+use std::path::{Path, PathBuf};
+
+use babble_nn::matrix::Matrix;
+use babble_nn::pca::Pca;
+use babble_table::ToolKind;
+use plotters::prelude::*;
+use serde_json::json;
+
+use crate::error::{Error, Result};
+use crate::reproduce::Cell;
+use crate::toolbody::artefacts::tool_slug;
+
+use super::fig3_12::TOOLS;
+
+/// Nearest-centroid accuracy of `labels` for the points `z` (module doc).
+pub fn nearest_centroid_accuracy(z: &[[f64; 2]], labels: &[usize]) -> f64 {
+    let classes = labels.iter().max().map_or(0, |m| m + 1);
+    let mut sum = vec![[0.0; 2]; classes];
+    let mut count = vec![0.0; classes];
+    for (p, &l) in z.iter().zip(labels) {
+        sum[l][0] += p[0];
+        sum[l][1] += p[1];
+        count[l] += 1.0;
+    }
+    let mu: Vec<Option<[f64; 2]>> =
+        sum.iter().zip(&count).map(|(s, &n)| (n > 0.0).then(|| [s[0] / n, s[1] / n])).collect();
+    let nearest = |p: &[f64; 2]| {
+        (0..classes)
+            .filter_map(|c| mu[c].map(|m| (c, (p[0] - m[0]).powi(2) + (p[1] - m[1]).powi(2))))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map_or(0, |(c, _)| c)
+    };
+    let hits = z.iter().zip(labels).filter(|(p, l)| nearest(p) == **l).count();
+    hits as f64 / z.len().max(1) as f64
+}
+
+/// The largest class's share of `labels` (the score of always guessing it).
+pub fn chance(labels: &[usize]) -> f64 {
+    let classes = labels.iter().max().map_or(0, |m| m + 1);
+    let best = (0..classes).map(|c| labels.iter().filter(|&&l| l == c).count()).max().unwrap_or(0);
+    best as f64 / labels.len().max(1) as f64
+}
+
+/// A PCA fitted on `rows`: the projection on all components and the contribution ratios.
+pub fn pca_scores(rows: &[Vec<f64>]) -> Result<(Matrix, Vec<f64>)> {
+    let d = rows.first().map_or(0, Vec::len);
+    let m =
+        Matrix::from_vec(rows.len(), d, rows.concat()).ok_or_else(|| Error::data("pca", "ragged codes"))?;
+    let pca = Pca::fit(&m)?;
+    let z = pca.project(&m, d)?;
+    Ok((z, pca.contribution_ratios().to_vec()))
+}
+
+/// Component `c` (0-based) of row `r` of PCA scores, 0 where the PCA has fewer components.
+pub fn component(z: &Matrix, r: usize, c: usize) -> f64 {
+    if c < z.cols() { z[(r, c)] } else { 0.0 }
+}
+
+/// Projects `rows` on components `pcs`; returns the points and their contribution ratios.
+pub fn project(rows: &[Vec<f64>], pcs: [usize; 2]) -> Result<(Vec<[f64; 2]>, [f64; 2])> {
+    let (z, ratios) = pca_scores(rows)?;
+    let pts = (0..z.rows()).map(|r| [component(&z, r, pcs[0]), component(&z, r, pcs[1])]).collect();
+    let ratio = |c: usize| ratios.get(c).copied().unwrap_or(0.0);
+    Ok((pts, [ratio(pcs[0]), ratio(pcs[1])]))
+}
+
+const COLOURS: [RGBColor; 7] = [
+    RGBColor(220, 50, 47),
+    RGBColor(38, 139, 210),
+    RGBColor(133, 153, 0),
+    RGBColor(211, 54, 130),
+    RGBColor(181, 137, 0),
+    RGBColor(42, 161, 152),
+    RGBColor(108, 113, 196),
+];
+
+/// A scatter plot: colour = label, filled = trained tool, ring = untrained tool.
+#[derive(Debug, Clone, Default)]
+pub struct Scatter<'a> {
+    /// Title.
+    pub title: String,
+    /// Points.
+    pub points: &'a [[f64; 2]],
+    /// Class of each point (colour).
+    pub labels: &'a [usize],
+    /// Filled (trained tool) or ring (untrained tool), per point.
+    pub filled: &'a [bool],
+    /// Legend name of each class (none drawn if empty).
+    pub classes: &'a [&'a str],
+    /// Text beside each point (none if empty).
+    pub tags: &'a [String],
+}
+
+/// Writes `plot` as a 640 x 480 PNG at `path`.
+pub fn scatter(path: &Path, plot: &Scatter<'_>) -> Result<PathBuf> {
+    let err = |e: &dyn std::fmt::Display| Error::Plot { path: path.to_path_buf(), reason: e.to_string() };
+    let (x, y) = (bounds(plot.points.iter().map(|p| p[0])), bounds(plot.points.iter().map(|p| p[1])));
+    crate::plot::register_font();
+    let mut rgb = vec![0u8; 640 * 480 * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (640, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(&plot.title, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(40)
+            .build_cartesian_2d(x.0..x.1, y.0..y.1)
+            .map_err(|e| err(&e))?;
+        chart.configure_mesh().draw().map_err(|e| err(&e))?;
+        let classes = plot.labels.iter().max().map_or(0, |m| m + 1);
+        for c in 0..classes {
+            let colour = COLOURS[c % COLOURS.len()];
+            let circles =
+                plot.points.iter().zip(plot.labels).zip(plot.filled).filter(|((_, l), _)| **l == c).map(
+                    |((p, _), &f)| {
+                        Circle::new((p[0], p[1]), 4, if f { colour.filled() } else { colour.stroke_width(2) })
+                    },
+                );
+            let series = chart.draw_series(circles).map_err(|e| err(&e))?;
+            if let Some(name) = plot.classes.get(c) {
+                series.label(*name).legend(move |(x, y)| Circle::new((x, y), 4, colour.filled()));
+            }
+        }
+        for (p, tag) in plot.points.iter().zip(plot.tags) {
+            chart
+                .draw_series(std::iter::once(Text::new(tag.clone(), (p[0], p[1]), ("sans-serif", 16))))
+                .map_err(|e| err(&e))?;
+        }
+        if !plot.classes.is_empty() {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| err(&e))?;
+        }
+        root.present().map_err(|e| err(&e))?;
+    }
+    let png = crate::plot::encode_png(&rgb, 640, 480, png::ColorType::Rgb).map_err(|e| err(&e))?;
+    crate::output::write_atomic(path, &png)?;
+    Ok(path.to_path_buf())
+}
+
+fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo).abs() * 0.1).max(1e-6);
+    (lo - pad, hi + pad)
+}
+
+/// One cell per tool of Figure 3.12, `tool/<slug>`.
+pub fn tool_cells() -> Vec<Cell> {
+    TOOLS.iter().map(|t| Cell { id: format!("tool/{}", tool_slug(*t)), params: json!({"tool": t}) }).collect()
+}
+
+/// The tool of a [`tool_cells`] cell.
+pub fn cell_tool(cell: &Cell) -> Result<ToolKind> {
+    serde_json::from_value(cell.params["tool"].clone())
+        .map_err(|e| Error::data(&cell.id, format!("tool: {e}")))
+}
+
+/// `path` relative to the run folder (the parent of the experiment's folder `dir`).
+pub fn relative(dir: &Path, path: &Path) -> PathBuf {
+    let out = dir.parent().unwrap_or(dir);
+    path.strip_prefix(out).map_or_else(|_| path.to_path_buf(), Path::to_path_buf)
+}
