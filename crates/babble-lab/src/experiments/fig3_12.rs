@@ -7,7 +7,10 @@
 //! where the object ended in that recording. Eq. 3.4 infers `Cs(0)`, `Ce(0)` of the modulated
 //! network (§3.2.3), the generated joint angles and grasp signal are executed in the tabletop
 //! world, and a motion succeeds within `n d` when `‖p_final − p_target‖ ≤ n d`, `d = 0.08` m
-//! (the object's diameter), `n = 1..5`.
+//! (the object's diameter), `n = 1..5`. The inferred codes and their executions are the cached
+//! [`Pipeline::trials`] of the test pairs, shared with Figures 3.7-3.9 and 3.11; the reduction
+//! also writes `episodes/<tool>-<motion>.gif` (initial image | target image | executed episode)
+//! for the first [`GIFS_PER_TOOL`] tested motions of each tool.
 //!
 //! Baselines: (a) chance, the same execution from a training code drawn at random (seeded)
 //! instead of the inferred one — what the network does when the target image is ignored; (b)

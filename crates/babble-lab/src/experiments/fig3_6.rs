@@ -13,9 +13,10 @@
 //!
 //! summary.json gives per tool and object position the fractions of generated motions grasping
 //! the top, the bottom, or not at all, and whether the rule holds: `top > bottom` for close
-//! objects and `bottom > top` for away ones. The target motions themselves grasp top and bottom
-//! equally often at every location (the protocol crosses touch with location), so a rule that
-//! holds comes from the network, not from the targets. One picture per tool shows a close and an
+//! objects and `bottom > top` for away ones. At full size the target motions themselves grasp
+//! top and bottom equally often at every location (the protocol crosses touch with location;
+//! `target_top` reports the tested subset's share), so a rule that holds comes from the network,
+//! not from the targets. One picture per tool shows a close and an
 //! away case (initial scene translucent, target clear, then the executed motion's last frame),
 //! and their episodes are written as GIFs.
 

@@ -1,6 +1,7 @@
 //! The shared artefacts of the chapter-3 experiments, each computed once per config and cached
-//! through [`ArtefactCache`]: the babbling recordings per tool, the autoencoder, the body model
-//! and the body modulation (Ce or PB, per seed).
+//! through [`ArtefactCache`]: the babbling recordings per tool, the autoencoder, the body model,
+//! the body modulation (Ce or PB, per seed) and the test motions' trials (inferred codes,
+//! generated motions, executions; [`super::trials`]).
 //!
 //! [`Ch3Config::full`] is the thesis's setting where it gives one (Table 3.1's 7,680 training
 //! images and Hessian-free training, Table 3.2's network, 64 grasping motions per tool) and
