@@ -135,9 +135,9 @@ fn input_deltas(
 }
 
 /// [`backward_step`] for a network with a [`uniform_activation`] (`du`, `dz` and `z` share one
-/// column layout): per sequence the IO deltas `act'(y) ⊙ (dl/dy + (1 - r) ⊙ dz_x)` and the
-/// context deltas `act'(C) ⊙ dz_C` go into `du` in one pass, then `da` and the carried `du`
-/// in one flat pass over the batch.
+/// column layout): one pass per sequence computes `dE/du(t)` (the IO deltas
+/// `act'(y) ⊙ (dl/dy + (1 - r) ⊙ dz_x)` and the context deltas `act'(C) ⊙ dz_C` added to the
+/// carried `du`), and from it `da(t)` and the next carried `du` ([`fused_row_deltas`]).
 fn backward_step_fused(
     model: &MtrnnModel,
     params: &MtrnnParams,
@@ -151,58 +151,90 @@ fn backward_step_fused(
     let (y, tg, w) = (&ws.y[ys.clone()], &batch.targets[ys.clone()], &batch.weights[ys]);
     let zt = &ws.z[t * bsz * n_in..(t + 1) * bsz * n_in];
     let da = &mut ws.da[(t - 1) * bsz * n_in..t * bsz * n_in];
-    let (dz, du, ratios) = (&mut ws.dz, &mut ws.du, &ws.ratios);
-    let (leak, inv_tau) = (&ws.leak_tiled, &ws.inv_tau_tiled);
+    let (dz, du, ratios) = (&ws.dz, &mut ws.du, &ws.ratios[..n_io]);
+    let (leak, inv_tau) = (&model.leak[..n_in], &model.inv_tau[..n_in]);
     simd(
         #[inline(always)]
         || {
             for b in 0..bsz {
                 let (rows, io) = (b * n_in..(b + 1) * n_in, b * n_io..(b + 1) * n_io);
-                let (dub, dzb, zb) = (&mut du[rows.clone()], &dz[rows.clone()], &zt[rows]);
-                io_deltas(
+                let rows = RowDeltas {
+                    du: &mut du[rows.clone()],
+                    da: &mut da[rows.clone()],
+                    dz: &dz[rows.clone()],
+                    z: &zt[rows],
+                };
+                fused_row_deltas(
                     act,
-                    &mut dub[..n_io],
-                    &dzb[..n_io],
+                    n_io,
+                    rows,
                     (&y[io.clone()], &tg[io.clone()], &w[io]),
                     ratios,
+                    (leak, inv_tau),
                 );
-                add_derivative_times(act, &zb[n_io..], &dzb[n_io..], &mut dub[n_io..]);
             }
-            scale_and_carry_flat(da, du, leak, inv_tau);
         },
     );
-    let (w_padded, row) = (&ws.w_padded, &mut ws.row_padded);
+    let (dz, w_padded, row) = (&mut ws.dz, &ws.w_padded, &mut ws.row_padded);
     input_deltas(params, da, dz, w_padded, row, bsz);
 }
 
-/// `du_IO += act'(y) ⊙ (2 w (y - T) + (1 - r) ⊙ dz_x)` for one sequence (eq. 2.4 and the
-/// feedback of eq. 2.3).
-#[inline(always)]
-#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
-fn io_deltas(
-    act: Activation,
-    du: &mut [f64],
-    dzx: &[f64],
-    (y, tg, w): (&[f64], &[f64], &[f64]),
-    ratios: &[f64],
-) {
-    let n = du.len();
-    let (dzx, y, tg, w, ratios) = (&dzx[..n], &y[..n], &tg[..n], &w[..n], &ratios[..n]);
-    for i in 0..n {
-        let gy = 2.0 * w[i] * (y[i] - tg[i]) + (1.0 - ratios[i]) * dzx[i];
-        du[i] += act.derivative_from_output(y[i]) * gy;
-    }
+/// One sequence's rows of the fused backward pass: the carried `du` (in: `(1 - 1/tau) ⊙
+/// dE/du(t+1)`, out: the same for `t`), `da(t)` (written), `dz(t)` and `z(t)` (read).
+struct RowDeltas<'a> {
+    du: &'a mut [f64],
+    da: &'a mut [f64],
+    dz: &'a [f64],
+    z: &'a [f64],
 }
 
-/// [`scale_and_carry`] over flat `batch * n_rec` buffers with the tiled time constants.
+/// For one sequence, with `e = dE/du(t)`:
+/// `e_IO = du_IO + act'(y) ⊙ (2 w (y - T) + (1 - r) ⊙ dz_x)` (eq. 2.4 and the feedback of
+/// eq. 2.3), `e_C = du_C + act'(C) ⊙ dz_C`, then `da = (1/tau) ⊙ e` and `du = (1 - 1/tau) ⊙ e`:
+/// the operations of [`output_deltas`], [`add_derivative_times`] and [`scale_and_carry`] in that
+/// order (the same bits), in one pass over the row.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
-fn scale_and_carry_flat(da: &mut [f64], du: &mut [f64], leak: &[f64], inv_tau: &[f64]) {
-    let n = du.len();
-    let (da, leak, inv_tau) = (&mut da[..n], &leak[..n], &inv_tau[..n]);
-    for k in 0..n {
-        da[k] = inv_tau[k] * du[k];
-        du[k] *= leak[k];
+fn fused_row_deltas(
+    act: Activation,
+    n_io: usize,
+    r: RowDeltas<'_>,
+    (y, tg, w): (&[f64], &[f64], &[f64]),
+    ratios: &[f64],
+    (leak, inv_tau): (&[f64], &[f64]),
+) {
+    let n = r.du.len();
+    let (du, da, dz, z, leak, inv_tau) =
+        (&mut r.du[..n], &mut r.da[..n], &r.dz[..n], &r.z[..n], &leak[..n], &inv_tau[..n]);
+    let (y, tg, w, ratios) = (&y[..n_io], &tg[..n_io], &w[..n_io], &ratios[..n_io]);
+    for i in 0..n_io {
+        let gy = 2.0 * w[i] * (y[i] - tg[i]) + (1.0 - ratios[i]) * dz[i];
+        let e = du[i] + act.derivative_from_output(y[i]) * gy;
+        da[i] = inv_tau[i] * e;
+        du[i] = e * leak[i];
+    }
+    match act {
+        Activation::Sigmoid => {
+            for j in n_io..n {
+                let e = du[j] + z[j] * (1.0 - z[j]) * dz[j];
+                da[j] = inv_tau[j] * e;
+                du[j] = e * leak[j];
+            }
+        }
+        Activation::Tanh => {
+            for j in n_io..n {
+                let e = du[j] + (1.0 - z[j] * z[j]) * dz[j];
+                da[j] = inv_tau[j] * e;
+                du[j] = e * leak[j];
+            }
+        }
+        Activation::Exp => {
+            for j in n_io..n {
+                let e = du[j] + z[j] * dz[j];
+                da[j] = inv_tau[j] * e;
+                du[j] = e * leak[j];
+            }
+        }
     }
 }
 
@@ -380,6 +412,75 @@ fn column_sums(rows: &[f64], width: usize, out: &mut [f64]) {
     for r in rows.chunks_exact(width) {
         for c in 0..width {
             out[c] += r[c];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::matrix::Matrix;
+    use crate::mtrnn::{InitConfig, InputMode, MtrnnSpec, Sequence, forward};
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Four weighted sequences of lengths 9, 5, 7, 9 strictly inside the sigmoid's range.
+    fn weighted_batch(model: &MtrnnModel, seed: u64) -> Batch {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let n = model.n_io();
+        let seqs: Vec<Sequence> = [9usize, 5, 7, 9]
+            .iter()
+            .enumerate()
+            .map(|(k, &len)| {
+                let data = (0..len * n).map(|_| rng.random_range(0.1..0.9)).collect();
+                let w = (0..len * n).map(|_| rng.random_range(0.0..2.0)).collect();
+                Sequence {
+                    targets: Matrix::from_vec(len, n, data).unwrap(),
+                    weights: Some(Matrix::from_vec(len, n, w).unwrap()),
+                    init_index: k,
+                }
+            })
+            .collect();
+        Batch::new(model, &seqs).unwrap()
+    }
+
+    /// [`backward`] with the generic per-group [`backward_step`] at every step.
+    fn generic_backward(
+        model: &MtrnnModel,
+        params: &MtrnnParams,
+        batch: &Batch,
+        ws: &mut Workspace,
+    ) -> MtrnnParams {
+        let mut grad = params.zeros_like();
+        reset_grad(params, &mut grad);
+        ws.du.fill(0.0);
+        ws.dz.fill(0.0);
+        ws.dpb.fill(0.0);
+        for t in (1..batch.steps).rev() {
+            backward_step(model, params, batch, ws, t);
+        }
+        initial_state_gradients(model, batch, ws, &mut grad);
+        weight_gradients(model, batch, ws, &mut grad);
+        grad
+    }
+
+    #[test]
+    fn fused_backward_gives_the_generic_gradient_bit_for_bit() {
+        // The fused pass performs the generic pass's operations in the same order, so the
+        // gradients agree exactly (ch2 of Table 2.3, a mixed input mode, weighted errors).
+        let model = MtrnnSpec::preset("ch2").unwrap().validate().unwrap();
+        assert!(uniform_activation(&model).is_some());
+        let params = MtrnnParams::random(&model, 4, &InitConfig { seed: 3, ..Default::default() });
+        let batch = weighted_batch(&model, 5);
+        let ratios: Vec<f64> = (0..model.n_io()).map(|i| [0.0, 0.4, 1.0][i % 3]).collect();
+        let mode = InputMode::Mix(ratios);
+        let mut ws = Workspace::new();
+        forward(&model, &params, &batch, &mode, &mut ws).unwrap();
+        let mut fused = params.zeros_like();
+        backward(&model, &params, &batch, &mut ws, &mut fused);
+        let generic = generic_backward(&model, &params, &batch, &mut ws);
+        for ((name, f), (_, g)) in fused.tensors().iter().zip(generic.tensors()) {
+            assert_eq!(*f, g, "tensor {name}");
         }
     }
 }
