@@ -199,42 +199,105 @@ fn fused_row_deltas(
     act: Activation,
     n_io: usize,
     r: RowDeltas<'_>,
+    outputs: (&[f64], &[f64], &[f64]),
+    ratios: &[f64],
+    taus: (&[f64], &[f64]),
+) {
+    // The match stays outside the loops: a branch inside a block stops its vectorisation.
+    match act {
+        Activation::Sigmoid => row_deltas_with(|a| a * (1.0 - a), n_io, r, outputs, ratios, taus),
+        Activation::Tanh => row_deltas_with(|a| 1.0 - a * a, n_io, r, outputs, ratios, taus),
+        Activation::Exp => row_deltas_with(|a| a, n_io, r, outputs, ratios, taus),
+    }
+}
+
+/// [`fused_row_deltas`] with `dact(a)` the activation's derivative from its output (as
+/// [`Activation::derivative_from_output`]), in blocks of 8 nodes and then single nodes: a
+/// block of constant length becomes one vector operation per line (rows of 24 or 70 nodes are
+/// too short for the loop vectoriser's unrolled main loop).
+#[inline(always)]
+fn row_deltas_with(
+    dact: impl Fn(f64) -> f64 + Copy,
+    n_io: usize,
+    r: RowDeltas<'_>,
     (y, tg, w): (&[f64], &[f64], &[f64]),
     ratios: &[f64],
     (leak, inv_tau): (&[f64], &[f64]),
 ) {
     let n = r.du.len();
-    let (du, da, dz, z, leak, inv_tau) =
-        (&mut r.du[..n], &mut r.da[..n], &r.dz[..n], &r.z[..n], &leak[..n], &inv_tau[..n]);
-    let (y, tg, w, ratios) = (&y[..n_io], &tg[..n_io], &w[..n_io], &ratios[..n_io]);
-    for i in 0..n_io {
-        let gy = 2.0 * w[i] * (y[i] - tg[i]) + (1.0 - ratios[i]) * dz[i];
-        let e = du[i] + act.derivative_from_output(y[i]) * gy;
-        da[i] = inv_tau[i] * e;
-        du[i] = e * leak[i];
+    let (du, da, dz, z) = (r.du, r.da, r.dz, r.z);
+    let mut s = 0;
+    while s < n {
+        let w8 = if s < n_io { n_io - s } else { n - s };
+        let len = if w8 >= 8 { 8 } else { 1 };
+        let c = s..s + len;
+        let rows = RowDeltas {
+            du: &mut du[c.clone()],
+            da: &mut da[c.clone()],
+            dz: &dz[c.clone()],
+            z: &z[c.clone()],
+        };
+        let taus = (&leak[c.clone()], &inv_tau[c.clone()]);
+        match (s < n_io, len) {
+            (true, 8) => {
+                io_block::<8>(dact, rows, (&y[c.clone()], &tg[c.clone()], &w[c.clone()]), &ratios[c], taus)
+            }
+            (true, _) => {
+                io_block::<1>(dact, rows, (&y[c.clone()], &tg[c.clone()], &w[c.clone()]), &ratios[c], taus)
+            }
+            (false, 8) => context_block::<8>(dact, rows, taus),
+            (false, _) => context_block::<1>(dact, rows, taus),
+        }
+        s += len;
     }
-    match act {
-        Activation::Sigmoid => {
-            for j in n_io..n {
-                let e = du[j] + z[j] * (1.0 - z[j]) * dz[j];
-                da[j] = inv_tau[j] * e;
-                du[j] = e * leak[j];
-            }
-        }
-        Activation::Tanh => {
-            for j in n_io..n {
-                let e = du[j] + (1.0 - z[j] * z[j]) * dz[j];
-                da[j] = inv_tau[j] * e;
-                du[j] = e * leak[j];
-            }
-        }
-        Activation::Exp => {
-            for j in n_io..n {
-                let e = du[j] + z[j] * dz[j];
-                da[j] = inv_tau[j] * e;
-                du[j] = e * leak[j];
-            }
-        }
+}
+
+/// `W` IO nodes of [`fused_row_deltas`]: `e = du + dact(y) (2 w (y - T) + (1 - r) dz)`.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
+fn io_block<const W: usize>(
+    dact: impl Fn(f64) -> f64,
+    r: RowDeltas<'_>,
+    (y, tg, w): (&[f64], &[f64], &[f64]),
+    ratios: &[f64],
+    taus: (&[f64], &[f64]),
+) {
+    let (y, tg, w, ratios, dz, du) = (&y[..W], &tg[..W], &w[..W], &ratios[..W], &r.dz[..W], &r.du[..W]);
+    let mut e = [0.0; W];
+    for i in 0..W {
+        let gy = 2.0 * w[i] * (y[i] - tg[i]) + (1.0 - ratios[i]) * dz[i];
+        e[i] = du[i] + dact(y[i]) * gy;
+    }
+    store_scaled::<W>(&e, r.da, r.du, taus);
+}
+
+/// `W` context nodes of [`fused_row_deltas`]: `e = du + dact(C) dz`.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
+fn context_block<const W: usize>(dact: impl Fn(f64) -> f64, r: RowDeltas<'_>, taus: (&[f64], &[f64])) {
+    let (z, dz, du) = (&r.z[..W], &r.dz[..W], &r.du[..W]);
+    let mut e = [0.0; W];
+    for j in 0..W {
+        e[j] = du[j] + dact(z[j]) * dz[j];
+    }
+    store_scaled::<W>(&e, r.da, r.du, taus);
+}
+
+/// `da = (1/tau) ⊙ e`, then `du = e ⊙ (1 - 1/tau)` (two loops, so that each is one vector store).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
+fn store_scaled<const W: usize>(
+    e: &[f64; W],
+    da: &mut [f64],
+    du: &mut [f64],
+    (leak, inv_tau): (&[f64], &[f64]),
+) {
+    let (da, du, leak, inv_tau) = (&mut da[..W], &mut du[..W], &leak[..W], &inv_tau[..W]);
+    for k in 0..W {
+        da[k] = inv_tau[k] * e[k];
+    }
+    for k in 0..W {
+        du[k] = e[k] * leak[k];
     }
 }
 
