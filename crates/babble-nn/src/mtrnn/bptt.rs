@@ -13,7 +13,8 @@
 //! ```
 //!
 //! then `dW_rec = sum_t da(t)^T z(t-1)` and `dW_out = sum_t do(t)^T C(t)` as one gemm each over
-//! all steps, and the initial states (eq. 2.6, on `u(0)`):
+//! all steps (the bias gradients `sum_t da(t)`, `sum_t do(t)`; the fused pass of uniform-activation
+//! networks sums `da` as it goes), and the initial states (eq. 2.6, on `u(0)`):
 //! `dE/du(0) = du + act'(C(0)) ⊙ dz_C(0)`; for PB `act'(C_PB) ⊙ sum_t dz_PB(t)`.
 //! The loss derivatives are `dl/dy = 2 w (y - T)` (eq. 2.4) or, for minus eq. 2.16,
 //! `dl/dy = w (y - T) / v` and `dl/dv = w (1/(2v) - (T - y)^2 / (2 v^2))`.
@@ -37,6 +38,7 @@ pub fn backward(
     ws.du.fill(0.0);
     ws.dz.fill(0.0);
     ws.dpb.fill(0.0);
+    ws.db.fill(0.0);
     if batch.batch == 1 {
         let (n_rec, n_in) = params.w_rec.shape();
         pad_rows(params.w_rec.as_slice(), n_rec, n_in, Op::N, &mut ws.w_padded);
@@ -50,7 +52,7 @@ pub fn backward(
         }
     }
     initial_state_gradients(model, batch, ws, grad);
-    weight_gradients(model, batch, ws, grad);
+    weight_gradients(model, batch, ws, grad, uniform.is_some());
 }
 
 fn reset_grad(params: &MtrnnParams, grad: &mut MtrnnParams) {
@@ -151,7 +153,7 @@ fn backward_step_fused(
     let (y, tg, w) = (&ws.y[ys.clone()], &batch.targets[ys.clone()], &batch.weights[ys]);
     let zt = &ws.z[t * bsz * n_in..(t + 1) * bsz * n_in];
     let da = &mut ws.da[(t - 1) * bsz * n_in..t * bsz * n_in];
-    let (dz, du, ratios) = (&ws.dz, &mut ws.du, &ws.ratios[..n_io]);
+    let (dz, du, db, ratios) = (&ws.dz, &mut ws.du, &mut ws.db[..n_in], &ws.ratios[..n_io]);
     let (leak, inv_tau) = (&model.leak[..n_in], &model.inv_tau[..n_in]);
     simd(
         #[inline(always)]
@@ -161,6 +163,7 @@ fn backward_step_fused(
                 let rows = RowDeltas {
                     du: &mut du[rows.clone()],
                     da: &mut da[rows.clone()],
+                    db: &mut db[..],
                     dz: &dz[rows.clone()],
                     z: &zt[rows],
                 };
@@ -184,6 +187,8 @@ fn backward_step_fused(
 struct RowDeltas<'a> {
     du: &'a mut [f64],
     da: &'a mut [f64],
+    /// The running sum of `da` over sequences and steps (the bias gradient).
+    db: &'a mut [f64],
     dz: &'a [f64],
     z: &'a [f64],
 }
@@ -225,7 +230,7 @@ fn row_deltas_with(
     (leak, inv_tau): (&[f64], &[f64]),
 ) {
     let n = r.du.len();
-    let (du, da, dz, z) = (r.du, r.da, r.dz, r.z);
+    let (du, da, db, dz, z) = (r.du, r.da, r.db, r.dz, r.z);
     let mut s = 0;
     while s < n {
         let w8 = if s < n_io { n_io - s } else { n - s };
@@ -234,6 +239,7 @@ fn row_deltas_with(
         let rows = RowDeltas {
             du: &mut du[c.clone()],
             da: &mut da[c.clone()],
+            db: &mut db[c.clone()],
             dz: &dz[c.clone()],
             z: &z[c.clone()],
         };
@@ -268,7 +274,7 @@ fn io_block<const W: usize>(
         let gy = 2.0 * w[i] * (y[i] - tg[i]) + (1.0 - ratios[i]) * dz[i];
         e[i] = du[i] + dact(y[i]) * gy;
     }
-    store_scaled::<W>(&e, r.da, r.du, taus);
+    store_scaled::<W>(&e, (r.da, r.db, r.du), taus);
 }
 
 /// `W` context nodes of [`fused_row_deltas`]: `e = du + dact(C) dz`.
@@ -280,21 +286,28 @@ fn context_block<const W: usize>(dact: impl Fn(f64) -> f64, r: RowDeltas<'_>, ta
     for j in 0..W {
         e[j] = du[j] + dact(z[j]) * dz[j];
     }
-    store_scaled::<W>(&e, r.da, r.du, taus);
+    store_scaled::<W>(&e, (r.da, r.db, r.du), taus);
 }
 
-/// `da = (1/tau) ⊙ e`, then `du = e ⊙ (1 - 1/tau)` (two loops, so that each is one vector store).
+/// `da = (1/tau) ⊙ e`, `db += da`, then `du = e ⊙ (1 - 1/tau)` (separate loops, so that each
+/// is one vector operation).
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
 fn store_scaled<const W: usize>(
     e: &[f64; W],
-    da: &mut [f64],
-    du: &mut [f64],
+    (da, db, du): (&mut [f64], &mut [f64], &mut [f64]),
     (leak, inv_tau): (&[f64], &[f64]),
 ) {
-    let (da, du, leak, inv_tau) = (&mut da[..W], &mut du[..W], &leak[..W], &inv_tau[..W]);
+    let (da, db, du, leak, inv_tau) = (&mut da[..W], &mut db[..W], &mut du[..W], &leak[..W], &inv_tau[..W]);
+    let mut a = [0.0; W];
     for k in 0..W {
-        da[k] = inv_tau[k] * e[k];
+        a[k] = inv_tau[k] * e[k];
+    }
+    for k in 0..W {
+        da[k] = a[k];
+    }
+    for k in 0..W {
+        db[k] += a[k];
     }
     for k in 0..W {
         du[k] = e[k] * leak[k];
@@ -413,7 +426,14 @@ fn initial_state_gradients(model: &MtrnnModel, batch: &Batch, ws: &Workspace, gr
 }
 
 /// `dW_rec = sum_t da(t)^T z(t-1)`, `dW_out = sum_t do(t)^T C(t)` and the bias sums.
-fn weight_gradients(model: &MtrnnModel, batch: &Batch, ws: &Workspace, grad: &mut MtrnnParams) {
+/// With `bias_summed` the fused pass has already summed `dE/db_rec` into `ws.db`.
+fn weight_gradients(
+    model: &MtrnnModel,
+    batch: &Batch,
+    ws: &Workspace,
+    grad: &mut MtrnnParams,
+    bias_summed: bool,
+) {
     let (n_in, n_io, n_rec, n_ctx, n_out) =
         (model.n_in(), model.n_io(), model.n_rec(), model.n_ctx(), model.n_out());
     let rows = batch.steps.saturating_sub(1) * batch.batch;
@@ -435,7 +455,11 @@ fn weight_gradients(model: &MtrnnModel, batch: &Batch, ws: &Workspace, grad: &mu
         #[inline(always)]
         || {
             mask(grad.w_rec.as_mut_slice(), model.mask_rec.as_slice());
-            column_sums(&ws.da, n_rec, &mut grad.b_rec);
+            if bias_summed {
+                grad.b_rec.copy_from_slice(&ws.db);
+            } else {
+                column_sums(&ws.da, n_rec, &mut grad.b_rec);
+            }
         },
     );
     if n_out > 0 {
@@ -523,14 +547,16 @@ mod tests {
             backward_step(model, params, batch, ws, t);
         }
         initial_state_gradients(model, batch, ws, &mut grad);
-        weight_gradients(model, batch, ws, &mut grad);
+        weight_gradients(model, batch, ws, &mut grad, false);
         grad
     }
 
     #[test]
-    fn fused_backward_gives_the_generic_gradient_bit_for_bit() {
+    fn fused_backward_gives_the_generic_gradient() {
         // The fused pass performs the generic pass's operations in the same order, so the
-        // gradients agree exactly (ch2 of Table 2.3, a mixed input mode, weighted errors).
+        // gradients agree exactly (ch2 of Table 2.3, a mixed input mode, weighted errors),
+        // except the bias gradient: the fused pass sums `da` over steps from the last one
+        // back, the generic pass from the first, so the two sums differ by rounding only.
         let model = MtrnnSpec::preset("ch2").unwrap().validate().unwrap();
         assert!(uniform_activation(&model).is_some());
         let params = MtrnnParams::random(&model, 4, &InitConfig { seed: 3, ..Default::default() });
@@ -543,7 +569,14 @@ mod tests {
         backward(&model, &params, &batch, &mut ws, &mut fused);
         let generic = generic_backward(&model, &params, &batch, &mut ws);
         for ((name, f), (_, g)) in fused.tensors().iter().zip(generic.tensors()) {
-            assert_eq!(*f, g, "tensor {name}");
+            if *name == "b_rec" {
+                let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let worst = f.iter().zip(g).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                // 32 rows summed: reordering moves each sum by a few ulp of the largest term.
+                assert!(worst <= 1e-14 * scale, "b_rec differs by {worst:e} (scale {scale:e})");
+            } else {
+                assert_eq!(*f, g, "tensor {name}");
+            }
         }
     }
 }

@@ -53,6 +53,8 @@ pub struct Workspace {
     pub(crate) dz: Vec<f64>,
     /// Backward: accumulated `dE/dC_PB` over the sequence.
     pub(crate) dpb: Vec<f64>,
+    /// Backward: `dE/db_rec = sum_t sum_b da(t)`, summed by the fused pass as it goes.
+    pub(crate) db: Vec<f64>,
     /// `1 - 1/tau` of every integrating node, repeated for each sequence (`batch * n_rec`), so
     /// that the element-wise passes run over the whole batch as one flat, vectorised loop.
     pub(crate) leak_tiled: Vec<f64>,
@@ -90,6 +92,7 @@ impl Workspace {
             (&mut self.du, batch * n_rec),
             (&mut self.dz, batch * n_in),
             (&mut self.dpb, batch * model.n_ctx()),
+            (&mut self.db, n_rec),
         ] {
             buf.resize(len, 0.0);
         }
