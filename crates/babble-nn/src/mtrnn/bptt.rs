@@ -303,9 +303,7 @@ fn store_scaled<const W: usize>(
     for k in 0..W {
         a[k] = inv_tau[k] * e[k];
     }
-    for k in 0..W {
-        da[k] = a[k];
-    }
+    da.copy_from_slice(&a);
     for k in 0..W {
         db[k] += a[k];
     }
