@@ -60,6 +60,8 @@ pub struct Workspace {
     pub(crate) leak_tiled: Vec<f64>,
     /// `1/tau` repeated the same way.
     pub(crate) inv_tau_tiled: Vec<f64>,
+    /// `b_rec` repeated the same way (set by each [`forward`] of a fused network).
+    pub(crate) bias_tiled: Vec<f64>,
     /// Single-sequence products: a weight matrix with zero-padded rows
     /// ([`crate::matrix::pad_rows`]), `W_rec^T` in the forward pass and `W_rec` in BPTT.
     pub(crate) w_padded: Vec<f64>,
@@ -374,25 +376,30 @@ pub fn forward(
     ws.ratios = mode.ratios(model.n_io())?;
     ws.resize(model, batch.steps, batch.batch);
     set_initial_states(model, params, batch, ws);
-    if batch.batch == 1 && uniform_activation(model).is_some() {
+    let fused = uniform_activation(model).is_some();
+    if fused && batch.batch == 1 {
         let (n_rec, n_in) = params.w_rec.shape();
         pad_rows(params.w_rec.as_slice(), n_rec, n_in, Op::T, &mut ws.w_padded);
         ws.row_padded.resize(padded_len(n_rec), 0.0);
+    } else if fused {
+        tile(&params.b_rec, batch.batch, &mut ws.bias_tiled);
     }
+    ws.loss_seq.fill(0.0);
     for t in 1..batch.steps {
         run_step(model, params, batch, ws, t);
     }
-    simd(
-        #[inline(always)]
-        || accumulate_losses(model, batch, ws),
-    );
+    if !fused {
+        simd(
+            #[inline(always)]
+            || accumulate_losses(model, batch, ws),
+        );
+    }
     Ok(ws.loss_seq.iter().sum())
 }
 
-/// Per-sequence sums of [`step_loss`] over the steps.
+/// Per-sequence sums of [`step_loss`] over the steps (`loss_seq` starts at 0).
 #[inline(always)]
 fn accumulate_losses(model: &MtrnnModel, batch: &Batch, ws: &mut Workspace) {
-    ws.loss_seq.fill(0.0);
     let (mtrnn, n_io) = (model.is_mtrnn(), model.n_io());
     for t in 1..batch.steps {
         for b in 0..batch.batch {
@@ -415,9 +422,14 @@ fn set_initial_states(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, w
 }
 
 fn run_step(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, ws: &mut Workspace, t: usize) {
-    if let Some(act) = uniform_activation(model) {
-        return run_step_fused(model, params, batch, ws, t, act);
+    match uniform_activation(model) {
+        Some(act) => run_step_fused(model, params, batch, ws, t, act),
+        None => run_step_generic(model, params, batch, ws, t),
     }
+}
+
+/// [`run_step`] by the per-group passes: [`forward_step`], then [`feed_input`].
+fn run_step_generic(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, ws: &mut Workspace, t: usize) {
     let (n_in, n_io, bsz) = (model.n_in(), model.n_io(), batch.batch);
     let (before, after) = ws.z.split_at_mut(t * bsz * n_in);
     let z_prev = &before[(t - 1) * bsz * n_in..];
@@ -432,10 +444,11 @@ fn run_step(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, ws: &mut Wo
     );
 }
 
-/// [`run_step`] for a network with a [`uniform_activation`]: `a(t)` by one gemm (or, for a
-/// single sequence, [`vecmat_padded`] on `W_rec^T`), then eq. 2.1 and 2.2 fused in one flat
-/// pass, `u = (1 - 1/tau) u + (1/tau) a` and `[y, C] = act(u)` written straight into `z(t)`,
-/// then `y(t)` copied out and `x(t)` fed in.
+/// [`run_step`] for a network with a [`uniform_activation`]: `a(t) = z(t-1) W_rec^T` by one
+/// gemm (or, for a single sequence, `a(t) + b` by [`vecmat_padded`] on `W_rec^T`), then eq. 2.1
+/// and 2.2 fused in one flat pass, `u = (1 - 1/tau) u + (1/tau) (a + b)` and `[y, C] = act(u)`
+/// written straight into `z(t)`, then `y(t)` copied out, `x(t)` fed in and the step's error
+/// added to each sequence's loss.
 fn run_step_fused(
     model: &MtrnnModel,
     params: &MtrnnParams,
@@ -450,44 +463,46 @@ fn run_step_fused(
     let z_next = &mut after[..bsz * n_in];
     let ys = t * bsz * n_io..(t + 1) * bsz * n_io;
     let y = &mut ws.y[ys.clone()];
-    let (u, a, targets, ratios) = (&mut ws.u, &mut ws.a, &batch.targets[ys], &ws.ratios);
-    let (leak, inv_tau) = (&ws.leak_tiled, &ws.inv_tau_tiled);
-    let (w_padded, row) = (&ws.w_padded, &mut ws.row_padded);
+    let (u, a, ratios) = (&mut ws.u, &mut ws.a, &ws.ratios);
+    let data = (&batch.targets[ys.clone()], &batch.weights[ys]);
+    let (leak, inv_tau, bias) = (&ws.leak_tiled, &ws.inv_tau_tiled, &ws.bias_tiled);
+    let (w_padded, row, loss) = (&ws.w_padded, &mut ws.row_padded, &mut ws.loss_seq);
     if bsz > 1 {
-        affine(a, z_prev, &params.w_rec, &params.b_rec, bsz);
+        let (n_rec, n_in) = params.w_rec.shape();
+        let w = (params.w_rec.as_slice(), n_rec, n_in, Op::T);
+        gemm(a, bsz, n_rec, 1.0, (z_prev, bsz, n_in, Op::N), w, 0.0, Parallelism::Sequential);
     }
     simd(
         #[inline(always)]
         || {
-            let a: &[f64] = if bsz == 1 {
+            if bsz == 1 {
                 single_affine(row, z_prev, w_padded, &params.b_rec);
-                &row[..n_in]
+                integrate_activate(act, u, &row[..n_in], &[], (leak, inv_tau), z_next);
             } else {
-                &a[..]
-            };
-            integrate_activate(act, u, a, leak, inv_tau, z_next);
-            feed_input_from_outputs(n_io, n_in, z_next, y, targets, ratios);
+                integrate_activate(act, u, a, bias, (leak, inv_tau), z_next);
+            }
+            feed_input_from_outputs(n_io, n_in, (z_next, y), data, ratios, loss);
         },
     );
 }
 
 /// For each sequence: moves `y(t)`, which [`integrate_activate`] left in the input part of
-/// `z(t)`, to `y` and writes `x(t) = r ⊙ T(t) + (1 - r) ⊙ y(t)` in its place (one pass, as
-/// [`feed_input`]).
+/// `z(t)`, to `y`, writes `x(t) = r ⊙ T(t) + (1 - r) ⊙ y(t)` in its place (one pass, as
+/// [`feed_input`]) and adds the step's error to the sequence's `loss` ([`row_loss`]).
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
 fn feed_input_from_outputs(
     n_io: usize,
     n_in: usize,
-    z: &mut [f64],
-    y: &mut [f64],
-    targets: &[f64],
+    (z, y): (&mut [f64], &mut [f64]),
+    (targets, weights): (&[f64], &[f64]),
     ratios: &[f64],
+    loss: &mut [f64],
 ) {
     let ratios = &ratios[..n_io];
-    for ((zb, yb), tb) in
-        z.chunks_exact_mut(n_in).zip(y.chunks_exact_mut(n_io)).zip(targets.chunks_exact(n_io))
-    {
+    let rows = z.chunks_exact_mut(n_in).zip(y.chunks_exact_mut(n_io));
+    let data = targets.chunks_exact(n_io).zip(weights.chunks_exact(n_io));
+    for (((zb, yb), (tb, wb)), lb) in rows.zip(data).zip(loss.iter_mut()) {
         let (x, yb, tb) = (&mut zb[..n_io], &mut yb[..n_io], &tb[..n_io]);
         for i in 0..n_io {
             let (r, yi) = (ratios[i], x[i]);
@@ -495,7 +510,32 @@ fn feed_input_from_outputs(
             let mixed = r * tb[i] + (1.0 - r) * yi;
             x[i] = if r == 0.0 { yi } else { mixed };
         }
+        *lb += row_loss(yb, tb, wb);
     }
+}
+
+/// [`step_loss`] of an MTRNN row, `sum_i w_i (y_i - T_i)^2` (eq. 2.4, terms with `w_i = 0`
+/// left out), summed in 8 interleaved partial sums so that it vectorises: the same terms as
+/// [`step_loss`], added in another order (the sums differ by rounding only).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
+fn row_loss(y: &[f64], tg: &[f64], w: &[f64]) -> f64 {
+    let n = y.len();
+    let (tg, w) = (&tg[..n], &w[..n]);
+    let term = |i: usize| {
+        let d = y[i] - tg[i];
+        if w[i] == 0.0 { 0.0 } else { w[i] * d * d }
+    };
+    let mut acc = [0.0; 8];
+    let mut s = 0;
+    while s + 8 <= n {
+        for l in 0..8 {
+            acc[l] += term(s + l);
+        }
+        s += 8;
+    }
+    let rest: f64 = (s..n).map(term).sum();
+    acc.iter().sum::<f64>() + rest
 }
 
 /// `row = bias + W z` for one sequence, `W^T` given padded in `w_t` (the padding stays 0).
@@ -506,40 +546,128 @@ fn single_affine(row: &mut [f64], z: &[f64], w_t: &[f64], bias: &[f64]) {
     vecmat_padded(row, z, w_t);
 }
 
-/// `u = leak ⊙ u + inv_tau ⊙ a` and `out = act(u)` over flat `batch * n_rec` buffers (eq. 2.1,
-/// 2.2); the match is outside the loops so that each vectorises. The exponential is
-/// [`math::exp_fma`] (this runs in the SIMD context), so `act` differs from
-/// [`Activation::apply`] by at most an ulp or two of rounding.
+/// `u = leak ⊙ u + inv_tau ⊙ (a + bias)` and `out = act(u)` over flat `batch * n_rec` buffers
+/// (eq. 2.1, 2.2; `bias` empty when `a` already holds it); the match is outside the loops so
+/// that each vectorises. The exponential is [`math::exp_fma`] (this runs in the SIMD context),
+/// so `act` differs from [`Activation::apply`] by at most an ulp or two of rounding.
 #[inline(always)]
-#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
 fn integrate_activate(
     act: Activation,
     u: &mut [f64],
     a: &[f64],
-    leak: &[f64],
-    inv_tau: &[f64],
+    bias: &[f64],
+    taus: (&[f64], &[f64]),
+    out: &mut [f64],
+) {
+    match act {
+        Activation::Sigmoid => integrate_with(|u| 1.0 / (1.0 + math::exp_fma(-u)), u, a, bias, taus, out),
+        Activation::Tanh => integrate_with(math::tanh, u, a, bias, taus, out),
+        Activation::Exp => integrate_with(math::exp_fma, u, a, bias, taus, out),
+    }
+}
+
+/// [`integrate_activate`] with the activation `f`.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
+fn integrate_with(
+    f: impl Fn(f64) -> f64,
+    u: &mut [f64],
+    a: &[f64],
+    bias: &[f64],
+    (leak, inv_tau): (&[f64], &[f64]),
     out: &mut [f64],
 ) {
     let n = u.len();
     let (a, leak, inv_tau, out) = (&a[..n], &leak[..n], &inv_tau[..n], &mut out[..n]);
-    match act {
-        Activation::Sigmoid => {
-            for k in 0..n {
-                u[k] = leak[k] * u[k] + inv_tau[k] * a[k];
-                out[k] = 1.0 / (1.0 + math::exp_fma(-u[k]));
-            }
+    if bias.is_empty() {
+        for k in 0..n {
+            u[k] = leak[k] * u[k] + inv_tau[k] * a[k];
+            out[k] = f(u[k]);
         }
-        Activation::Tanh => {
-            for k in 0..n {
-                u[k] = leak[k] * u[k] + inv_tau[k] * a[k];
-                out[k] = math::tanh(u[k]);
-            }
+    } else {
+        let bias = &bias[..n];
+        for k in 0..n {
+            u[k] = leak[k] * u[k] + inv_tau[k] * (a[k] + bias[k]);
+            out[k] = f(u[k]);
         }
-        Activation::Exp => {
-            for k in 0..n {
-                u[k] = leak[k] * u[k] + inv_tau[k] * a[k];
-                out[k] = math::exp_fma(u[k]);
-            }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::matrix::Matrix;
+    use crate::mtrnn::{InitConfig, MtrnnSpec, Sequence};
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Four weighted sequences of lengths 9, 5, 7, 9 strictly inside the sigmoid's range, some
+    /// weights exactly 0.
+    fn weighted_batch(model: &MtrnnModel, seed: u64) -> Batch {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let n = model.n_io();
+        let seqs: Vec<Sequence> = [9usize, 5, 7, 9]
+            .iter()
+            .enumerate()
+            .map(|(k, &len)| {
+                let data = (0..len * n).map(|_| rng.random_range(0.1..0.9)).collect();
+                let w = (0..len * n).map(|_| rng.random_range(-0.5f64..2.0).max(0.0)).collect();
+                Sequence {
+                    targets: Matrix::from_vec(len, n, data).unwrap(),
+                    weights: Some(Matrix::from_vec(len, n, w).unwrap()),
+                    init_index: k,
+                }
+            })
+            .collect();
+        Batch::new(model, &seqs).unwrap()
+    }
+
+    #[test]
+    fn fused_forward_agrees_with_the_generic_passes() {
+        // Reference: forward_step + feed_input + accumulate_losses (bias added before the
+        // product, libm-free `math::exp`, losses summed term by term). The fused pass uses
+        // `exp_fma` (within 2 ulp of `exp`, math.rs tests) and sums in another order, so the
+        // two agree to rounding: 1e-13 absolute on states in (0, 1), relative on the losses.
+        let model = MtrnnSpec::preset("ch2").unwrap().validate().unwrap();
+        let mut params = MtrnnParams::random(&model, 4, &InitConfig { seed: 9, ..Default::default() });
+        let mut rng = ChaCha8Rng::seed_from_u64(10);
+        params.b_rec.iter_mut().for_each(|b| *b = rng.random_range(-0.5..0.5));
+        let batch = weighted_batch(&model, 11);
+        let mode = InputMode::Mix((0..model.n_io()).map(|i| [0.0, 0.3, 1.0][i % 3]).collect());
+        let mut fused = Workspace::new();
+        forward(&model, &params, &batch, &mode, &mut fused).unwrap();
+        let mut generic = Workspace::new();
+        generic.ratios = mode.ratios(model.n_io()).unwrap();
+        generic.resize(&model, batch.steps, batch.batch);
+        set_initial_states(&model, &params, &batch, &mut generic);
+        for t in 1..batch.steps {
+            run_step_generic(&model, &params, &batch, &mut generic, t);
         }
+        generic.loss_seq.fill(0.0);
+        accumulate_losses(&model, &batch, &mut generic);
+        for (name, f, g) in
+            [("z", &fused.z, &generic.z), ("y", &fused.y, &generic.y), ("u", &fused.u, &generic.u)]
+        {
+            let worst = f.iter().zip(g.iter()).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(worst < 1e-13, "{name} differs by {worst:e}");
+        }
+        for (f, g) in fused.loss_seq.iter().zip(&generic.loss_seq) {
+            assert!((f - g).abs() <= 1e-13 * g.abs() && *g > 0.0, "loss {f} vs {g}");
+        }
+    }
+
+    #[test]
+    fn row_loss_is_the_weighted_squared_error_without_zero_weight_terms() {
+        // 21 terms (two blocks of 8 and a rest of 5); the zero-weight terms carry NaN outputs,
+        // which `step_loss` skips, and so must `row_loss`.
+        let y: Vec<f64> = (0..21).map(|i| if i % 4 == 0 { f64::NAN } else { 0.05 * i as f64 }).collect();
+        let tg: Vec<f64> = (0..21).map(|i| 0.9 - 0.03 * i as f64).collect();
+        let w: Vec<f64> = (0..21).map(|i| if i % 4 == 0 { 0.0 } else { 0.5 + 0.1 * i as f64 }).collect();
+        let reference = step_loss(true, &y, &[], &tg, &w);
+        let got = row_loss(&y, &tg, &w);
+        assert!(
+            reference.is_finite() && (got - reference).abs() <= 1e-15 * reference,
+            "{got} vs {reference}"
+        );
     }
 }
