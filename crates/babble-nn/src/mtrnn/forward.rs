@@ -62,6 +62,11 @@ pub struct Workspace {
     pub(crate) inv_tau_tiled: Vec<f64>,
     /// `b_rec` repeated the same way (set by each [`forward`] of a fused network).
     pub(crate) bias_tiled: Vec<f64>,
+    /// MTRNN: the first inputs `x(0)` of the last batch (`batch * n_io`) and their
+    /// `u_IO(0) = act^-1(x(0))`, recomputed only when `x(0)` changes (training repeats a batch).
+    pub(crate) x0_seen: Vec<f64>,
+    /// See `x0_seen`.
+    pub(crate) u0_io: Vec<f64>,
     /// Single-sequence products: a weight matrix with zero-padded rows
     /// ([`crate::matrix::pad_rows`]), `W_rec^T` in the forward pass and `W_rec` in BPTT.
     pub(crate) w_padded: Vec<f64>,
@@ -164,6 +169,12 @@ pub(crate) fn initial_state(
         let act = model.io_activation();
         u0[..n_io].iter_mut().zip(x0).for_each(|(u, &x)| *u = act.inverse(x));
     }
+    context_initial_state(model, init_row, z0, u0);
+}
+
+/// The context part of [`initial_state`]: `C(0)` into `z0` and the contexts' `u(0)` into `u0`.
+fn context_initial_state(model: &MtrnnModel, init_row: &[f64], z0: &mut [f64], u0: &mut [f64]) {
+    let n_io = model.n_io();
     for c in model.contexts() {
         let (zc, act) = (&mut z0[n_io + c.ctx.start..n_io + c.ctx.end], c.activation);
         match &c.init {
@@ -412,12 +423,27 @@ fn accumulate_losses(model: &MtrnnModel, batch: &Batch, ws: &mut Workspace) {
     }
 }
 
+/// [`initial_state`] of every sequence, with `u_IO(0)` from the cache in `ws` (`x0_seen`).
 fn set_initial_states(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, ws: &mut Workspace) {
-    let (n_in, n_rec) = (model.n_in(), model.n_rec());
+    let (n_in, n_io, n_rec) = (model.n_in(), model.n_io(), model.n_rec());
+    let x0 = &batch.targets[..batch.batch * n_io];
+    let mtrnn = model.is_mtrnn();
+    if mtrnn && ws.x0_seen.as_slice() != x0 {
+        let act = model.io_activation();
+        ws.x0_seen.clear();
+        ws.x0_seen.extend_from_slice(x0);
+        ws.u0_io.clear();
+        ws.u0_io.extend(x0.iter().map(|&x| act.inverse(x)));
+    }
     for b in 0..batch.batch {
         let init_row = params.init.row(batch.init_index[b]);
         let z0 = &mut ws.z[b * n_in..(b + 1) * n_in];
-        initial_state(model, batch.target(0, b), init_row, z0, &mut ws.u[b * n_rec..(b + 1) * n_rec]);
+        let u0 = &mut ws.u[b * n_rec..(b + 1) * n_rec];
+        z0[..n_io].copy_from_slice(&x0[b * n_io..(b + 1) * n_io]);
+        if mtrnn {
+            u0[..n_io].copy_from_slice(&ws.u0_io[b * n_io..(b + 1) * n_io]);
+        }
+        context_initial_state(model, init_row, z0, u0);
     }
 }
 
@@ -654,6 +680,22 @@ mod tests {
         for (f, g) in fused.loss_seq.iter().zip(&generic.loss_seq) {
             assert!((f - g).abs() <= 1e-13 * g.abs() && *g > 0.0, "loss {f} vs {g}");
         }
+    }
+
+    #[test]
+    fn a_new_batch_in_a_used_workspace_gives_the_fresh_result() {
+        // The cached u_IO(0) must follow the batch: forward on batch A, then on batch B (same
+        // shape, other x(0)) in the same workspace equals forward on B in a new one, bit for bit.
+        let model = MtrnnSpec::preset("ch2").unwrap().validate().unwrap();
+        let params = MtrnnParams::random(&model, 4, &InitConfig { seed: 2, ..Default::default() });
+        let (a, b) = (weighted_batch(&model, 21), weighted_batch(&model, 22));
+        let mut used = Workspace::new();
+        forward(&model, &params, &a, &InputMode::ClosedLoop, &mut used).unwrap();
+        let loss_used = forward(&model, &params, &b, &InputMode::ClosedLoop, &mut used).unwrap();
+        let mut fresh = Workspace::new();
+        let loss_fresh = forward(&model, &params, &b, &InputMode::ClosedLoop, &mut fresh).unwrap();
+        assert_eq!(loss_used, loss_fresh);
+        assert_eq!(used.y, fresh.y);
     }
 
     #[test]
