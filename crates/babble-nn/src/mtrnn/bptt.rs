@@ -13,7 +13,8 @@
 //! ```
 //!
 //! then `dW_rec = sum_t da(t)^T z(t-1)` and `dW_out = sum_t do(t)^T C(t)` as one gemm each over
-//! all steps, and the initial states (eq. 2.6, on `u(0)`):
+//! all steps (the bias gradients `sum_t da(t)`, `sum_t do(t)`; the fused pass of uniform-activation
+//! networks sums `da` as it goes), and the initial states (eq. 2.6, on `u(0)`):
 //! `dE/du(0) = du + act'(C(0)) ⊙ dz_C(0)`; for PB `act'(C_PB) ⊙ sum_t dz_PB(t)`.
 //! The loss derivatives are `dl/dy = 2 w (y - T)` (eq. 2.4) or, for minus eq. 2.16,
 //! `dl/dy = w (y - T) / v` and `dl/dv = w (1/(2v) - (T - y)^2 / (2 v^2))`.
@@ -37,6 +38,7 @@ pub fn backward(
     ws.du.fill(0.0);
     ws.dz.fill(0.0);
     ws.dpb.fill(0.0);
+    ws.db.fill(0.0);
     if batch.batch == 1 {
         let (n_rec, n_in) = params.w_rec.shape();
         pad_rows(params.w_rec.as_slice(), n_rec, n_in, Op::N, &mut ws.w_padded);
@@ -50,7 +52,7 @@ pub fn backward(
         }
     }
     initial_state_gradients(model, batch, ws, grad);
-    weight_gradients(model, batch, ws, grad);
+    weight_gradients(model, batch, ws, grad, uniform.is_some());
 }
 
 fn reset_grad(params: &MtrnnParams, grad: &mut MtrnnParams) {
@@ -135,9 +137,9 @@ fn input_deltas(
 }
 
 /// [`backward_step`] for a network with a [`uniform_activation`] (`du`, `dz` and `z` share one
-/// column layout): per sequence the IO deltas `act'(y) ⊙ (dl/dy + (1 - r) ⊙ dz_x)` and the
-/// context deltas `act'(C) ⊙ dz_C` go into `du` in one pass, then `da` and the carried `du`
-/// in one flat pass over the batch.
+/// column layout): one pass per sequence computes `dE/du(t)` (the IO deltas
+/// `act'(y) ⊙ (dl/dy + (1 - r) ⊙ dz_x)` and the context deltas `act'(C) ⊙ dz_C` added to the
+/// carried `du`), and from it `da(t)` and the next carried `du` ([`fused_row_deltas`]).
 fn backward_step_fused(
     model: &MtrnnModel,
     params: &MtrnnParams,
@@ -151,58 +153,162 @@ fn backward_step_fused(
     let (y, tg, w) = (&ws.y[ys.clone()], &batch.targets[ys.clone()], &batch.weights[ys]);
     let zt = &ws.z[t * bsz * n_in..(t + 1) * bsz * n_in];
     let da = &mut ws.da[(t - 1) * bsz * n_in..t * bsz * n_in];
-    let (dz, du, ratios) = (&mut ws.dz, &mut ws.du, &ws.ratios);
-    let (leak, inv_tau) = (&ws.leak_tiled, &ws.inv_tau_tiled);
+    let (dz, du, db, ratios) = (&ws.dz, &mut ws.du, &mut ws.db[..n_in], &ws.ratios[..n_io]);
+    let (leak, inv_tau) = (&model.leak[..n_in], &model.inv_tau[..n_in]);
     simd(
         #[inline(always)]
         || {
             for b in 0..bsz {
                 let (rows, io) = (b * n_in..(b + 1) * n_in, b * n_io..(b + 1) * n_io);
-                let (dub, dzb, zb) = (&mut du[rows.clone()], &dz[rows.clone()], &zt[rows]);
-                io_deltas(
+                let rows = RowDeltas {
+                    du: &mut du[rows.clone()],
+                    da: &mut da[rows.clone()],
+                    db: &mut db[..],
+                    dz: &dz[rows.clone()],
+                    z: &zt[rows],
+                };
+                fused_row_deltas(
                     act,
-                    &mut dub[..n_io],
-                    &dzb[..n_io],
+                    n_io,
+                    rows,
                     (&y[io.clone()], &tg[io.clone()], &w[io]),
                     ratios,
+                    (leak, inv_tau),
                 );
-                add_derivative_times(act, &zb[n_io..], &dzb[n_io..], &mut dub[n_io..]);
             }
-            scale_and_carry_flat(da, du, leak, inv_tau);
         },
     );
-    let (w_padded, row) = (&ws.w_padded, &mut ws.row_padded);
+    let (dz, w_padded, row) = (&mut ws.dz, &ws.w_padded, &mut ws.row_padded);
     input_deltas(params, da, dz, w_padded, row, bsz);
 }
 
-/// `du_IO += act'(y) ⊙ (2 w (y - T) + (1 - r) ⊙ dz_x)` for one sequence (eq. 2.4 and the
-/// feedback of eq. 2.3).
+/// One sequence's rows of the fused backward pass: the carried `du` (in: `(1 - 1/tau) ⊙
+/// dE/du(t+1)`, out: the same for `t`), `da(t)` (written), `dz(t)` and `z(t)` (read).
+struct RowDeltas<'a> {
+    du: &'a mut [f64],
+    da: &'a mut [f64],
+    /// The running sum of `da` over sequences and steps (the bias gradient).
+    db: &'a mut [f64],
+    dz: &'a [f64],
+    z: &'a [f64],
+}
+
+/// For one sequence, with `e = dE/du(t)`:
+/// `e_IO = du_IO + act'(y) ⊙ (2 w (y - T) + (1 - r) ⊙ dz_x)` (eq. 2.4 and the feedback of
+/// eq. 2.3), `e_C = du_C + act'(C) ⊙ dz_C`, then `da = (1/tau) ⊙ e` and `du = (1 - 1/tau) ⊙ e`:
+/// the operations of [`output_deltas`], [`add_derivative_times`] and [`scale_and_carry`] in that
+/// order (the same bits), in one pass over the row.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
-fn io_deltas(
+fn fused_row_deltas(
     act: Activation,
-    du: &mut [f64],
-    dzx: &[f64],
-    (y, tg, w): (&[f64], &[f64], &[f64]),
+    n_io: usize,
+    r: RowDeltas<'_>,
+    outputs: (&[f64], &[f64], &[f64]),
     ratios: &[f64],
+    taus: (&[f64], &[f64]),
 ) {
-    let n = du.len();
-    let (dzx, y, tg, w, ratios) = (&dzx[..n], &y[..n], &tg[..n], &w[..n], &ratios[..n]);
-    for i in 0..n {
-        let gy = 2.0 * w[i] * (y[i] - tg[i]) + (1.0 - ratios[i]) * dzx[i];
-        du[i] += act.derivative_from_output(y[i]) * gy;
+    // The match stays outside the loops: a branch inside a block stops its vectorisation.
+    match act {
+        Activation::Sigmoid => row_deltas_with(|a| a * (1.0 - a), n_io, r, outputs, ratios, taus),
+        Activation::Tanh => row_deltas_with(|a| 1.0 - a * a, n_io, r, outputs, ratios, taus),
+        Activation::Exp => row_deltas_with(|a| a, n_io, r, outputs, ratios, taus),
     }
 }
 
-/// [`scale_and_carry`] over flat `batch * n_rec` buffers with the tiled time constants.
+/// [`fused_row_deltas`] with `dact(a)` the activation's derivative from its output (as
+/// [`Activation::derivative_from_output`]), in blocks of 8 nodes and then single nodes: a
+/// block of constant length becomes one vector operation per line (rows of 24 or 70 nodes are
+/// too short for the loop vectoriser's unrolled main loop).
+#[inline(always)]
+fn row_deltas_with(
+    dact: impl Fn(f64) -> f64 + Copy,
+    n_io: usize,
+    r: RowDeltas<'_>,
+    (y, tg, w): (&[f64], &[f64], &[f64]),
+    ratios: &[f64],
+    (leak, inv_tau): (&[f64], &[f64]),
+) {
+    let n = r.du.len();
+    let (du, da, db, dz, z) = (r.du, r.da, r.db, r.dz, r.z);
+    let mut s = 0;
+    while s < n {
+        let w8 = if s < n_io { n_io - s } else { n - s };
+        let len = if w8 >= 8 { 8 } else { 1 };
+        let c = s..s + len;
+        let rows = RowDeltas {
+            du: &mut du[c.clone()],
+            da: &mut da[c.clone()],
+            db: &mut db[c.clone()],
+            dz: &dz[c.clone()],
+            z: &z[c.clone()],
+        };
+        let taus = (&leak[c.clone()], &inv_tau[c.clone()]);
+        match (s < n_io, len) {
+            (true, 8) => {
+                io_block::<8>(dact, rows, (&y[c.clone()], &tg[c.clone()], &w[c.clone()]), &ratios[c], taus)
+            }
+            (true, _) => {
+                io_block::<1>(dact, rows, (&y[c.clone()], &tg[c.clone()], &w[c.clone()]), &ratios[c], taus)
+            }
+            (false, 8) => context_block::<8>(dact, rows, taus),
+            (false, _) => context_block::<1>(dact, rows, taus),
+        }
+        s += len;
+    }
+}
+
+/// `W` IO nodes of [`fused_row_deltas`]: `e = du + dact(y) (2 w (y - T) + (1 - r) dz)`.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
-fn scale_and_carry_flat(da: &mut [f64], du: &mut [f64], leak: &[f64], inv_tau: &[f64]) {
-    let n = du.len();
-    let (da, leak, inv_tau) = (&mut da[..n], &leak[..n], &inv_tau[..n]);
-    for k in 0..n {
-        da[k] = inv_tau[k] * du[k];
-        du[k] *= leak[k];
+fn io_block<const W: usize>(
+    dact: impl Fn(f64) -> f64,
+    r: RowDeltas<'_>,
+    (y, tg, w): (&[f64], &[f64], &[f64]),
+    ratios: &[f64],
+    taus: (&[f64], &[f64]),
+) {
+    let (y, tg, w, ratios, dz, du) = (&y[..W], &tg[..W], &w[..W], &ratios[..W], &r.dz[..W], &r.du[..W]);
+    let mut e = [0.0; W];
+    for i in 0..W {
+        let gy = 2.0 * w[i] * (y[i] - tg[i]) + (1.0 - ratios[i]) * dz[i];
+        e[i] = du[i] + dact(y[i]) * gy;
+    }
+    store_scaled::<W>(&e, (r.da, r.db, r.du), taus);
+}
+
+/// `W` context nodes of [`fused_row_deltas`]: `e = du + dact(C) dz`.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
+fn context_block<const W: usize>(dact: impl Fn(f64) -> f64, r: RowDeltas<'_>, taus: (&[f64], &[f64])) {
+    let (z, dz, du) = (&r.z[..W], &r.dz[..W], &r.du[..W]);
+    let mut e = [0.0; W];
+    for j in 0..W {
+        e[j] = du[j] + dact(z[j]) * dz[j];
+    }
+    store_scaled::<W>(&e, (r.da, r.db, r.du), taus);
+}
+
+/// `da = (1/tau) ⊙ e`, `db += da`, then `du = e ⊙ (1 - 1/tau)` (separate loops, so that each
+/// is one vector operation).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
+fn store_scaled<const W: usize>(
+    e: &[f64; W],
+    (da, db, du): (&mut [f64], &mut [f64], &mut [f64]),
+    (leak, inv_tau): (&[f64], &[f64]),
+) {
+    let (da, db, du, leak, inv_tau) = (&mut da[..W], &mut db[..W], &mut du[..W], &leak[..W], &inv_tau[..W]);
+    let mut a = [0.0; W];
+    for k in 0..W {
+        a[k] = inv_tau[k] * e[k];
+    }
+    da.copy_from_slice(&a);
+    for k in 0..W {
+        db[k] += a[k];
+    }
+    for k in 0..W {
+        du[k] = e[k] * leak[k];
     }
 }
 
@@ -318,7 +424,14 @@ fn initial_state_gradients(model: &MtrnnModel, batch: &Batch, ws: &Workspace, gr
 }
 
 /// `dW_rec = sum_t da(t)^T z(t-1)`, `dW_out = sum_t do(t)^T C(t)` and the bias sums.
-fn weight_gradients(model: &MtrnnModel, batch: &Batch, ws: &Workspace, grad: &mut MtrnnParams) {
+/// With `bias_summed` the fused pass has already summed `dE/db_rec` into `ws.db`.
+fn weight_gradients(
+    model: &MtrnnModel,
+    batch: &Batch,
+    ws: &Workspace,
+    grad: &mut MtrnnParams,
+    bias_summed: bool,
+) {
     let (n_in, n_io, n_rec, n_ctx, n_out) =
         (model.n_in(), model.n_io(), model.n_rec(), model.n_ctx(), model.n_out());
     let rows = batch.steps.saturating_sub(1) * batch.batch;
@@ -340,7 +453,11 @@ fn weight_gradients(model: &MtrnnModel, batch: &Batch, ws: &Workspace, grad: &mu
         #[inline(always)]
         || {
             mask(grad.w_rec.as_mut_slice(), model.mask_rec.as_slice());
-            column_sums(&ws.da, n_rec, &mut grad.b_rec);
+            if bias_summed {
+                grad.b_rec.copy_from_slice(&ws.db);
+            } else {
+                column_sums(&ws.da, n_rec, &mut grad.b_rec);
+            }
         },
     );
     if n_out > 0 {
@@ -380,6 +497,84 @@ fn column_sums(rows: &[f64], width: usize, out: &mut [f64]) {
     for r in rows.chunks_exact(width) {
         for c in 0..width {
             out[c] += r[c];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::matrix::Matrix;
+    use crate::mtrnn::{InitConfig, InputMode, MtrnnSpec, Sequence, forward};
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Four weighted sequences of lengths 9, 5, 7, 9 strictly inside the sigmoid's range.
+    fn weighted_batch(model: &MtrnnModel, seed: u64) -> Batch {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let n = model.n_io();
+        let seqs: Vec<Sequence> = [9usize, 5, 7, 9]
+            .iter()
+            .enumerate()
+            .map(|(k, &len)| {
+                let data = (0..len * n).map(|_| rng.random_range(0.1..0.9)).collect();
+                let w = (0..len * n).map(|_| rng.random_range(0.0..2.0)).collect();
+                Sequence {
+                    targets: Matrix::from_vec(len, n, data).unwrap(),
+                    weights: Some(Matrix::from_vec(len, n, w).unwrap()),
+                    init_index: k,
+                }
+            })
+            .collect();
+        Batch::new(model, &seqs).unwrap()
+    }
+
+    /// [`backward`] with the generic per-group [`backward_step`] at every step.
+    fn generic_backward(
+        model: &MtrnnModel,
+        params: &MtrnnParams,
+        batch: &Batch,
+        ws: &mut Workspace,
+    ) -> MtrnnParams {
+        let mut grad = params.zeros_like();
+        reset_grad(params, &mut grad);
+        ws.du.fill(0.0);
+        ws.dz.fill(0.0);
+        ws.dpb.fill(0.0);
+        for t in (1..batch.steps).rev() {
+            backward_step(model, params, batch, ws, t);
+        }
+        initial_state_gradients(model, batch, ws, &mut grad);
+        weight_gradients(model, batch, ws, &mut grad, false);
+        grad
+    }
+
+    #[test]
+    fn fused_backward_gives_the_generic_gradient() {
+        // The fused pass performs the generic pass's operations in the same order, so the
+        // gradients agree exactly (ch2 of Table 2.3, a mixed input mode, weighted errors),
+        // except the bias gradient: the fused pass sums `da` over steps from the last one
+        // back, the generic pass from the first, so the two sums differ by rounding only.
+        let model = MtrnnSpec::preset("ch2").unwrap().validate().unwrap();
+        assert!(uniform_activation(&model).is_some());
+        let params = MtrnnParams::random(&model, 4, &InitConfig { seed: 3, ..Default::default() });
+        let batch = weighted_batch(&model, 5);
+        let ratios: Vec<f64> = (0..model.n_io()).map(|i| [0.0, 0.4, 1.0][i % 3]).collect();
+        let mode = InputMode::Mix(ratios);
+        let mut ws = Workspace::new();
+        forward(&model, &params, &batch, &mode, &mut ws).unwrap();
+        let mut fused = params.zeros_like();
+        backward(&model, &params, &batch, &mut ws, &mut fused);
+        let generic = generic_backward(&model, &params, &batch, &mut ws);
+        for ((name, f), (_, g)) in fused.tensors().iter().zip(generic.tensors()) {
+            if *name == "b_rec" {
+                let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let worst = f.iter().zip(g).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                // 32 rows summed: reordering moves each sum by a few ulp of the largest term.
+                assert!(worst <= 1e-14 * scale, "b_rec differs by {worst:e} (scale {scale:e})");
+            } else {
+                assert_eq!(*f, g, "tensor {name}");
+            }
         }
     }
 }
