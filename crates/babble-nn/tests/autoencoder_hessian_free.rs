@@ -6,7 +6,7 @@
 use babble_nn::Error;
 use babble_nn::autoencoder::first_order::{AdamParams, train_adam, train_gradient_descent};
 use babble_nn::autoencoder::hessian_free::{
-    CgSettings, Damping, HfParams, conjugate_gradient, reduction_ratio, train,
+    CgSettings, Damping, DampingRule, HfParams, conjugate_gradient, reduction_ratio, train,
 };
 use babble_nn::autoencoder::synthetic::{ToolShape, desk_images};
 use babble_nn::autoencoder::{Autoencoder, AutoencoderConfig, Control};
@@ -121,6 +121,28 @@ fn damping_follows_the_reduction_ratio() {
     assert!((d.lambda - (2.0f64 / 3.0).powi(2) * 1.5).abs() < 1e-15);
     assert_eq!(reduction_ratio(0.5, 1.0, -1.0), 0.5);
     assert_eq!(reduction_ratio(0.5, 1.0, 0.0), f64::NEG_INFINITY);
+}
+
+#[test]
+fn nielsen_damping_follows_its_continuous_rule_and_doubles_on_failures() {
+    let params = HfParams { initial_lambda: 1.0, damping_rule: DampingRule::Nielsen, ..HfParams::default() };
+    // (rho, factor) by Madsen, Nielsen & Tingleff (2004) eq. 2.21, max(1/3, 1 - (2 rho - 1)^3):
+    // rho 1 -> max(1/3, 0); 0.5 -> 1; 0.75 -> 1 - 0.5^3; 0.1 -> 1 + 0.8^3; failures -> nu = 2.
+    let cases = [(1.0, 1.0 / 3.0), (0.5, 1.0), (0.75, 0.875), (0.1, 1.512), (-3.0, 2.0), (f64::NAN, 2.0)];
+    for (rho, factor) in cases {
+        let mut d = Damping::new(&params);
+        d.update(rho);
+        assert!((d.lambda - factor).abs() < 1e-12, "rho {rho}: lambda {} expected {factor}", d.lambda);
+    }
+    // Consecutive failures multiply by 2, 4, 8; a success (rho 0.5: factor 1) resets nu to 2.
+    let mut d = Damping::new(&params);
+    for rho in [-1.0, f64::NEG_INFINITY, -0.5] {
+        d.update(rho);
+    }
+    assert_eq!(d.lambda, 64.0);
+    d.update(0.5);
+    d.update(-1.0);
+    assert_eq!(d.lambda, 128.0);
 }
 
 fn small_problem() -> (Autoencoder, Matrix) {

@@ -170,6 +170,7 @@ pub fn train_adam(
                     lambda: 0.0,
                     cg_iterations: 0,
                     step: params.learning_rate,
+                    hf: None,
                 };
                 (period_loss, period_steps) = (0.0, 0);
                 history.push(progress.clone());
@@ -232,6 +233,7 @@ pub fn train_gradient_descent(
             lambda: 0.0,
             cg_iterations: 0,
             step: learning_rate,
+            hf: None,
         };
         history.push(progress.clone());
         if callback(&progress, model) == Control::Stop {

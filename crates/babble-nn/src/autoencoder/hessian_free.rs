@@ -21,7 +21,8 @@
 //!    while the mini-batch objective keeps falling.
 //! 3. **Damping**: `rho = (f(theta+p) - f(theta)) / (q(p) - q(0))` with the *undamped* model
 //!    (`lambda = 0`: the model of `f` itself, damping being the trust-region penalty);
-//!    `lambda *= 3/2` when `rho < 1/4`, `lambda *= 2/3` when `rho > 3/4`.
+//!    `lambda *= 3/2` when `rho < 1/4`, `lambda *= 2/3` when `rho > 3/4` (Martens), or
+//!    Nielsen's continuous rule ([`DampingRule`]).
 //! 4. **Line search**: Armijo backtracking `alpha <- 0.8 alpha` until
 //!    `f(theta + alpha p) <= f(theta) + 0.01 alpha g^T p`; no acceptable `alpha`: no step.
 //!
@@ -42,7 +43,8 @@ use serde::{Deserialize, Serialize};
 use super::Autoencoder;
 use super::network::{self, Layout, Loss};
 use super::training::{
-    Control, Evaluator, Outcome, Progress, TrainReport, all_finite, axpy, dot, gather_rows, parallelism,
+    Control, Evaluator, HfDiagnostics, Outcome, Progress, TrainReport, all_finite, axpy, dot, gather_rows,
+    parallelism,
 };
 use crate::matrix::{Matrix, Parallelism};
 use crate::{Error, Result};
@@ -58,9 +60,11 @@ pub struct HfParams {
     /// Table 3.1 net and 7,680 synthetic images, against 96.6 when starting from 45
     /// (`benches/autoencoder_train.rs`, `HF_LAMBDA0`).
     pub initial_lambda: f64,
-    /// Factor on `lambda` when `rho < 1/4`. Default 3/2 (Martens 2010 §4.1).
+    /// How `lambda` follows the reduction ratio `rho`. Default [`DampingRule::Martens`].
+    pub damping_rule: DampingRule,
+    /// Factor on `lambda` when `rho < 1/4` (Martens rule). Default 3/2 (Martens 2010 §4.1).
     pub lambda_increase: f64,
-    /// Factor on `lambda` when `rho > 3/4`. Default 2/3 (Martens 2010 §4.1).
+    /// Factor on `lambda` when `rho > 3/4` (Martens rule). Default 2/3 (Martens 2010 §4.1).
     pub lambda_decrease: f64,
     /// L2 weight cost `c`. Default 2e-5 (Martens 2010 §5).
     pub weight_cost: f64,
@@ -98,6 +102,7 @@ impl Default for HfParams {
         Self {
             max_iterations: 200,
             initial_lambda: 1.0,
+            damping_rule: DampingRule::Martens,
             lambda_increase: 1.5,
             lambda_decrease: 2.0 / 3.0,
             weight_cost: 2e-5,
@@ -159,34 +164,72 @@ impl HfParams {
     }
 }
 
-/// Levenberg-Marquardt adjustment of `lambda` from the reduction ratio `rho` (Martens 2010
-/// §4.1): the model is trusted more when it predicted the decrease well.
+/// Which Levenberg-Marquardt rule moves `lambda` after each iteration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DampingRule {
+    /// Martens (2010) §4.1: `lambda *= 3/2` when `rho < 1/4`, `lambda *= 2/3` when `rho > 3/4`.
+    #[default]
+    Martens,
+    /// Nielsen (1999; Madsen, Nielsen & Tingleff 2004, eq. 2.21): when `rho > 0`,
+    /// `lambda *= max(1/3, 1 - (2 rho - 1)^3)` and `nu = 2`; otherwise `lambda *= nu`, `nu *= 2`.
+    /// It moves `lambda` by up to 3x down and by doubling factors up, so a run that meets a
+    /// region where the Gauss-Newton model fails (the mean-image plateau of the autoencoder)
+    /// reaches a working `lambda` in a few iterations instead of a dozen.
+    Nielsen,
+}
+
+/// Levenberg-Marquardt adjustment of `lambda` from the reduction ratio `rho`: the model is
+/// trusted more when it predicted the decrease well.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Damping {
     /// Current `lambda`.
     pub lambda: f64,
-    /// Factor when `rho < 1/4`.
+    /// The rule.
+    pub rule: DampingRule,
+    /// Factor when `rho < 1/4` (Martens rule).
     pub increase: f64,
-    /// Factor when `rho > 3/4`.
+    /// Factor when `rho > 3/4` (Martens rule).
     pub decrease: f64,
+    /// Nielsen's growth factor `nu` of the next failure (starts at 2).
+    pub nu: f64,
 }
 
 impl Damping {
-    /// Damping with the factors of `params`.
+    /// Damping with the rule and factors of `params`.
     pub fn new(params: &HfParams) -> Self {
         Self {
             lambda: params.initial_lambda,
+            rule: params.damping_rule,
             increase: params.lambda_increase,
             decrease: params.lambda_decrease,
+            nu: 2.0,
         }
     }
 
     /// Updates `lambda` for the reduction ratio `rho` (a non-finite `rho` counts as bad).
     pub fn update(&mut self, rho: f64) {
+        match self.rule {
+            DampingRule::Martens => self.martens_update(rho),
+            DampingRule::Nielsen => self.nielsen_update(rho),
+        }
+    }
+
+    fn martens_update(&mut self, rho: f64) {
         if !(rho >= 0.25) {
             self.lambda *= self.increase;
         } else if rho > 0.75 {
             self.lambda *= self.decrease;
+        }
+    }
+
+    fn nielsen_update(&mut self, rho: f64) {
+        if rho > 0.0 && rho.is_finite() {
+            self.lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+            self.nu = 2.0;
+        } else {
+            self.lambda *= self.nu;
+            self.nu *= 2.0;
         }
     }
 }
@@ -369,6 +412,17 @@ impl Problem<'_> {
 struct StepReport {
     cg_iterations: usize,
     alpha: f64,
+    diagnostics: HfDiagnostics,
+}
+
+/// `|v_l|` of each weight layer's part (weights and bias) of a flat parameter-sized vector.
+pub fn layer_norms(layout: &Layout, v: &[f64]) -> Vec<f64> {
+    (0..layout.layers())
+        .map(|l| {
+            let (w, b) = layout.layer(v, l);
+            (dot(w, w) + dot(b, b)).sqrt()
+        })
+        .collect()
 }
 
 /// Trains `model` on `images` (one image per row) by Hessian-free optimisation.
@@ -438,6 +492,7 @@ pub fn train(
             lambda: state.damping.lambda,
             cg_iterations: step.cg_iterations,
             step: step.alpha,
+            hf: Some(step.diagnostics),
         };
         history.push(progress.clone());
         if callback(&progress, model) == Control::Stop {
@@ -492,18 +547,38 @@ fn outer_step(
     };
     let cg = conjugate_gradient(apply, &b, &x0, &precond, &settings);
     *sweeps += 2 * products * problem.batch_len as u64;
+    let mut diagnostics = HfDiagnostics {
+        lambda_used: lambda,
+        rho: f64::NEG_INFINITY,
+        f_before: f_old,
+        f_chosen: f_old,
+        model_change: 0.0,
+        chosen_iteration: 0,
+        step_norm: vec![0.0; problem.layout.layers()],
+        gradient_norm: layer_norms(problem.layout, grad),
+    };
     let Some(last) = cg.last() else {
-        return StepReport { cg_iterations: 0, alpha: 0.0 };
+        return StepReport { cg_iterations: 0, alpha: 0.0, diagnostics };
     };
     state.warm_start.clone_from(&last.x);
     let (chosen, f_new) = backtrack(&cg.saved, theta, problem, eval, sweeps);
     let model_decrease = minibatch_model_decrease(chosen, grad, &grad_mb, lambda);
-    state.damping.update(reduction_ratio(f_new, f_old, model_decrease));
+    let rho = reduction_ratio(f_new, f_old, model_decrease);
+    state.damping.update(rho);
     let alpha = line_search(theta, &chosen.x, &grad_mb, f_old, f_new, problem, params, eval, sweeps);
     if alpha > 0.0 {
         axpy(alpha, &chosen.x, theta);
     }
-    StepReport { cg_iterations: cg.iterations, alpha }
+    let step_norm = layer_norms(problem.layout, &chosen.x).iter().map(|n| alpha * n).collect();
+    diagnostics = HfDiagnostics {
+        rho,
+        f_chosen: f_new,
+        model_change: model_decrease,
+        chosen_iteration: chosen.iteration,
+        step_norm,
+        ..diagnostics
+    };
+    StepReport { cg_iterations: cg.iterations, alpha, diagnostics }
 }
 
 /// `q(p) - q(0)` of the undamped model with the mini-batch gradient: `g_mb^T p + 1/2 p^T (G + c) p`,

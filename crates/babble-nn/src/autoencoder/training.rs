@@ -42,6 +42,33 @@ pub struct Progress {
     pub cg_iterations: usize,
     /// Step length accepted by the line search (HF), or the learning rate.
     pub step: f64,
+    /// What the HF iteration's quadratic model predicted and what happened (`None` for
+    /// first-order methods).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hf: Option<HfDiagnostics>,
+}
+
+/// The inside of one Hessian-free iteration, for finding out why training stalls.
+///
+/// All objective values are on the iteration's curvature mini-batch.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct HfDiagnostics {
+    /// Damping `lambda` the CG solve used (before this iteration's update).
+    pub lambda_used: f64,
+    /// Reduction ratio `rho` of the chosen CG iterate (`-inf` when the model predicted no decrease).
+    pub rho: f64,
+    /// Mini-batch objective at the start of the iteration.
+    pub f_before: f64,
+    /// Mini-batch objective at the chosen CG iterate (before the line search).
+    pub f_chosen: f64,
+    /// Undamped quadratic model's change `q(p) - q(0)` at the chosen iterate (negative = decrease).
+    pub model_change: f64,
+    /// CG iteration of the iterate chosen by backtracking.
+    pub chosen_iteration: usize,
+    /// `|alpha p|` per weight layer (weights and bias together), input layer first.
+    pub step_norm: Vec<f64>,
+    /// `|g|` of the large-batch gradient per weight layer, input layer first.
+    pub gradient_norm: Vec<f64>,
 }
 
 /// How a training run ended.
