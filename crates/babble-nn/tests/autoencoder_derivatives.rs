@@ -1,8 +1,9 @@
 //! The hand-written derivatives of the autoencoder are right: the backward-pass gradient and the
 //! R-operator's `J v` match central finite differences (f64, relative error < 1e-6), `J^T` is
 //! the adjoint of `J`, the Gauss-Newton product equals an explicit `J^T H J / n` that is
-//! symmetric and positive semi-definite, and the Fisher diagonal equals per-case squared
-//! gradients.
+//! symmetric and positive semi-definite, the output curvature `H_L` is the Gauss-Newton
+//! curvature of each loss (central differences), and the Fisher diagonal equals per-case
+//! squared gradients.
 
 use babble_nn::autoencoder::network::{self, Activations, Layout, Loss, Scratch};
 use babble_nn::matrix::Parallelism;
@@ -114,6 +115,27 @@ fn backward_pass_is_the_adjoint_of_the_r_operator() {
 }
 
 /// Explicit `J` (rows: output entries, columns: parameters) built from `J e_j`.
+#[test]
+fn output_curvature_is_the_gauss_newton_curvature_of_each_loss() {
+    // Cross-entropy is the matching loss of the sigmoid: its exact second derivative in z,
+    // d^2/dz^2 [softplus(z) - t z], is H_L. Squared error 0.5 (sigma(z) - t)^2 keeps the sigmoid
+    // in the network's Jacobian: its Gauss-Newton curvature is (d sigma / dz)^2.
+    // Second difference with h = 1e-3: truncation h^2/12 |L''''| < 1e-10, rounding
+    // ~1e-16 |L| / h^2 < 1e-9, both far below 1e-6 of the smallest curvature tested
+    // (6.6e-3 at |z| = 5).
+    let h = 1e-3;
+    for z in [-5.0, -1.3, 0.0, 0.4, 2.5, 5.0] {
+        let y = network::sigmoid(z);
+        let ce = |z: f64| network::softplus(z) - 0.3 * z;
+        let d2 = (ce(z + h) - 2.0 * ce(z) + ce(z - h)) / (h * h);
+        let want_ce = Loss::CrossEntropy.curvature(y);
+        assert!((d2 - want_ce).abs() <= 1e-6 * want_ce, "z {z}: CE {d2} vs {want_ce}");
+        let dsig = (network::sigmoid(z + H) - network::sigmoid(z - H)) / (2.0 * H);
+        let want_se = Loss::SquaredError.curvature(y);
+        assert!((dsig * dsig - want_se).abs() <= 1e-6 * want_se, "z {z}: SE {} vs {want_se}", dsig * dsig);
+    }
+}
+
 fn explicit_jacobian(layout: &Layout, theta: &[f64], acts: &Activations) -> Vec<Vec<f64>> {
     (0..layout.len())
         .map(|j| {

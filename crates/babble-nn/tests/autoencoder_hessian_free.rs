@@ -201,6 +201,34 @@ fn hessian_free_is_deterministic_bit_for_bit() {
 }
 
 #[test]
+fn diagnostics_report_the_reduction_ratio_they_are_computed_from() {
+    let (mut net, images) = small_problem();
+    let params = HfParams { max_iterations: 4, ..small_hf() };
+    let layers = net.layout().layers();
+    let mut logs = Vec::new();
+    train(&mut net, &images, &params, |p, _| {
+        logs.push((p.lambda, p.hf.clone()));
+        Control::Continue
+    })
+    .unwrap();
+    assert_eq!(logs.len(), 4);
+    let mut lambda_before = params.initial_lambda;
+    for (lambda_after, log) in logs {
+        let d = log.expect("HF fills its diagnostics");
+        assert_eq!(
+            d.lambda_used, lambda_before,
+            "the CG solve uses the lambda left by the previous iteration"
+        );
+        assert_eq!((d.step_norm.len(), d.gradient_norm.len()), (layers, layers));
+        assert!(d.gradient_norm.iter().all(|g| g.is_finite() && *g > 0.0));
+        assert!(d.model_change < 0.0, "CG must find a descent direction of the model: {}", d.model_change);
+        let rho = (d.f_chosen - d.f_before) / d.model_change;
+        assert!((d.rho - rho).abs() <= 1e-12 * rho.abs().max(1.0), "rho {} vs {rho}", d.rho);
+        lambda_before = lambda_after;
+    }
+}
+
+#[test]
 fn callback_can_stop_training_and_sees_every_iteration() {
     let (mut net, images) = small_problem();
     let mut seen = Vec::new();

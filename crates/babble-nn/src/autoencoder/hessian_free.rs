@@ -30,6 +30,23 @@
 //! in `rho`'s model decrease and in the Armijo condition (it comes free with the Fisher
 //! diagonal): both sides of each comparison then see the same data. (With the large-batch
 //! gradient there, mini-batch noise made `rho` look poor and kept `lambda` needlessly high.)
+//!
+//! **What the diagnostics show** ([`HfDiagnostics`] in every [`Progress`]; `metrics.jsonl` of
+//! `babble features train`). On the Table 3.1 net and the 7,680 I/T tabletop images the
+//! objective falls in ~10 iterations from ~930 to the mean-image plateau (~60.7 per image,
+//! reconstruction MSE 0.0065) with `rho` ~ 1 at every `lambda` from 10 down to ~0.04. On the
+//! plateau the Gauss-Newton model stops predicting the objective once `lambda` is below ~0.05:
+//! the model promises a fall of 0.5-3 and the mini-batch objective rises by 0.2-5 (`rho` -0.2
+//! to -9) although CG, the gradients and `G` pass their checks. The failing steps are largest
+//! in the encoder layers, where `|p_l| / |g_l|` ~ `1 / lambda`. This fits the picture that
+//! while the decoder puts out the mean image whatever the code, `J` and so `G` are ~0 for the
+//! encoder, and the curvature that bounds a useful encoder step lies in the coupling terms
+//! that Gauss-Newton drops. The Martens rule then needs
+//! ~12 iterations of `x 3/2` to bring `lambda` back to ~5, where `rho` turns positive and the
+//! loss leaves the plateau (MSE 0.0060 after 150 s, curvature batch 256). Nielsen's rule
+//! climbs faster but first drops `lambda` to 1e-3 on the way down, where each CG solve runs
+//! 100-160 iterations for nothing, and ends level (0.0060). The uniform `lambda` is the
+//! limit: on the plateau only a gradient-descent-like step of length `|g| / lambda` is safe.
 
 #![allow(clippy::neg_cmp_op_on_partial_ord, reason = "`!(x > 0.0)` deliberately rejects NaN too")]
 
@@ -70,8 +87,11 @@ pub struct HfParams {
     pub weight_cost: f64,
     /// Images for the gradient each iteration; 0 = all. Default 0 (full batch).
     pub gradient_batch: usize,
-    /// Images for the curvature (Gauss-Newton) mini-batch. Default 768 (a tenth of Table 3.1's
-    /// 7,680; Martens used a fraction of the data).
+    /// Images for the curvature (Gauss-Newton) mini-batch. Default 256, a thirtieth of Table
+    /// 3.1's 7,680 (Martens used a tenth to a fifth): the path of the loss per iteration is the
+    /// same as with 768 but iterations cost half, and on the mean-image plateau the number of
+    /// iterations is what counts (7,680 I/T images, 150 s: 23 iterations and MSE 0.0060 with
+    /// 256 against 12 and 0.0065 with 768).
     pub curvature_batch: usize,
     /// Largest number of CG iterations per outer iteration. Default 250 (Martens 2010).
     pub max_cg_iterations: usize,
@@ -107,7 +127,7 @@ impl Default for HfParams {
             lambda_decrease: 2.0 / 3.0,
             weight_cost: 2e-5,
             gradient_batch: 0,
-            curvature_batch: 768,
+            curvature_batch: 256,
             max_cg_iterations: 250,
             min_cg_iterations: 10,
             cg_tolerance: 5e-4,

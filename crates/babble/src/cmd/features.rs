@@ -26,7 +26,8 @@ pub enum FeaturesCommand {
     /// Encode the images of an npz file into 15 features scaled to [0.1, 0.9] (and reconstruct).
     Encode(EncodeArgs),
     /// Train by Hessian-free and by Adam from the same initial weights for equal wall time and
-    /// plot both reconstruction-MSE curves (`compare.png`, `compare.csv`, `summary.json`).
+    /// plot both reconstruction-MSE curves (`compare.png`, `compare.csv`, `summary.json`); the
+    /// two trained models go to `hf/` and `adam/` (for `features encode`).
     Compare(CompareArgs),
 }
 
@@ -400,6 +401,8 @@ fn compare_command(args: CompareArgs) -> anyhow::Result<()> {
         net.set_parallelism(Parallelism::Threads(config.hf.threads.max(config.adam.threads)));
         let (curve, report) = timed_curve(&mut net, &images, &eval, &config, optimizer, args.seconds)?;
         let full_mse = net.reconstruction_mse(&images)?;
+        net.fit_scaling(&images)?;
+        net.save(&run.join(format!("{optimizer:?}").to_lowercase()))?;
         println!(
             "{optimizer:?}: {} iterations, {:.0} s of training, reconstruction MSE {full_mse:.5} on all {} images",
             report.iterations,
