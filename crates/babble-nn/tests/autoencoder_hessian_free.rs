@@ -6,7 +6,7 @@
 use babble_nn::Error;
 use babble_nn::autoencoder::first_order::{AdamParams, train_adam, train_gradient_descent};
 use babble_nn::autoencoder::hessian_free::{
-    CgSettings, Damping, HfParams, conjugate_gradient, reduction_ratio, train,
+    CgSettings, Damping, DampingRule, HfParams, conjugate_gradient, reduction_ratio, train,
 };
 use babble_nn::autoencoder::synthetic::{ToolShape, desk_images};
 use babble_nn::autoencoder::{Autoencoder, AutoencoderConfig, Control};
@@ -123,6 +123,28 @@ fn damping_follows_the_reduction_ratio() {
     assert_eq!(reduction_ratio(0.5, 1.0, 0.0), f64::NEG_INFINITY);
 }
 
+#[test]
+fn nielsen_damping_follows_its_continuous_rule_and_doubles_on_failures() {
+    let params = HfParams { initial_lambda: 1.0, damping_rule: DampingRule::Nielsen, ..HfParams::default() };
+    // (rho, factor) by Madsen, Nielsen & Tingleff (2004) eq. 2.21, max(1/3, 1 - (2 rho - 1)^3):
+    // rho 1 -> max(1/3, 0); 0.5 -> 1; 0.75 -> 1 - 0.5^3; 0.1 -> 1 + 0.8^3; failures -> nu = 2.
+    let cases = [(1.0, 1.0 / 3.0), (0.5, 1.0), (0.75, 0.875), (0.1, 1.512), (-3.0, 2.0), (f64::NAN, 2.0)];
+    for (rho, factor) in cases {
+        let mut d = Damping::new(&params);
+        d.update(rho);
+        assert!((d.lambda - factor).abs() < 1e-12, "rho {rho}: lambda {} expected {factor}", d.lambda);
+    }
+    // Consecutive failures multiply by 2, 4, 8; a success (rho 0.5: factor 1) resets nu to 2.
+    let mut d = Damping::new(&params);
+    for rho in [-1.0, f64::NEG_INFINITY, -0.5] {
+        d.update(rho);
+    }
+    assert_eq!(d.lambda, 64.0);
+    d.update(0.5);
+    d.update(-1.0);
+    assert_eq!(d.lambda, 128.0);
+}
+
 fn small_problem() -> (Autoencoder, Matrix) {
     let config = AutoencoderConfig {
         layers: vec![192, 48, 16, 6, 16, 48, 192],
@@ -176,6 +198,34 @@ fn hessian_free_is_deterministic_bit_for_bit() {
         net.parameters().to_vec()
     };
     assert_eq!(run(), run());
+}
+
+#[test]
+fn diagnostics_report_the_reduction_ratio_they_are_computed_from() {
+    let (mut net, images) = small_problem();
+    let params = HfParams { max_iterations: 4, ..small_hf() };
+    let layers = net.layout().layers();
+    let mut logs = Vec::new();
+    train(&mut net, &images, &params, |p, _| {
+        logs.push((p.lambda, p.hf.clone()));
+        Control::Continue
+    })
+    .unwrap();
+    assert_eq!(logs.len(), 4);
+    let mut lambda_before = params.initial_lambda;
+    for (lambda_after, log) in logs {
+        let d = log.expect("HF fills its diagnostics");
+        assert_eq!(
+            d.lambda_used, lambda_before,
+            "the CG solve uses the lambda left by the previous iteration"
+        );
+        assert_eq!((d.step_norm.len(), d.gradient_norm.len()), (layers, layers));
+        assert!(d.gradient_norm.iter().all(|g| g.is_finite() && *g > 0.0));
+        assert!(d.model_change < 0.0, "CG must find a descent direction of the model: {}", d.model_change);
+        let rho = (d.f_chosen - d.f_before) / d.model_change;
+        assert!((d.rho - rho).abs() <= 1e-12 * rho.abs().max(1.0), "rho {} vs {rho}", d.rho);
+        lambda_before = lambda_after;
+    }
 }
 
 #[test]
