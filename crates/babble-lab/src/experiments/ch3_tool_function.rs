@@ -17,7 +17,7 @@ use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
 use crate::toolbody::Pipeline;
 
-use super::fig3_12::{TOOLS, config, is_trained};
+use super::fig3_12::{config, is_trained};
 
 /// Figure 3.10.
 #[derive(Debug, Clone, Copy, Default)]
@@ -54,17 +54,10 @@ impl Experiment for Fig3_10 {
         35.0
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
-        Ok(TOOLS
-            .iter()
-            .map(|t| Cell {
-                id: format!("tool/{}", crate::toolbody::artefacts::tool_slug(*t)),
-                params: json!({"tool": t}),
-            })
-            .collect())
+        Ok(super::ch3_common::tool_cells())
     }
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
-        let tool: ToolKind = serde_json::from_value(cell.params["tool"].clone())
-            .map_err(|e| Error::data(&cell.id, e.to_string()))?;
+        let tool = super::ch3_common::cell_tool(cell)?;
         rate(ctx, tool)
     }
     fn reduce(&self, _: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {

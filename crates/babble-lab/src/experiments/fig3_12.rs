@@ -160,17 +160,10 @@ impl Experiment for Fig3_12 {
         if settings.quick { 60.0 } else { 3600.0 + 300.0 + 400.0 + 900.0 }
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
-        Ok(TOOLS
-            .iter()
-            .map(|t| Cell {
-                id: format!("tool/{}", crate::toolbody::artefacts::tool_slug(*t)),
-                params: json!({"tool": t}),
-            })
-            .collect())
+        Ok(super::ch3_common::tool_cells())
     }
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
-        let tool: ToolKind = serde_json::from_value(cell.params["tool"].clone())
-            .map_err(|e| Error::data(&cell.id, format!("tool: {e}")))?;
+        let tool = super::ch3_common::cell_tool(cell)?;
         let pipeline = Pipeline::new(config(ctx.settings), ctx.cache, ctx.progress);
         let ae = pipeline.autoencoder()?;
         let teaching = pipeline.teaching(&ae)?;
