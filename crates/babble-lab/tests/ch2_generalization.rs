@@ -80,7 +80,7 @@ fn fine_tuned_after_one_babbling_motion_the_quick_crank_turns_offline_and_online
     let task = sizes.crank();
     let teaching = demonstration(&task, &DemoParams::default()).unwrap();
     let set = babbling::generate(&sizes.babbling(Condition::Ap1, 0).unwrap()).unwrap();
-    let (model, _) = pretrain(&set, &sizes.pretraining(0)).unwrap();
+    let (model, _) = pretrain(&set, &sizes.pretraining(0), None).unwrap();
     let mut tune = sizes.pretraining(0);
     tune.target_mse = 0.0;
     let start = fine_tune_start(&model, &teaching, &tune).unwrap();

@@ -24,7 +24,7 @@ fn babbling_pretraining_then_crank_fine_tuning_lower_the_error_and_are_scored_on
     assert_eq!(babbling.count, 1, "ap1 is one active-passive motion (§2.3.2)");
     let set = babble_lab::babbling::generate(&babbling).unwrap();
     let config = babble_lab::training::TrainingConfig { log_every: 10, ..sizes.pretraining(0) };
-    let (model, log) = pretrain(&set, &config).unwrap();
+    let (model, log) = pretrain(&set, &config, None).unwrap();
     assert_eq!(log.iterations, 40);
     assert!(log.mse < log.curve[0].1, "pre-training error did not fall: {:?}", log.curve);
 

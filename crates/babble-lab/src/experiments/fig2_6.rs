@@ -298,9 +298,14 @@ fn quick_adam() -> OptimiserConfig {
     }
 }
 
-/// Pre-trains on the babbling set `set` from random weights (seed in `config.init.seed`).
-pub fn pretrain(set: &SequenceSet, config: &TrainingConfig) -> Result<(TrainedModel, TrainingLog)> {
-    training::train(fresh_model(set, config)?, set, config, None, |_, _| Flow::Continue)
+/// Pre-trains on the babbling set `set` from random weights (seed in `config.init.seed`);
+/// with `checkpoints`, saves there and resumes from there ([`training::train`]).
+pub fn pretrain(
+    set: &SequenceSet,
+    config: &TrainingConfig,
+    checkpoints: Option<&Path>,
+) -> Result<(TrainedModel, TrainingLog)> {
+    training::train(fresh_model(set, config)?, set, config, checkpoints, |_, _| Flow::Continue)
 }
 
 /// Generates the crank sequence closed loop from initial state 0 of `model` and runs its 7
@@ -430,8 +435,7 @@ pub fn pretrained(
         let set = babbling::generate(babbling)?;
         // Checkpoints in the cache's work folder: a killed run resumes the pre-training.
         let work = ctx.cache.work_folder(&name, &key)?;
-        let start = fresh_model(&set, config)?;
-        let (model, log) = training::train(start, &set, config, Some(&work), |_, _| Flow::Continue)?;
+        let (model, log) = pretrain(&set, config, Some(&work))?;
         model.save(&dir.join("model"))?;
         write_json(&dir.join("log.json"), &log)
     })?;
