@@ -59,7 +59,7 @@ fn a_crank_the_arm_cannot_reach_is_refused_before_training() {
 
 #[test]
 fn pd_compare_cells_pair_each_method_with_every_seed() {
-    let settings = Settings { quick: true, seeds: Some(2), experiments: vec![] };
+    let settings = Settings::new(true, Some(2), vec![]);
     let cells = babble_lab::experiments::pd_compare::PdCompare.cells(&settings).unwrap();
     let ids: Vec<&str> = cells.iter().map(|c| c.id.as_str()).collect();
     assert_eq!(ids, ["mtrnn/seed0", "mtrnn/seed1", "pd/seed0", "pd/seed1"]);

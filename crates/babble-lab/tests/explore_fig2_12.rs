@@ -44,7 +44,7 @@ fn door_fine_tuning_lowers_the_loss_and_each_check_runs_the_door() {
 
 #[test]
 fn cells_cover_both_tasks_every_condition_and_seed() {
-    let settings = Settings { quick: false, seeds: None, experiments: vec![] };
+    let settings = Settings::new(false, None, vec![]);
     let cells = Fig2_12.cells(&settings).unwrap();
     assert_eq!(cells.len(), 2 * 3 * 5, "tasks x conditions x 5 seeds (§2.5.3)");
     assert!(cells.iter().any(|c| c.id == "door/exploratory/seed4"));
@@ -56,7 +56,8 @@ fn cells_cover_both_tasks_every_condition_and_seed() {
 fn quick_fig2_12_writes_the_summary_and_figures() {
     let dir = tempfile::tempdir().unwrap();
     let experiments = babble_lab::experiments::registry();
-    run_experiments(&experiments, &["fig2.12".into()], true, None, dir.path(), 2, &Silent).unwrap();
+    run_experiments(&experiments, &Settings::new(true, None, vec!["fig2.12".into()]), dir.path(), 2, &Silent)
+        .unwrap();
     let out = dir.path().join("fig2.12");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();

@@ -46,7 +46,7 @@ fn babbling_pretraining_then_crank_fine_tuning_lower_the_error_and_are_scored_on
 #[test]
 fn cells_cover_both_tasks_every_condition_and_seed() {
     use babble_lab::reproduce::{Experiment, Settings};
-    let settings = Settings { quick: true, seeds: Some(3), experiments: vec![] };
+    let settings = Settings::new(true, Some(3), vec![]);
     let cells = babble_lab::experiments::fig2_6::Fig2_6.cells(&settings).unwrap();
     assert_eq!(cells.len(), 2 * 5 * 3, "crank and door x 5 conditions x 3 seeds");
     assert!(cells.iter().any(|c| c.id == "crank/ap150/seed2"));

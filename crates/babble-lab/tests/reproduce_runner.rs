@@ -86,8 +86,8 @@ fn summary(out: &Path) -> String {
 fn results_do_not_depend_on_the_number_of_jobs() {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let toy = Toy::new(None);
-    run_experiments(&[&toy], &[], true, None, a.path(), 1, &Silent).unwrap();
-    run_experiments(&[&toy], &[], true, None, b.path(), 2, &Silent).unwrap();
+    run_experiments(&[&toy], &Settings::new(true, None, vec![]), a.path(), 1, &Silent).unwrap();
+    run_experiments(&[&toy], &Settings::new(true, None, vec![]), b.path(), 2, &Silent).unwrap();
     assert_eq!(summary(a.path()), summary(b.path()));
     assert!(std::fs::read_to_string(a.path().join("report.md")).unwrap().contains("reproduced"));
 }
@@ -96,21 +96,26 @@ fn results_do_not_depend_on_the_number_of_jobs() {
 fn resumed_run_recomputes_nothing_finished_and_matches_an_uninterrupted_one() {
     let (killed, clean) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let dying = Toy::new(Some("b/seed2"));
-    assert!(run_experiments(&[&dying], &[], true, None, killed.path(), 1, &Silent).is_err());
+    assert!(
+        run_experiments(&[&dying], &Settings::new(true, None, vec![]), killed.path(), 1, &Silent).is_err()
+    );
     let finished = dying.calls.load(Ordering::SeqCst);
     assert!(finished > 0 && finished < 6);
     let resumed = Toy::new(None);
-    run_experiments(&[&resumed], &[], true, None, killed.path(), 1, &Silent).unwrap();
+    run_experiments(&[&resumed], &Settings::new(true, None, vec![]), killed.path(), 1, &Silent).unwrap();
     assert_eq!(resumed.calls.load(Ordering::SeqCst), 6 - finished);
-    run_experiments(&[&Toy::new(None)], &[], true, None, clean.path(), 2, &Silent).unwrap();
+    run_experiments(&[&Toy::new(None)], &Settings::new(true, None, vec![]), clean.path(), 2, &Silent)
+        .unwrap();
     assert_eq!(summary(killed.path()), summary(clean.path()));
 }
 
 #[test]
 fn resume_with_other_sizes_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    run_experiments(&[&Toy::new(None)], &[], true, None, dir.path(), 1, &Silent).unwrap();
-    let err = run_experiments(&[&Toy::new(None)], &[], false, None, dir.path(), 1, &Silent).unwrap_err();
+    run_experiments(&[&Toy::new(None)], &Settings::new(true, None, vec![]), dir.path(), 1, &Silent).unwrap();
+    let err =
+        run_experiments(&[&Toy::new(None)], &Settings::new(false, None, vec![]), dir.path(), 1, &Silent)
+            .unwrap_err();
     assert!(err.to_string().contains("cannot resume"), "{err}");
 }
 
@@ -118,7 +123,8 @@ fn resume_with_other_sizes_is_refused() {
 fn plan_run_cell_and_reduce_equal_reproduce() {
     let (planned, direct) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let toy = Toy::new(None);
-    let n = plan(&[&toy], &[], true, Some(2), planned.path(), "babble", PlanFormat::Slurm).unwrap();
+    let n = plan(&[&toy], &Settings::new(true, Some(2), vec![]), planned.path(), "babble", PlanFormat::Slurm)
+        .unwrap();
     assert_eq!(n, 4);
     let commands = std::fs::read_to_string(planned.path().join("plan/commands.txt")).unwrap();
     assert!(reduce_all(&[&toy], planned.path(), &Silent).is_err(), "reduce before the cells ran must fail");
@@ -127,7 +133,23 @@ fn plan_run_cell_and_reduce_equal_reproduce() {
         run_cell(&[&toy], planned.path(), "toy", cell, &Silent).unwrap();
     }
     reduce_all(&[&toy], planned.path(), &Silent).unwrap();
-    run_experiments(&[&toy], &[], true, Some(2), direct.path(), 2, &Silent).unwrap();
+    run_experiments(&[&toy], &Settings::new(true, Some(2), vec![]), direct.path(), 2, &Silent).unwrap();
     assert_eq!(summary(planned.path()), summary(direct.path()));
     assert!(std::fs::read_to_string(planned.path().join("plan/jobs.slurm")).unwrap().contains("--array=1-4"));
+}
+
+#[test]
+fn a_cell_filter_runs_and_summarises_only_the_selected_cells() {
+    let dir = tempfile::tempdir().unwrap();
+    let toy = Toy::new(None);
+    let only_a = Settings { cells: Some("a/".into()), ..Settings::new(true, None, vec![]) };
+    run_experiments(&[&toy], &only_a, dir.path(), 2, &Silent).unwrap();
+    assert_eq!(toy.calls.load(Ordering::SeqCst), 3, "three seeds of condition a, none of b");
+    let s: serde_json::Value = babble_lab::output::read_json(&dir.path().join("toy/summary.json")).unwrap();
+    assert_eq!(s["cells"], 3);
+    assert!(std::fs::read_to_string(dir.path().join("report.md")).unwrap().contains("starts with `a/`"));
+    reduce_all(&[&toy], dir.path(), &Silent).unwrap();
+    let typo = Settings { cells: Some("c/".into()), ..Settings::new(true, None, vec![]) };
+    let err = run_experiments(&[&toy], &typo, tempfile::tempdir().unwrap().path(), 1, &Silent).unwrap_err();
+    assert!(err.to_string().contains("selects none") && err.to_string().contains("a/seed0"), "{err}");
 }

@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 
 use babble_lab::experiments::registry;
 use babble_lab::output::read_json;
-use babble_lab::reproduce::{Silent, run_experiments};
+use babble_lab::reproduce::{Settings, Silent, run_experiments};
 use serde_json::Value;
 
 const TOOLS: [&str; 7] = ["I", "T", "L", "RL", "J", "|-", "C"];
@@ -23,7 +23,8 @@ fn run() -> &'static Path {
         let dir = tempfile::tempdir().unwrap();
         let ids: Vec<String> =
             ["fig3.6", "fig3.8", "fig3.9", "fig3.11", "fig3.12"].iter().map(|s| s.to_string()).collect();
-        run_experiments(&registry(), &ids, true, None, dir.path(), 2, &Silent).unwrap();
+        run_experiments(&registry(), &Settings::new(true, None, ids.clone()), dir.path(), 2, &Silent)
+            .unwrap();
         dir
     })
     .path()

@@ -541,6 +541,9 @@ impl Experiment for Fig2_6 {
         for kind in TaskKind::ALL {
             let mine: Vec<&Value> =
                 results.iter().map(|(_, r)| r).filter(|r| result_task(r) == kind.name()).collect();
+            if mine.is_empty() {
+                continue; // a run restricted to the other task's cells (`--cells crank/`)
+            }
             let (task_summary, bars, reduction, p) = summarise_task(&mine);
             summary[kind.name()] = task_summary;
             let cap = sizes.for_task(kind).max_iterations;

@@ -27,7 +27,7 @@ pub use cache::{ArtefactCache, cache_key};
 pub use report::{Claim, Verdict, write_report};
 pub use runner::{
     ExperimentOutcome, PlanFormat, Settings, load_settings, plan, reduce_all, resolve, run_cell,
-    run_experiments,
+    run_experiments, selected_cells,
 };
 
 use std::path::{Path, PathBuf};

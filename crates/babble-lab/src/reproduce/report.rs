@@ -80,8 +80,12 @@ fn markdown(settings: &Settings, outcomes: &[ExperimentOutcome]) -> String {
         if settings.quick { "quick (CI-sized: fewer seeds, shorter runs)" } else { "full (thesis-sized)" };
     let _ = writeln!(
         md,
-        "Size: {size}. Seeds: {}.\n",
-        settings.seeds.map_or("each experiment's thesis count".into(), |n| n.to_string())
+        "Size: {size}. Seeds: {}.{}\n",
+        settings.seeds.map_or("each experiment's thesis count".into(), |n| n.to_string()),
+        settings
+            .cells
+            .as_ref()
+            .map_or(String::new(), |p| format!(" Only the cells whose id starts with `{p}`."))
     );
     md.push_str("Verdicts are computed from the numbers by the rule in each row; a quick run uses fewer seeds and shorter training, so its verdicts speak for the quick size only.\n\n");
     md.push_str(

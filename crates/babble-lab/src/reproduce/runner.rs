@@ -23,9 +23,18 @@ pub struct Settings {
     pub seeds: Option<usize>,
     /// Experiments of the run, in dependency order.
     pub experiments: Vec<String>,
+    /// Only the cells whose id starts with this (e.g. `crank/` for Figure 2.6's crank half);
+    /// `None` runs them all. Each experiment then summarises the selected cells only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cells: Option<String>,
 }
 
 impl Settings {
+    /// Settings of a run of `experiments` (no cell filter).
+    pub fn new(quick: bool, seeds: Option<usize>, experiments: Vec<String>) -> Self {
+        Self { quick, seeds, experiments, cells: None }
+    }
+
     /// `n` unless `--seeds` overrides it.
     pub fn seeds_or(&self, n: usize) -> usize {
         self.seeds.unwrap_or(n)
@@ -126,6 +135,25 @@ pub fn load_settings(out: &Path) -> Result<Settings> {
     read_json(&path)
 }
 
+/// The cells of `exp` that the run's [`Settings::cells`] filter selects; an error when a
+/// filter selects none of them (so a typo does not silently run nothing).
+pub fn selected_cells(exp: &dyn Experiment, settings: &Settings) -> Result<Vec<Cell>> {
+    let cells = exp.cells(settings)?;
+    let Some(prefix) = &settings.cells else { return Ok(cells) };
+    let first = cells.first().map(|c| c.id.clone()).unwrap_or_default();
+    let kept: Vec<Cell> = cells.into_iter().filter(|c| c.id.starts_with(prefix.as_str())).collect();
+    if kept.is_empty() {
+        return Err(Error::data(
+            "--cells",
+            format!(
+                "`{prefix}` selects none of experiment `{}`'s cells (they look like `{first}`)",
+                exp.id()
+            ),
+        ));
+    }
+    Ok(kept)
+}
+
 fn cell_path(out: &Path, experiment: &str, cell: &Cell) -> PathBuf {
     out.join(experiment).join("cells").join(cell_file_name(&cell.id))
 }
@@ -150,14 +178,12 @@ fn ensure_cell(exp: &dyn Experiment, ctx: &Context<'_>, out: &Path, cell: &Cell)
 /// at a time, then writes the report. Finished cells found in `out` are not recomputed.
 pub fn run_experiments(
     registry: &[&dyn Experiment],
-    ids: &[String],
-    quick: bool,
-    seeds: Option<usize>,
+    request: &Settings,
     out: &Path,
     jobs: usize,
     progress: &dyn Progress,
 ) -> Result<Vec<ExperimentOutcome>> {
-    let settings = Settings { quick, seeds, experiments: resolve(registry, ids)? };
+    let settings = Settings { experiments: resolve(registry, &request.experiments)?, ..request.clone() };
     store_settings(out, &settings)?;
     let cache = ArtefactCache::new(out.join("cache"));
     let ctx = Context { settings: &settings, cache: &cache, progress };
@@ -168,7 +194,7 @@ pub fn run_experiments(
     let mut outcomes = Vec::new();
     for id in &settings.experiments {
         let exp = find(registry, id)?;
-        let cells = exp.cells(&settings)?;
+        let cells = selected_cells(exp, &settings)?;
         let done = cells.iter().filter(|c| cell_path(out, id, c).exists()).count();
         progress.event(Event::ExperimentStarted { experiment: id, cells: cells.len(), done });
         let records: Vec<CellRecord> =
@@ -211,18 +237,16 @@ pub enum PlanFormat {
 /// the number of commands. `exe` is how the script calls babble.
 pub fn plan(
     registry: &[&dyn Experiment],
-    ids: &[String],
-    quick: bool,
-    seeds: Option<usize>,
+    request: &Settings,
     out: &Path,
     exe: &str,
     format: PlanFormat,
 ) -> Result<usize> {
-    let settings = Settings { quick, seeds, experiments: resolve(registry, ids)? };
+    let settings = Settings { experiments: resolve(registry, &request.experiments)?, ..request.clone() };
     store_settings(out, &settings)?;
     let mut lines = Vec::new();
     for id in &settings.experiments {
-        for cell in find(registry, id)?.cells(&settings)? {
+        for cell in selected_cells(find(registry, id)?, &settings)? {
             lines.push(format!(
                 "{exe} run-cell --out {} {id} {}",
                 shell_quote(&out.display().to_string()),
@@ -265,7 +289,7 @@ pub fn run_cell(
 ) -> Result<()> {
     let settings = load_settings(out)?;
     let exp = find(registry, experiment)?;
-    let cells = exp.cells(&settings)?;
+    let cells = selected_cells(exp, &settings)?;
     let cell = cells
         .iter()
         .find(|c| c.id == cell_id)
@@ -288,7 +312,7 @@ pub fn reduce_all(
     let mut outcomes = Vec::new();
     for id in &settings.experiments {
         let exp = find(registry, id)?;
-        let cells = exp.cells(&settings)?;
+        let cells = selected_cells(exp, &settings)?;
         let missing: Vec<&str> =
             cells.iter().filter(|c| !cell_path(out, id, c).exists()).map(|c| c.id.as_str()).collect();
         if !missing.is_empty() {

@@ -22,6 +22,10 @@ pub struct ReproduceArgs {
     /// Seeds per condition (default: the thesis's count, or the quick count).
     #[arg(long)]
     pub seeds: Option<usize>,
+    /// Only the cells whose id starts with PREFIX (e.g. `crank/` for Figure 2.6's crank); the
+    /// summaries then cover those cells only. Cell ids are listed by `babble plan`.
+    #[arg(long, value_name = "PREFIX")]
+    pub cells: Option<String>,
     /// Independent runs at a time (each network single-threaded).
     #[arg(long, default_value_t = default_jobs())]
     pub jobs: usize,
@@ -53,12 +57,13 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     let out = match (&args.resume, &args.out) {
         (Some(dir), _) => {
             let old = reproduce::load_settings(dir).map_err(|e| UsageError(e.to_string()))?;
-            if (old.quick, old.seeds) != (args.quick, args.seeds) {
+            if (old.quick, old.seeds, &old.cells) != (args.quick, args.seeds, &args.cells) {
                 return Err(UsageError(format!(
-                    "{} was started with quick = {}, seeds = {:?}; pass the same flags to resume it",
+                    "{} was started with quick = {}, seeds = {:?}, cells = {:?}; pass the same flags to resume it",
                     dir.display(),
                     old.quick,
-                    old.seeds
+                    old.seeds,
+                    old.cells
                 ))
                 .into());
             }
@@ -68,7 +73,8 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         (None, None) => RunDir::default_path("reproduce"),
     };
     RunDir::create(&out)?;
-    let settings = Settings { quick: args.quick, seeds: args.seeds, experiments: ids.clone() };
+    let settings =
+        Settings { cells: args.cells.clone(), ..Settings::new(args.quick, args.seeds, ids.clone()) };
     let expected: f64 = ids
         .iter()
         .filter_map(|id| experiments.iter().find(|e| e.id() == id))
@@ -83,15 +89,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         out.display()
     );
     let sink = progress::sink(args.json);
-    let outcomes = reproduce::run_experiments(
-        &experiments,
-        &ids,
-        args.quick,
-        args.seeds,
-        &out,
-        args.jobs,
-        sink.as_ref(),
-    )?;
+    let outcomes = reproduce::run_experiments(&experiments, &settings, &out, args.jobs, sink.as_ref())?;
     for o in &outcomes {
         for c in &o.reduced.claims {
             println!(
@@ -128,6 +126,9 @@ pub struct PlanArgs {
     /// Seeds per condition.
     #[arg(long)]
     pub seeds: Option<usize>,
+    /// Only the cells whose id starts with PREFIX (as `babble reproduce --cells`).
+    #[arg(long, value_name = "PREFIX")]
+    pub cells: Option<String>,
     /// Job script format.
     #[arg(long, value_enum, default_value = "slurm")]
     pub format: Format,
@@ -144,7 +145,8 @@ pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
         Format::Shell => PlanFormat::Shell,
     };
     let exe = std::env::current_exe().map_or_else(|_| "babble".to_string(), |p| p.display().to_string());
-    let n = reproduce::plan(&experiments, &args.ids, args.quick, args.seeds, &args.out, &exe, format)
+    let request = Settings { cells: args.cells, ..Settings::new(args.quick, args.seeds, args.ids) };
+    let n = reproduce::plan(&experiments, &request, &args.out, &exe, format)
         .map_err(|e| UsageError(e.to_string()))?;
     println!("{n} commands in {}", args.out.join("plan/commands.txt").display());
     Ok(())
