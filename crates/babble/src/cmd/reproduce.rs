@@ -11,9 +11,9 @@ use clap::{Args, ValueEnum};
 use crate::exit::UsageError;
 use crate::progress;
 
-/// `babble reproduce`.
+/// What a run computes, shared by `babble reproduce` and `babble plan`.
 #[derive(Debug, Args)]
-pub struct ReproduceArgs {
+pub struct RunSelection {
     /// Experiments to run (all when none is named); dependencies run first.
     pub ids: Vec<String>,
     /// CI-sized runs: fewer seeds, shorter sequences, a lower iteration cap.
@@ -26,6 +26,20 @@ pub struct ReproduceArgs {
     /// summaries then cover those cells only. Cell ids are listed by `babble plan`.
     #[arg(long, value_name = "PREFIX")]
     pub cells: Option<String>,
+}
+
+impl RunSelection {
+    /// The run's settings, `experiments` as named (the runner adds their dependencies).
+    fn settings(&self) -> Settings {
+        Settings { cells: self.cells.clone(), ..Settings::new(self.quick, self.seeds, self.ids.clone()) }
+    }
+}
+
+/// `babble reproduce`.
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    #[command(flatten)]
+    pub run: RunSelection,
     /// Independent runs at a time (each network single-threaded).
     #[arg(long, default_value_t = default_jobs())]
     pub jobs: usize,
@@ -50,14 +64,15 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     if args.jobs == 0 {
         return Err(UsageError("--jobs must be at least 1".into()).into());
     }
-    let ids = reproduce::resolve(&experiments, &args.ids).map_err(|e| UsageError(e.to_string()))?;
+    let run = &args.run;
+    let ids = reproduce::resolve(&experiments, &run.ids).map_err(|e| UsageError(e.to_string()))?;
     if ids.is_empty() {
         return Err(UsageError("no experiments are implemented yet".into()).into());
     }
     let out = match (&args.resume, &args.out) {
         (Some(dir), _) => {
             let old = reproduce::load_settings(dir).map_err(|e| UsageError(e.to_string()))?;
-            if (old.quick, old.seeds, &old.cells) != (args.quick, args.seeds, &args.cells) {
+            if (old.quick, old.seeds, &old.cells) != (run.quick, run.seeds, &run.cells) {
                 return Err(UsageError(format!(
                     "{} was started with quick = {}, seeds = {:?}, cells = {:?}; pass the same flags to resume it",
                     dir.display(),
@@ -73,8 +88,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         (None, None) => RunDir::default_path("reproduce"),
     };
     RunDir::create(&out)?;
-    let settings =
-        Settings { cells: args.cells.clone(), ..Settings::new(args.quick, args.seeds, ids.clone()) };
+    let settings = Settings { experiments: ids.clone(), ..run.settings() };
     let expected: f64 = ids
         .iter()
         .filter_map(|id| experiments.iter().find(|e| e.id() == id))
@@ -83,7 +97,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     eprintln!(
         "babble reproduce: {} ({}), expected about {:.0} min of compute on this machine, {} jobs, into {}",
         ids.join(", "),
-        if args.quick { "quick" } else { "full size" },
+        if run.quick { "quick" } else { "full size" },
         expected / 60.0,
         args.jobs,
         out.display()
@@ -118,17 +132,8 @@ pub enum Format {
 /// `babble plan`.
 #[derive(Debug, Args)]
 pub struct PlanArgs {
-    /// Experiments (all when none is named).
-    pub ids: Vec<String>,
-    /// CI-sized runs.
-    #[arg(long)]
-    pub quick: bool,
-    /// Seeds per condition.
-    #[arg(long)]
-    pub seeds: Option<usize>,
-    /// Only the cells whose id starts with PREFIX (as `babble reproduce --cells`).
-    #[arg(long, value_name = "PREFIX")]
-    pub cells: Option<String>,
+    #[command(flatten)]
+    pub run: RunSelection,
     /// Job script format.
     #[arg(long, value_enum, default_value = "slurm")]
     pub format: Format,
@@ -145,8 +150,7 @@ pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
         Format::Shell => PlanFormat::Shell,
     };
     let exe = std::env::current_exe().map_or_else(|_| "babble".to_string(), |p| p.display().to_string());
-    let request = Settings { cells: args.cells, ..Settings::new(args.quick, args.seeds, args.ids) };
-    let n = reproduce::plan(&experiments, &request, &args.out, &exe, format)
+    let n = reproduce::plan(&experiments, &args.run.settings(), &args.out, &exe, format)
         .map_err(|e| UsageError(e.to_string()))?;
     println!("{n} commands in {}", args.out.join("plan/commands.txt").display());
     Ok(())
