@@ -248,7 +248,7 @@ pub fn plan(
     for id in &settings.experiments {
         for cell in selected_cells(find(registry, id)?, &settings)? {
             lines.push(format!(
-                "{exe} run-cell --out {} {id} {}",
+                "{exe} run-cell --json --out {} {id} {}",
                 shell_quote(&out.display().to_string()),
                 cell.id
             ));

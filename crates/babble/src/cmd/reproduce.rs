@@ -166,11 +166,15 @@ pub struct RunCellArgs {
     pub experiment: String,
     /// Cell id (as listed in plan/commands.txt).
     pub cell: String,
+    /// Progress as JSON lines on stderr (for job logs) instead of bars.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs `babble run-cell`.
 pub fn run_cell(args: RunCellArgs) -> anyhow::Result<()> {
-    reproduce::run_cell(&registry(), &args.out, &args.experiment, &args.cell, &reproduce::Silent)?;
+    let sink = progress::sink(args.json);
+    reproduce::run_cell(&registry(), &args.out, &args.experiment, &args.cell, sink.as_ref())?;
     Ok(())
 }
 
