@@ -15,6 +15,7 @@ use plotters::prelude::*;
 use serde_json::json;
 
 use crate::error::{Error, Result};
+use crate::plot::PALETTE;
 use crate::reproduce::Cell;
 use crate::toolbody::artefacts::tool_slug;
 
@@ -72,16 +73,6 @@ pub fn project(rows: &[Vec<f64>], pcs: [usize; 2]) -> Result<(Vec<[f64; 2]>, [f6
     Ok((pts, [ratio(pcs[0]), ratio(pcs[1])]))
 }
 
-const COLOURS: [RGBColor; 7] = [
-    RGBColor(220, 50, 47),
-    RGBColor(38, 139, 210),
-    RGBColor(133, 153, 0),
-    RGBColor(211, 54, 130),
-    RGBColor(181, 137, 0),
-    RGBColor(42, 161, 152),
-    RGBColor(108, 113, 196),
-];
-
 /// A scatter plot: colour = label, filled = trained tool, ring = untrained tool.
 #[derive(Debug, Clone, Default)]
 pub struct Scatter<'a> {
@@ -118,7 +109,7 @@ pub fn scatter(path: &Path, plot: &Scatter<'_>) -> Result<PathBuf> {
         chart.configure_mesh().draw().map_err(|e| err(&e))?;
         let classes = plot.labels.iter().max().map_or(0, |m| m + 1);
         for c in 0..classes {
-            let colour = COLOURS[c % COLOURS.len()];
+            let colour = PALETTE[c % PALETTE.len()];
             let circles =
                 plot.points.iter().zip(plot.labels).zip(plot.filled).filter(|((_, l), _)| **l == c).map(
                     |((p, _), &f)| {

@@ -504,30 +504,8 @@ fn column_sums(rows: &[f64], width: usize, out: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::matrix::Matrix;
-    use crate::mtrnn::{InitConfig, InputMode, MtrnnSpec, Sequence, forward};
-    use rand::{RngExt, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
-
-    /// Four weighted sequences of lengths 9, 5, 7, 9 strictly inside the sigmoid's range.
-    fn weighted_batch(model: &MtrnnModel, seed: u64) -> Batch {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let n = model.n_io();
-        let seqs: Vec<Sequence> = [9usize, 5, 7, 9]
-            .iter()
-            .enumerate()
-            .map(|(k, &len)| {
-                let data = (0..len * n).map(|_| rng.random_range(0.1..0.9)).collect();
-                let w = (0..len * n).map(|_| rng.random_range(0.0..2.0)).collect();
-                Sequence {
-                    targets: Matrix::from_vec(len, n, data).unwrap(),
-                    weights: Some(Matrix::from_vec(len, n, w).unwrap()),
-                    init_index: k,
-                }
-            })
-            .collect();
-        Batch::new(model, &seqs).unwrap()
-    }
+    use crate::mtrnn::test_batches::weighted_batch;
+    use crate::mtrnn::{InitConfig, InputMode, MtrnnSpec, forward};
 
     /// [`backward`] with the generic per-group [`backward_step`] at every step.
     fn generic_backward(

@@ -27,6 +27,8 @@ pub mod io;
 pub mod math;
 mod params;
 mod spec;
+#[cfg(test)]
+mod test_batches;
 mod train;
 
 pub use bptt::backward;
