@@ -20,6 +20,7 @@
 //! (the thesis does not say how often it tested; K = 1000 for full size), and failed runs enter
 //! the mean at the cap, which is what a capped measurement can honestly report.
 
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use babble_nn::mtrnn::{Batch, InputMode, TrainConfig, Trainable, Trainer};
@@ -545,6 +546,7 @@ impl Experiment for Fig2_6 {
                 continue; // a run restricted to the other task's cells (`--cells crank/`)
             }
             let (task_summary, bars, reduction, p) = summarise_task(&mine);
+            let thesis_way = task_summary["reduction_ap150_vs_none_successful"].as_f64();
             summary[kind.name()] = task_summary;
             let cap = sizes.for_task(kind).max_iterations;
             let stem = dir.join(format!("fig2_6_{}", kind.name()));
@@ -555,7 +557,15 @@ impl Experiment for Fig2_6 {
             };
             let [_, png] = bar_plot(&stem, &plot)?;
             reduced.figures.push(relative(dir, &png));
-            reduced.claims.push(claim(kind, &sizes, reduction, p, ctx.settings.quick));
+            let mut c = claim(kind, &sizes, reduction, p, ctx.settings.quick);
+            if let Some(r) = thesis_way {
+                let _ = write!(
+                    c.ours,
+                    "; averaging successful seeds only, as the thesis does: {:.1} % fewer",
+                    100.0 * r
+                );
+            }
+            reduced.claims.push(c);
         }
         write_json(&dir.join("summary.json"), &summary)?;
         write_cells_csv(&dir.join("cells.csv"), results)?;
@@ -570,6 +580,11 @@ fn result_task(r: &Value) -> &str {
 
 /// One task's summary (per condition, plus `reduction_ap150_vs_none` and
 /// `p_value_ap150_vs_none`), its bars, the reduction and the Welch p-value.
+///
+/// `iterations_mean` and `iterations_std` count a failed seed at the cap (babble's rule: a
+/// failure is not free); `iterations_mean_successful` and `iterations_std_successful` average
+/// the successful seeds only, as the thesis does (§2.3.4.1: "calculated from the number of
+/// motions with successful learning"), and `reduction_ap150_vs_none_successful` compares those.
 fn summarise_task(results: &[&Value]) -> (Value, Vec<Bar>, f64, f64) {
     let per = |c: Condition, key: &str| -> Vec<f64> {
         results
@@ -580,12 +595,19 @@ fn summarise_task(results: &[&Value]) -> (Value, Vec<Bar>, f64, f64) {
     };
     let mut summary = json!({});
     let mut bars = Vec::new();
+    let successful = |c: Condition| -> Vec<f64> {
+        let it = results.iter().filter(|r| r["condition"] == c.name() && r["success"] == true);
+        it.filter_map(|r| r["iterations"].as_f64()).collect()
+    };
     for c in Condition::ALL {
         let it = per(c, "iterations");
+        let ok = successful(c);
         summary[c.name()] = json!({
             "success_rate": mean(&per(c, "success")),
             "iterations_mean": mean(&it),
             "iterations_std": std_dev(&it),
+            "iterations_mean_successful": finite_or_null(mean(&ok)),
+            "iterations_std_successful": finite_or_null(std_dev(&ok)),
             "seeds": it.len(),
             "babbling_iterations_mean": mean(&per(c, "babbling_iterations")),
         });
@@ -595,8 +617,15 @@ fn summarise_task(results: &[&Value]) -> (Value, Vec<Bar>, f64, f64) {
     let reduction = 1.0 - mean(&ap) / mean(&none);
     let p = welch_t_test(&ap, &none).map_or(f64::NAN, |t| t.p);
     summary["reduction_ap150_vs_none"] = json!(reduction);
+    let thesis_way = 1.0 - mean(&successful(Condition::Ap150)) / mean(&successful(Condition::None));
+    summary["reduction_ap150_vs_none_successful"] = finite_or_null(thesis_way);
     summary["p_value_ap150_vs_none"] = json!(p);
     (summary, bars, reduction, p)
+}
+
+/// `x` as JSON, `null` when it is not finite (the mean of no successful seed).
+fn finite_or_null(x: f64) -> Value {
+    if x.is_finite() { json!(x) } else { Value::Null }
 }
 
 /// The Figure 2.6 claim of `kind` and its verdict rule.
@@ -670,4 +699,29 @@ fn write_cells_csv(path: &Path, results: &[(Cell, Value)]) -> Result<()> {
 pub(crate) fn relative(dir: &Path, path: &Path) -> PathBuf {
     let out = dir.parent().unwrap_or(dir);
     path.strip_prefix(out).map_or_else(|_| path.to_path_buf(), Path::to_path_buf)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn successful_means_leave_out_the_capped_failures_as_the_thesis_does() {
+        let cell = |c: &str, seed: u64, success: bool, it: f64| json!({"condition": c, "seed": seed, "success": success, "iterations": it, "babbling_iterations": 0});
+        let results = [
+            cell("none", 0, false, 160_000.0),
+            cell("none", 1, true, 100_000.0),
+            cell("ap150", 0, true, 40_000.0),
+            cell("ap150", 1, true, 60_000.0),
+        ];
+        let refs: Vec<&Value> = results.iter().collect();
+        let (s, _, reduction, _) = summarise_task(&refs);
+        assert_eq!(s["none"]["iterations_mean"], 130_000.0, "a failure counts at the cap");
+        assert_eq!(s["none"]["iterations_mean_successful"], 100_000.0);
+        assert_eq!(s["none"]["success_rate"], 0.5);
+        assert!((reduction - (1.0 - 50_000.0 / 130_000.0)).abs() < 1e-12);
+        let thesis_way = s["reduction_ap150_vs_none_successful"].as_f64().unwrap();
+        assert!((thesis_way - 0.5).abs() < 1e-12, "{thesis_way}");
+        assert!(s["active150"]["iterations_mean_successful"].is_null(), "no seed: no mean");
+    }
 }
