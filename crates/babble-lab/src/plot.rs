@@ -60,6 +60,11 @@ pub struct Bar {
     pub spread: f64,
 }
 
+/// A bar's label with its success rate, as the thesis's bar charts print it: `ap150 (67 %)`.
+pub fn success_label(name: &str, rate: f64) -> String {
+    format!("{name} ({:.0} %)", 100.0 * rate)
+}
+
 /// A bar chart with error bars.
 #[derive(Debug, Clone, Default)]
 pub struct BarPlot {
@@ -203,7 +208,7 @@ impl Figure for BarPlot {
             .caption(&self.title, ("sans-serif", 22))
             .margin(12)
             .x_label_area_size(40)
-            .y_label_area_size(70)
+            .y_label_area_size(85)
             .build_cartesian_2d(-0.5..n as f64 - 0.5, 0.0..top)
             .map_err(e)?;
         chart
@@ -218,6 +223,8 @@ impl Figure for BarPlot {
                     String::new()
                 }
             })
+            // Whole numbers for counts such as iterations (no "160000.0"), two decimals for rates.
+            .y_label_formatter(&|y| if top > 10.0 { format!("{y:.0}") } else { format!("{y:.2}") })
             .y_desc(&self.y_label)
             .label_style(("sans-serif", 14))
             .draw()

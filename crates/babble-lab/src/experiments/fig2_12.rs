@@ -44,7 +44,7 @@ use crate::explore::variance::{
     unseen_variance, with_more_sequences,
 };
 use crate::output::{read_json, write_csv_text, write_json};
-use crate::plot::{Bar, BarPlot, LinePlot, Series, bar_plot, line_plot};
+use crate::plot::{Bar, BarPlot, LinePlot, Series, bar_plot, line_plot, success_label};
 use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
 use crate::stats::{mean, std_dev, welch_t_test};
 use crate::training::{TrainedModel, TrainingConfig, fine_tune_start};
@@ -511,7 +511,8 @@ impl Experiment for Fig2_12 {
                     "seeds": it.len(),
                     "success_rate": mean(&per(t, c, "success")),
                 });
-                bars.push(Bar { label: c.name().into(), mean: mean(&it), spread: std_dev(&it) });
+                let label = success_label(c.name(), mean(&per(t, c, "success")));
+                bars.push(Bar { label, mean: mean(&it), spread: std_dev(&it) });
             }
             let (ex, ra) =
                 (per(t, Condition::Exploratory, "iterations"), per(t, Condition::Random, "iterations"));

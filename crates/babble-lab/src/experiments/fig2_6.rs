@@ -32,7 +32,7 @@ use crate::babbling::{self, BabblingConfig, BabblingMode};
 use crate::dataset::SequenceSet;
 use crate::error::{Error, Result};
 use crate::output::{read_json, write_csv_text, write_json};
-use crate::plot::{Bar, BarPlot, bar_plot};
+use crate::plot::{Bar, BarPlot, bar_plot, success_label};
 use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
 use crate::stats::{mean, std_dev, welch_t_test};
 use crate::tasks::{CrankTask, DemoParams, DoorTask, Execution, Task, demonstration, execute_offline};
@@ -611,7 +611,8 @@ fn summarise_task(results: &[&Value]) -> (Value, Vec<Bar>, f64, f64) {
             "seeds": it.len(),
             "babbling_iterations_mean": mean(&per(c, "babbling_iterations")),
         });
-        bars.push(Bar { label: c.name().into(), mean: mean(&it), spread: std_dev(&it) });
+        let label = success_label(c.name(), mean(&per(c, "success")));
+        bars.push(Bar { label, mean: mean(&it), spread: std_dev(&it) });
     }
     let (ap, none) = (per(Condition::Ap150, "iterations"), per(Condition::None, "iterations"));
     let reduction = 1.0 - mean(&ap) / mean(&none);

@@ -18,7 +18,7 @@ use crate::babbling::BabblingConfig;
 use crate::dataset::SequenceSet;
 use crate::error::{Error, Result};
 use crate::output::{read_json, write_csv_text, write_json};
-use crate::plot::{Bar, BarPlot, bar_plot};
+use crate::plot::{Bar, BarPlot, bar_plot, success_label};
 use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
 use crate::stats::{mean, std_dev, welch_t_test};
 use crate::tasks::{DemoParams, DrawerTask, Task, demonstration};
@@ -179,7 +179,11 @@ impl Experiment for Fig2_9 {
                 "seeds": it.len(),
                 "babbling_iterations_mean": mean(&per(c, "babbling_iterations")),
             });
-            bars.push(Bar { label: c.into(), mean: mean(&it), spread: std_dev(&it) });
+            bars.push(Bar {
+                label: success_label(c, mean(&per(c, "success"))),
+                mean: mean(&it),
+                spread: std_dev(&it),
+            });
             rows.push(vec![c.to_string(), mean(&per(c, "success")).to_string(), mean(&it).to_string()]);
         }
         let (ap, none) = (per("ap1", "iterations"), per("none", "iterations"));
