@@ -503,16 +503,19 @@ impl Experiment for Fig2_12 {
             let t = task_name(kind);
             let mut bars = Vec::new();
             for c in Condition::ALL {
-                let it = per(t, c, "iterations");
+                let (it, rate) = (per(t, c, "iterations"), mean(&per(t, c, "success")));
                 summary[t][c.name()] = json!({
                     "iterations_mean": mean(&it),
                     "iterations_std": std_dev(&it),
                     "seconds_mean": mean(&per(t, c, "seconds")),
                     "seeds": it.len(),
-                    "success_rate": mean(&per(t, c, "success")),
+                    "success_rate": rate,
                 });
-                let label = success_label(c.name(), mean(&per(t, c, "success")));
-                bars.push(Bar { label, mean: mean(&it), spread: std_dev(&it) });
+                bars.push(Bar {
+                    label: success_label(c.name(), rate),
+                    mean: mean(&it),
+                    spread: std_dev(&it),
+                });
             }
             let (ex, ra) =
                 (per(t, Condition::Exploratory, "iterations"), per(t, Condition::Random, "iterations"));

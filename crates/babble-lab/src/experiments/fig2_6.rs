@@ -20,7 +20,6 @@
 //! (the thesis does not say how often it tested; K = 1000 for full size), and failed runs enter
 //! the mean at the cap, which is what a capped measurement can honestly report.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use babble_nn::mtrnn::{Batch, InputMode, TrainConfig, Trainable, Trainer};
@@ -557,15 +556,7 @@ impl Experiment for Fig2_6 {
             };
             let [_, png] = bar_plot(&stem, &plot)?;
             reduced.figures.push(relative(dir, &png));
-            let mut c = claim(kind, &sizes, reduction, p, ctx.settings.quick);
-            if let Some(r) = thesis_way {
-                let _ = write!(
-                    c.ours,
-                    "; averaging successful seeds only, as the thesis does: {:.1} % fewer",
-                    100.0 * r
-                );
-            }
-            reduced.claims.push(c);
+            reduced.claims.push(claim(kind, &sizes, (reduction, thesis_way), p, ctx.settings.quick));
         }
         write_json(&dir.join("summary.json"), &summary)?;
         write_cells_csv(&dir.join("cells.csv"), results)?;
@@ -600,10 +591,9 @@ fn summarise_task(results: &[&Value]) -> (Value, Vec<Bar>, f64, f64) {
         it.filter_map(|r| r["iterations"].as_f64()).collect()
     };
     for c in Condition::ALL {
-        let it = per(c, "iterations");
-        let ok = successful(c);
+        let (it, ok, rate) = (per(c, "iterations"), successful(c), mean(&per(c, "success")));
         summary[c.name()] = json!({
-            "success_rate": mean(&per(c, "success")),
+            "success_rate": rate,
             "iterations_mean": mean(&it),
             "iterations_std": std_dev(&it),
             "iterations_mean_successful": finite_or_null(mean(&ok)),
@@ -611,8 +601,7 @@ fn summarise_task(results: &[&Value]) -> (Value, Vec<Bar>, f64, f64) {
             "seeds": it.len(),
             "babbling_iterations_mean": mean(&per(c, "babbling_iterations")),
         });
-        let label = success_label(c.name(), mean(&per(c, "success")));
-        bars.push(Bar { label, mean: mean(&it), spread: std_dev(&it) });
+        bars.push(Bar { label: success_label(c.name(), rate), mean: mean(&it), spread: std_dev(&it) });
     }
     let (ap, none) = (per(Condition::Ap150, "iterations"), per(Condition::None, "iterations"));
     let reduction = 1.0 - mean(&ap) / mean(&none);
@@ -629,8 +618,10 @@ fn finite_or_null(x: f64) -> Value {
     if x.is_finite() { json!(x) } else { Value::Null }
 }
 
-/// The Figure 2.6 claim of `kind` and its verdict rule.
-fn claim(kind: TaskKind, sizes: &Sizes, reduction: f64, p: f64, quick: bool) -> Claim {
+/// The Figure 2.6 claim of `kind` and its verdict rule; `reduction` is (failures at the cap,
+/// successful seeds only when both conditions have one).
+fn claim(kind: TaskKind, sizes: &Sizes, reduction: (f64, Option<f64>), p: f64, quick: bool) -> Claim {
+    let (reduction, thesis_way) = reduction;
     let verdict = if reduction >= 0.4 && p < 0.01 {
         Verdict::Reproduced
     } else if reduction > 0.0 {
@@ -665,7 +656,14 @@ fn claim(kind: TaskKind, sizes: &Sizes, reduction: f64, p: f64, quick: bool) -> 
             "{} fewer iterations (ap150 vs none), p < 0.01 (§2.3.4.1, Fig. 2.6)",
             kind.thesis_reduction()
         ),
-        ours: format!("{:.1} % fewer, Welch p = {p:.3} ({setting})", 100.0 * reduction),
+        ours: format!(
+            "{:.1} % fewer, Welch p = {p:.3} ({setting}){}",
+            100.0 * reduction,
+            thesis_way.map_or(String::new(), |r| format!(
+                "; averaging successful seeds only, as the thesis does: {:.1} % fewer",
+                100.0 * r
+            ))
+        ),
         verdict,
         rule: "reproduced if >= 40 % fewer iterations and Welch p < 0.01; partly if fewer at all; \
                failed runs count at the cap"

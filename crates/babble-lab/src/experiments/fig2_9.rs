@@ -171,20 +171,16 @@ impl Experiment for Fig2_9 {
         let mut summary = json!({"sizes": sizes});
         let (mut bars, mut rows) = (Vec::new(), Vec::new());
         for c in CONDITIONS {
-            let it = per(c, "iterations");
+            let (it, rate) = (per(c, "iterations"), mean(&per(c, "success")));
             summary[c] = json!({
-                "success_rate": mean(&per(c, "success")),
+                "success_rate": rate,
                 "iterations_mean": mean(&it),
                 "iterations_std": std_dev(&it),
                 "seeds": it.len(),
                 "babbling_iterations_mean": mean(&per(c, "babbling_iterations")),
             });
-            bars.push(Bar {
-                label: success_label(c, mean(&per(c, "success"))),
-                mean: mean(&it),
-                spread: std_dev(&it),
-            });
-            rows.push(vec![c.to_string(), mean(&per(c, "success")).to_string(), mean(&it).to_string()]);
+            bars.push(Bar { label: success_label(c, rate), mean: mean(&it), spread: std_dev(&it) });
+            rows.push(vec![c.to_string(), rate.to_string(), mean(&it).to_string()]);
         }
         let (ap, none) = (per("ap1", "iterations"), per("none", "iterations"));
         let reduction = 1.0 - mean(&ap) / mean(&none);
