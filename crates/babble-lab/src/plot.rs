@@ -144,14 +144,18 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// Line and label colours (matplotlib's tab10 order), shared by every figure.
-pub(crate) const PALETTE: [RGBColor; 7] = [
+/// Line and label colours (matplotlib's tab10), shared by every figure: ten, so that Figure
+/// 3.12's seven tools and its baseline get eight different colours.
+pub(crate) const PALETTE: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
     RGBColor(214, 39, 40),
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
 ];
 

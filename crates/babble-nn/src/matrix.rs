@@ -199,10 +199,89 @@ impl std::ops::IndexMut<(usize, usize)> for Matrix {
     }
 }
 
-/// A row-major operand of [`gemm`]: `(data, rows, cols, op)` as stored, before `op`.
-pub type Operand<'a> = (&'a [f64], usize, usize, Op);
+/// The floating-point types the products run in: `f64` everywhere by default, `f32` for the
+/// autoencoder's large products when asked ([`crate::autoencoder::Precision`]), where it doubles
+/// faer's throughput (measured 150 vs 72 GFLOPS single-threaded, 256 x 768 x 500).
+pub trait Real:
+    faer::traits::ComplexField
+    + Copy
+    + Default
+    + PartialOrd
+    + Send
+    + Sync
+    + std::fmt::Debug
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+    + std::ops::Neg<Output = Self>
+    + std::ops::AddAssign
+    + std::ops::MulAssign
+    + 'static
+{
+    /// 0.
+    const ZERO: Self;
+    /// 1.
+    const ONE: Self;
+    /// Magnitudes below this are flushed to zero by the autoencoder's backward and R passes
+    /// (well above the type's smallest normal number, see `network::flush_subnormal`).
+    const FLUSH_BELOW: Self;
+    /// `x` rounded to this type.
+    fn from_f64(x: f64) -> Self;
+    /// `self` as `f64` (exact).
+    fn to_f64(self) -> f64;
+    /// `|self|`.
+    fn abs(self) -> Self;
+}
 
-fn view<'a>((data, rows, cols, op): Operand<'a>) -> MatRef<'a, f64> {
+impl Real for f64 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+    const FLUSH_BELOW: Self = 1e-150;
+    #[inline(always)]
+    fn from_f64(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+}
+
+impl Real for f32 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+    const FLUSH_BELOW: Self = 1e-30;
+    #[inline(always)]
+    fn from_f64(x: f64) -> Self {
+        x as f32
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f32::abs(self)
+    }
+}
+
+/// Runs `f` compiled for the best instruction set of this CPU (AVX2 + FMA where present), so
+/// that the element-wise loops inlined into it vectorise; results do not depend on the choice
+/// beyond rounding of fused multiply-adds.
+#[inline(always)]
+pub(crate) fn simd<R>(f: impl FnOnce() -> R) -> R {
+    pulp::Arch::new().dispatch(f)
+}
+
+/// A row-major operand of [`gemm`]: `(data, rows, cols, op)` as stored, before `op`.
+pub type Operand<'a, S = f64> = (&'a [S], usize, usize, Op);
+
+fn view<'a, S: Real>((data, rows, cols, op): Operand<'a, S>) -> MatRef<'a, S> {
     let m = MatRef::from_row_major_slice(data, rows, cols);
     match op {
         Op::N => m,
@@ -215,30 +294,41 @@ fn view<'a>((data, rows, cols, op): Operand<'a>) -> MatRef<'a, f64> {
 /// `beta = 0` overwrites `c` without reading it (so stale NaNs in a buffer do not leak).
 /// Panics when the shapes do not agree.
 #[allow(clippy::too_many_arguments)]
-pub fn gemm(
-    c: &mut [f64],
+pub fn gemm<S: Real>(
+    c: &mut [S],
     rows: usize,
     cols: usize,
-    alpha: f64,
-    a: Operand<'_>,
-    b: Operand<'_>,
-    beta: f64,
+    alpha: S,
+    a: Operand<'_, S>,
+    b: Operand<'_, S>,
+    beta: S,
     par: Parallelism,
 ) {
     assert_eq!(c.len(), rows * cols, "gemm: output buffer has the wrong length");
     assert_eq!(a.0.len(), a.1 * a.2, "gemm: lhs buffer has the wrong length");
     assert_eq!(b.0.len(), b.1 * b.2, "gemm: rhs buffer has the wrong length");
     let (lhs, rhs) = (view(a), view(b));
-    let accum = if beta == 0.0 {
+    let accum = if beta == S::ZERO {
         Accum::Replace
     } else {
-        if beta != 1.0 {
+        if beta != S::ONE {
             c.iter_mut().for_each(|x| *x *= beta);
         }
         Accum::Add
     };
-    let dst: MatMut<'_, f64> = MatMut::from_row_major_slice_mut(c, rows, cols);
+    let dst: MatMut<'_, S> = MatMut::from_row_major_slice_mut(c, rows, cols);
+    let par = worth_threads(par, rows * cols * lhs.ncols());
     faer::linalg::matmul::matmul(dst, accum, lhs, rhs, alpha, par.to_faer());
+}
+
+/// Products with fewer multiply-adds than this run on one thread whatever the budget: waking
+/// and joining a second thread costs more than it saves on them (the autoencoder's inner
+/// 50-25-15 layers at a 256-image batch).
+const MIN_THREADED_MACS: usize = 1 << 20;
+
+/// `par`, or sequential for a product of `macs` multiply-adds below [`MIN_THREADED_MACS`].
+fn worth_threads(par: Parallelism, macs: usize) -> Parallelism {
+    if macs < MIN_THREADED_MACS { Parallelism::Sequential } else { par }
 }
 
 /// A row-major operand with an explicit row stride (a column block of a wider matrix):
@@ -275,6 +365,7 @@ pub fn gemm_strided(
     // faer 0.24.4's `from_row_major_slice_with_stride_mut` swaps the strides (it builds a
     // column-major view), so the row-major block is built as a transposed column-major one.
     let dst = MatMut::from_column_major_slice_with_stride_mut(c, cols, rows, c_stride).transpose_mut();
+    let par = worth_threads(par, rows * cols * lhs.ncols());
     faer::linalg::matmul::matmul(dst, accum, lhs, rhs, alpha, par.to_faer());
 }
 
@@ -303,7 +394,7 @@ pub fn pad_rows(m: &[f64], rows: usize, cols: usize, op: Op, out: &mut Vec<f64>)
 /// by [`pad_rows`]): the vector-matrix product of a single sequence, where a library gemm
 /// spends more on dispatch than on arithmetic. Columns go in register blocks of 32 (then 8),
 /// each accumulated over all rows with fused multiply-adds, so every block of `M` is read once
-/// and `out` stays in registers. Inline it into a SIMD context (see `mtrnn::forward::simd`).
+/// and `out` stays in registers. Inline it into a SIMD context (see [`simd`]).
 #[inline(always)]
 pub fn vecmat_padded(out: &mut [f64], x: &[f64], m: &[f64]) {
     let ld = out.len();

@@ -3,7 +3,7 @@
 //! the adjoint of `J`, the Gauss-Newton product equals an explicit `J^T H J / n` that is
 //! symmetric and positive semi-definite, the output curvature `H_L` is the Gauss-Newton
 //! curvature of each loss (central differences), and the Fisher diagonal equals per-case
-//! squared gradients.
+//! squared gradients. The `f32` passes agree with the checked `f64` ones to single precision.
 
 use babble_nn::autoencoder::network::{self, Activations, Layout, Loss, Scratch};
 use babble_nn::matrix::Parallelism;
@@ -235,4 +235,75 @@ fn two_thread_products_match_sequential_ones() {
     };
     let err = rel_err(&run(SEQ), &run(Parallelism::Threads(2)));
     assert!(err < 1e-13, "relative difference {err:e}");
+}
+
+fn to_f32(v: &[f64]) -> Vec<f32> {
+    v.iter().map(|&x| x as f32).collect()
+}
+
+fn to_f64(v: &[f32]) -> Vec<f64> {
+    v.iter().map(|&x| f64::from(x)).collect()
+}
+
+/// The `f32` passes the optimisers use by default (`Precision::F32`) compute the same loss,
+/// gradient and Gauss-Newton product as the `f64` passes checked above, to `f32` rounding.
+#[test]
+fn f32_passes_agree_with_the_checked_f64_passes_to_single_precision() {
+    for loss in [Loss::CrossEntropy, Loss::SquaredError] {
+        let (layout, theta, x) = tiny(7, &[48, 20, 6, 20, 48], 16);
+        let v = random_vec(8, layout.len());
+        let (theta32, x32, v32) = (to_f32(&theta), to_f32(&x), to_f32(&v));
+        let mut acts64 = Activations::default();
+        network::forward(&layout, &theta, &x, 16, &mut acts64, SEQ);
+        let mut acts32 = Activations::<f32>::default();
+        network::forward(&layout, &theta32, &x32, 16, &mut acts32, SEQ);
+        let (l64, l32) = (network::batch_loss(loss, &acts64, &x), network::batch_loss(loss, &acts32, &x32));
+        assert!((l64 - l32).abs() <= 1e-5 * l64.abs(), "{loss:?}: loss {l64} vs {l32}");
+
+        let grad64 = gradient(&layout, &theta, &x, 16, loss);
+        let mut delta = Vec::new();
+        network::output_error(loss, &acts32, &x32, &mut delta);
+        let mut grad32 = vec![0.0_f32; layout.len()];
+        network::backward(
+            &layout,
+            &theta32,
+            &acts32,
+            &mut delta,
+            &mut grad32,
+            None,
+            &mut Scratch::default(),
+            SEQ,
+        );
+        let err = rel_err(&grad64, &to_f64(&grad32));
+        assert!(err < 1e-5, "{loss:?}: gradient relative error {err:e}");
+
+        let (mut gv64, mut rz64) = (vec![0.0; layout.len()], Vec::new());
+        let mut scratch64 = Scratch::default();
+        network::gauss_newton_product(
+            &layout,
+            &theta,
+            loss,
+            &acts64,
+            &v,
+            &mut gv64,
+            &mut rz64,
+            &mut scratch64,
+            SEQ,
+        );
+        let (mut gv32, mut rz32) = (vec![0.0_f32; layout.len()], Vec::new());
+        let mut scratch32 = Scratch::default();
+        network::gauss_newton_product(
+            &layout,
+            &theta32,
+            loss,
+            &acts32,
+            &v32,
+            &mut gv32,
+            &mut rz32,
+            &mut scratch32,
+            SEQ,
+        );
+        let err = rel_err(&gv64, &to_f64(&gv32));
+        assert!(err < 1e-5, "{loss:?}: Gauss-Newton product relative error {err:e}");
+    }
 }

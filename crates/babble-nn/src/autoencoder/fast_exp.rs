@@ -10,6 +10,8 @@
 
 pub use crate::mtrnn::math::exp;
 
+use crate::matrix::{Real, simd};
+
 /// The logistic sigmoid `1 / (1 + e^-z)` with [`exp`].
 #[inline(always)]
 pub fn sigmoid(z: f64) -> f64 {
@@ -38,9 +40,82 @@ pub fn ln_1p_unit(u: f64) -> f64 {
 }
 
 /// `ln(1 + e^z)` without overflow: `max(z, 0) + ln(1 + e^-|z|)`.
-#[inline]
+#[inline(always)]
 pub fn softplus(z: f64) -> f64 {
     z.max(0.0) + ln_1p_unit(exp(-z.abs()))
+}
+
+/// High part of ln 2 in `f32` (low 12 mantissa bits zero, so `k * LN2_HI_F32` is exact).
+const LN2_HI_F32: f32 = 0.693_145_75;
+/// `ln 2 - LN2_HI_F32`.
+const LN2_LO_F32: f32 = 1.428_606_8e-6;
+/// `1.5 * 2^23`: adding and subtracting it rounds an `f32` to the nearest integer.
+const ROUNDER_F32: f32 = 12_582_912.0;
+
+/// `e^x` in `f32`, branch-free: `2^k e^r` as [`exp`], `e^r` by its Taylor series to degree 7
+/// (truncation below 6e-9 for `|r| <= ln(2)/2`, under half an `f32` ulp); arguments clamped to
+/// `[-87, 88]` so that `2^k` stays a normal number. Relative error below 3e-7 (tested).
+#[inline(always)]
+pub fn exp_f32(x: f32) -> f32 {
+    let x = x.clamp(-87.0, 88.0);
+    let kr = x * std::f32::consts::LOG2_E + ROUNDER_F32;
+    let k = kr - ROUNDER_F32;
+    let r = (x - k * LN2_HI_F32) - k * LN2_LO_F32;
+    let mut p = 1.0 / 5_040.0;
+    p = p * r + 1.0 / 720.0;
+    p = p * r + 1.0 / 120.0;
+    p = p * r + 1.0 / 24.0;
+    p = p * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    let ki = (kr.to_bits() as i32).wrapping_sub(ROUNDER_F32.to_bits() as i32);
+    p * f32::from_bits((ki.wrapping_add(127) as u32) << 23)
+}
+
+/// `ln(1 + u)` for `u` in `[0, 1]` in `f32`: [`ln_1p_unit`]'s series to `j = 4` (`s^2 <= 0.0296`,
+/// truncation below 3e-9 relative).
+#[inline(always)]
+pub fn ln_1p_unit_f32(u: f32) -> f32 {
+    let high = u > std::f32::consts::SQRT_2 - 1.0;
+    let s = if high { (u - 1.0) / (u + 3.0) } else { u / (2.0 + u) };
+    let s2 = s * s;
+    let series = (0..=4).rev().fold(0.0, |acc, j| acc * s2 + 1.0 / (2 * j + 1) as f32);
+    2.0 * s * series + if high { std::f32::consts::LN_2 } else { 0.0 }
+}
+
+/// A number type the autoencoder's passes run in: a [`Real`] with its sigmoid and softplus.
+pub trait Scalar: Real {
+    /// `sigma` applied in place to every entry.
+    fn sigmoid_in_place(values: &mut [Self]);
+    /// `ln(1 + e^z)`.
+    fn softplus(z: Self) -> Self;
+}
+
+impl Scalar for f64 {
+    fn sigmoid_in_place(values: &mut [Self]) {
+        simd(
+            #[inline(always)]
+            || sigmoid_in_place(values),
+        );
+    }
+    #[inline(always)]
+    fn softplus(z: Self) -> Self {
+        softplus(z)
+    }
+}
+
+impl Scalar for f32 {
+    fn sigmoid_in_place(values: &mut [Self]) {
+        simd(
+            #[inline(always)]
+            || values.iter_mut().for_each(|x| *x = 1.0 / (1.0 + exp_f32(-*x))),
+        );
+    }
+    #[inline(always)]
+    fn softplus(z: Self) -> Self {
+        z.max(0.0) + ln_1p_unit_f32(exp_f32(-z.abs()))
+    }
 }
 
 #[cfg(test)]
@@ -71,6 +146,28 @@ mod tests {
         }
         assert!(worst < 1e-15, "worst relative error {worst:e}");
         assert_eq!(ln_1p_unit(0.0), 0.0);
+    }
+
+    #[test]
+    fn f32_exp_and_softplus_match_the_library_to_f32_rounding() {
+        let (mut worst_exp, mut worst_sp, mut worst_sig): (f64, f64, f64) = (0.0, 0.0, 0.0);
+        for i in 0..=200_000 {
+            let x = -87.0 + 175.0 * i as f64 / 200_000.0;
+            let xf = x as f32;
+            let lib = f64::from(xf).exp();
+            worst_exp = worst_exp.max(((f64::from(exp_f32(xf)) - lib) / lib).abs());
+            let z = f64::from(xf);
+            let sp = if z > 0.0 { z + (-z).exp().ln_1p() } else { z.exp().ln_1p() };
+            worst_sp = worst_sp.max(((f64::from(<f32 as Scalar>::softplus(xf)) - sp) / sp).abs());
+            let mut v = [xf];
+            <f32 as Scalar>::sigmoid_in_place(&mut v);
+            let sig = 1.0 / (1.0 + (-z).exp());
+            worst_sig = worst_sig.max(((f64::from(v[0]) - sig) / sig).abs());
+        }
+        assert!(worst_exp < 3e-7, "exp: worst relative error {worst_exp:e}");
+        assert!(worst_sp < 1e-6, "softplus: worst relative error {worst_sp:e}");
+        assert!(worst_sig < 1e-6, "sigmoid: worst relative error {worst_sig:e}");
+        assert!(exp_f32(-1000.0) > 0.0 && exp_f32(1000.0).is_finite());
     }
 
     #[test]

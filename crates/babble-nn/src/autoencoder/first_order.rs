@@ -23,7 +23,10 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::Autoencoder;
-use super::training::{Control, Evaluator, Outcome, Progress, TrainReport, all_finite, parallelism};
+use super::network::Scalar;
+use super::training::{
+    Control, Evaluator, Outcome, Precision, Progress, TrainReport, all_finite, parallelism,
+};
 use crate::matrix::Matrix;
 use crate::{Error, Result};
 
@@ -49,6 +52,9 @@ pub struct AdamParams {
     pub report_every: usize,
     /// Threads for the products. Default 2.
     pub threads: usize,
+    /// Number type of the passes over the images. Default [`Precision::F32`] (as for HF, so
+    /// the two compare at equal precision).
+    pub precision: Precision,
     /// Seed of the mini-batch order. Default 7.
     pub seed: u64,
 }
@@ -65,6 +71,7 @@ impl Default for AdamParams {
             weight_cost: 2e-5,
             report_every: 50,
             threads: 2,
+            precision: Precision::F32,
             seed: 7,
         }
     }
@@ -124,15 +131,28 @@ pub fn train_adam(
     model: &mut Autoencoder,
     images: &Matrix,
     params: &AdamParams,
-    mut callback: impl FnMut(&Progress, &Autoencoder) -> Control,
+    callback: impl FnMut(&Progress, &Autoencoder) -> Control,
 ) -> Result<TrainReport> {
     params.check()?;
     super::check_images(images, model.config().pixels(), "training images")?;
+    match params.precision {
+        Precision::F32 => adam_in::<f32>(model, images, params, callback),
+        Precision::F64 => adam_in::<f64>(model, images, params, callback),
+    }
+}
+
+/// [`train_adam`] with the passes over the images in `S`.
+fn adam_in<S: Scalar>(
+    model: &mut Autoencoder,
+    images: &Matrix,
+    params: &AdamParams,
+    mut callback: impl FnMut(&Progress, &Autoencoder) -> Control,
+) -> Result<TrainReport> {
     let start = Instant::now();
     let (layout, loss, par) = (model.layout().clone(), model.config().loss, parallelism(params.threads));
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
     let mut order: Vec<usize> = (0..images.rows()).collect();
-    let (mut adam, mut eval) = (Adam::new(layout.len()), Evaluator::default());
+    let (mut adam, mut eval) = (Adam::new(layout.len()), Evaluator::<S>::default());
     let mut grad = vec![0.0; layout.len()];
     let mut last_good = model.parameters().to_vec();
     let (mut history, mut sweeps, mut step, mut period_loss, mut period_steps) =
@@ -202,7 +222,7 @@ pub fn train_gradient_descent(
     }
     let start = Instant::now();
     let (layout, loss) = (model.layout().clone(), model.config().loss);
-    let mut eval = Evaluator::default();
+    let mut eval = Evaluator::<f64>::default();
     let mut grad = vec![0.0; layout.len()];
     let (mut history, mut sweeps, mut step) = (Vec::new(), 0_u64, 0);
     let cost = 2 * images.rows() as u64;

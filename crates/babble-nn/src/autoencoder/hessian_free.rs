@@ -58,12 +58,12 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::Autoencoder;
-use super::network::{self, Layout, Loss};
+use super::network::{self, Layout, Loss, Scalar};
 use super::training::{
-    Control, Evaluator, HfDiagnostics, Outcome, Progress, TrainReport, all_finite, axpy, dot, gather_rows,
-    parallelism,
+    Control, Evaluator, HfDiagnostics, Outcome, Precision, Progress, TrainReport, all_finite, axpy, dot,
+    gather_rows, lane_sum, parallelism, round_into,
 };
-use crate::matrix::{Matrix, Parallelism};
+use crate::matrix::{Matrix, Parallelism, simd};
 use crate::{Error, Result};
 
 /// Settings of Hessian-free training.
@@ -113,6 +113,8 @@ pub struct HfParams {
     pub line_search_trials: usize,
     /// Threads for the large products. Default 2 (the machine's cores).
     pub threads: usize,
+    /// Number type of the passes over the images. Default [`Precision::F32`].
+    pub precision: Precision,
     /// Seed of the mini-batch order. Default 7.
     pub seed: u64,
 }
@@ -138,6 +140,7 @@ impl Default for HfParams {
             line_search_shrink: 0.8,
             line_search_trials: 40,
             threads: 2,
+            precision: Precision::F32,
             seed: 7,
         }
     }
@@ -334,10 +337,8 @@ pub fn conjugate_gradient(
             break;
         }
         let alpha = ry / pap;
-        axpy(alpha, &p, &mut x);
-        axpy(-alpha, &ap, &mut r);
+        let (phi, ry_new) = cg_update(alpha, &p, &ap, b, m, (&mut x, &mut r, &mut y));
         i += 1;
-        let phi = -0.5 * x.iter().zip(b).zip(&r).map(|((x, b), r)| x * (b + r)).sum::<f64>();
         phis.push(phi);
         if i as f64 >= next_save.ceil() {
             saved.push(CgIterate { iteration: i, x: x.clone(), phi });
@@ -348,20 +349,73 @@ pub fn conjugate_gradient(
         if martens_stop(&phis, settings) {
             break;
         }
-        y.iter_mut().zip(&r).zip(m).for_each(|((y, r), m)| *y = r / m);
-        let ry_new = dot(&r, &y);
         let beta = ry_new / ry;
         ry = ry_new;
-        p.iter_mut().zip(&y).for_each(|(p, y)| *p = y + beta * *p);
+        simd(
+            #[inline(always)]
+            || p.iter_mut().zip(&y).for_each(|(p, y)| *p = y + beta * *p),
+        );
     }
     if saved.last().is_none_or(|s| s.iteration != i) {
-        let phi = phis
-            .last()
-            .copied()
-            .unwrap_or_else(|| -0.5 * x.iter().zip(b).zip(&r).map(|((x, b), r)| x * (b + r)).sum::<f64>());
+        let phi = phis.last().copied().unwrap_or_else(|| phi_of(&x, b, &r));
         saved.push(CgIterate { iteration: i, x, phi });
     }
     CgResult { saved, iterations: i }
+}
+
+/// One CG step in a single pass over the vectors (they are parameter-sized, ~1e6 entries, so
+/// the pass is limited by memory, not arithmetic): `x += alpha p`, `r -= alpha A p`,
+/// `y = r / m`; returns `phi = -1/2 x^T (b + r)` and `r^T y` at the new point.
+#[allow(clippy::type_complexity)]
+fn cg_update(
+    alpha: f64,
+    p: &[f64],
+    ap: &[f64],
+    b: &[f64],
+    m: &[f64],
+    (x, r, y): (&mut [f64], &mut [f64], &mut [f64]),
+) -> (f64, f64) {
+    let n = x.len();
+    assert!(p.len() == n && ap.len() == n && b.len() == n && m.len() == n && r.len() == n && y.len() == n);
+    let (mut phi, mut ry) = ([0.0; 8], [0.0; 8]);
+    simd(
+        #[inline(always)]
+        || {
+            let mut step = |i: usize, k: usize| {
+                let xi = x[i] + alpha * p[i];
+                let ri = r[i] - alpha * ap[i];
+                let yi = ri / m[i];
+                (x[i], r[i], y[i]) = (xi, ri, yi);
+                phi[k] += xi * (b[i] + ri);
+                ry[k] += ri * yi;
+            };
+            let whole = n - n % 8;
+            for i0 in (0..whole).step_by(8) {
+                for k in 0..8 {
+                    step(i0 + k, k);
+                }
+            }
+            for (k, i) in (whole..n).enumerate() {
+                step(i, k);
+            }
+        },
+    );
+    (-0.5 * phi.iter().sum::<f64>(), ry.iter().sum())
+}
+
+/// `phi = -1/2 x^T (b + r)`.
+fn phi_of(x: &[f64], b: &[f64], r: &[f64]) -> f64 {
+    let n = x.len().min(b.len()).min(r.len());
+    -0.5 * simd(
+        #[inline(always)]
+        || {
+            lane_sum(
+                n,
+                #[inline(always)]
+                |i| x[i] * (b[i] + r[i]),
+            )
+        },
+    )
 }
 
 /// Martens' rule: with `k = max(10, 0.1 i)`, stop when `phi_i < 0` and
@@ -411,17 +465,17 @@ impl HfState {
 }
 
 /// Everything one outer iteration needs about the model and its curvature mini-batch.
-struct Problem<'a> {
+struct Problem<'a, S> {
     layout: &'a Layout,
     loss: Loss,
     weight_cost: f64,
     par: Parallelism,
-    batch: Vec<f64>,
+    batch: Vec<S>,
     batch_len: usize,
 }
 
-impl Problem<'_> {
-    fn objective(&self, eval: &mut Evaluator, theta: &[f64], sweeps: &mut u64) -> f64 {
+impl<S: Scalar> Problem<'_, S> {
+    fn objective(&self, eval: &mut Evaluator<S>, theta: &[f64], sweeps: &mut u64) -> f64 {
         *sweeps += self.batch_len as u64;
         eval.objective(self.layout, theta, self.loss, self.weight_cost, &self.batch, self.batch_len, self.par)
     }
@@ -454,15 +508,28 @@ pub fn train(
     model: &mut Autoencoder,
     images: &Matrix,
     params: &HfParams,
-    mut callback: impl FnMut(&Progress, &Autoencoder) -> Control,
+    callback: impl FnMut(&Progress, &Autoencoder) -> Control,
 ) -> Result<TrainReport> {
     params.check()?;
     super::check_images(images, model.config().pixels(), "training images")?;
+    match params.precision {
+        Precision::F32 => train_in::<f32>(model, images, params, callback),
+        Precision::F64 => train_in::<f64>(model, images, params, callback),
+    }
+}
+
+/// [`train`] with the passes over the images in `S`.
+fn train_in<S: Scalar>(
+    model: &mut Autoencoder,
+    images: &Matrix,
+    params: &HfParams,
+    mut callback: impl FnMut(&Progress, &Autoencoder) -> Control,
+) -> Result<TrainReport> {
     let start = Instant::now();
     let (layout, loss) = (model.layout().clone(), model.config().loss);
     let par = parallelism(params.threads);
     let mut state = HfState::new(params, layout.len(), images.rows());
-    let mut eval = Evaluator::default();
+    let mut eval = Evaluator::<S>::default();
     let mut grad = vec![0.0; layout.len()];
     let mut history = Vec::new();
     let mut sweeps = 0_u64;
@@ -525,13 +592,13 @@ pub fn train(
 
 /// One outer iteration: CG on the damped model, backtracking, damping update, line search and
 /// the update of `theta` (left unchanged when no finite decrease is found).
-fn outer_step(
+fn outer_step<S: Scalar>(
     theta: &mut [f64],
-    problem: &Problem<'_>,
+    problem: &Problem<'_, S>,
     grad: &[f64],
     params: &HfParams,
     state: &mut HfState,
-    eval: &mut Evaluator,
+    eval: &mut Evaluator<S>,
     sweeps: &mut u64,
 ) -> StepReport {
     let f_old = problem.objective(eval, theta, sweeps);
@@ -546,23 +613,28 @@ fn outer_step(
         tolerance: params.cg_tolerance,
         save_ratio: params.backtrack_ratio,
     };
-    let mut rz = Vec::new();
+    let (mut rz, mut v_s, mut out_s) = (Vec::new(), Vec::new(), vec![S::ZERO; theta.len()]);
     let mut products = 0_u64;
-    let (acts, scratch) = (&eval.acts, &mut eval.scratch);
-    let theta_now: &[f64] = theta;
+    // The objective at `theta` just above left the mini-batch's activations and `theta` in `S`.
+    let (acts, scratch, theta_s) = (&eval.acts, &mut eval.scratch, &eval.theta);
     let apply = |v: &[f64], out: &mut [f64]| {
+        round_into(v, &mut v_s);
         network::gauss_newton_product(
             problem.layout,
-            theta_now,
+            theta_s,
             problem.loss,
             acts,
-            v,
-            out,
+            &v_s,
+            &mut out_s,
             &mut rz,
             scratch,
             problem.par,
         );
-        axpy(problem.weight_cost + lambda, v, out);
+        let d = problem.weight_cost + lambda;
+        simd(
+            #[inline(always)]
+            || out.iter_mut().zip(&out_s).zip(v).for_each(|((o, g), v)| *o = g.to_f64() + d * v),
+        );
         products += 1;
     };
     let cg = conjugate_gradient(apply, &b, &x0, &precond, &settings);
@@ -612,43 +684,44 @@ fn minibatch_model_decrease(chosen: &CgIterate, grad: &[f64], grad_mb: &[f64], l
 /// Martens' preconditioner `(diag(F) + lambda)^xi` from the empirical Fisher diagonal on the
 /// mini-batch (forward activations must be those of the mini-batch at `theta`), and the
 /// mini-batch gradient of the objective computed on the way.
-fn preconditioner(
-    problem: &Problem<'_>,
+fn preconditioner<S: Scalar>(
+    problem: &Problem<'_, S>,
     theta: &[f64],
-    eval: &mut Evaluator,
+    eval: &mut Evaluator<S>,
     lambda: f64,
     xi: f64,
     sweeps: &mut u64,
 ) -> (Vec<f64>, Vec<f64>) {
-    let mut diag = vec![0.0; theta.len()];
-    let mut grad = vec![0.0; theta.len()];
+    let mut diag = vec![S::ZERO; theta.len()];
+    let mut grad_s = vec![S::ZERO; theta.len()];
     network::output_error(problem.loss, &eval.acts, &problem.batch, &mut eval.delta);
     network::backward(
         problem.layout,
-        theta,
+        &eval.theta,
         &eval.acts,
         &mut eval.delta,
-        &mut grad,
+        &mut grad_s,
         Some(&mut diag),
         &mut eval.scratch,
         problem.par,
     );
     *sweeps += problem.batch_len as u64;
+    let mut grad: Vec<f64> = grad_s.iter().map(|g| g.to_f64()).collect();
     axpy(problem.weight_cost, theta, &mut grad);
-    (diag.iter().map(|d| (d + lambda).powf(xi)).collect(), grad)
+    (diag.iter().map(|d| (d.to_f64() + lambda).powf(xi)).collect(), grad)
 }
 
 /// Tries the saved CG iterates from the last backwards while the objective keeps falling;
 /// returns the chosen one and its objective.
-fn backtrack<'c>(
+fn backtrack<'c, S: Scalar>(
     saved: &'c [CgIterate],
     theta: &[f64],
-    problem: &Problem<'_>,
-    eval: &mut Evaluator,
+    problem: &Problem<'_, S>,
+    eval: &mut Evaluator<S>,
     sweeps: &mut u64,
 ) -> (&'c CgIterate, f64) {
     let mut trial = theta.to_vec();
-    let mut value_at = |x: &[f64], eval: &mut Evaluator, sweeps: &mut u64| {
+    let mut value_at = |x: &[f64], eval: &mut Evaluator<S>, sweeps: &mut u64| {
         trial.iter_mut().zip(theta).zip(x).for_each(|((t, th), x)| *t = th + x);
         finite_or_inf(problem.objective(eval, &trial, sweeps))
     };
@@ -666,15 +739,15 @@ fn backtrack<'c>(
 
 /// Armijo backtracking on `alpha`; 0 when no trial satisfies the condition.
 #[allow(clippy::too_many_arguments)]
-fn line_search(
+fn line_search<S: Scalar>(
     theta: &[f64],
     p: &[f64],
     grad: &[f64],
     f_old: f64,
     f_full_step: f64,
-    problem: &Problem<'_>,
+    problem: &Problem<'_, S>,
     params: &HfParams,
-    eval: &mut Evaluator,
+    eval: &mut Evaluator<S>,
     sweeps: &mut u64,
 ) -> f64 {
     let slope = dot(grad, p);

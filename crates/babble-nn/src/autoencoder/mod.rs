@@ -34,7 +34,7 @@ use crate::matrix::{Matrix, Parallelism};
 use crate::{Error, Result};
 pub use io::{CONFIG_FILE, WEIGHTS_FILE};
 pub use network::{Layout, Loss};
-pub use training::{Control, HfDiagnostics, Outcome, Progress, TrainReport};
+pub use training::{Control, HfDiagnostics, Outcome, Precision, Progress, TrainReport};
 
 /// Lower end of the scaled feature range (§3.3.3: features "scaled to [0.1, 0.9]").
 pub const FEATURE_LOW: f64 = 0.1;

@@ -19,11 +19,14 @@
 //! the damping of eq. 3.3, is `G v = J^T H_L J v`: a forward R-pass, the loss curvature, and the
 //! ordinary backward pass seeded with `H_L R{z_L}` instead of the output error.
 //!
-//! Parameters are one `Vec<f64>`: for each layer the weights `W_l` (`n_{l+1} x n_l`, row-major)
-//! then the bias `b_l` (`n_{l+1}`), so that CG works on plain vectors.
+//! Parameters are one flat vector: for each layer the weights `W_l` (`n_{l+1} x n_l`, row-major)
+//! then the bias `b_l` (`n_{l+1}`), so that CG works on plain vectors. Every pass is generic over
+//! the [`Scalar`] it computes in: `f64` (the model's own parameters, the gradient checks) or `f32`
+//! (the optimisers' large products, [`super::Precision`]).
 
-use super::fast_exp::sigmoid_in_place;
-use crate::matrix::{Op, Parallelism, gemm};
+pub use super::fast_exp::Scalar;
+use super::training::lane_sum;
+use crate::matrix::{Op, Parallelism, gemm, simd};
 
 /// Where each layer's weights and bias sit in the flat parameter vector.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -83,12 +86,12 @@ impl Layout {
     }
 
     /// `(W_l, b_l)` as slices of `theta`.
-    pub fn layer<'a>(&self, theta: &'a [f64], l: usize) -> (&'a [f64], &'a [f64]) {
+    pub fn layer<'a, S>(&self, theta: &'a [S], l: usize) -> (&'a [S], &'a [S]) {
         (&theta[self.weight_range(l)], &theta[self.bias_range(l)])
     }
 
     /// `(W_l, b_l)` as mutable slices of `theta`.
-    pub fn layer_mut<'a>(&self, theta: &'a mut [f64], l: usize) -> (&'a mut [f64], &'a mut [f64]) {
+    pub fn layer_mut<'a, S>(&self, theta: &'a mut [S], l: usize) -> (&'a mut [S], &'a mut [S]) {
         let (w, b) = (self.weight_range(l), self.bias_range(l));
         let (head, tail) = theta[w.start..b.end].split_at_mut(w.len());
         (head, tail)
@@ -112,26 +115,33 @@ pub enum Loss {
 
 impl Loss {
     /// Per-element loss given pre-activation `z`, output `y = sigma(z)` and target `t`.
-    fn value(self, z: f64, y: f64, t: f64) -> f64 {
+    #[inline(always)]
+    fn value<S: Scalar>(self, z: S, y: S, t: S) -> S {
         match self {
-            Loss::CrossEntropy => softplus(z) - t * z,
-            Loss::SquaredError => 0.5 * (y - t) * (y - t),
+            Loss::CrossEntropy => S::softplus(z) - t * z,
+            Loss::SquaredError => {
+                let e = y - t;
+                S::from_f64(0.5) * e * e
+            }
         }
     }
 
     /// `dL/dz` per element.
-    fn dz(self, y: f64, t: f64) -> f64 {
+    fn dz<S: Scalar>(self, y: S, t: S) -> S {
         match self {
             Loss::CrossEntropy => y - t,
-            Loss::SquaredError => (y - t) * y * (1.0 - y),
+            Loss::SquaredError => (y - t) * y * (S::ONE - y),
         }
     }
 
     /// Gauss-Newton curvature `H_L` per element (diagonal, non-negative).
-    pub fn curvature(self, y: f64) -> f64 {
+    pub fn curvature<S: Scalar>(self, y: S) -> S {
         match self {
-            Loss::CrossEntropy => y * (1.0 - y),
-            Loss::SquaredError => (y * (1.0 - y)).powi(2),
+            Loss::CrossEntropy => y * (S::ONE - y),
+            Loss::SquaredError => {
+                let s = y * (S::ONE - y);
+                s * s
+            }
         }
     }
 }
@@ -139,30 +149,30 @@ impl Loss {
 /// The activations of one batch: `h[0]` the input, `h[l]` the output of weight layer `l - 1`,
 /// plus the output pre-activation `z_L`. Reused between calls (the mutable half of the model).
 #[derive(Clone, Debug, Default)]
-pub struct Activations {
+pub struct Activations<S = f64> {
     batch: usize,
-    h: Vec<Vec<f64>>,
-    z_out: Vec<f64>,
+    h: Vec<Vec<S>>,
+    z_out: Vec<S>,
 }
 
-impl Activations {
+impl<S: Scalar> Activations<S> {
     /// Number of cases in the last forward pass.
     pub fn batch(&self) -> usize {
         self.batch
     }
 
     /// The network output `h_L` (batch x `n_L`, row-major).
-    pub fn output(&self) -> &[f64] {
+    pub fn output(&self) -> &[S] {
         self.h.last().map_or(&[], |h| h.as_slice())
     }
 
     /// The output pre-activation `z_L`.
-    pub fn output_preactivation(&self) -> &[f64] {
+    pub fn output_preactivation(&self) -> &[S] {
         &self.z_out
     }
 
     /// Activation of layer `l` (`0` = input).
-    pub fn layer(&self, l: usize) -> &[f64] {
+    pub fn layer(&self, l: usize) -> &[S] {
         &self.h[l]
     }
 
@@ -170,28 +180,28 @@ impl Activations {
         self.batch = batch;
         self.h.resize(layout.sizes.len(), Vec::new());
         for (h, &n) in self.h.iter_mut().zip(&layout.sizes) {
-            h.resize(batch * n, 0.0);
+            h.resize(batch * n, S::ZERO);
         }
-        self.z_out.resize(batch * layout.sizes[layout.layers()], 0.0);
+        self.z_out.resize(batch * layout.sizes[layout.layers()], S::ZERO);
     }
 }
 
 /// `out = input W^T + 1 b^T` for a batch (`input` is batch x `n_in`, `out` batch x `n_out`).
-fn affine_step(out: &mut [f64], input: &[f64], w: &[f64], b: &[f64], batch: usize, par: Parallelism) {
+fn affine_step<S: Scalar>(out: &mut [S], input: &[S], w: &[S], b: &[S], batch: usize, par: Parallelism) {
     let (n_out, n_in) = (b.len(), w.len() / b.len().max(1));
     for row in out.chunks_exact_mut(n_out) {
         row.copy_from_slice(b);
     }
-    gemm(out, batch, n_out, 1.0, (input, batch, n_in, Op::N), (w, n_out, n_in, Op::T), 1.0, par);
+    gemm(out, batch, n_out, S::ONE, (input, batch, n_in, Op::N), (w, n_out, n_in, Op::T), S::ONE, par);
 }
 
 /// Forward pass of the whole network on `batch` cases of `input` (batch x `n_0`).
-pub fn forward(
+pub fn forward<S: Scalar>(
     layout: &Layout,
-    theta: &[f64],
-    input: &[f64],
+    theta: &[S],
+    input: &[S],
     batch: usize,
-    acts: &mut Activations,
+    acts: &mut Activations<S>,
     par: Parallelism,
 ) {
     acts.resize(layout, batch);
@@ -204,85 +214,107 @@ pub fn forward(
         if l + 1 == layout.layers() {
             acts.z_out.copy_from_slice(out);
         }
-        sigmoid_in_place(out);
+        S::sigmoid_in_place(out);
     }
 }
 
 /// Propagates `input` through weight layers `from..to` only (e.g. the encoder half), returning
 /// the activation of layer `to`.
-pub fn propagate(
+pub fn propagate<S: Scalar>(
     layout: &Layout,
-    theta: &[f64],
+    theta: &[S],
     layers: std::ops::Range<usize>,
-    input: &[f64],
+    input: &[S],
     batch: usize,
     par: Parallelism,
-) -> Vec<f64> {
+) -> Vec<S> {
     let mut h = input.to_vec();
     for l in layers {
         let (w, b) = layout.layer(theta, l);
-        let mut out = vec![0.0; batch * layout.sizes[l + 1]];
+        let mut out = vec![S::ZERO; batch * layout.sizes[l + 1]];
         affine_step(&mut out, &h, w, b, batch, par);
-        sigmoid_in_place(&mut out);
+        S::sigmoid_in_place(&mut out);
         h = out;
     }
     h
 }
 
-/// Mean loss per case over the batch of the last forward pass.
-pub fn batch_loss(loss: Loss, acts: &Activations, target: &[f64]) -> f64 {
+/// Mean loss per case over the batch of the last forward pass (each term in `S`, summed in `f64`).
+pub fn batch_loss<S: Scalar>(loss: Loss, acts: &Activations<S>, target: &[S]) -> f64 {
     let (z, y) = (acts.output_preactivation(), acts.output());
-    let total: f64 = z.iter().zip(y).zip(target).map(|((&z, &y), &t)| loss.value(z, y, t)).sum();
+    let n = z.len().min(y.len()).min(target.len());
+    // `value` is inlined and its `match` hoisted out of the loop, which then vectorises.
+    let total = simd(
+        #[inline(always)]
+        || {
+            lane_sum(
+                n,
+                #[inline(always)]
+                |i| loss.value(z[i], y[i], target[i]).to_f64(),
+            )
+        },
+    );
     total / acts.batch.max(1) as f64
 }
 
 /// Writes the output error `dL/dz_L / batch` (the seed of the backward pass of the mean loss).
-pub fn output_error(loss: Loss, acts: &Activations, target: &[f64], delta: &mut Vec<f64>) {
-    let scale = 1.0 / acts.batch.max(1) as f64;
+pub fn output_error<S: Scalar>(loss: Loss, acts: &Activations<S>, target: &[S], delta: &mut Vec<S>) {
+    let scale = S::from_f64(1.0 / acts.batch.max(1) as f64);
     delta.clear();
     delta.extend(acts.output().iter().zip(target).map(|(&y, &t)| loss.dz(y, t) * scale));
 }
 
-/// Values below this magnitude are set to zero in the backward and R passes: saturated sigmoids
-/// otherwise fill the error signals with subnormal numbers, on which x86 arithmetic is ~100x
-/// slower; anything this small contributes nothing to a sum of normal-sized terms.
-const FLUSH_BELOW: f64 = 1e-150;
-
-/// `x`, or 0 when `|x| < FLUSH_BELOW`.
-fn flush_subnormal(x: f64) -> f64 {
-    if x.abs() < FLUSH_BELOW { 0.0 } else { x }
+/// `x`, or 0 when `|x|` is below [`Real::FLUSH_BELOW`] (1e-150 in `f64`, 1e-30 in `f32`):
+/// saturated sigmoids otherwise fill the error signals of the backward and R passes with
+/// subnormal numbers, on which x86 arithmetic is ~100x slower; anything this small contributes
+/// nothing to a sum of normal-sized terms.
+#[inline(always)]
+fn flush_subnormal<S: Scalar>(x: S) -> S {
+    if x.abs() < S::FLUSH_BELOW { S::ZERO } else { x }
 }
 
 /// Ping-pong buffers for the backward and R passes.
 #[derive(Clone, Debug, Default)]
-pub struct Scratch {
-    a: Vec<f64>,
-    b: Vec<f64>,
-    sq_delta: Vec<f64>,
-    sq_h: Vec<f64>,
+pub struct Scratch<S = f64> {
+    a: Vec<S>,
+    b: Vec<S>,
+    sq_delta: Vec<S>,
+    sq_h: Vec<S>,
 }
 
 /// Adds `sum over rows of delta` to `gb`, `delta` being batch x `gb.len()`.
-fn add_column_sums(gb: &mut [f64], delta: &[f64]) {
+fn add_column_sums<S: Scalar>(gb: &mut [S], delta: &[S]) {
     for row in delta.chunks_exact(gb.len()) {
-        gb.iter_mut().zip(row).for_each(|(g, d)| *g += d);
+        gb.iter_mut().zip(row).for_each(|(g, &d)| *g += d);
     }
 }
 
 /// `delta_prev = (delta W) * h (1 - h)`: the error one layer down.
-fn backward_step(
-    delta_prev: &mut Vec<f64>,
-    delta: &[f64],
-    w: &[f64],
-    h: &[f64],
+fn backward_step<S: Scalar>(
+    delta_prev: &mut Vec<S>,
+    delta: &[S],
+    w: &[S],
+    h: &[S],
     batch: usize,
     dims: (usize, usize),
     par: Parallelism,
 ) {
     let (n_in, n_out) = dims;
-    delta_prev.resize(batch * n_in, 0.0);
-    gemm(delta_prev, batch, n_in, 1.0, (delta, batch, n_out, Op::N), (w, n_out, n_in, Op::N), 0.0, par);
-    delta_prev.iter_mut().zip(h).for_each(|(d, &y)| *d = flush_subnormal(*d * y * (1.0 - y)));
+    delta_prev.resize(batch * n_in, S::ZERO);
+    gemm(
+        delta_prev,
+        batch,
+        n_in,
+        S::ONE,
+        (delta, batch, n_out, Op::N),
+        (w, n_out, n_in, Op::N),
+        S::ZERO,
+        par,
+    );
+    simd(
+        #[inline(always)]
+        || delta_prev.iter_mut().zip(h).for_each(|(d, &y)| *d = flush_subnormal(*d * y * (S::ONE - y))),
+    );
 }
 
 /// Backward pass: `grad = J^T delta_out`, `delta_out` being `dL/dz_L` for each case (batch x
@@ -290,14 +322,14 @@ fn backward_step(
 /// the diagonal of the empirical Fisher of the mean loss (Martens' preconditioner), when
 /// `delta_out` is the error of the mean loss.
 #[allow(clippy::too_many_arguments)]
-pub fn backward(
+pub fn backward<S: Scalar>(
     layout: &Layout,
-    theta: &[f64],
-    acts: &Activations,
-    delta_out: &mut Vec<f64>,
-    grad: &mut [f64],
-    mut fisher_diag: Option<&mut [f64]>,
-    scratch: &mut Scratch,
+    theta: &[S],
+    acts: &Activations<S>,
+    delta_out: &mut Vec<S>,
+    grad: &mut [S],
+    mut fisher_diag: Option<&mut [S]>,
+    scratch: &mut Scratch<S>,
     par: Parallelism,
 ) {
     let batch = acts.batch;
@@ -306,8 +338,17 @@ pub fn backward(
         let (n_in, n_out) = layout.dims(l);
         let h = &acts.h[l];
         let (gw, gb) = layout.layer_mut(grad, l);
-        gemm(gw, n_out, n_in, 1.0, (&scratch.a, batch, n_out, Op::T), (h, batch, n_in, Op::N), 0.0, par);
-        gb.fill(0.0);
+        gemm(
+            gw,
+            n_out,
+            n_in,
+            S::ONE,
+            (&scratch.a, batch, n_out, Op::T),
+            (h, batch, n_in, Op::N),
+            S::ZERO,
+            par,
+        );
+        gb.fill(S::ZERO);
         add_column_sums(gb, &scratch.a);
         if let Some(diag) = fisher_diag.as_deref_mut() {
             fisher_step(
@@ -332,45 +373,45 @@ pub fn backward(
 
 /// One layer of the empirical-Fisher diagonal: `diag_W = batch (delta^2)^T (h^2)`.
 #[allow(clippy::too_many_arguments)]
-fn fisher_step(
+fn fisher_step<S: Scalar>(
     layout: &Layout,
     l: usize,
-    diag: &mut [f64],
-    delta: &[f64],
-    h: &[f64],
+    diag: &mut [S],
+    delta: &[S],
+    h: &[S],
     batch: usize,
-    (sq_delta, sq_h): (&mut Vec<f64>, &mut Vec<f64>),
+    (sq_delta, sq_h): (&mut Vec<S>, &mut Vec<S>),
     par: Parallelism,
 ) {
     let (n_in, n_out) = layout.dims(l);
-    let scale = batch as f64;
+    let scale = S::from_f64(batch as f64);
     sq_delta.clear();
-    sq_delta.extend(delta.iter().map(|d| d * d));
+    sq_delta.extend(delta.iter().map(|&d| d * d));
     sq_h.clear();
-    sq_h.extend(h.iter().map(|x| x * x));
+    sq_h.extend(h.iter().map(|&x| x * x));
     let (dw, db) = layout.layer_mut(diag, l);
-    gemm(dw, n_out, n_in, scale, (sq_delta, batch, n_out, Op::T), (sq_h, batch, n_in, Op::N), 0.0, par);
-    db.fill(0.0);
+    gemm(dw, n_out, n_in, scale, (sq_delta, batch, n_out, Op::T), (sq_h, batch, n_in, Op::N), S::ZERO, par);
+    db.fill(S::ZERO);
     add_column_sums(db, sq_delta);
     db.iter_mut().for_each(|x| *x *= scale);
 }
 
 /// Forward R-pass: writes `R{z_L} = J v` (batch x `n_L`) into `rz_out` for the batch of the
 /// last forward pass.
-pub fn r_forward(
+pub fn r_forward<S: Scalar>(
     layout: &Layout,
-    theta: &[f64],
-    v: &[f64],
-    acts: &Activations,
-    rz_out: &mut Vec<f64>,
-    scratch: &mut Scratch,
+    theta: &[S],
+    v: &[S],
+    acts: &Activations<S>,
+    rz_out: &mut Vec<S>,
+    scratch: &mut Scratch<S>,
     par: Parallelism,
 ) {
     let batch = acts.batch;
     for l in 0..layout.layers() {
         let (n_in, n_out) = layout.dims(l);
         let (vw, vb) = layout.layer(v, l);
-        scratch.b.resize(batch * n_out, 0.0);
+        scratch.b.resize(batch * n_out, S::ZERO);
         affine_step(&mut scratch.b, &acts.h[l], vw, vb, batch, par);
         if l > 0 {
             let (w, _) = layout.layer(theta, l);
@@ -378,16 +419,25 @@ pub fn r_forward(
                 &mut scratch.b,
                 batch,
                 n_out,
-                1.0,
+                S::ONE,
                 (&scratch.a, batch, n_in, Op::N),
                 (w, n_out, n_in, Op::T),
-                1.0,
+                S::ONE,
                 par,
             );
         }
         if l + 1 < layout.layers() {
             let h = &acts.h[l + 1];
-            scratch.b.iter_mut().zip(h).for_each(|(r, &y)| *r = flush_subnormal(*r * y * (1.0 - y)));
+            simd(
+                #[inline(always)]
+                || {
+                    scratch
+                        .b
+                        .iter_mut()
+                        .zip(h)
+                        .for_each(|(r, &y)| *r = flush_subnormal(*r * y * (S::ONE - y)))
+                },
+            );
         }
         std::mem::swap(&mut scratch.a, &mut scratch.b);
     }
@@ -398,19 +448,19 @@ pub fn r_forward(
 /// Gauss-Newton product of the mean loss, `out = (1/batch) sum_i J_i^T H_L J_i v`, on the batch
 /// of the last forward pass. `rz` is a reusable buffer.
 #[allow(clippy::too_many_arguments)]
-pub fn gauss_newton_product(
+pub fn gauss_newton_product<S: Scalar>(
     layout: &Layout,
-    theta: &[f64],
+    theta: &[S],
     loss: Loss,
-    acts: &Activations,
-    v: &[f64],
-    out: &mut [f64],
-    rz: &mut Vec<f64>,
-    scratch: &mut Scratch,
+    acts: &Activations<S>,
+    v: &[S],
+    out: &mut [S],
+    rz: &mut Vec<S>,
+    scratch: &mut Scratch<S>,
     par: Parallelism,
 ) {
     r_forward(layout, theta, v, acts, rz, scratch, par);
-    let scale = 1.0 / acts.batch.max(1) as f64;
+    let scale = S::from_f64(1.0 / acts.batch.max(1) as f64);
     rz.iter_mut().zip(acts.output()).for_each(|(r, &y)| *r *= loss.curvature(y) * scale);
     backward(layout, theta, acts, rz, out, None, scratch, par);
 }

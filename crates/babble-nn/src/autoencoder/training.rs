@@ -7,9 +7,9 @@
 //! *case-sweeps*: one forward, backward or R-forward sweep of one image through the network
 //! counts 1, so optimisers can be compared "for equal passes".
 
-use crate::matrix::{Matrix, Parallelism};
+use crate::matrix::{Matrix, Parallelism, simd};
 
-use super::network::{self, Activations, Layout, Loss, Scratch};
+use super::network::{self, Activations, Layout, Loss, Scalar, Scratch};
 
 /// Gradients are computed over the images this many at a time.
 pub(crate) const GRADIENT_CHUNK: usize = 1024;
@@ -109,25 +109,52 @@ impl TrainReport {
     }
 }
 
-/// Copies the listed rows of `images` into `out` (row-major).
-pub(crate) fn gather_rows(images: &Matrix, rows: &[usize], out: &mut Vec<f64>) {
+/// The number type of an optimiser's forward, backward and Gauss-Newton passes. Parameters,
+/// gradients, CG vectors and losses are `f64` either way; only the passes over the images (the
+/// matrix products, ~90 % of a Hessian-free iteration) run in this type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Precision {
+    /// `f32` passes: faer's products run at twice the `f64` rate on this machine (150 vs 72
+    /// GFLOPS single-threaded, 256 x 768 x 500). The thesis does not say; Martens (2010)
+    /// trained his autoencoders in single precision on a GPU. Default.
+    #[default]
+    F32,
+    /// `f64` passes, as the gradient checks use.
+    F64,
+}
+
+/// Copies the listed rows of `images` into `out` (row-major), rounded to `S`.
+pub(crate) fn gather_rows<S: Scalar>(images: &Matrix, rows: &[usize], out: &mut Vec<S>) {
     out.clear();
     for &r in rows {
-        out.extend_from_slice(images.row(r));
+        out.extend(images.row(r).iter().map(|&x| S::from_f64(x)));
     }
 }
 
-/// Buffers reused by objective and gradient evaluations.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct Evaluator {
-    pub acts: Activations,
-    pub scratch: Scratch,
-    pub delta: Vec<f64>,
-    grad_chunk: Vec<f64>,
-    rows: Vec<f64>,
+/// `out = src` rounded to `S`.
+pub(crate) fn round_into<S: Scalar>(src: &[f64], out: &mut Vec<S>) {
+    out.clear();
+    out.resize(src.len(), S::ZERO);
+    simd(
+        #[inline(always)]
+        || out.iter_mut().zip(src).for_each(|(o, &x)| *o = S::from_f64(x)),
+    );
 }
 
-impl Evaluator {
+/// Buffers reused by objective and gradient evaluations, computing in `S`.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Evaluator<S = f64> {
+    pub acts: Activations<S>,
+    pub scratch: Scratch<S>,
+    pub delta: Vec<S>,
+    /// The parameters of the last evaluation, rounded to `S`.
+    pub theta: Vec<S>,
+    grad_chunk: Vec<S>,
+    rows: Vec<S>,
+}
+
+impl<S: Scalar> Evaluator<S> {
     /// Objective and gradient over `rows` of `images` (all rows when `None`), in chunks.
     /// Returns the objective; writes the gradient. Counts 2 case-sweeps per image.
     #[allow(clippy::too_many_arguments)]
@@ -150,17 +177,18 @@ impl Evaluator {
                 &all
             }
         };
+        round_into(theta, &mut self.theta);
         grad.fill(0.0);
-        self.grad_chunk.resize(layout.len(), 0.0);
+        self.grad_chunk.resize(layout.len(), S::ZERO);
         let mut total = 0.0;
         for chunk in rows.chunks(GRADIENT_CHUNK) {
             gather_rows(images, chunk, &mut self.rows);
-            network::forward(layout, theta, &self.rows, chunk.len(), &mut self.acts, par);
+            network::forward(layout, &self.theta, &self.rows, chunk.len(), &mut self.acts, par);
             total += network::batch_loss(loss, &self.acts, &self.rows) * chunk.len() as f64;
             network::output_error(loss, &self.acts, &self.rows, &mut self.delta);
             network::backward(
                 layout,
-                theta,
+                &self.theta,
                 &self.acts,
                 &mut self.delta,
                 &mut self.grad_chunk,
@@ -169,14 +197,14 @@ impl Evaluator {
                 par,
             );
             let w = chunk.len() as f64 / rows.len() as f64;
-            grad.iter_mut().zip(&self.grad_chunk).for_each(|(g, c)| *g += w * c);
+            grad.iter_mut().zip(&self.grad_chunk).for_each(|(g, c)| *g += w * c.to_f64());
         }
         grad.iter_mut().zip(theta).for_each(|(g, t)| *g += weight_cost * t);
         total / rows.len().max(1) as f64 + weight_cost_value(theta, weight_cost)
     }
 
-    /// Objective on the batch `input` (`batch` cases), leaving its activations in `self.acts`.
-    /// Counts 1 case-sweep per image.
+    /// Objective on the batch `input` (`batch` cases), leaving its activations in `self.acts`
+    /// and `theta` rounded in `self.theta`. Counts 1 case-sweep per image.
     #[allow(clippy::too_many_arguments)]
     pub fn objective(
         &mut self,
@@ -184,11 +212,12 @@ impl Evaluator {
         theta: &[f64],
         loss: Loss,
         weight_cost: f64,
-        input: &[f64],
+        input: &[S],
         batch: usize,
         par: Parallelism,
     ) -> f64 {
-        network::forward(layout, theta, input, batch, &mut self.acts, par);
+        round_into(theta, &mut self.theta);
+        network::forward(layout, &self.theta, input, batch, &mut self.acts, par);
         network::batch_loss(loss, &self.acts, input) + weight_cost_value(theta, weight_cost)
     }
 }
@@ -205,12 +234,42 @@ pub(crate) fn all_finite(v: &[f64]) -> bool {
 
 /// `a . b`.
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    simd(
+        #[inline(always)]
+        || {
+            lane_sum(
+                a.len().min(b.len()),
+                #[inline(always)]
+                |i| a[i] * b[i],
+            )
+        },
+    )
 }
 
 /// `y += alpha x`.
 pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
-    y.iter_mut().zip(x).for_each(|(y, x)| *y += alpha * x);
+    simd(
+        #[inline(always)]
+        || y.iter_mut().zip(x).for_each(|(y, x)| *y += alpha * x),
+    );
+}
+
+/// `sum_{i < n} f(i)` accumulated in 8 interleaved partial sums (`i mod 8`), added at the end:
+/// a fixed order, so deterministic, and one the compiler can vectorise (a single running sum
+/// is a chain of dependent additions it may not reorder). Call inside [`simd`].
+#[inline(always)]
+pub(crate) fn lane_sum(n: usize, f: impl Fn(usize) -> f64) -> f64 {
+    let mut acc = [0.0; 8];
+    let whole = n - n % 8;
+    for i0 in (0..whole).step_by(8) {
+        for (k, a) in acc.iter_mut().enumerate() {
+            *a += f(i0 + k);
+        }
+    }
+    for (k, i) in (whole..n).enumerate() {
+        acc[k] += f(i);
+    }
+    acc.iter().sum()
 }
 
 /// The thread budget for `threads` (1 or less: sequential).

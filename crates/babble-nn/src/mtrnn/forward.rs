@@ -146,13 +146,7 @@ pub(crate) fn uniform_activation(model: &MtrnnModel) -> Option<Activation> {
     (model.is_mtrnn() && model.n_in() == model.n_rec() && model.contexts().iter().all(same)).then_some(act)
 }
 
-/// Runs `f` compiled for the best instruction set of this CPU (AVX2 + FMA where present), so
-/// that the element-wise loops inlined into it vectorise; results do not depend on the choice
-/// beyond rounding of fused multiply-adds.
-#[inline(always)]
-pub(crate) fn simd<R>(f: impl FnOnce() -> R) -> R {
-    pulp::Arch::new().dispatch(f)
-}
+pub(crate) use crate::matrix::simd;
 
 /// Sets `z(0)` and `u(0)` of one sequence from its first input `x0` and its learned initial
 /// internal states `init_row` (see the module docs of [`super::params`]).
