@@ -16,7 +16,7 @@ use serde_json::json;
 
 use crate::error::{Error, Result};
 use crate::plot::PALETTE;
-use crate::reproduce::Cell;
+use crate::reproduce::{Cell, Settings};
 use crate::toolbody::artefacts::tool_slug;
 
 use super::fig3_12::TOOLS;
@@ -167,4 +167,13 @@ pub fn cell_tool(cell: &Cell) -> Result<ToolKind> {
 pub fn relative(dir: &Path, path: &Path) -> PathBuf {
     let out = dir.parent().unwrap_or(dir);
     path.strip_prefix(out).map_or_else(|_| path.to_path_buf(), Path::to_path_buf)
+}
+
+/// The chapter-3 work every experiment reads from the artefact cache: tabletop babbling of I
+/// and T, the Hessian-free autoencoder, the body model and its Ce modulation. Full size, idle
+/// machine, 158015d: 750 s (autoencoder 456 s, body 153 s, modulation 137 s;
+/// `babble reproduce fig3.5 ... fig3.17 --jobs 2`, `docs/results.md`). Quick runs count it in
+/// each experiment's own estimate.
+pub fn pipeline_seconds(settings: &Settings) -> Option<(&'static str, f64)> {
+    (!settings.quick).then_some(("chapter-3 pipeline", 750.0))
 }

@@ -186,7 +186,10 @@ impl Experiment for Fig3_5 {
         "PCA of the inferred Cs(0) by grasping position (st = 8), against the image features"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 30.0 } else { 1000.0 }
+        if settings.quick { 30.0 } else { 60.0 }
+    }
+    fn shared_seconds(&self, settings: &Settings) -> Option<(&'static str, f64)> {
+        super::ch3_common::pipeline_seconds(settings)
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
         Ok(tool_cells())
@@ -211,7 +214,10 @@ impl Experiment for Fig3_7 {
         "PCA of the inferred Ce(0) by grasp state (st = 30), against the image features"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 40.0 } else { 2000.0 }
+        if settings.quick { 40.0 } else { 120.0 }
+    }
+    fn shared_seconds(&self, settings: &Settings) -> Option<(&'static str, f64)> {
+        super::ch3_common::pipeline_seconds(settings)
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
         Ok(tool_cells())

@@ -228,7 +228,10 @@ impl Experiment for Fig3_9 {
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
         // The trials are shared with fig3.7 / fig3.12; alone it pays for them.
-        if settings.quick { 30.0 } else { 2000.0 }
+        if settings.quick { 30.0 } else { 120.0 }
+    }
+    fn shared_seconds(&self, settings: &Settings) -> Option<(&'static str, f64)> {
+        super::ch3_common::pipeline_seconds(settings)
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
         Ok(tool_cells())
@@ -323,7 +326,10 @@ impl Experiment for Fig3_11 {
         "PCA of each tool's centre of gravity of the inferred Ce(0)"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 30.0 } else { 2000.0 }
+        if settings.quick { 30.0 } else { 120.0 }
+    }
+    fn shared_seconds(&self, settings: &Settings) -> Option<(&'static str, f64)> {
+        super::ch3_common::pipeline_seconds(settings)
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
         Ok(tool_cells())

@@ -177,7 +177,8 @@ impl Experiment for Fig3_13 {
         "autoencoder (Hessian-free) reconstructions of trained and untrained tools"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 160.0 } else { 3600.0 }
+        // Full: 200 HF iterations, 476-530 s measured on this machine (158015d, `docs/results.md`).
+        if settings.quick { 160.0 } else { 600.0 }
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
         Ok(vec![Cell { id: "autoencoder".into(), params: json!({}) }])

@@ -154,10 +154,12 @@ impl Experiment for Fig3_12 {
         "object moved to a target shown as an image, trained and untrained tools (eq. 3.4)"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        // Quick: measured about 50 s on 2 shared cores. Full: estimated, not measured: the
-        // Hessian-free autoencoder (about 1 h, fig3.13's estimate), 50,000 body and 20,000
-        // modulation iterations (6-15 ms and 15-25 ms each) and 448 inferences (about 2 s each).
-        if settings.quick { 60.0 } else { 3600.0 + 300.0 + 400.0 + 900.0 }
+        // Quick: measured about 50 s on 2 shared cores. Full, beside the shared pipeline: its
+        // trials (448 inferences and episodes), measured about 60 s with 2 jobs, idle.
+        if settings.quick { 60.0 } else { 120.0 }
+    }
+    fn shared_seconds(&self, settings: &Settings) -> Option<(&'static str, f64)> {
+        super::ch3_common::pipeline_seconds(settings)
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
         Ok(super::ch3_common::tool_cells())

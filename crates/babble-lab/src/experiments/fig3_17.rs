@@ -56,8 +56,12 @@ impl Experiment for Fig3_17 {
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
         // Measured quick: about 27 s per cell, two at a time on 2 shared cores (400 iterations of 256
-        // sequences); full: estimated from 15-25 ms per iteration x 20,000 per cell.
-        if settings.quick { 160.0 } else { 6.0 * 400.0 }
+        // sequences); full: five new modulations of 20,000 iterations, 145-185 s each, 473 s
+        // two at a time on an idle machine (Ce seed 0 is the pipeline's).
+        if settings.quick { 160.0 } else { 480.0 }
+    }
+    fn shared_seconds(&self, settings: &Settings) -> Option<(&'static str, f64)> {
+        super::ch3_common::pipeline_seconds(settings)
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let seeds = settings.seeds_or(SEEDS) as u64;

@@ -263,7 +263,10 @@ impl Experiment for Fig3_6 {
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
         // Its own trials (target without the tool): about 0.3 s per motion quick, 2 s full.
-        if settings.quick { 30.0 } else { 1000.0 }
+        if settings.quick { 30.0 } else { 60.0 }
+    }
+    fn shared_seconds(&self, settings: &Settings) -> Option<(&'static str, f64)> {
+        super::ch3_common::pipeline_seconds(settings)
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
         Ok(tool_cells())

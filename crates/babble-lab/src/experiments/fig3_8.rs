@@ -276,7 +276,10 @@ impl Experiment for Fig3_8 {
         "Cs trajectories of generated grasping and non-grasping twins branch after contact"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 30.0 } else { 2000.0 }
+        if settings.quick { 30.0 } else { 120.0 }
+    }
+    fn shared_seconds(&self, settings: &Settings) -> Option<(&'static str, f64)> {
+        super::ch3_common::pipeline_seconds(settings)
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
         Ok(tool_cells())

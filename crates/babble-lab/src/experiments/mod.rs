@@ -40,3 +40,24 @@ pub fn registry() -> Vec<&'static dyn Experiment> {
         &fig3_17::Fig3_17,
     ]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reproduce::{self, Settings};
+
+    #[test]
+    fn estimates_count_the_shared_chapter3_pipeline_once() {
+        let full = Settings::new(false, None, Vec::new());
+        let sharing: Vec<&dyn Experiment> =
+            registry().into_iter().filter(|e| e.shared_seconds(&full).is_some()).collect();
+        assert!(sharing.len() >= 8, "chapter-3 experiments sharing the pipeline: {}", sharing.len());
+        let own: f64 = sharing.iter().map(|e| e.expected_seconds(&full)).sum();
+        let (_, shared) = sharing[0].shared_seconds(&full).unwrap();
+        assert_eq!(reproduce::expected_seconds(&sharing, &full), own + shared);
+        let alone = sharing[0].expected_seconds(&full) + shared;
+        assert_eq!(reproduce::expected_seconds(&sharing[..1], &full), alone);
+        let quick = Settings::new(true, None, Vec::new());
+        assert!(sharing.iter().all(|e| e.shared_seconds(&quick).is_none()));
+    }
+}

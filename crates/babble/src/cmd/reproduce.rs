@@ -89,11 +89,9 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     };
     RunDir::create(&out)?;
     let settings = Settings { experiments: ids.clone(), ..run.settings() };
-    let expected: f64 = ids
-        .iter()
-        .filter_map(|id| experiments.iter().find(|e| e.id() == id))
-        .map(|e| e.expected_seconds(&settings))
-        .sum();
+    let selected: Vec<&dyn reproduce::Experiment> =
+        ids.iter().filter_map(|id| experiments.iter().find(|e| e.id() == id)).copied().collect();
+    let expected = reproduce::expected_seconds(&selected, &settings);
     eprintln!(
         "babble reproduce: {} ({}), expected about {:.0} min of compute on this machine, {} jobs, into {}",
         ids.join(", "),
