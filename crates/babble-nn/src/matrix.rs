@@ -4,7 +4,8 @@
 //! product goes through [`gemm`] (and the [`Matrix`] methods built on it). A matrix here is a
 //! plain `Vec<f64>` in row-major order, so a batch of states is `batch x nodes` and a weight
 //! matrix is `out x in`; `C = alpha * op(A) op(B) + beta * C` with `op` the identity or the
-//! transpose, as in BLAS.
+//! transpose, as in BLAS. [`gemm`] takes `f32` slices too (any [`Real`]), for the
+//! autoencoder's single-precision passes.
 //!
 //! ```
 //! use babble_nn::matrix::{Matrix, Op};
@@ -200,8 +201,8 @@ impl std::ops::IndexMut<(usize, usize)> for Matrix {
 }
 
 /// The floating-point types the products run in: `f64` everywhere by default, `f32` for the
-/// autoencoder's large products when asked ([`crate::autoencoder::Precision`]), where it doubles
-/// faer's throughput (measured 150 vs 72 GFLOPS single-threaded, 256 x 768 x 500).
+/// autoencoder's passes when asked ([`crate::autoencoder::Precision`]), where 16-lane vectors
+/// double faer's throughput.
 pub trait Real:
     faer::traits::ComplexField
     + Copy
@@ -394,7 +395,7 @@ pub fn pad_rows(m: &[f64], rows: usize, cols: usize, op: Op, out: &mut Vec<f64>)
 /// by [`pad_rows`]): the vector-matrix product of a single sequence, where a library gemm
 /// spends more on dispatch than on arithmetic. Columns go in register blocks of 32 (then 8),
 /// each accumulated over all rows with fused multiply-adds, so every block of `M` is read once
-/// and `out` stays in registers. Inline it into a SIMD context (see [`simd`]).
+/// and `out` stays in registers. Inline it into a SIMD context (see `simd` in this module).
 #[inline(always)]
 pub fn vecmat_padded(out: &mut [f64], x: &[f64], m: &[f64]) {
     let ld = out.len();

@@ -110,14 +110,15 @@ impl TrainReport {
 }
 
 /// The number type of an optimiser's forward, backward and Gauss-Newton passes. Parameters,
-/// gradients, CG vectors and losses are `f64` either way; only the passes over the images (the
-/// matrix products, ~90 % of a Hessian-free iteration) run in this type.
+/// gradients, CG vectors and losses are `f64` either way; only the passes over the images (their
+/// matrix products and element-wise work, most of a Hessian-free iteration) run in this type.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Precision {
-    /// `f32` passes: faer's products run at twice the `f64` rate on this machine (150 vs 72
-    /// GFLOPS single-threaded, 256 x 768 x 500). The thesis does not say; Martens (2010)
-    /// trained his autoencoders in single precision on a GPU. Default.
+    /// `f32` passes: faer's products run at about twice the `f64` rate (AVX-512: 16 lanes, not
+    /// 8); the first 12 HF iterations on the 7,680 tabletop images took 19.2 s against 33.6 s
+    /// in `f64` (`docs/results.md`). The thesis does not say; Martens (2010) trained his
+    /// autoencoders in single precision on a GPU. Default.
     #[default]
     F32,
     /// `f64` passes, as the gradient checks use.
