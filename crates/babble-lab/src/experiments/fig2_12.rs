@@ -435,7 +435,8 @@ impl Experiment for Fig2_12 {
         "planar crank and door: learning cycles without, after random and after exploratory babbling"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 90.0 } else { 4.0 * 3600.0 }
+        // Full: 1,404 s of cell time (718 s wall, 2 jobs) on an idle machine, 0ca0126.
+        if settings.quick { 90.0 } else { 1500.0 }
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let sizes = Sizes::for_settings(settings);
