@@ -224,9 +224,6 @@ pub trait Real:
     const ZERO: Self;
     /// 1.
     const ONE: Self;
-    /// Magnitudes below this are flushed to zero by the autoencoder's backward and R passes
-    /// (well above the type's smallest normal number, see `network::flush_subnormal`).
-    const FLUSH_BELOW: Self;
     /// `x` rounded to this type.
     fn from_f64(x: f64) -> Self;
     /// `self` as `f64` (exact).
@@ -238,7 +235,6 @@ pub trait Real:
 impl Real for f64 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
-    const FLUSH_BELOW: Self = 1e-150;
     #[inline(always)]
     fn from_f64(x: f64) -> Self {
         x
@@ -256,7 +252,6 @@ impl Real for f64 {
 impl Real for f32 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
-    const FLUSH_BELOW: Self = 1e-30;
     #[inline(always)]
     fn from_f64(x: f64) -> Self {
         x as f32

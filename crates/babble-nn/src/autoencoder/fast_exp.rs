@@ -18,11 +18,6 @@ pub fn sigmoid(z: f64) -> f64 {
     1.0 / (1.0 + exp(-z))
 }
 
-/// `sigma` applied in place to every entry.
-pub fn sigmoid_in_place(values: &mut [f64]) {
-    values.iter_mut().for_each(|x| *x = sigmoid(*x));
-}
-
 /// `ln(1 + u)` for `u` in `[0, 1]` (the softplus tail; glibc's `ln_1p` was 2.4x the cost of a
 /// whole 768-image forward pass in the loss value). With `s = u / (2 + u)`, or, for
 /// `u > sqrt 2 - 1`, `ln 2 + ln((1 + u) / 2)` with `s = (u - 1) / (u + 3)` (so `|s| <= 0.172`),
@@ -86,6 +81,9 @@ pub fn ln_1p_unit_f32(u: f32) -> f32 {
 
 /// A number type the autoencoder's passes run in: a [`Real`] with its sigmoid and softplus.
 pub trait Scalar: Real {
+    /// Magnitudes below this are flushed to zero by the backward and R passes, well above the
+    /// type's smallest normal number (see `network::flush_subnormal`).
+    const FLUSH_BELOW: Self;
     /// `sigma` applied in place to every entry.
     fn sigmoid_in_place(values: &mut [Self]);
     /// `ln(1 + e^z)`.
@@ -93,10 +91,11 @@ pub trait Scalar: Real {
 }
 
 impl Scalar for f64 {
+    const FLUSH_BELOW: Self = 1e-150;
     fn sigmoid_in_place(values: &mut [Self]) {
         simd(
             #[inline(always)]
-            || sigmoid_in_place(values),
+            || values.iter_mut().for_each(|x| *x = sigmoid(*x)),
         );
     }
     #[inline(always)]
@@ -106,6 +105,7 @@ impl Scalar for f64 {
 }
 
 impl Scalar for f32 {
+    const FLUSH_BELOW: Self = 1e-30;
     fn sigmoid_in_place(values: &mut [Self]) {
         simd(
             #[inline(always)]

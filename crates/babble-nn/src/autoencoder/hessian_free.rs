@@ -366,7 +366,6 @@ pub fn conjugate_gradient(
 /// One CG step in a single pass over the vectors (they are parameter-sized, ~1e6 entries, so
 /// the pass is limited by memory, not arithmetic): `x += alpha p`, `r -= alpha A p`,
 /// `y = r / m`; returns `phi = -1/2 x^T (b + r)` and `r^T y` at the new point.
-#[allow(clippy::type_complexity)]
 fn cg_update(
     alpha: f64,
     p: &[f64],

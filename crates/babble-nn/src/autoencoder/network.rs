@@ -264,7 +264,7 @@ pub fn output_error<S: Scalar>(loss: Loss, acts: &Activations<S>, target: &[S], 
     delta.extend(acts.output().iter().zip(target).map(|(&y, &t)| loss.dz(y, t) * scale));
 }
 
-/// `x`, or 0 when `|x|` is below [`Real::FLUSH_BELOW`] (1e-150 in `f64`, 1e-30 in `f32`):
+/// `x`, or 0 when `|x|` is below [`Scalar::FLUSH_BELOW`] (1e-150 in `f64`, 1e-30 in `f32`):
 /// saturated sigmoids otherwise fill the error signals of the backward and R passes with
 /// subnormal numbers, on which x86 arithmetic is ~100x slower; anything this small contributes
 /// nothing to a sum of normal-sized terms.
