@@ -22,6 +22,14 @@
 //! is projected back, `x ← x − (M̃+hD)⁻¹ J_cᵀ (J_c (M̃+hD)⁻¹ J_cᵀ)⁻¹ φ`, `φ = p_ee(q) − h(s)`,
 //! iterated until |φ| < 1e-12 m. With a prescribed mechanism trajectory the mechanism is not
 //! simulated: `J_ee v⁺ = (dh/ds) ṡ(t+h)` and s follows the trajectory (the arm may be passive).
+//!
+//! **Locked joints** ([`Simulator::lock_joints`]) are taken out of the step rather than held by
+//! stiff rows: their rows and columns of M̃ become the identity with no force, so v_free and
+//! every column of M̃⁻¹ vanish there, their entries of J_c are 0 and they get no friction or
+//! limit rows (the step of the remaining coordinates is then exactly the step of the reduced
+//! arm). The ball block's Delassus matrix may then be singular (a planar arm cannot move the
+//! hand off its plane): it is inverted on its range only (Moore–Penrose), and the projection
+//! stops when the correction it can make is below tolerance.
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -190,6 +198,9 @@ pub struct Simulator {
     disturbance: Disturbance,
     time: f64,
     steps: u64,
+    sweeps: u64,
+    /// Joints held fixed ([`Simulator::lock_joints`]).
+    locked: Vec<bool>,
     q: Vec<f64>,
     v: Vec<f64>,
     s: f64,
@@ -222,6 +233,8 @@ impl Simulator {
             disturbance: Disturbance::default(),
             time: 0.0,
             steps: 0,
+            sweeps: 0,
+            locked: vec![false; n],
             q: vec![0.0; n],
             v: vec![0.0; n],
             s: 0.0,
@@ -233,6 +246,39 @@ impl Simulator {
         };
         sim.set_gains(PdGains::uniform(n, 1000.0, 50.0))?;
         Ok(sim)
+    }
+
+    /// Holds `joints` (0-based) fixed where they are from now on, for a set-up that moves only
+    /// the others (thesis §2.5.2.1: joints 1, 3, 5, 7 "maintained constant"). A locked joint
+    /// is removed from the step (module docs, "Locked joints"): its velocity is zero, nothing
+    /// moves it, and it adds no friction or limit rows; its PD torque is still computed and
+    /// reported but acts on nothing. Replaces any earlier set; errors on an index out of range.
+    pub fn lock_joints(&mut self, joints: &[usize]) -> Result<()> {
+        let n = self.model.dof();
+        if let Some(&j) = joints.iter().find(|&&j| j >= n) {
+            return Err(SimError::Param {
+                field: "locked joint".into(),
+                value: j as f64,
+                reason: format!("the arm has joints 0..{n}"),
+            });
+        }
+        self.locked = (0..n).map(|j| joints.contains(&j)).collect();
+        for j in joints {
+            self.v[*j] = 0.0;
+        }
+        self.reset_warm_start();
+        Ok(())
+    }
+
+    /// Which joints are locked.
+    pub fn locked_joints(&self) -> Vec<usize> {
+        (0..self.locked.len()).filter(|&j| self.locked[j]).collect()
+    }
+
+    /// Inner steps taken and projected Gauss–Seidel sweeps run since the simulator was made
+    /// (a measure of the LCP's cost: at most `solver_iterations` sweeps a step).
+    pub fn solver_work(&self) -> (u64, u64) {
+        (self.steps, self.sweeps)
     }
 
     /// The arm model.
@@ -276,6 +322,9 @@ impl Simulator {
         check_len("joint velocities", self.model.dof(), qd.len())?;
         self.q.copy_from_slice(q);
         self.v.copy_from_slice(qd);
+        for (v, _) in self.v.iter_mut().zip(&self.locked).filter(|(_, l)| **l) {
+            *v = 0.0;
+        }
         self.reset_warm_start();
         Ok(())
     }
@@ -450,6 +499,14 @@ impl Simulator {
         for (i, j) in self.model.joints().iter().enumerate() {
             sc.mt[(i, i)] += h * j.passive.damping;
         }
+        // Locked joints: unit rows and columns and no force, so that v_free and every
+        // column of M̃⁻¹ are 0 there and no other coordinate is coupled to them.
+        for l in (0..n).filter(|&l| self.locked[l]) {
+            sc.mt.row_mut(l).fill(0.0);
+            sc.mt.column_mut(l).fill(0.0);
+            sc.mt[(l, l)] = 1.0;
+            sc.force[l] = 0.0;
+        }
         if let (Some(m), true) = (self.mechanism, nc > n) {
             sc.mt[(n, n)] = m.inertia + h * m.damping;
         }
@@ -461,7 +518,7 @@ impl Simulator {
             sc.minv.set_column(c, &sc.unit);
         }
         for c in 0..nc {
-            let vc = if c < n { self.v[c] } else { self.sd };
+            let vc = if c < n { if self.locked[c] { 0.0 } else { self.v[c] } } else { self.sd };
             let dv: f64 = (0..nc).map(|k| sc.minv[(c, k)] * sc.force[k]).sum();
             sc.v_free[c] = vc + h * dv;
         }
@@ -479,7 +536,7 @@ impl Simulator {
         let nc = self.n_coords();
         let margin = self.params.limit_margin;
         self.scratch.rows.clear();
-        for c in 0..nc {
+        for c in (0..nc).filter(|&c| c >= n || !self.locked[c]) {
             let (friction, lower, upper) = match self.model.joints().get(c) {
                 Some(j) => (j.passive.friction, j.lower, j.upper),
                 None => self
@@ -531,7 +588,7 @@ impl Simulator {
         let sc = &mut self.scratch;
         for r in 0..3 {
             for c in 0..n {
-                sc.jc[(r, c)] = self.data.jac[(r, c)];
+                sc.jc[(r, c)] = if self.locked[c] { 0.0 } else { self.data.jac[(r, c)] };
             }
         }
         if nc > n {
@@ -543,6 +600,10 @@ impl Simulator {
         sc.gc.copy_from(&(&sc.minv * sc.jc.transpose()));
         let acc = &sc.jc * &sc.gc;
         let acc = Matrix3::from_fn(|r, c| acc[(r, c)]);
+        if self.locked.contains(&true) {
+            sc.acc_inv = pseudo_inverse(acc);
+            return Ok(());
+        }
         sc.acc_inv = acc.try_inverse().ok_or(SimError::NotPositiveDefinite {
             what: "loop-closure Delassus matrix (arm singular at the handle)",
             pivot: 0,
@@ -591,6 +652,7 @@ impl Simulator {
         let mut w_c = if has_ball { self.ball_velocity(&v_plus) - target_c } else { Vector3::zeros() };
         let tol = self.params.solver_tolerance;
         for _ in 0..self.params.solver_iterations {
+            self.sweeps += 1;
             let mut change: f64 = 0.0;
             for i in 0..m {
                 let ri = self.scratch.rows[i];
@@ -702,6 +764,11 @@ impl Simulator {
             }
             let mu = self.scratch.acc_inv * phi;
             let dx = &self.scratch.gc * mu;
+            if dx.amax() < self.params.projection_tolerance {
+                // What is left of φ lies where the free coordinates cannot move the hand
+                // (locked joints: normal to the plane of motion).
+                break;
+            }
             for i in 0..n {
                 self.q[i] -= dx[i];
             }
@@ -724,6 +791,23 @@ impl Simulator {
         }
         Ok(())
     }
+}
+
+/// Moore–Penrose inverse of the symmetric positive semi-definite Delassus matrix: directions
+/// whose eigenvalue is below 1e-9 of the largest (the hand cannot move that way, e.g. normal
+/// to the plane when joints are locked) get no impulse.
+fn pseudo_inverse(acc: Matrix3<f64>) -> Matrix3<f64> {
+    let eig = acc.symmetric_eigen();
+    let top = eig.eigenvalues.amax();
+    let mut inv = Matrix3::zeros();
+    for k in 0..3 {
+        let l = eig.eigenvalues[k];
+        if l > 1e-9 * top {
+            let e = eig.eigenvectors.column(k);
+            inv += e * e.transpose() / l;
+        }
+    }
+    inv
 }
 
 impl Simulator {

@@ -31,7 +31,7 @@
 //! angles move by 14–81° on average (mostly clamped at the limits). Reading v in the network's
 //! scaled units instead would give `a_i ≈ 1` for every motion (uniform N(0, 15 deg²) noise).
 
-use babble_sim::{Control, Simulator};
+use babble_sim::Control;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -145,8 +145,7 @@ pub fn random_babbling(config: &PlanarBabblingConfig) -> Result<SequenceSet> {
 /// Runs one plan from rest; records the state after each of the `steps` intervals.
 pub fn simulate_plan(config: &PlanarBabblingConfig, plan: &MotionPlan) -> Result<Sequence> {
     let p = &config.planar;
-    let mut sim = Simulator::new(p.model()?, None, p.sim.clone())?;
-    sim.set_gains(p.gains.clone())?;
+    let mut sim = p.simulator(None)?;
     sim.set_state(&p.full_pose(&plan.start), &[0.0; 7])?;
     let dt = config.sample_interval();
     let per_target = config.steps.div_ceil(plan.targets.len().max(1));

@@ -3,11 +3,15 @@
 //! desk), and the 11 input-output channels of Table 2.4 (3 angles, 3 velocities, 3 torques,
 //! the 2D end-effector position) with their fixed physical ranges.
 //!
-//! **How "held" is realised.** No second simulator: the shipped 7-DOF model is used with the
-//! limits of each held joint narrowed to `[a − b, a + b]` around its hold angle `a`
-//! ([`PlanarConfig::hold_band`] b = 1e-4 rad). The simulator's joint-limit rows (inelastic LCP
-//! constraints, `babble_sim::sim`) then keep the joint inside that band whatever the load, so
-//! the held joints are *locked*, not servoed; their PD set point is the hold angle too. The
+//! **How "held" is realised.** No second model: the shipped 7-DOF model is used with the held
+//! joints *locked* by the simulator ([`babble_sim::Simulator::lock_joints`]: taken out of the
+//! step, zero velocity whatever the load), not servoed; their PD set point is the hold angle
+//! too, and their limits are narrowed to `[a − b, a + b]` around the hold angle `a`
+//! ([`PlanarConfig::hold_band`] b = 1e-4 rad) so that inverse kinematics keeps them there.
+//! With [`PlanarConfig::lock_held`] off, the narrowed limits alone hold them: the simulator's
+//! joint-limit rows (inelastic LCP constraints) keep each inside its band (what babble did
+//! before session 6; the same motion to ~1e-4 rad, at several times the cost, because the
+//! projected Gauss–Seidel solver then iterates ~19 coupled rows a step instead of ~4). The
 //! hold angles are the ones at which the axes of joints 2, 4 and 6 are vertical
 //! (`examples/planar_probe.rs` searches the joint ranges for them): shoulder pitch q1 = 90°
 //! lifts the arm forward to shoulder height, upper-arm yaw q3 = 90° and forearm yaw q5 = 90°
@@ -25,7 +29,7 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use babble_sim::{ArmData, ArmModel, PdGains, Sensors, SimParams, kinematics};
+use babble_sim::{ArmData, ArmModel, Mechanism, PdGains, Sensors, SimParams, Simulator, kinematics};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -47,8 +51,12 @@ pub struct PlanarConfig {
     /// Hold angles of joints 1, 3, 5, 7 [rad]. Default (π/2, π/2, π/2, 0): axes of joints 2, 4, 6
     /// vertical (module docs; the thesis says only "maintained constant", §2.5.2.1).
     pub held_angles: [f64; 4],
-    /// Half-width of the narrowed limits that lock a held joint [rad]. Default 1e-4 (babble's).
+    /// Half-width of the narrowed limits around a held joint's angle [rad]. Default 1e-4
+    /// (babble's).
     pub hold_band: f64,
+    /// Lock the held joints in the simulator (module docs). Default true; false holds them by
+    /// the narrowed limits alone.
+    pub lock_held: bool,
     /// PD gains of eq. 2.7 for all 7 joints (held ones included). Default 1000 N m/rad and
     /// 50 N m s/rad (babble's ACTOROID defaults; the thesis gives none).
     pub gains: PdGains,
@@ -72,6 +80,7 @@ impl Default for PlanarConfig {
         Self {
             held_angles: [FRAC_PI_2, FRAC_PI_2, FRAC_PI_2, 0.0],
             hold_band: 1e-4,
+            lock_held: true,
             gains: PdGains::default(),
             velocity_bound: 16.0,
             torque_bound: 200.0,
@@ -115,6 +124,17 @@ impl PlanarConfig {
             model = model.with_limits(j, a - self.hold_band, a + self.hold_band)?;
         }
         Ok(model)
+    }
+
+    /// A simulator of the set-up, with its gains and the held joints locked
+    /// ([`PlanarConfig::lock_held`]), at q = 0 at rest.
+    pub fn simulator(&self, mechanism: Option<Mechanism>) -> Result<Simulator> {
+        let mut sim = Simulator::new(self.model()?, mechanism, self.sim.clone())?;
+        sim.set_gains(self.gains.clone())?;
+        if self.lock_held {
+            sim.lock_joints(&HELD)?;
+        }
+        Ok(sim)
     }
 
     /// The 7 joint angles with the moving ones `moving` [rad].

@@ -206,8 +206,7 @@ fn attached(task: &PlanarTask, planar: &PlanarConfig, drive: Option<Trajectory>)
     let mech = task.mechanism(planar)?;
     let h = mech.handle(0.0);
     let q = planar.planar_ik([h.x, h.y], &task.attach_guess)?;
-    let mut sim = Simulator::new(planar.model()?, Some(mech), planar.sim.clone())?;
-    sim.set_gains(planar.gains.clone())?;
+    let mut sim = planar.simulator(Some(mech))?;
     sim.attach(0.0, &planar.full_pose(&q))?;
     sim.set_drive(drive)?;
     Ok(sim)
