@@ -388,9 +388,11 @@ pub fn pad_rows(m: &[f64], rows: usize, cols: usize, op: Op, out: &mut Vec<f64>)
 
 /// `out += x M` for one row `x` (`M` is `x.len() x ld`, row-major, `ld = out.len()`, as built
 /// by [`pad_rows`]): the vector-matrix product of a single sequence, where a library gemm
-/// spends more on dispatch than on arithmetic. Columns go in register blocks of 32 (then 8),
-/// each accumulated over all rows with fused multiply-adds, so every block of `M` is read once
-/// and `out` stays in registers. Inline it into a SIMD context (see `simd` in this module).
+/// spends more on dispatch than on arithmetic. Columns go in register blocks of 32, then one
+/// block of the remaining 24, 16 or 8 (so that its 8-wide vectors are independent chains of
+/// fused multiply-adds, not one chain after another), each accumulated over all rows, so
+/// every block of `M` is read once and `out` stays in registers; every column is summed over
+/// the rows in order whatever its block. Inline it into a SIMD context (see `simd` here).
 #[inline(always)]
 pub fn vecmat_padded(out: &mut [f64], x: &[f64], m: &[f64]) {
     let ld = out.len();
@@ -399,6 +401,17 @@ pub fn vecmat_padded(out: &mut [f64], x: &[f64], m: &[f64]) {
     while c0 + 32 <= ld {
         column_block::<32>(out, x, m, c0);
         c0 += 32;
+    }
+    match ld - c0 {
+        24.. => {
+            column_block::<24>(out, x, m, c0);
+            c0 += 24;
+        }
+        16.. => {
+            column_block::<16>(out, x, m, c0);
+            c0 += 16;
+        }
+        _ => {}
     }
     while c0 + 8 <= ld {
         column_block::<8>(out, x, m, c0);
@@ -504,28 +517,31 @@ mod tests {
 
     #[test]
     fn vecmat_padded_matches_the_naive_product_for_both_layouts() {
-        // x (1 x 37) times W^T and W (W is 45 x 37): column counts 45 and 37 exercise the 32-,
-        // 8- and 1-wide blocks; the naive triple loop is the reference.
-        let w = seq(45, 37, 6.0);
-        let x = seq(1, 37, 7.0);
-        let want = naive(&x, Op::N, &w, Op::T);
-        let mut wt = Vec::new();
-        pad_rows(w.as_slice(), 45, 37, Op::T, &mut wt);
-        let mut out = vec![0.0; padded_len(45)];
-        out[..45].fill(1.0);
-        vecmat_padded(&mut out, x.as_slice(), &wt);
-        for j in 0..45 {
-            assert!((out[j] - 1.0 - want[(0, j)]).abs() < 1e-12, "column {j}");
-        }
-        assert!(out[45..].iter().all(|&v| v == 0.0));
-        let d = seq(1, 45, 8.0);
-        let want = naive(&d, Op::N, &w, Op::N);
-        let mut wp = Vec::new();
-        pad_rows(w.as_slice(), 45, 37, Op::N, &mut wp);
-        let mut out = vec![0.0; padded_len(37)];
-        vecmat_padded(&mut out, d.as_slice(), &wp);
-        for j in 0..37 {
-            assert!((out[j] - want[(0, j)]).abs() < 1e-12, "column {j}");
+        // x W^T and d W for W of these shapes: padded widths 48 (32 + 16), 40 (32 + 8), 24, 16,
+        // 8 and 64 exercise every block; the naive triple loop is the reference, and the
+        // padding columns stay 0.
+        for (rows, cols) in [(45, 37), (22, 33), (11, 22), (7, 5), (60, 3)] {
+            let w = seq(rows, cols, 6.0);
+            let x = seq(1, cols, 7.0);
+            let want = naive(&x, Op::N, &w, Op::T);
+            let mut wt = Vec::new();
+            pad_rows(w.as_slice(), rows, cols, Op::T, &mut wt);
+            let mut out = vec![0.0; padded_len(rows)];
+            out[..rows].fill(1.0);
+            vecmat_padded(&mut out, x.as_slice(), &wt);
+            for j in 0..rows {
+                assert!((out[j] - 1.0 - want[(0, j)]).abs() < 1e-12, "{rows}x{cols}: column {j}");
+            }
+            assert!(out[rows..].iter().all(|&v| v == 0.0));
+            let d = seq(1, rows, 8.0);
+            let want = naive(&d, Op::N, &w, Op::N);
+            let mut wp = Vec::new();
+            pad_rows(w.as_slice(), rows, cols, Op::N, &mut wp);
+            let mut out = vec![0.0; padded_len(cols)];
+            vecmat_padded(&mut out, d.as_slice(), &wp);
+            for j in 0..cols {
+                assert!((out[j] - want[(0, j)]).abs() < 1e-12, "{rows}x{cols}: W column {j}");
+            }
         }
     }
 }

@@ -174,8 +174,13 @@ fn mtrnn_without_bias_has_zero_bias_gradient_and_exact_weights() {
 
 #[test]
 fn single_sequence_gradient_matches_finite_differences() {
-    // Batch 1 takes the matrix-vector path instead of the gemm.
-    for spec in [small_mtrnn().with_extra_context(2, 4.0), small_smtrnn().with_parametric_bias(2)] {
+    // Batch 1 takes the matrix-vector paths instead of the gemm (the fused MTRNN step, the
+    // single-sequence S-MTRNN step with Ce and PB).
+    for spec in [
+        small_mtrnn().with_extra_context(2, 4.0),
+        small_smtrnn().with_parametric_bias(2),
+        small_smtrnn().with_extra_context(2, 4.0).with_parametric_bias(1),
+    ] {
         let model = spec.validate().unwrap();
         let params = random_params(&model, 13);
         let batch = Batch::new(&model, &sequences(&model, true, 8)[..1]).unwrap();

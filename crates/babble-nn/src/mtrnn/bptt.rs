@@ -43,11 +43,17 @@ pub fn backward(
         let (n_rec, n_in) = params.w_rec.shape();
         pad_rows(params.w_rec.as_slice(), n_rec, n_in, Op::N, &mut ws.w_padded);
         ws.row_padded.resize(padded_len(n_in), 0.0);
+        let (n_out, n_ctx) = params.w_out.shape();
+        if n_out > 0 {
+            pad_rows(params.w_out.as_slice(), n_out, n_ctx, Op::N, &mut ws.w_out_padded);
+            ws.out_row_padded.resize(padded_len(n_ctx), 0.0);
+        }
     }
     let uniform = uniform_activation(model);
     for t in (1..batch.steps).rev() {
         match uniform {
             Some(act) => backward_step_fused(model, params, batch, ws, t, act),
+            None if batch.batch == 1 => backward_step_single(model, batch, ws, t),
             None => backward_step(model, params, batch, ws, t),
         }
     }
@@ -100,6 +106,35 @@ pub(crate) fn backward_step(
     );
     let (dz, w_padded, row) = (&mut ws.dz, &ws.w_padded, &mut ws.row_padded);
     input_deltas(params, da, dz, w_padded, row, bsz);
+}
+
+/// [`backward_step`] for a single sequence: the same passes in one SIMD context, with
+/// `dz_C(t) += do(t) W_out` and `dz(t-1) = da(t) W_rec` by [`vecmat_padded`] on the padded
+/// matrices that [`backward`] set up.
+fn backward_step_single(model: &MtrnnModel, batch: &Batch, ws: &mut Workspace, t: usize) {
+    let (n_in, n_io, n_rec, n_out) = (model.n_in(), model.n_io(), model.n_rec(), model.n_out());
+    simd(
+        #[inline(always)]
+        || {
+            output_deltas(model, batch, ws, t);
+            if n_out > 0 {
+                let (dout, row) = (&ws.dout[(t - 1) * n_out..t * n_out], &mut ws.out_row_padded);
+                row.fill(0.0);
+                vecmat_padded(row, dout, &ws.w_out_padded);
+                for (d, r) in ws.dz[n_io..n_in].iter_mut().zip(row.iter()) {
+                    *d += r;
+                }
+            }
+            let zt = &ws.z[t * n_in..(t + 1) * n_in];
+            let da = &mut ws.da[(t - 1) * n_rec..t * n_rec];
+            context_deltas(model, zt, &ws.dz, &mut ws.du, &mut ws.dpb, 1);
+            scale_and_carry(model, da, &mut ws.du);
+            let row = &mut ws.row_padded;
+            row.fill(0.0);
+            vecmat_padded(row, da, &ws.w_padded);
+            ws.dz[..n_in].copy_from_slice(&row[..n_in]);
+        },
+    );
 }
 
 /// `dz(t-1) = da(t) W_rec`: one gemm for a batch, [`vecmat_padded`] for a single sequence
@@ -504,7 +539,7 @@ fn column_sums(rows: &[f64], width: usize, out: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mtrnn::test_batches::weighted_batch;
+    use crate::mtrnn::test_batches::{weighted_batch, weighted_sequences};
     use crate::mtrnn::{InitConfig, InputMode, MtrnnSpec, forward};
 
     /// [`backward`] with the generic per-group [`backward_step`] at every step.
@@ -525,6 +560,42 @@ mod tests {
         initial_state_gradients(model, batch, ws, &mut grad);
         weight_gradients(model, batch, ws, &mut grad, false);
         grad
+    }
+
+    #[test]
+    fn single_sequence_smtrnn_passes_agree_with_the_batched_passes() {
+        // One sequence takes `run_step_single` and `backward_step_single` (vector-matrix
+        // products in one SIMD context); the same sequence twice takes the batched gemm passes.
+        // The pair's loss and gradient are twice the single ones, up to the rounding of sums
+        // taken in another order (the finite-difference checks cover both paths).
+        let spec = MtrnnSpec::preset("ch2-smtrnn").unwrap().with_extra_context(2, 4.0);
+        let model = spec.validate().unwrap();
+        assert!(uniform_activation(&model).is_none());
+        let params = MtrnnParams::random(&model, 1, &InitConfig { seed: 5, ..Default::default() });
+        let mut seq = weighted_sequences(&model, 7).swap_remove(0);
+        seq.init_index = 0;
+        let ratios: Vec<f64> = (0..model.n_io()).map(|i| [0.0, 0.5, 1.0][i % 3]).collect();
+        let mode = InputMode::Mix(ratios);
+        let run = |seqs: &[crate::mtrnn::Sequence]| {
+            let batch = Batch::new(&model, seqs).unwrap();
+            let mut ws = Workspace::new();
+            let loss = forward(&model, &params, &batch, &mode, &mut ws).unwrap();
+            let mut grad = params.zeros_like();
+            backward(&model, &params, &batch, &mut ws, &mut grad);
+            (loss, grad)
+        };
+        let (single_loss, single) = run(std::slice::from_ref(&seq));
+        let (pair_loss, pair) = run(&[seq.clone(), seq]);
+        assert!(
+            (pair_loss - 2.0 * single_loss).abs() <= 1e-12 * pair_loss.abs(),
+            "{pair_loss} {single_loss}"
+        );
+        for ((name, one), (_, two)) in single.tensors().iter().zip(pair.tensors()) {
+            let scale = two.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let worst = one.iter().zip(two).fold(0.0f64, |m, (a, b)| m.max((2.0 * a - b).abs()));
+            assert!(scale > 0.0 || *name == "b_rec" || *name == "b_out", "tensor {name} is all zero");
+            assert!(worst <= 1e-12 * scale, "tensor {name}: differs by {worst:e} (scale {scale:e})");
+        }
     }
 
     #[test]

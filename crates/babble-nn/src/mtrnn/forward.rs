@@ -72,6 +72,10 @@ pub struct Workspace {
     pub(crate) w_padded: Vec<f64>,
     /// Single-sequence products: the padded output row.
     pub(crate) row_padded: Vec<f64>,
+    /// Single-sequence S-MTRNN products: `W_out^T` padded in the forward pass, `W_out` in BPTT.
+    pub(crate) w_out_padded: Vec<f64>,
+    /// Single-sequence S-MTRNN products: the padded row of `o(t)` (forward) or `dE/dC(t)` (BPTT).
+    pub(crate) out_row_padded: Vec<f64>,
 }
 
 impl Workspace {
@@ -295,18 +299,26 @@ fn read_out(
     let lhs = (&z_next[n_io..], batch, n_ctx, n_in, Op::N);
     let rhs = (params.w_out.as_slice(), n_out, n_ctx, n_ctx, Op::T);
     gemm_strided(o, batch, n_out, n_out, 1.0, lhs, rhs, 1.0, Parallelism::Sequential);
-    let (act, floor) = (model.io_activation(), model.spec().variance_floor);
     simd(
         #[inline(always)]
         || {
             for b in 0..batch {
-                let ob = &o[b * n_out..(b + 1) * n_out];
-                act.apply_slice(&ob[..n_io], &mut y[b * n_io..(b + 1) * n_io]);
-                Activation::Exp.apply_slice(&ob[n_io..], &mut v[b * n_io..(b + 1) * n_io]);
-                v[b * n_io..(b + 1) * n_io].iter_mut().for_each(|v| *v += floor);
+                let (yb, vb) = (&mut y[b * n_io..(b + 1) * n_io], &mut v[b * n_io..(b + 1) * n_io]);
+                smtrnn_outputs(model, &o[b * n_out..(b + 1) * n_out], yb, vb);
             }
         },
     );
+}
+
+/// One sequence's S-MTRNN outputs from its read-out row `o`: `y = act(o_IO)`,
+/// `v = v_min + exp(o_V)` (eq. 2.11, 2.12).
+#[inline(always)]
+fn smtrnn_outputs(model: &MtrnnModel, o: &[f64], y: &mut [f64], v: &mut [f64]) {
+    let n_io = model.n_io();
+    model.io_activation().apply_slice(&o[..n_io], y);
+    Activation::Exp.apply_slice(&o[n_io..], v);
+    let floor = model.spec().variance_floor;
+    v.iter_mut().for_each(|v| *v += floor);
 }
 
 /// Writes `x(t) = r ⊙ T(t) + (1 - r) ⊙ y(t)` into the input part of `z_next`.
@@ -382,10 +394,15 @@ pub fn forward(
     ws.resize(model, batch.steps, batch.batch);
     set_initial_states(model, params, batch, ws);
     let fused = uniform_activation(model).is_some();
-    if fused && batch.batch == 1 {
+    if batch.batch == 1 {
         let (n_rec, n_in) = params.w_rec.shape();
         pad_rows(params.w_rec.as_slice(), n_rec, n_in, Op::T, &mut ws.w_padded);
         ws.row_padded.resize(padded_len(n_rec), 0.0);
+        let (n_out, n_ctx) = params.w_out.shape();
+        if n_out > 0 {
+            pad_rows(params.w_out.as_slice(), n_out, n_ctx, Op::T, &mut ws.w_out_padded);
+            ws.out_row_padded.resize(padded_len(n_out), 0.0);
+        }
     } else if fused {
         tile(&params.b_rec, batch.batch, &mut ws.bias_tiled);
     }
@@ -444,8 +461,41 @@ fn set_initial_states(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, w
 fn run_step(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, ws: &mut Workspace, t: usize) {
     match uniform_activation(model) {
         Some(act) => run_step_fused(model, params, batch, ws, t, act),
+        None if batch.batch == 1 => run_step_single(model, params, batch, ws, t),
         None => run_step_generic(model, params, batch, ws, t),
     }
+}
+
+/// [`run_step_generic`] for a single sequence (the S-MTRNN of §2.5 learns one teaching
+/// sequence of 1200 steps): the same passes in one SIMD context, with `a(t) = W_rec z(t-1) +
+/// b_rec` and `o(t) = W_out C(t) + b_out` by [`vecmat_padded`] on the padded transposes that
+/// [`forward`] set up (a library gemm of one row spends more on dispatch than on arithmetic).
+fn run_step_single(model: &MtrnnModel, params: &MtrnnParams, batch: &Batch, ws: &mut Workspace, t: usize) {
+    let (n_in, n_io, n_rec, n_out) = (model.n_in(), model.n_io(), model.n_rec(), model.n_out());
+    let (before, after) = ws.z.split_at_mut(t * n_in);
+    let z_prev = &before[(t - 1) * n_in..];
+    let z_next = &mut after[..n_in];
+    let ys = t * n_io..(t + 1) * n_io;
+    let v: &mut [f64] = if n_out > 0 { &mut ws.v[ys.clone()] } else { &mut [] };
+    let y = &mut ws.y[ys.clone()];
+    let (u, row, out_row) = (&mut ws.u, &mut ws.row_padded, &mut ws.out_row_padded);
+    let (w_rec_t, w_out_t, ratios) = (&ws.w_padded, &ws.w_out_padded, &ws.ratios);
+    let targets = &batch.targets[ys];
+    simd(
+        #[inline(always)]
+        || {
+            single_affine(row, z_prev, w_rec_t, &params.b_rec);
+            integrate(model, u, &row[..n_rec]);
+            activate_contexts(model, z_prev, z_next, u, 1);
+            if model.is_mtrnn() {
+                io_outputs(model, u, y, 1);
+            } else {
+                single_affine(out_row, &z_next[n_io..], w_out_t, &params.b_out);
+                smtrnn_outputs(model, &out_row[..n_out], y, v);
+            }
+            feed_input(n_io, n_in, z_next, y, targets, ratios, 1);
+        },
+    );
 }
 
 /// [`run_step`] by the per-group passes: [`forward_step`], then [`feed_input`].

@@ -8,9 +8,14 @@ use rand_chacha::ChaCha8Rng;
 /// Four weighted sequences of lengths 9, 5, 7, 9 strictly inside the sigmoid's range, some
 /// weights exactly 0.
 pub(crate) fn weighted_batch(model: &MtrnnModel, seed: u64) -> Batch {
+    Batch::new(model, &weighted_sequences(model, seed)).unwrap()
+}
+
+/// The sequences of [`weighted_batch`].
+pub(crate) fn weighted_sequences(model: &MtrnnModel, seed: u64) -> Vec<Sequence> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let n = model.n_io();
-    let seqs: Vec<Sequence> = [9usize, 5, 7, 9]
+    [9usize, 5, 7, 9]
         .iter()
         .enumerate()
         .map(|(k, &len)| {
@@ -22,6 +27,5 @@ pub(crate) fn weighted_batch(model: &MtrnnModel, seed: u64) -> Batch {
                 init_index: k,
             }
         })
-        .collect();
-    Batch::new(model, &seqs).unwrap()
+        .collect()
 }
