@@ -55,28 +55,14 @@ impl Activation {
         }
     }
 
-    /// `out = act(u)` element-wise (the match is outside the loop so that it vectorises).
+    /// `out = act(u)` element-wise (the match is outside the loop so that it vectorises), in
+    /// blocks of 8 ([`map_blocks`]).
     #[inline(always)]
-    #[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
     pub fn apply_slice(self, u: &[f64], out: &mut [f64]) {
-        let n = out.len().min(u.len());
-        let (u, out) = (&u[..n], &mut out[..n]);
         match self {
-            Activation::Sigmoid => {
-                for i in 0..n {
-                    out[i] = 1.0 / (1.0 + math::exp(-u[i]));
-                }
-            }
-            Activation::Tanh => {
-                for i in 0..n {
-                    out[i] = math::tanh(u[i]);
-                }
-            }
-            Activation::Exp => {
-                for i in 0..n {
-                    out[i] = math::exp(u[i]);
-                }
-            }
+            Activation::Sigmoid => map_blocks(u, out, |u| 1.0 / (1.0 + math::exp(-u))),
+            Activation::Tanh => map_blocks(u, out, math::tanh),
+            Activation::Exp => map_blocks(u, out, math::exp),
         }
     }
 
@@ -677,6 +663,41 @@ fn reaches(feeds: &[Vec<bool>], start: usize, targets: &[usize]) -> bool {
         stack.extend((0..feeds.len()).filter(|&t| feeds[g][t] && !seen[t]));
     }
     false
+}
+
+/// `out[i] = f(u[i])` over `min(u.len(), out.len())` values in blocks of 8, the last one
+/// zero-padded: in a SIMD context each block is one vector evaluation of `f`, where a plain
+/// loop leaves the tail of a short row (S-MTRNN groups of 20, 11 or 2 nodes) to scalar code
+/// that costs as much as the vectors. Each value is `f` of its input, whatever the blocking.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
+#[allow(clippy::manual_memcpy)] // a slice copy of variable length is a library call
+fn map_blocks(u: &[f64], out: &mut [f64], f: impl Fn(f64) -> f64) {
+    let n = out.len().min(u.len());
+    let (u, out) = (&u[..n], &mut out[..n]);
+    let mut s = 0;
+    while s + 8 <= n {
+        let mut block = [0.0; 8];
+        block.copy_from_slice(&u[s..s + 8]);
+        for l in 0..8 {
+            block[l] = f(block[l]);
+        }
+        out[s..s + 8].copy_from_slice(&block);
+        s += 8;
+    }
+    if s < n {
+        // Element copies: at most 7, where a slice copy would call memcpy.
+        let mut block = [0.0; 8];
+        for l in 0..n - s {
+            block[l] = u[s + l];
+        }
+        for l in 0..8 {
+            block[l] = f(block[l]);
+        }
+        for l in 0..n - s {
+            out[s + l] = block[l];
+        }
+    }
 }
 
 #[cfg(test)]
