@@ -154,6 +154,12 @@ struct Scratch {
     acc_inv: Matrix3<f64>,
     lam: Vec<f64>,
     w: Vec<f64>,
+    /// PGS: the rows' Delassus matrix A (m × m, row-major) and their ball coupling
+    /// `sign_i G_c[coord_i, ·]` (m × 3), rebuilt each step.
+    a_rows: Vec<f64>,
+    g_rows: Vec<f64>,
+    /// v⁺ for the current impulses ([`Simulator::velocity_into`]).
+    v_plus: DVector<f64>,
     lam_c: Vector3<f64>,
     warm_friction: Vec<f64>,
     warm_lower: Vec<f64>,
@@ -175,6 +181,9 @@ impl Scratch {
             acc_inv: Matrix3::zeros(),
             lam: Vec::with_capacity(3 * nc),
             w: Vec::with_capacity(3 * nc),
+            a_rows: Vec::with_capacity(9 * nc * nc),
+            g_rows: Vec::with_capacity(9 * nc),
+            v_plus: DVector::zeros(nc),
             lam_c: Vector3::zeros(),
             warm_friction: vec![0.0; nc],
             warm_lower: vec![0.0; nc],
@@ -514,7 +523,10 @@ impl Simulator {
         for c in 0..nc {
             sc.unit.fill(0.0);
             sc.unit[c] = 1.0;
-            cholesky_solve(&sc.mt, sc.unit.as_mut_slice());
+            // A locked joint's column of M̃⁻¹ is its unit vector (what the solve gives exactly).
+            if c >= n || !self.locked[c] {
+                cholesky_solve(&sc.mt, sc.unit.as_mut_slice());
+            }
             sc.minv.set_column(c, &sc.unit);
         }
         for c in 0..nc {
@@ -597,9 +609,12 @@ impl Simulator {
                 sc.jc[(r, n)] = -t[r];
             }
         }
-        sc.gc.copy_from(&(&sc.minv * sc.jc.transpose()));
-        let acc = &sc.jc * &sc.gc;
-        let acc = Matrix3::from_fn(|r, c| acc[(r, c)]);
+        for i in 0..nc {
+            for r in 0..3 {
+                sc.gc[(i, r)] = (0..nc).map(|k| sc.minv[(i, k)] * sc.jc[(r, k)]).sum();
+            }
+        }
+        let acc = Matrix3::from_fn(|r, c| (0..nc).map(|k| sc.jc[(r, k)] * sc.gc[(k, c)]).sum());
         if self.locked.contains(&true) {
             sc.acc_inv = pseudo_inverse(acc);
             return Ok(());
@@ -645,18 +660,34 @@ impl Simulator {
         }
         let mut lam_c = if has_ball { self.scratch.warm_c } else { Vector3::zeros() };
         // Row velocities w = J v⁺ − target for the current impulses.
-        let v_plus = self.velocity_from(&lam, &lam_c);
+        self.velocity_into(&lam, &lam_c);
+        let v_plus = &self.scratch.v_plus;
         for r in &self.scratch.rows {
             w.push(r.sign * v_plus[r.coord] - r.target);
         }
-        let mut w_c = if has_ball { self.ball_velocity(&v_plus) - target_c } else { Vector3::zeros() };
+        let mut w_c = if has_ball { self.ball_velocity(v_plus) - target_c } else { Vector3::zeros() };
         let tol = self.params.solver_tolerance;
+        // A and the ball coupling as plain arrays (the same products as `a_unit` and `G_c`
+        // lookups, so the same bits), read many times by the sweeps below.
+        let (mut a, mut g) =
+            (std::mem::take(&mut self.scratch.a_rows), std::mem::take(&mut self.scratch.g_rows));
+        a.clear();
+        g.clear();
+        for rk in &self.scratch.rows {
+            for ri in &self.scratch.rows {
+                a.push(self.a_unit(rk, ri));
+            }
+            for r in 0..3 {
+                g.push(if has_ball { self.scratch.gc[(rk.coord, r)] } else { 0.0 });
+            }
+        }
+        let rows = &self.scratch.rows;
         for _ in 0..self.params.solver_iterations {
             self.sweeps += 1;
             let mut change: f64 = 0.0;
             for i in 0..m {
-                let ri = self.scratch.rows[i];
-                let aii = self.a_unit(&ri, &ri);
+                let ri = rows[i];
+                let aii = a[i * m + i];
                 let new = (lam[i] - w[i] / aii).clamp(ri.lo, ri.hi);
                 let delta = new - lam[i];
                 if delta == 0.0 {
@@ -664,13 +695,14 @@ impl Simulator {
                 }
                 lam[i] = new;
                 change = change.max((delta * aii).abs());
-                for (wk, rk) in w.iter_mut().zip(&self.scratch.rows) {
-                    *wk += self.a_unit(rk, &ri) * delta;
+                // Column i (M̃⁻¹ is symmetric only up to rounding, so not row i).
+                for (k, wk) in w.iter_mut().enumerate() {
+                    *wk += a[k * m + i] * delta;
                 }
                 if has_ball {
                     for r in 0..3 {
                         // J_c M̃⁻¹ e_c = row c of G_c (M̃⁻¹ is symmetric).
-                        w_c[r] += self.scratch.gc[(ri.coord, r)] * ri.sign * delta;
+                        w_c[r] += g[i * 3 + r] * ri.sign * delta;
                     }
                 }
             }
@@ -679,8 +711,8 @@ impl Simulator {
                 let delta = -(self.scratch.acc_inv * w_c);
                 lam_c += delta;
                 // w_c becomes 0; unit rows see G_cᵀ δ.
-                for (wk, rk) in w.iter_mut().zip(&self.scratch.rows) {
-                    let gk: f64 = (0..3).map(|r| self.scratch.gc[(rk.coord, r)] * delta[r]).sum();
+                for ((wk, rk), gk) in w.iter_mut().zip(rows).zip(g.chunks_exact(3)) {
+                    let gk: f64 = (0..3).map(|r| gk[r] * delta[r]).sum();
                     *wk += rk.sign * gk;
                 }
                 w_c = Vector3::zeros();
@@ -689,6 +721,8 @@ impl Simulator {
                 break;
             }
         }
+        self.scratch.a_rows = a;
+        self.scratch.g_rows = g;
         self.store_warm_start(&lam, &lam_c);
         self.scratch.lam = lam;
         self.scratch.w = w;
@@ -708,30 +742,38 @@ impl Simulator {
         sc.warm_c = *lam_c;
     }
 
-    /// v⁺ = v_free + M̃⁻¹ (Σ rows sign λ e_c) + G_c λ_c.
-    fn velocity_from(&self, lam: &[f64], lam_c: &Vector3<f64>) -> DVector<f64> {
-        let sc = &self.scratch;
-        let mut v = sc.v_free.clone();
+    /// `scratch.v_plus` = v_free + M̃⁻¹ (Σ rows sign λ e_c) + G_c λ_c.
+    fn velocity_into(&mut self, lam: &[f64], lam_c: &Vector3<f64>) {
+        let sc = &mut self.scratch;
+        let nc = sc.v_free.len();
+        sc.v_plus.copy_from(&sc.v_free);
         for (r, l) in sc.rows.iter().zip(lam) {
-            v.axpy(r.sign * l, &sc.minv.column(r.coord), 1.0);
+            let (coef, col) = (r.sign * l, r.coord);
+            for i in 0..nc {
+                sc.v_plus[i] += coef * sc.minv[(i, col)];
+            }
         }
         if self.mechanism.is_some() {
-            v += &sc.gc * lam_c;
+            for i in 0..nc {
+                sc.v_plus[i] +=
+                    sc.gc[(i, 0)] * lam_c[0] + sc.gc[(i, 1)] * lam_c[1] + sc.gc[(i, 2)] * lam_c[2];
+            }
         }
-        v
     }
 
+    /// J_c v.
     fn ball_velocity(&self, v: &DVector<f64>) -> Vector3<f64> {
-        let jv = &self.scratch.jc * v;
-        Vector3::new(jv[0], jv[1], jv[2])
+        let jc = &self.scratch.jc;
+        Vector3::from_fn(|r, _| (0..v.len()).map(|c| jc[(r, c)] * v[c]).sum())
     }
 
     /// x⁺ = x + h v⁺ (semi-implicit Euler); the mechanism follows its drive if prescribed.
     fn integrate(&mut self, h: f64) {
         let n = self.model.dof();
-        let lam = std::mem::take(&mut self.scratch.lam);
-        let v_plus = self.velocity_from(&lam, &self.scratch.lam_c);
+        let (lam, lam_c) = (std::mem::take(&mut self.scratch.lam), self.scratch.lam_c);
+        self.velocity_into(&lam, &lam_c);
         self.scratch.lam = lam;
+        let v_plus = &self.scratch.v_plus;
         for i in 0..n {
             self.v[i] = v_plus[i];
             self.q[i] += h * v_plus[i];
@@ -763,7 +805,10 @@ impl Simulator {
                 break;
             }
             let mu = self.scratch.acc_inv * phi;
-            let dx = &self.scratch.gc * mu;
+            let gc = &self.scratch.gc;
+            let dx = DVector::from_fn(gc.nrows(), |i, _| {
+                gc[(i, 0)] * mu[0] + gc[(i, 1)] * mu[1] + gc[(i, 2)] * mu[2]
+            });
             if dx.amax() < self.params.projection_tolerance {
                 // What is left of φ lies where the free coordinates cannot move the hand
                 // (locked joints: normal to the plane of motion).

@@ -265,7 +265,7 @@ fn activate_contexts(model: &MtrnnModel, z_prev: &[f64], z_next: &mut [f64], u: 
         for c in model.contexts() {
             let cols = n_io + c.ctx.start..n_io + c.ctx.end;
             match &c.rec {
-                Some(rec) => c.activation.apply_slice(&ub[rec.clone()], &mut zn[cols]),
+                Some(rec) => c.activation.apply_slice_fma(&ub[rec.clone()], &mut zn[cols]),
                 None => zn[cols.clone()].copy_from_slice(&zp[cols]),
             }
         }
@@ -277,7 +277,7 @@ fn activate_contexts(model: &MtrnnModel, z_prev: &[f64], z_next: &mut [f64], u: 
 fn io_outputs(model: &MtrnnModel, u: &[f64], y: &mut [f64], batch: usize) {
     let (n_io, n_rec, act) = (model.n_io(), model.n_rec(), model.io_activation());
     for b in 0..batch {
-        act.apply_slice(&u[b * n_rec..b * n_rec + n_io], &mut y[b * n_io..(b + 1) * n_io]);
+        act.apply_slice_fma(&u[b * n_rec..b * n_rec + n_io], &mut y[b * n_io..(b + 1) * n_io]);
     }
 }
 
@@ -315,8 +315,8 @@ fn read_out(
 #[inline(always)]
 fn smtrnn_outputs(model: &MtrnnModel, o: &[f64], y: &mut [f64], v: &mut [f64]) {
     let n_io = model.n_io();
-    model.io_activation().apply_slice(&o[..n_io], y);
-    Activation::Exp.apply_slice(&o[n_io..], v);
+    model.io_activation().apply_slice_fma(&o[..n_io], y);
+    Activation::Exp.apply_slice_fma(&o[n_io..], v);
     let floor = model.spec().variance_floor;
     v.iter_mut().for_each(|v| *v += floor);
 }
@@ -345,18 +345,23 @@ pub(crate) fn feed_input(
 
 /// The weighted error of one step of one sequence (eq. 2.4, or minus eq. 2.16).
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
 pub(crate) fn step_loss(mtrnn: bool, y: &[f64], v: &[f64], t: &[f64], w: &[f64]) -> f64 {
     let mut e = 0.0;
-    for i in 0..y.len() {
-        if w[i] == 0.0 {
-            continue;
+    if mtrnn {
+        for i in 0..y.len() {
+            let d = y[i] - t[i];
+            e += if w[i] == 0.0 { 0.0 } else { w[i] * d * d };
         }
+        return e;
+    }
+    // Every term computed, zero-weight ones then dropped by a select (so that the logarithms
+    // vectorise); `ln_normal` is `ln` on these normal variances.
+    let (v, t, w) = (&v[..y.len()], &t[..y.len()], &w[..y.len()]);
+    for i in 0..y.len() {
         let d = y[i] - t[i];
-        e += if mtrnn {
-            w[i] * d * d
-        } else {
-            w[i] * (0.5 * math::ln(std::f64::consts::TAU * v[i]) + d * d / (2.0 * v[i]))
-        };
+        let term = w[i] * (0.5 * math::ln_normal(std::f64::consts::TAU * v[i]) + d * d / (2.0 * v[i]));
+        e += if w[i] == 0.0 { 0.0 } else { term };
     }
     e
 }
@@ -631,7 +636,7 @@ fn integrate_activate(
 ) {
     match act {
         Activation::Sigmoid => integrate_with(|u| 1.0 / (1.0 + math::exp_fma(-u)), u, a, bias, taus, out),
-        Activation::Tanh => integrate_with(math::tanh, u, a, bias, taus, out),
+        Activation::Tanh => integrate_with(math::tanh_fma, u, a, bias, taus, out),
         Activation::Exp => integrate_with(math::exp_fma, u, a, bias, taus, out),
     }
 }

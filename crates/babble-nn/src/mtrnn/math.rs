@@ -117,6 +117,27 @@ pub fn ln(x: f64) -> f64 {
     (e * LN2_HI + 2.0 * s * p) + e * LN2_LO
 }
 
+/// [`ln`] for positive normal `x` (NaN and +inf pass through) with selects instead of
+/// branches, so that loops over it vectorise: the S-MTRNN's `ln(2 pi v)`, where
+/// `v = v_min + exp(o) >= exp(-708)` is always normal. Same bits as [`ln`] there.
+#[inline(always)]
+pub fn ln_normal(x: f64) -> f64 {
+    let bits = x.to_bits();
+    let e = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    let high = m > std::f64::consts::SQRT_2;
+    let (m, e) = (if high { m * 0.5 } else { m }, if high { e + 1 } else { e });
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    let mut p = 1.0 / 25.0;
+    for d in [23.0, 21.0, 19.0, 17.0, 15.0, 13.0, 11.0, 9.0, 7.0, 5.0, 3.0, 1.0] {
+        p = p * s2 + 1.0 / d;
+    }
+    let e = e as f64;
+    let r = (e * LN2_HI + 2.0 * s * p) + e * LN2_LO;
+    if x.is_finite() { r } else { x }
+}
+
 /// `x = m 2^e` with `m` in `[1, 2)`, for positive finite `x` (subnormals included).
 fn split(x: f64) -> (f64, i64) {
     let (x, bias) = if x < f64::MIN_POSITIVE { (x * pow2(54), 54) } else { (x, 0) };
@@ -138,25 +159,49 @@ pub fn tanh(u: f64) -> f64 {
     (-m / (2.0 + m)).copysign(u)
 }
 
+/// [`tanh`] with [`exp_fma`] and the series by fused multiply-adds, for SIMD contexts (as
+/// [`exp_fma`]); within a few ulp of [`tanh`] (checked by a test).
+#[inline(always)]
+pub fn tanh_fma(u: f64) -> f64 {
+    let a = u.abs();
+    let a = if a > 22.0 { 22.0 } else { a };
+    let (small, large) = (expm1_small_fma(-2.0 * a), exp_fma(-2.0 * a) - 1.0);
+    let m = if a < 0.17 { small } else { large };
+    (-m / (2.0 + m)).copysign(u)
+}
+
+/// [`expm1_small`] by fused multiply-adds.
+#[inline(always)]
+fn expm1_small_fma(r: f64) -> f64 {
+    let mut p: f64 = 1.0 / 87_178_291_200.0;
+    for d in EXPM1_DENOMINATORS {
+        p = p.mul_add(r, 1.0 / d);
+    }
+    p * r
+}
+
+/// The factorials 13! down to 1! of [`expm1_small`]'s series.
+const EXPM1_DENOMINATORS: [f64; 13] = [
+    6_227_020_800.0,
+    479_001_600.0,
+    39_916_800.0,
+    3_628_800.0,
+    362_880.0,
+    40_320.0,
+    5_040.0,
+    720.0,
+    120.0,
+    24.0,
+    6.0,
+    2.0,
+    1.0,
+];
+
 /// `e^r - 1` for `|r| <= ln(2)/2` by its Taylor series to degree 14.
 #[inline(always)]
 fn expm1_small(r: f64) -> f64 {
     let mut p = 1.0 / 87_178_291_200.0;
-    for d in [
-        6_227_020_800.0,
-        479_001_600.0,
-        39_916_800.0,
-        3_628_800.0,
-        362_880.0,
-        40_320.0,
-        5_040.0,
-        720.0,
-        120.0,
-        24.0,
-        6.0,
-        2.0,
-        1.0,
-    ] {
+    for d in EXPM1_DENOMINATORS {
         p = p * r + 1.0 / d;
     }
     p * r
@@ -190,12 +235,39 @@ mod tests {
     }
 
     #[test]
+    fn branch_free_ln_gives_the_bits_of_ln_on_normal_numbers() {
+        for i in 1..200_000 {
+            let x = (i as f64 * 0.37).powi(3) * 1e-9;
+            assert_eq!(ln_normal(x).to_bits(), ln(x).to_bits(), "ln_normal({x})");
+        }
+        for x in [f64::MIN_POSITIVE, 1.0, std::f64::consts::SQRT_2, 1e300, f64::MAX] {
+            assert_eq!(ln_normal(x).to_bits(), ln(x).to_bits(), "ln_normal({x})");
+        }
+        assert!(ln_normal(f64::NAN).is_nan() && ln_normal(f64::INFINITY) == f64::INFINITY);
+    }
+
+    #[test]
     fn ln_agrees_with_libm_to_a_few_ulp() {
         for i in 1..200_000 {
             let x = (i as f64 * 0.37).powi(3) * 1e-9;
             assert!(ulps(ln(x), x.ln()) < 4.0 || (ln(x) - x.ln()).abs() < 1e-15, "ln({x})");
         }
         assert!(ulps(ln(1e-310), 1e-310f64.ln()) < 4.0);
+    }
+
+    #[test]
+    fn fused_tanh_agrees_with_tanh_and_libm() {
+        for i in -30_000..30_000 {
+            let u = i as f64 * 0.001;
+            let (f, t) = (tanh_fma(u), u.tanh());
+            assert!((f - t).abs() <= 4.0 * f64::EPSILON * t.abs().max(1e-300) + 1e-300, "tanh_fma({u})");
+            // Each within ~2 ulp of the true value (measured worst: 2.1 ulp apart at u = -0.244).
+            assert!(
+                (f - tanh(u)).abs() <= 3.0 * f64::EPSILON * t.abs().max(1e-300) + 1e-300,
+                "tanh_fma({u})"
+            );
+        }
+        assert!(tanh_fma(f64::NAN).is_nan() && tanh_fma(40.0) == 1.0 && tanh_fma(-0.0) == 0.0);
     }
 
     #[test]

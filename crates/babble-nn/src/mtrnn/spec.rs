@@ -66,6 +66,18 @@ impl Activation {
         }
     }
 
+    /// [`Activation::apply_slice`] with the fused-multiply-add [`math::exp_fma`] and
+    /// [`math::tanh_fma`], for the forward passes, which run in a SIMD context (outside one,
+    /// `mul_add` is a library call); within an ulp or two of [`Activation::apply`].
+    #[inline(always)]
+    pub(crate) fn apply_slice_fma(self, u: &[f64], out: &mut [f64]) {
+        match self {
+            Activation::Sigmoid => map_blocks(u, out, |u| 1.0 / (1.0 + math::exp_fma(-u))),
+            Activation::Tanh => map_blocks(u, out, math::tanh_fma),
+            Activation::Exp => map_blocks(u, out, math::exp_fma),
+        }
+    }
+
     /// `act'(u)` written in terms of the output `a = act(u)`.
     #[inline(always)]
     pub fn derivative_from_output(self, a: f64) -> f64 {
