@@ -435,8 +435,9 @@ impl Experiment for Fig2_12 {
         "planar crank and door: learning cycles without, after random and after exploratory babbling"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        // Full: 1,404 s of cell time (718 s wall, 2 jobs) on an idle machine, 0ca0126.
-        if settings.quick { 90.0 } else { 1500.0 }
+        // Full: 561 s of cell time for 5 seeds (280 s wall, 2 jobs) on an idle machine, c28c42f.
+        let seeds = Sizes::for_settings(settings).seeds as f64;
+        if settings.quick { 90.0 } else { 120.0 * seeds }
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let sizes = Sizes::for_settings(settings);
