@@ -154,8 +154,8 @@ struct Scratch {
     acc_inv: Matrix3<f64>,
     lam: Vec<f64>,
     w: Vec<f64>,
-    /// PGS: the rows' Delassus matrix A (m × m, row-major) and their ball coupling
-    /// `sign_i G_c[coord_i, ·]` (m × 3), rebuilt each step.
+    /// PGS: the rows' Delassus matrix A (m × m, row-major) and the rows of G_c at their
+    /// coordinates, `G_c[coord_i, ·]` (m × 3), rebuilt each step.
     a_rows: Vec<f64>,
     g_rows: Vec<f64>,
     /// v⁺ for the current impulses ([`Simulator::velocity_into`]).

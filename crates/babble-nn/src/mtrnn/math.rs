@@ -102,11 +102,15 @@ pub fn ln(x: f64) -> f64 {
     if x.is_infinite() {
         return x;
     }
-    let (mut m, mut e) = split(x);
-    if m > std::f64::consts::SQRT_2 {
-        m *= 0.5;
-        e += 1;
-    }
+    let (m, e) = split(x);
+    ln_of_split(m, e)
+}
+
+/// `ln(m 2^e)` for `m` in `[1, 2)`: `m` halved above sqrt(2) (a select), then the atanh series.
+#[inline(always)]
+fn ln_of_split(m: f64, e: i64) -> f64 {
+    let high = m > std::f64::consts::SQRT_2;
+    let (m, e) = (if high { m * 0.5 } else { m }, if high { e + 1 } else { e });
     let s = (m - 1.0) / (m + 1.0);
     let s2 = s * s;
     let mut p = 1.0 / 25.0;
@@ -125,16 +129,7 @@ pub fn ln_normal(x: f64) -> f64 {
     let bits = x.to_bits();
     let e = ((bits >> 52) & 0x7ff) as i64 - 1023;
     let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
-    let high = m > std::f64::consts::SQRT_2;
-    let (m, e) = (if high { m * 0.5 } else { m }, if high { e + 1 } else { e });
-    let s = (m - 1.0) / (m + 1.0);
-    let s2 = s * s;
-    let mut p = 1.0 / 25.0;
-    for d in [23.0, 21.0, 19.0, 17.0, 15.0, 13.0, 11.0, 9.0, 7.0, 5.0, 3.0, 1.0] {
-        p = p * s2 + 1.0 / d;
-    }
-    let e = e as f64;
-    let r = (e * LN2_HI + 2.0 * s * p) + e * LN2_LO;
+    let r = ln_of_split(m, e);
     if x.is_finite() { r } else { x }
 }
 
@@ -150,6 +145,12 @@ fn split(x: f64) -> (f64, i64) {
 /// Hyperbolic tangent.
 #[inline(always)]
 pub fn tanh(u: f64) -> f64 {
+    tanh_with(u, expm1_small, exp)
+}
+
+/// `tanh(u)` from an `expm1` series for small arguments and an `exp`.
+#[inline(always)]
+fn tanh_with(u: f64, expm1_small: impl Fn(f64) -> f64, exp: impl Fn(f64) -> f64) -> f64 {
     // Branch-free (selects only) so that loops vectorise; tanh(22) rounds to 1; NaN stays NaN.
     let a = u.abs();
     let a = if a > 22.0 { 22.0 } else { a };
@@ -163,11 +164,7 @@ pub fn tanh(u: f64) -> f64 {
 /// [`exp_fma`]); within a few ulp of [`tanh`] (checked by a test).
 #[inline(always)]
 pub fn tanh_fma(u: f64) -> f64 {
-    let a = u.abs();
-    let a = if a > 22.0 { 22.0 } else { a };
-    let (small, large) = (expm1_small_fma(-2.0 * a), exp_fma(-2.0 * a) - 1.0);
-    let m = if a < 0.17 { small } else { large };
-    (-m / (2.0 + m)).copysign(u)
+    tanh_with(u, expm1_small_fma, exp_fma)
 }
 
 /// [`expm1_small`] by fused multiply-adds.
