@@ -11,6 +11,20 @@
 //! ```
 //!
 //! with `I` the regularised incomplete beta function, evaluated by Lentz's continued fraction.
+//!
+//! Beside it, for samples whose means a few capped values decide (Figure 2.12's failed seeds
+//! count at the iteration cap), the median and the Mann–Whitney U (Wilcoxon rank-sum) test in
+//! its normal approximation with tie and continuity corrections, as `scipy.stats.mannwhitneyu`
+//! (`method="asymptotic"`) computes it:
+//!
+//! ```text
+//! U_a = R_a - n_a (n_a + 1) / 2,   U = max(U_a, n_a n_b - U_a)
+//! s^2 = n_a n_b / 12 ((n + 1) - sum_ties (t^3 - t) / (n (n - 1)))
+//! z = (U - n_a n_b / 2 - 1/2) / s,  p = 2 P(Z > z) = 2 Q(1/2, z^2 / 2)    (two-sided, <= 1)
+//! ```
+//!
+//! with `R_a` the rank sum of `a` in the pooled sample (ties get their mean rank) and `Q` the
+//! regularised upper incomplete gamma function.
 
 use serde::{Deserialize, Serialize};
 
@@ -26,6 +40,101 @@ pub fn std_dev(xs: &[f64]) -> f64 {
     }
     let m = mean(xs);
     (xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (xs.len() - 1) as f64).sqrt()
+}
+
+/// Median of `xs` (mean of the middle two for an even count; NaN when empty).
+pub fn median(xs: &[f64]) -> f64 {
+    if xs.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    let k = v.len() / 2;
+    if v.len() % 2 == 1 { v[k] } else { 0.5 * (v[k - 1] + v[k]) }
+}
+
+/// The result of a Mann–Whitney U test (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RankSumTest {
+    /// U of the first sample (`scipy`'s statistic): the pairs in which it is the larger, ties
+    /// counting one half.
+    pub u: f64,
+    /// The normal deviate, continuity-corrected.
+    pub z: f64,
+    /// Two-sided p-value.
+    pub p: f64,
+}
+
+/// Two-sided Mann–Whitney U test, normal approximation (module docs); `None` when a sample is
+/// empty or every value is the same.
+pub fn mann_whitney_u(a: &[f64], b: &[f64]) -> Option<RankSumTest> {
+    let (na, nb) = (a.len() as f64, b.len() as f64);
+    if a.is_empty() || b.is_empty() {
+        return None;
+    }
+    let mut pooled: Vec<(f64, bool)> =
+        a.iter().map(|&x| (x, true)).chain(b.iter().map(|&x| (x, false))).collect();
+    pooled.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let (mut rank_sum_a, mut tie_term, mut i) = (0.0, 0.0, 0);
+    while i < pooled.len() {
+        let j = (i..pooled.len()).find(|&j| pooled[j].0 != pooled[i].0).unwrap_or(pooled.len());
+        let (t, mean_rank) = ((j - i) as f64, (i + j + 1) as f64 / 2.0);
+        rank_sum_a += mean_rank * pooled[i..j].iter().filter(|x| x.1).count() as f64;
+        tie_term += t * t * t - t;
+        i = j;
+    }
+    let n = na + nb;
+    let u = rank_sum_a - na * (na + 1.0) / 2.0;
+    let s2 = na * nb / 12.0 * ((n + 1.0) - tie_term / (n * (n - 1.0)));
+    if s2 <= 0.0 {
+        return None;
+    }
+    let z = (u.max(na * nb - u) - na * nb / 2.0 - 0.5) / s2.sqrt();
+    Some(RankSumTest { u, z, p: normal_two_sided_p(z).min(1.0) })
+}
+
+/// `2 P(Z > z)` for a standard normal Z (`2 Q(1/2, z^2/2)`; 1 for z <= 0).
+pub fn normal_two_sided_p(z: f64) -> f64 {
+    if z <= 0.0 { 1.0 } else { regularized_gamma_q(0.5, 0.5 * z * z) }
+}
+
+/// `Q(a, x) = Γ(a, x) / Γ(a)`, the regularised upper incomplete gamma function, for `a > 0`,
+/// `x >= 0`: the series of `P = 1 - Q` below `x = a + 1`, Lentz's continued fraction above.
+pub fn regularized_gamma_q(a: f64, x: f64) -> f64 {
+    const TINY: f64 = 1e-300;
+    if x <= 0.0 {
+        return 1.0;
+    }
+    let front = (-x + a * x.ln() - ln_gamma(a)).exp();
+    if x < a + 1.0 {
+        let (mut term, mut sum, mut ap) = (1.0 / a, 1.0 / a, a);
+        for _ in 0..1000 {
+            ap += 1.0;
+            term *= x / ap;
+            sum += term;
+            if term.abs() < sum.abs() * 1e-16 {
+                break;
+            }
+        }
+        return 1.0 - front * sum;
+    }
+    let mut b = x + 1.0 - a;
+    let (mut c, mut d) = (1.0 / TINY, 1.0 / b);
+    let mut h = d;
+    for i in 1..1000 {
+        let an = -f64::from(i) * (f64::from(i) - a);
+        b += 2.0;
+        d = an * d + b;
+        d = if d.abs() < TINY { TINY } else { d };
+        c = b + an / c;
+        c = if c.abs() < TINY { TINY } else { c };
+        d = 1.0 / d;
+        h *= d * c;
+        if (d * c - 1.0).abs() < 1e-16 {
+            break;
+        }
+    }
+    front * h
 }
 
 /// The result of a two-sample t-test.
@@ -133,6 +242,28 @@ mod tests {
 
     fn close(a: f64, b: f64, rel: f64) -> bool {
         (a - b).abs() <= rel * b.abs()
+    }
+
+    #[test]
+    fn normal_and_rank_sum_p_values_match_scipy() {
+        // scipy 1.17: 2 * scipy.stats.norm.sf(z)
+        assert!(close(normal_two_sided_p(1.96), 0.04999579029644087, 1e-10));
+        assert!(close(normal_two_sided_p(0.1), 0.920344325445942, 1e-10));
+        assert!(close(normal_two_sided_p(4.0), 6.334248366623973e-05, 1e-10));
+        // scipy.stats.mannwhitneyu(a, b, alternative="two-sided", method="asymptotic"): Figure
+        // 2.12's ten-seed crank iterations, exploratory against random (ties, capped values),
+        // and a tie-free pair.
+        let ex = [6750.0, 7000.0, 18250.0, 18000.0, 9250.0, 23750.0, 30000.0, 30000.0, 2500.0, 19000.0];
+        let ra = [3250.0, 11750.0, 3000.0, 30000.0, 28000.0, 3750.0, 1250.0, 15500.0, 30000.0, 30000.0];
+        let r = mann_whitney_u(&ex, &ra).unwrap();
+        assert_eq!(r.u, 54.0);
+        assert!(close(r.p, 0.7897870595375459, 1e-10), "{r:?}");
+        let r = mann_whitney_u(&[1.2, 3.4, 0.5, 7.7, 2.2], &[5.5, 6.1, 8.0, 9.3, 4.4, 7.0]).unwrap();
+        assert_eq!(r.u, 4.0);
+        assert!(close(r.p, 0.05523425371806383, 1e-10), "{r:?}");
+        assert!(mann_whitney_u(&[2.0, 2.0], &[2.0]).is_none() && mann_whitney_u(&[], &[1.0]).is_none());
+        assert_eq!((median(&ex), median(&ra), median(&[3.0, 1.0, 2.0])), (18125.0, 13625.0, 2.0));
+        assert!(median(&[]).is_nan());
     }
 
     #[test]

@@ -64,12 +64,22 @@ fn quick_fig2_12_writes_the_summary_and_figures() {
     for task in ["crank", "door"] {
         for c in Condition::ALL {
             let s = &summary[task][c.name()];
-            for key in ["iterations_mean", "iterations_std", "seconds_mean", "seeds", "success_rate"] {
+            for key in [
+                "iterations_mean",
+                "iterations_std",
+                "iterations_median",
+                "seconds_mean",
+                "seeds",
+                "success_rate",
+            ] {
                 assert!(s[key].is_number(), "{task}/{}: {key} missing in {s}", c.name());
             }
         }
         assert!(summary[task]["reduction_exploratory_vs_random"].is_number());
         assert!(!summary[task]["p_value_exploratory_vs_random"].is_string());
+        // One seed per condition: the rank test can say nothing (p = 1, or null if tied).
+        let rank_p = &summary[task]["p_value_rank_sum_exploratory_vs_random"];
+        assert!(rank_p.is_null() || rank_p.as_f64() == Some(1.0), "{rank_p}");
     }
     for f in
         ["fig2_12_crank.png", "fig2_12_door.png", "fig2_13_crank.png", "fig2_13_door.png", "variance_map.png"]

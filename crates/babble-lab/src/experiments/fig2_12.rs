@@ -46,7 +46,7 @@ use crate::explore::variance::{
 use crate::output::{read_json, write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, LinePlot, Series, bar_plot, line_plot, success_label};
 use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
-use crate::stats::{mean, std_dev, welch_t_test};
+use crate::stats::{mann_whitney_u, mean, median, std_dev, welch_t_test};
 use crate::training::{TrainedModel, TrainingConfig, fine_tune_start};
 
 /// A condition of Figure 2.12.
@@ -509,6 +509,7 @@ impl Experiment for Fig2_12 {
                 summary[t][c.name()] = json!({
                     "iterations_mean": mean(&it),
                     "iterations_std": std_dev(&it),
+                    "iterations_median": median(&it),
                     "seconds_mean": mean(&per(t, c, "seconds")),
                     "seeds": it.len(),
                     "success_rate": rate,
@@ -525,6 +526,12 @@ impl Experiment for Fig2_12 {
             let p = welch_t_test(&ex, &ra).map_or(f64::NAN, |w| w.p);
             summary[t]["reduction_exploratory_vs_random"] = json!(reduction);
             summary[t]["p_value_exploratory_vs_random"] = json!(p);
+            // Capped failures decide the means: the medians and a rank test beside them.
+            let ranks = RankComparison {
+                medians: (median(&ex), median(&ra)),
+                p: mann_whitney_u(&ex, &ra).map_or(f64::NAN, |r| r.p),
+            };
+            summary[t]["p_value_rank_sum_exploratory_vs_random"] = json!(ranks.p);
             let plot = BarPlot {
                 title: format!("{t}: learning cycles to success (cap {})", sizes.max_iterations),
                 y_label: "iterations (mean ± s.d. over seeds)".into(),
@@ -533,7 +540,7 @@ impl Experiment for Fig2_12 {
             figures.push(relative(dir, &bar_plot(&dir.join(format!("fig2_12_{t}")), &plot)?[1]));
             figures.push(relative(dir, &angle_plot(ctx, &sizes, kind, results, dir)?));
             let secs: Vec<f64> = Condition::ALL.iter().map(|&c| mean(&per(t, c, "seconds"))).collect();
-            claims.extend(claims_for(kind, &sizes, reduction, p, &secs, ctx.settings.quick));
+            claims.extend(claims_for(kind, &sizes, (reduction, p, ranks), &secs, ctx.settings.quick));
         }
         write_json(&dir.join("summary.json"), &summary)?;
         write_cells_csv(&dir.join("cells.csv"), results)?;
@@ -587,12 +594,18 @@ fn variance_map(record: &VarianceRecord, dir: &Path) -> Result<PathBuf> {
     )
 }
 
-/// The claims of one task.
+/// Medians of the exploratory and random iteration counts and their Mann–Whitney p.
+#[derive(Debug, Clone, Copy)]
+struct RankComparison {
+    medians: (f64, f64),
+    p: f64,
+}
+
+/// The claims of one task: `(reduction of the mean, Welch p, ranks)` of exploratory vs random.
 fn claims_for(
     kind: PlanarTaskKind,
     sizes: &Sizes,
-    reduction: f64,
-    p: f64,
+    (reduction, p, ranks): (f64, f64, RankComparison),
     secs: &[f64],
     quick: bool,
 ) -> Vec<Claim> {
@@ -630,7 +643,13 @@ fn claims_for(
     let mut claims = vec![Claim {
             claim: format!("{t}: exploratory babbling needs fewer learning cycles than random babbling"),
             thesis: format!("{thesis_red} % fewer, t-test p < 0.05 (§2.5.3, Fig. 2.12)"),
-            ours: format!("{:.1} % fewer, Welch p = {p:.3} ({setting})", 100.0 * reduction),
+            ours: format!(
+                "{:.1} % fewer, Welch p = {p:.3}; medians {:.0} vs {:.0}, rank-sum p = {:.3} ({setting})",
+                100.0 * reduction,
+                ranks.medians.0,
+                ranks.medians.1,
+                ranks.p
+            ),
             verdict,
             rule: "reproduced if >= 50 % fewer and Welch p < 0.05; partly if fewer at all; failed runs count at the cap".into(),
         }];
