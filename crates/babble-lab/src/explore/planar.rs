@@ -9,9 +9,10 @@
 //! too, and their limits are narrowed to `[a − b, a + b]` around the hold angle `a`
 //! ([`PlanarConfig::hold_band`] b = 1e-4 rad) so that inverse kinematics keeps them there.
 //! With [`PlanarConfig::lock_held`] off, the narrowed limits alone hold them: the simulator's
-//! joint-limit rows (inelastic LCP constraints) keep each inside its band (what babble did
-//! before session 6; the same motion to ~1e-4 rad, at several times the cost, because the
-//! projected Gauss–Seidel solver then iterates ~19 coupled rows a step instead of ~4). The
+//! joint-limit rows (inelastic LCP constraints) keep each inside its band: the moving joints
+//! then move the same to ~1e-6 rad (`babble-sim`'s `tests/joint_locking.rs`), at several times
+//! the cost, because the projected Gauss–Seidel solver iterates ~19 coupled rows a step
+//! instead of ~4 (30-60 sweeps instead of ~6 on the planar door). The
 //! hold angles are the ones at which the axes of joints 2, 4 and 6 are vertical
 //! (`examples/planar_probe.rs` searches the joint ranges for them): shoulder pitch q1 = 90°
 //! lifts the arm forward to shoulder height, upper-arm yaw q3 = 90° and forearm yaw q5 = 90°
