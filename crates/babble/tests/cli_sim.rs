@@ -276,3 +276,19 @@ fn render_usage_errors_exit_2() {
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     assert!(lonely.join("episode.gif").exists());
 }
+
+#[test]
+fn bench_planar_reports_one_60_s_check_and_its_solver_sweeps() {
+    let out = babble(&["bench", "planar", "--task", "door", "--iterations", "1", "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["inner_steps"], 59_950, "{v}");
+    assert_eq!(v["locked"], true);
+    assert!((v["simulated_s"].as_f64().unwrap() - 59.95).abs() < 1e-9, "{v}");
+    let sweeps = v["sweeps_per_step"].as_f64().unwrap();
+    assert!((1.0..=100.0).contains(&sweeps), "{v}");
+    assert!(v["median_ms"].as_f64().unwrap() > 0.0);
+    let bad = babble(&["bench", "planar", "--task", "drawer"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--task must be crank or door"));
+}

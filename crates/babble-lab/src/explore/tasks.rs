@@ -199,6 +199,8 @@ pub struct PlanarExecution {
     pub recording: PlanarRecording,
     /// Its success measure.
     pub score: TaskScore,
+    /// The simulator's inner steps and solver sweeps ([`Simulator::solver_work`]).
+    pub solver_work: (u64, u64),
 }
 
 /// The arm attached to the task's mechanism at its start, at rest.
@@ -287,5 +289,5 @@ pub fn execute_offline(
         let prev = if k == 0 { q0 } else { targets[k - 1] };
         Ok(pd(planar, &targets[k], &prev, dt))
     })?;
-    Ok(PlanarExecution { score: task.score(&rec.mechanism), recording: rec })
+    Ok(PlanarExecution { score: task.score(&rec.mechanism), recording: rec, solver_work: sim.solver_work() })
 }

@@ -5,6 +5,12 @@
 //! the median over the timed iterations and the network size, and for the three sizes of issue
 //! #3's speed targets the target and whether the median meets it (`--json`: `target_ms`,
 //! `target_met`, both `null` for other sizes).
+//!
+//! `babble bench planar --task door [--json]` times one closed-loop check of Figure 2.12: the
+//! planar arm replaying its 1,200-sample (60 s) teaching motion on the crank or door, at the
+//! simulator's 1 ms inner step, and reports the median, the inner steps and the projected
+//! Gauss–Seidel sweeps per step (`--unlocked`: the held joints held by narrow limits instead of
+//! locked, for comparison).
 
 use std::time::Instant;
 
@@ -20,6 +26,25 @@ use crate::exit::UsageError;
 pub enum BenchCommand {
     /// Median time of one MTRNN training iteration (forward, BPTT, update).
     Mtrnn(MtrnnBenchArgs),
+    /// Median time of one planar offline run of 60 s (Figure 2.12's check).
+    Planar(PlanarBenchArgs),
+}
+
+/// Arguments of `babble bench planar`.
+#[derive(Debug, Args)]
+pub struct PlanarBenchArgs {
+    /// Task: crank or door (the thesis's sizes, §2.5.2.3).
+    #[arg(long, default_value = "door")]
+    pub task: String,
+    /// Timed runs (the median is reported).
+    #[arg(long, default_value_t = 10)]
+    pub iterations: usize,
+    /// Hold joints 1, 3, 5, 7 by narrow limits instead of locking them.
+    #[arg(long)]
+    pub unlocked: bool,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `babble bench mtrnn`.
@@ -49,7 +74,53 @@ pub struct MtrnnBenchArgs {
 pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Mtrnn(a) => mtrnn(a),
+        BenchCommand::Planar(a) => planar(a),
     }
+}
+
+fn planar(a: PlanarBenchArgs) -> anyhow::Result<()> {
+    use babble_lab::explore::planar::PlanarConfig;
+    use babble_lab::explore::tasks::{PlanarTask, demonstrate, execute_offline};
+    let task = match a.task.as_str() {
+        "crank" => PlanarTask::crank(),
+        "door" => PlanarTask::door(),
+        other => return Err(UsageError(format!("--task must be crank or door, got {other:?}")).into()),
+    };
+    if a.iterations == 0 {
+        return Err(UsageError("--iterations must be >= 1".into()).into());
+    }
+    let planar = PlanarConfig { lock_held: !a.unlocked, ..PlanarConfig::default() };
+    let demo = demonstrate(&task, &planar).context("the planar demonstration")?;
+    let targets: Vec<[f64; 3]> = (1..demo.recording.steps).map(|k| demo.recording.q(k)).collect();
+    let mut samples = Vec::with_capacity(a.iterations);
+    let mut work = (0, 0);
+    for _ in 0..a.iterations {
+        let start = Instant::now();
+        let run = execute_offline(&task, &planar, &targets)?;
+        samples.push(start.elapsed().as_secs_f64() * 1e3);
+        work = run.solver_work;
+    }
+    let (min, max) = samples.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &s| (lo.min(s), hi.max(s)));
+    let median = median_ms(samples);
+    let sweeps = work.1 as f64 / work.0.max(1) as f64;
+    let simulated = demo.recording.steps.saturating_sub(1) as f64 * task.sample_interval;
+    if a.json {
+        let out = serde_json::json!({
+            "median_ms": median, "min_ms": min, "max_ms": max, "task": a.task, "locked": !a.unlocked,
+            "simulated_s": simulated, "inner_steps": work.0, "sweeps_per_step": sweeps,
+            "iterations": a.iterations, "threads": 1,
+        });
+        println!("{out}");
+    } else {
+        println!(
+            "planar {} ({}): median {median:.1} ms per {simulated:.2} s run (min {min:.1}, max {max:.1}, {} timed)",
+            a.task,
+            if a.unlocked { "held by narrow limits" } else { "held joints locked" },
+            a.iterations
+        );
+        println!("  {} inner steps, {sweeps:.1} solver sweeps a step", work.0);
+    }
+    Ok(())
 }
 
 /// Smooth synthetic sequences strictly inside the IO activation's range.
