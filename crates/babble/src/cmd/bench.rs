@@ -100,8 +100,7 @@ fn planar(a: PlanarBenchArgs) -> anyhow::Result<()> {
         samples.push(start.elapsed().as_secs_f64() * 1e3);
         work = run.solver_work;
     }
-    let (min, max) = samples.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &s| (lo.min(s), hi.max(s)));
-    let median = median_ms(samples);
+    let (median, min, max) = summarize(&samples);
     let sweeps = work.1 as f64 / work.0.max(1) as f64;
     let simulated = demo.recording.steps.saturating_sub(1) as f64 * task.sample_interval;
     if a.json {
@@ -149,10 +148,10 @@ fn target_ms(preset: &str, batch: usize, steps: usize) -> Option<f64> {
     TARGETS.iter().find(|t| (t.0, t.1, t.2) == (preset, batch, steps)).map(|t| t.3)
 }
 
-fn median_ms(mut samples: Vec<f64>) -> f64 {
-    samples.sort_by(f64::total_cmp);
-    let n = samples.len();
-    if n % 2 == 1 { samples[n / 2] } else { 0.5 * (samples[n / 2 - 1] + samples[n / 2]) }
+/// `(median, min, max)` of the timed samples [ms].
+fn summarize(samples: &[f64]) -> (f64, f64, f64) {
+    let (min, max) = samples.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &s| (lo.min(s), hi.max(s)));
+    (babble_lab::stats::median(samples), min, max)
 }
 
 fn mtrnn(a: MtrnnBenchArgs) -> anyhow::Result<()> {
@@ -178,8 +177,7 @@ fn mtrnn(a: MtrnnBenchArgs) -> anyhow::Result<()> {
         trainer.iterate(&batch)?;
         samples.push(start.elapsed().as_secs_f64() * 1e3);
     }
-    let (min, max) = samples.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &s| (lo.min(s), hi.max(s)));
-    let median = median_ms(samples);
+    let (median, min, max) = summarize(&samples);
     let parameters = model.n_weights() + a.batch * model.n_init();
     let target = target_ms(&a.preset, a.batch, a.steps);
     let met = target.map(|t| median <= t);
