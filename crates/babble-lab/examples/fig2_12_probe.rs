@@ -41,7 +41,8 @@ fn main() {
     let start = fresh_smtrnn(&set, &SmtrnnTraining::default()).expect("net");
     let batch = Batch::new(&start.model, &nn_sequences(&set, 0)).expect("batch");
     let scored = batch.total_weight();
-    let tc = TrainConfig { optimiser: adam(lr), input_mode, trainable: Trainable::All };
+    let tc =
+        TrainConfig { optimiser: adam(lr), input_mode, trainable: Trainable::All, ..TrainConfig::default() };
     let mut trainer = Trainer::new(&start.model, start.params.clone(), tc).expect("trainer");
     let mut current = start;
     let scaled = set.scaled();

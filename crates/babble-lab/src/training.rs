@@ -16,8 +16,8 @@ use std::path::Path;
 
 use babble_nn::matrix::Matrix;
 use babble_nn::mtrnn::{
-    self, Batch, InitConfig, InitialState, InputMode, MtrnnModel, MtrnnParams, MtrnnSpec, TrainConfig,
-    Trainable, Trainer,
+    self, Batch, InitConfig, InitialState, InputMode, MtrnnModel, MtrnnParams, MtrnnSpec, Products,
+    TrainConfig, Trainable, Trainer,
 };
 use babble_nn::optim::{Method, OptimiserConfig};
 use serde::{Deserialize, Serialize};
@@ -53,6 +53,10 @@ pub struct TrainingConfig {
     pub checkpoint_every: usize,
     /// Record the learning curve every this many iterations. Default 100.
     pub log_every: usize,
+    /// Precision of the batched matrix products ([`Products`]): `"f32"` (default; about 1.5
+    /// times faster on 150 babbling motions x 30 steps, the gradient the same to single
+    /// precision) or `"f64"`. The thesis does not say. Single-sequence training is `f64` either way.
+    pub products: Products,
 }
 
 impl Default for TrainingConfig {
@@ -70,6 +74,7 @@ impl Default for TrainingConfig {
             init: InitConfig::default(),
             checkpoint_every: 1000,
             log_every: 100,
+            products: Products::F32,
         }
     }
 }
@@ -260,6 +265,7 @@ pub fn train(
         optimiser: config.optimiser.clone(),
         input_mode: InputMode::ClosedLoop,
         trainable: Trainable::All,
+        products: config.products,
     };
     let mut trainer = Trainer::new(&current.model, current.params.clone(), tc)?;
     while log.iterations < config.max_iterations {

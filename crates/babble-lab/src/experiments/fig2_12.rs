@@ -374,6 +374,7 @@ pub fn fine_tune_until_success(
         optimiser: adam(sizes.learning_rate),
         input_mode: teacher_forced_mode(sizes.teacher_ratio, start.model.n_io()),
         trainable: Trainable::All,
+        ..TrainConfig::default()
     };
     let mut trainer = Trainer::new(&start.model, start.params.clone(), tc)?;
     let mut current = start;

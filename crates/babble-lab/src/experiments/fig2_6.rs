@@ -374,6 +374,7 @@ pub fn fine_tune_to_model(
         optimiser: sizes.fine_tune_optimiser.clone(),
         input_mode: InputMode::ClosedLoop,
         trainable: Trainable::All,
+        ..TrainConfig::default()
     };
     let mut trainer = Trainer::new(&start.model, start.params.clone(), tc)?;
     let mut current = start;

@@ -105,6 +105,7 @@ pub fn train_smtrnn(
         optimiser: config.optimiser.clone(),
         input_mode: teacher_forced_mode(config.teacher_ratio, start.model.n_io()),
         trainable: Trainable::All,
+        ..TrainConfig::default()
     };
     let mut trainer = Trainer::new(&start.model, start.params.clone(), tc)?;
     let mut curve = Vec::new();

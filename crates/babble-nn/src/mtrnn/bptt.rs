@@ -23,7 +23,7 @@ use super::data::Batch;
 use super::forward::{Workspace, simd, uniform_activation};
 use super::params::MtrnnParams;
 use super::spec::{Activation, MtrnnModel};
-use crate::matrix::{Op, Parallelism, gemm, gemm_strided, pad_rows, padded_len, vecmat_padded};
+use crate::matrix::{Op, Parallelism, Real, gemm, gemm_strided, pad_rows, padded_len, vecmat_padded};
 
 /// Writes into `grad` the gradient of the loss of the last [`super::forward`] call on the same
 /// `batch` (connectivity-masked: unconnected weights get 0; biases get 0 when the spec has none).
@@ -39,6 +39,7 @@ pub fn backward(
     ws.dz.fill(0.0);
     ws.dpb.fill(0.0);
     ws.db.fill(0.0);
+    ws.dz32.fill(0.0);
     if batch.batch == 1 {
         let (n_rec, n_in) = params.w_rec.shape();
         pad_rows(params.w_rec.as_slice(), n_rec, n_in, Op::N, &mut ws.w_padded);
@@ -56,6 +57,11 @@ pub fn backward(
             None if batch.batch == 1 => backward_step_single(model, batch, ws, t),
             None => backward_step(model, params, batch, ws, t),
         }
+    }
+    if ws.f32_pass {
+        // dE/dz(0) came out of the last f32 product.
+        let (dz, dz32) = (&mut ws.dz, &ws.dz32);
+        dz.iter_mut().zip(dz32).for_each(|(d, &x)| *d = f64::from(x));
     }
     initial_state_gradients(model, batch, ws, grad);
     weight_gradients(model, batch, ws, grad, uniform.is_some());
@@ -187,44 +193,65 @@ fn backward_step_fused(
     let ys = t * bsz * n_io..(t + 1) * bsz * n_io;
     let (y, tg, w) = (&ws.y[ys.clone()], &batch.targets[ys.clone()], &batch.weights[ys]);
     let zt = &ws.z[t * bsz * n_in..(t + 1) * bsz * n_in];
-    let da = &mut ws.da[(t - 1) * bsz * n_in..t * bsz * n_in];
-    let (dz, du, db, ratios) = (&ws.dz, &mut ws.du, &mut ws.db[..n_in], &ws.ratios[..n_io]);
-    let (leak, inv_tau) = (&model.leak[..n_in], &model.inv_tau[..n_in]);
+    let block = (t - 1) * bsz * n_in..t * bsz * n_in;
+    let (du, db, ratios) = (&mut ws.du, &mut ws.db[..n_in], &ws.ratios[..n_io]);
+    let taus = (&model.leak[..n_in], &model.inv_tau[..n_in]);
+    let outputs = (y, tg, w);
+    if ws.f32_pass {
+        let da = &mut ws.da32[block];
+        simd(
+            #[inline(always)]
+            || fused_batch_deltas(act, n_io, (du, da, db, &ws.dz32, zt), outputs, ratios, taus),
+        );
+        let (n_rec, n_in) = params.w_rec.shape();
+        let w = (&ws.w32[..], n_rec, n_in, Op::N);
+        gemm(&mut ws.dz32, bsz, n_in, 1.0, (&*da, bsz, n_rec, Op::N), w, 0.0, Parallelism::Sequential);
+        return;
+    }
+    let da = &mut ws.da[block];
     simd(
         #[inline(always)]
-        || {
-            for b in 0..bsz {
-                let (rows, io) = (b * n_in..(b + 1) * n_in, b * n_io..(b + 1) * n_io);
-                let rows = RowDeltas {
-                    du: &mut du[rows.clone()],
-                    da: &mut da[rows.clone()],
-                    db: &mut db[..],
-                    dz: &dz[rows.clone()],
-                    z: &zt[rows],
-                };
-                fused_row_deltas(
-                    act,
-                    n_io,
-                    rows,
-                    (&y[io.clone()], &tg[io.clone()], &w[io]),
-                    ratios,
-                    (leak, inv_tau),
-                );
-            }
-        },
+        || fused_batch_deltas(act, n_io, (du, da, db, &ws.dz, zt), outputs, ratios, taus),
     );
     let (dz, w_padded, row) = (&mut ws.dz, &ws.w_padded, &mut ws.row_padded);
     input_deltas(params, da, dz, w_padded, row, bsz);
 }
 
+/// [`fused_row_deltas`] of every sequence of the batch: `(du, da, db, dz, z)` as in
+/// [`RowDeltas`], over `batch` rows of `n_in`; `da` and `dz` are `f64` or, in an `f32` pass,
+/// `f32` (`dz` read exactly, `da` rounded as it is stored).
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+fn fused_batch_deltas<D: Real, Z: Real>(
+    act: Activation,
+    n_io: usize,
+    (du, da, db, dz, zt): (&mut [f64], &mut [D], &mut [f64], &[Z], &[f64]),
+    (y, tg, w): (&[f64], &[f64], &[f64]),
+    ratios: &[f64],
+    taus: (&[f64], &[f64]),
+) {
+    let n_in = db.len();
+    for b in 0..zt.len() / n_in {
+        let (rows, io) = (b * n_in..(b + 1) * n_in, b * n_io..(b + 1) * n_io);
+        let rows = RowDeltas {
+            du: &mut du[rows.clone()],
+            da: &mut da[rows.clone()],
+            db: &mut db[..],
+            dz: &dz[rows.clone()],
+            z: &zt[rows],
+        };
+        fused_row_deltas(act, n_io, rows, (&y[io.clone()], &tg[io.clone()], &w[io]), ratios, taus);
+    }
+}
+
 /// One sequence's rows of the fused backward pass: the carried `du` (in: `(1 - 1/tau) ⊙
 /// dE/du(t+1)`, out: the same for `t`), `da(t)` (written), `dz(t)` and `z(t)` (read).
-struct RowDeltas<'a> {
+struct RowDeltas<'a, D, Z> {
     du: &'a mut [f64],
-    da: &'a mut [f64],
+    da: &'a mut [D],
     /// The running sum of `da` over sequences and steps (the bias gradient).
     db: &'a mut [f64],
-    dz: &'a [f64],
+    dz: &'a [Z],
     z: &'a [f64],
 }
 
@@ -235,10 +262,10 @@ struct RowDeltas<'a> {
 /// order (the same bits), in one pass over the row.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
-fn fused_row_deltas(
+fn fused_row_deltas<D: Real, Z: Real>(
     act: Activation,
     n_io: usize,
-    r: RowDeltas<'_>,
+    r: RowDeltas<'_, D, Z>,
     outputs: (&[f64], &[f64], &[f64]),
     ratios: &[f64],
     taus: (&[f64], &[f64]),
@@ -256,10 +283,10 @@ fn fused_row_deltas(
 /// block of constant length becomes one vector operation per line (rows of 24 or 70 nodes are
 /// too short for the loop vectoriser's unrolled main loop).
 #[inline(always)]
-fn row_deltas_with(
+fn row_deltas_with<D: Real, Z: Real>(
     dact: impl Fn(f64) -> f64 + Copy,
     n_io: usize,
-    r: RowDeltas<'_>,
+    r: RowDeltas<'_, D, Z>,
     (y, tg, w): (&[f64], &[f64], &[f64]),
     ratios: &[f64],
     (leak, inv_tau): (&[f64], &[f64]),
@@ -280,14 +307,22 @@ fn row_deltas_with(
         };
         let taus = (&leak[c.clone()], &inv_tau[c.clone()]);
         match (s < n_io, len) {
-            (true, 8) => {
-                io_block::<8>(dact, rows, (&y[c.clone()], &tg[c.clone()], &w[c.clone()]), &ratios[c], taus)
-            }
-            (true, _) => {
-                io_block::<1>(dact, rows, (&y[c.clone()], &tg[c.clone()], &w[c.clone()]), &ratios[c], taus)
-            }
-            (false, 8) => context_block::<8>(dact, rows, taus),
-            (false, _) => context_block::<1>(dact, rows, taus),
+            (true, 8) => io_block::<8, D, Z>(
+                dact,
+                rows,
+                (&y[c.clone()], &tg[c.clone()], &w[c.clone()]),
+                &ratios[c],
+                taus,
+            ),
+            (true, _) => io_block::<1, D, Z>(
+                dact,
+                rows,
+                (&y[c.clone()], &tg[c.clone()], &w[c.clone()]),
+                &ratios[c],
+                taus,
+            ),
+            (false, 8) => context_block::<8, D, Z>(dact, rows, taus),
+            (false, _) => context_block::<1, D, Z>(dact, rows, taus),
         }
         s += len;
     }
@@ -296,9 +331,9 @@ fn row_deltas_with(
 /// `W` IO nodes of [`fused_row_deltas`]: `e = du + dact(y) (2 w (y - T) + (1 - r) dz)`.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
-fn io_block<const W: usize>(
+fn io_block<const W: usize, D: Real, Z: Real>(
     dact: impl Fn(f64) -> f64,
-    r: RowDeltas<'_>,
+    r: RowDeltas<'_, D, Z>,
     (y, tg, w): (&[f64], &[f64], &[f64]),
     ratios: &[f64],
     taus: (&[f64], &[f64]),
@@ -306,31 +341,35 @@ fn io_block<const W: usize>(
     let (y, tg, w, ratios, dz, du) = (&y[..W], &tg[..W], &w[..W], &ratios[..W], &r.dz[..W], &r.du[..W]);
     let mut e = [0.0; W];
     for i in 0..W {
-        let gy = 2.0 * w[i] * (y[i] - tg[i]) + (1.0 - ratios[i]) * dz[i];
+        let gy = 2.0 * w[i] * (y[i] - tg[i]) + (1.0 - ratios[i]) * dz[i].to_f64();
         e[i] = du[i] + dact(y[i]) * gy;
     }
-    store_scaled::<W>(&e, (r.da, r.db, r.du), taus);
+    store_scaled::<W, D>(&e, (r.da, r.db, r.du), taus);
 }
 
 /// `W` context nodes of [`fused_row_deltas`]: `e = du + dact(C) dz`.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
-fn context_block<const W: usize>(dact: impl Fn(f64) -> f64, r: RowDeltas<'_>, taus: (&[f64], &[f64])) {
+fn context_block<const W: usize, D: Real, Z: Real>(
+    dact: impl Fn(f64) -> f64,
+    r: RowDeltas<'_, D, Z>,
+    taus: (&[f64], &[f64]),
+) {
     let (z, dz, du) = (&r.z[..W], &r.dz[..W], &r.du[..W]);
     let mut e = [0.0; W];
     for j in 0..W {
-        e[j] = du[j] + dact(z[j]) * dz[j];
+        e[j] = du[j] + dact(z[j]) * dz[j].to_f64();
     }
-    store_scaled::<W>(&e, (r.da, r.db, r.du), taus);
+    store_scaled::<W, D>(&e, (r.da, r.db, r.du), taus);
 }
 
 /// `da = (1/tau) ⊙ e`, `db += da`, then `du = e ⊙ (1 - 1/tau)` (separate loops, so that each
 /// is one vector operation).
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
-fn store_scaled<const W: usize>(
+fn store_scaled<const W: usize, D: Real>(
     e: &[f64; W],
-    (da, db, du): (&mut [f64], &mut [f64], &mut [f64]),
+    (da, db, du): (&mut [D], &mut [f64], &mut [f64]),
     (leak, inv_tau): (&[f64], &[f64]),
 ) {
     let (da, db, du, leak, inv_tau) = (&mut da[..W], &mut db[..W], &mut du[..W], &leak[..W], &inv_tau[..W]);
@@ -338,7 +377,9 @@ fn store_scaled<const W: usize>(
     for k in 0..W {
         a[k] = inv_tau[k] * e[k];
     }
-    da.copy_from_slice(&a);
+    for k in 0..W {
+        da[k] = D::from_f64(a[k]);
+    }
     for k in 0..W {
         db[k] += a[k];
     }
@@ -463,7 +504,7 @@ fn initial_state_gradients(model: &MtrnnModel, batch: &Batch, ws: &Workspace, gr
 fn weight_gradients(
     model: &MtrnnModel,
     batch: &Batch,
-    ws: &Workspace,
+    ws: &mut Workspace,
     grad: &mut MtrnnParams,
     bias_summed: bool,
 ) {
@@ -473,17 +514,17 @@ fn weight_gradients(
     if rows == 0 {
         return;
     }
-    let z = &ws.z[..rows * n_in];
-    gemm(
-        grad.w_rec.as_mut_slice(),
-        n_rec,
-        n_in,
-        1.0,
-        (&ws.da, rows, n_rec, Op::T),
-        (z, rows, n_in, Op::N),
-        0.0,
-        Parallelism::Sequential,
-    );
+    if ws.f32_pass {
+        let (z, g32) = (&ws.z32[..rows * n_in], &mut ws.g32);
+        g32.resize(n_rec * n_in, 0.0);
+        let (lhs, rhs) = ((&ws.da32[..], rows, n_rec, Op::T), (z, rows, n_in, Op::N));
+        gemm(g32, n_rec, n_in, 1.0, lhs, rhs, 0.0, Parallelism::Sequential);
+        grad.w_rec.as_mut_slice().iter_mut().zip(&*g32).for_each(|(g, &x)| *g = f64::from(x));
+    } else {
+        let z = &ws.z[..rows * n_in];
+        let (lhs, rhs) = ((&ws.da[..], rows, n_rec, Op::T), (z, rows, n_in, Op::N));
+        gemm(grad.w_rec.as_mut_slice(), n_rec, n_in, 1.0, lhs, rhs, 0.0, Parallelism::Sequential);
+    }
     simd(
         #[inline(always)]
         || {
@@ -624,6 +665,46 @@ mod tests {
             } else {
                 assert_eq!(*f, g, "tensor {name}");
             }
+        }
+    }
+
+    #[test]
+    fn f32_products_give_the_f64_gradient_to_single_precision() {
+        // The f32 products round their operands to 24 bits; everything else stays f64, so the
+        // loss and every gradient tensor agree with the all-f64 pass to a few times 2^-24 of
+        // their scale (measured: loss 1.5e-9 / 2.1e-9 relative, the worst tensor entry 1.7e-7
+        // / 2.1e-7 of its tensor's largest), and differ (the f32 path ran) by more than f64
+        // rounding. A wrong f32 operand or a missed conversion moves them by O(1).
+        use crate::mtrnn::Products;
+        for (preset, seed) in [("ch2", 3), ("ch3", 4)] {
+            let model = MtrnnSpec::preset(preset).unwrap().validate().unwrap();
+            assert!(uniform_activation(&model).is_some());
+            let params = MtrnnParams::random(&model, 4, &InitConfig { seed, ..Default::default() });
+            let batch = weighted_batch(&model, seed + 10);
+            let ratios: Vec<f64> = (0..model.n_io()).map(|i| [0.0, 0.4, 1.0][i % 3]).collect();
+            let mode = InputMode::Mix(ratios);
+            let run = |products| {
+                let mut ws = Workspace::with_products(products);
+                let loss = forward(&model, &params, &batch, &mode, &mut ws).unwrap();
+                let mut grad = params.zeros_like();
+                backward(&model, &params, &batch, &mut ws, &mut grad);
+                (loss, grad, ws.f32_pass)
+            };
+            let (loss64, grad64, pass64) = run(Products::F64);
+            let (loss32, grad32, pass32) = run(Products::F32);
+            assert!(pass32 && !pass64, "{preset}: the f32 products did not run");
+            let rel = (loss32 - loss64).abs() / loss64.abs();
+            assert!(rel <= 1e-7, "{preset}: loss {loss32} against {loss64} ({rel:e})");
+            let mut largest = 0.0f64;
+            for ((name, a), (_, b)) in grad32.tensors().iter().zip(grad64.tensors()) {
+                let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let worst = a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+                assert!(worst <= 2e-6 * scale, "{preset} {name}: differs by {worst:e} (scale {scale:e})");
+                if scale > 0.0 {
+                    largest = largest.max(worst / scale);
+                }
+            }
+            assert!(largest > 1e-12, "{preset}: the gradients are those of the f64 pass");
         }
     }
 }

@@ -15,16 +15,81 @@
 //! negative of eq. 2.16 (read as a sum of logs: the printed products are a typo),
 //! `sum_i w_i [ln(2 pi v_i) / 2 + (T_i - y_i)^2 / (2 v_i)]`.
 
+use serde::{Deserialize, Serialize};
+
 use super::data::{Batch, InputMode};
 use super::math;
 use super::params::MtrnnParams;
 use super::spec::{Activation, MtrnnModel};
 use crate::error::{Error, Result};
-use crate::matrix::{Op, Parallelism, gemm, gemm_strided, pad_rows, padded_len, vecmat_padded};
+use crate::matrix::{Op, Parallelism, Real, gemm, gemm_strided, pad_rows, padded_len, vecmat_padded};
+
+/// The floating-point type of the matrix products of a batched pass.
+///
+/// With [`Products::F32`] the three products of a batched MTRNN iteration whose nodes share
+/// one activation (every preset but `ch3-pb` and the S-MTRNN), `a(t) = z(t-1) W_rec^T`,
+/// `dz(t-1) = da(t) W_rec` and `dW_rec = sum_t da(t)^T z(t-1)`, take their operands rounded
+/// to `f32` and return `f32` results, which the `f64` passes read: the states `u`, `z`, the
+/// deltas carried through time, the loss and the parameters stay `f64`. faer's AVX-512 kernel
+/// does 16 `f32` multiply-adds an instruction against 8 `f64`, so the products, ~70 % of an
+/// iteration of `ch2` at 150 sequences x 30 steps, take about half the time (`babble bench
+/// mtrnn --products f32|f64`, `docs/results.md`). The price is rounding: each product carries
+/// a relative error of about `2^-24 sqrt(k)` for `k` terms, so every gradient tensor agrees
+/// with the `f64` one to ~2e-7 of its largest entry and the loss to ~2e-9 (test
+/// `f32_products_give_the_f64_gradient_to_single_precision`): noise far below a training step. The thesis does not say what
+/// precision it trained in. Single-sequence passes (vector-matrix products, bound by
+/// dispatch, not arithmetic) and the per-group passes of the other networks stay `f64`
+/// whatever this says, and so does every gradient check.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Products {
+    /// `f32` operands and results, for speed ([`super::TrainConfig`]'s default).
+    F32,
+    /// `f64` throughout (a [`Workspace::new`]'s choice, and the gradient checks').
+    #[default]
+    F64,
+}
+
+impl std::fmt::Display for Products {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Products::F32 => "f32",
+            Products::F64 => "f64",
+        })
+    }
+}
+
+impl std::str::FromStr for Products {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "f32" => Ok(Products::F32),
+            "f64" => Ok(Products::F64),
+            other => Err(format!("unknown products precision `{other}` (expected f32 or f64)")),
+        }
+    }
+}
 
 /// Forward (and backward) buffers, reused across iterations; sized on demand.
 #[derive(Clone, Debug, Default)]
 pub struct Workspace {
+    /// The precision asked for the batched products.
+    pub(crate) products: Products,
+    /// Whether the last [`forward`] ran its products in `f32` ([`Products::F32`] on a fused
+    /// batch of more than one sequence); [`super::backward`] follows it.
+    pub(crate) f32_pass: bool,
+    /// `f32` pass: `W_rec` rounded, `n_rec x n_in`.
+    pub(crate) w32: Vec<f32>,
+    /// `f32` pass: `z(t)` rounded, `steps * batch * n_in`.
+    pub(crate) z32: Vec<f32>,
+    /// `f32` pass: `a(t) = z(t-1) W_rec^T`, `batch * n_rec`.
+    pub(crate) a32: Vec<f32>,
+    /// `f32` pass: `dE/da(t)` rounded, in place of `da`.
+    pub(crate) da32: Vec<f32>,
+    /// `f32` pass: `dE/dz(t)` from the product, `batch * n_in`.
+    pub(crate) dz32: Vec<f32>,
+    /// `f32` pass: `dW_rec` from the product, `n_rec x n_in`.
+    pub(crate) g32: Vec<f32>,
     pub(crate) steps: usize,
     pub(crate) batch: usize,
     /// `z(t) = [x(t), C(t)]`, `steps * batch * n_in`.
@@ -79,9 +144,19 @@ pub struct Workspace {
 }
 
 impl Workspace {
-    /// An empty workspace; buffers grow on first use.
+    /// An empty workspace whose passes are `f64` throughout; buffers grow on first use.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// An empty workspace whose batched products run in `products` (see [`Products`]).
+    pub fn with_products(products: Products) -> Self {
+        Self { products, ..Self::default() }
+    }
+
+    /// The precision asked for the batched products.
+    pub fn products(&self) -> Products {
+        self.products
     }
 
     pub(crate) fn resize(&mut self, model: &MtrnnModel, steps: usize, batch: usize) {
@@ -104,6 +179,15 @@ impl Workspace {
             (&mut self.dz, batch * n_in),
             (&mut self.dpb, batch * model.n_ctx()),
             (&mut self.db, n_rec),
+        ] {
+            buf.resize(len, 0.0);
+        }
+        let f32_len = |len: usize| if self.f32_pass { len } else { 0 };
+        for (buf, len) in [
+            (&mut self.z32, f32_len(sb * n_in)),
+            (&mut self.a32, f32_len(batch * n_rec)),
+            (&mut self.da32, f32_len(steps1 * n_rec)),
+            (&mut self.dz32, f32_len(batch * n_in)),
         ] {
             buf.resize(len, 0.0);
         }
@@ -396,9 +480,15 @@ pub fn forward(
 ) -> Result<f64> {
     check_inputs(model, params, batch)?;
     ws.ratios = mode.ratios(model.n_io())?;
+    let fused = uniform_activation(model).is_some();
+    ws.f32_pass = fused && batch.batch > 1 && ws.products == Products::F32;
     ws.resize(model, batch.steps, batch.batch);
     set_initial_states(model, params, batch, ws);
-    let fused = uniform_activation(model).is_some();
+    if ws.f32_pass {
+        round_into(params.w_rec.as_slice(), &mut ws.w32);
+        let first = batch.batch * model.n_in();
+        round_slice(&ws.z[..first], &mut ws.z32[..first]);
+    }
     if batch.batch == 1 {
         let (n_rec, n_in) = params.w_rec.shape();
         pad_rows(params.w_rec.as_slice(), n_rec, n_in, Op::T, &mut ws.w_padded);
@@ -538,12 +628,18 @@ fn run_step_fused(
     let z_next = &mut after[..bsz * n_in];
     let ys = t * bsz * n_io..(t + 1) * bsz * n_io;
     let y = &mut ws.y[ys.clone()];
-    let (u, a, ratios) = (&mut ws.u, &mut ws.a, &ws.ratios);
+    let (u, a, a32, ratios) = (&mut ws.u, &mut ws.a, &mut ws.a32, &ws.ratios);
     let data = (&batch.targets[ys.clone()], &batch.weights[ys]);
     let (leak, inv_tau, bias) = (&ws.leak_tiled, &ws.inv_tau_tiled, &ws.bias_tiled);
     let (w_padded, row, loss) = (&ws.w_padded, &mut ws.row_padded, &mut ws.loss_seq);
-    if bsz > 1 {
-        let (n_rec, n_in) = params.w_rec.shape();
+    let f32_pass = ws.f32_pass;
+    let (z32_before, z32_after) = ws.z32.split_at_mut(if f32_pass { t * bsz * n_in } else { 0 });
+    let (n_rec, n_in) = params.w_rec.shape();
+    if f32_pass {
+        let z32_prev = &z32_before[(t - 1) * bsz * n_in..];
+        let w = (&ws.w32[..], n_rec, n_in, Op::T);
+        gemm(a32, bsz, n_rec, 1.0, (z32_prev, bsz, n_in, Op::N), w, 0.0, Parallelism::Sequential);
+    } else if bsz > 1 {
         let w = (params.w_rec.as_slice(), n_rec, n_in, Op::T);
         gemm(a, bsz, n_rec, 1.0, (z_prev, bsz, n_in, Op::N), w, 0.0, Parallelism::Sequential);
     }
@@ -553,12 +649,31 @@ fn run_step_fused(
             if bsz == 1 {
                 single_affine(row, z_prev, w_padded, &params.b_rec);
                 integrate_activate(act, u, &row[..n_in], &[], (leak, inv_tau), z_next);
+            } else if f32_pass {
+                integrate_activate(act, u, a32, bias, (leak, inv_tau), z_next);
             } else {
                 integrate_activate(act, u, a, bias, (leak, inv_tau), z_next);
             }
             feed_input_from_outputs(n_io, n_in, (z_next, y), data, ratios, loss);
+            if f32_pass {
+                round_slice(z_next, &mut z32_after[..bsz * n_in]);
+            }
         },
     );
+}
+
+/// `out = src` rounded to `f32`, reusing `out`'s allocation.
+pub(crate) fn round_into(src: &[f64], out: &mut Vec<f32>) {
+    out.resize(src.len(), 0.0);
+    round_slice(src, out);
+}
+
+/// `out[i] = src[i]` rounded to `f32` (inlined into the SIMD context where it is called).
+#[inline(always)]
+pub(crate) fn round_slice(src: &[f64], out: &mut [f32]) {
+    for (o, &x) in out.iter_mut().zip(src) {
+        *o = x as f32;
+    }
 }
 
 /// For each sequence: moves `y(t)`, which [`integrate_activate`] left in the input part of
@@ -626,10 +741,10 @@ fn single_affine(row: &mut [f64], z: &[f64], w_t: &[f64], bias: &[f64]) {
 /// that each vectorises. The exponential is [`math::exp_fma`] (this runs in the SIMD context),
 /// so `act` differs from [`Activation::apply`] by at most an ulp or two of rounding.
 #[inline(always)]
-fn integrate_activate(
+fn integrate_activate<A: Real>(
     act: Activation,
     u: &mut [f64],
-    a: &[f64],
+    a: &[A],
     bias: &[f64],
     taus: (&[f64], &[f64]),
     out: &mut [f64],
@@ -644,10 +759,10 @@ fn integrate_activate(
 /// [`integrate_activate`] with the activation `f`.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
-fn integrate_with(
+fn integrate_with<A: Real>(
     f: impl Fn(f64) -> f64,
     u: &mut [f64],
-    a: &[f64],
+    a: &[A],
     bias: &[f64],
     (leak, inv_tau): (&[f64], &[f64]),
     out: &mut [f64],
@@ -656,13 +771,13 @@ fn integrate_with(
     let (a, leak, inv_tau, out) = (&a[..n], &leak[..n], &inv_tau[..n], &mut out[..n]);
     if bias.is_empty() {
         for k in 0..n {
-            u[k] = leak[k] * u[k] + inv_tau[k] * a[k];
+            u[k] = leak[k] * u[k] + inv_tau[k] * a[k].to_f64();
             out[k] = f(u[k]);
         }
     } else {
         let bias = &bias[..n];
         for k in 0..n {
-            u[k] = leak[k] * u[k] + inv_tau[k] * (a[k] + bias[k]);
+            u[k] = leak[k] * u[k] + inv_tau[k] * (a[k].to_f64() + bias[k]);
             out[k] = f(u[k]);
         }
     }

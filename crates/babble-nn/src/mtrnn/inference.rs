@@ -92,6 +92,7 @@ pub fn infer_initial_state(
         optimiser: config.optimiser.clone(),
         input_mode: InputMode::ClosedLoop,
         trainable: Trainable::InitialStates(groups),
+        ..TrainConfig::default()
     };
     let mut trainer = Trainer::new(model, start, train)?;
     for _ in 0..config.iterations {

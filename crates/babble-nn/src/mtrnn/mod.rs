@@ -33,7 +33,7 @@ mod train;
 
 pub use bptt::backward;
 pub use data::{Batch, InputMode, Sequence};
-pub use forward::{Workspace, forward};
+pub use forward::{Products, Workspace, forward};
 pub use generate::{Generated, Generator, InitialState, generate};
 pub use inference::{InferenceConfig, Inferred, infer_initial_state};
 pub use params::{InitConfig, MtrnnParams, TrainMask, Trainable, learned_init_groups};

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::bptt::backward;
 use super::data::{Batch, InputMode};
-use super::forward::{Workspace, forward};
+use super::forward::{Products, Workspace, forward};
 use super::params::{MtrnnParams, TrainMask, Trainable};
 use super::spec::MtrnnModel;
 use crate::error::{Error, Result};
@@ -30,6 +30,9 @@ pub struct TrainConfig {
     pub input_mode: InputMode,
     /// Which parameters change. Default all.
     pub trainable: Trainable,
+    /// Precision of the batched products ([`Products`]). Default `f32`: about 1.5 times
+    /// faster on `ch2` at 150 x 30, the gradient the same to single precision.
+    pub products: Products,
 }
 
 impl Default for TrainConfig {
@@ -38,6 +41,7 @@ impl Default for TrainConfig {
             optimiser: OptimiserConfig::default(),
             input_mode: InputMode::ClosedLoop,
             trainable: Trainable::All,
+            products: Products::F32,
         }
     }
 }
@@ -70,7 +74,7 @@ impl Trainer {
             optimiser: Optimiser::new(config.optimiser)?,
             mask,
             mode: config.input_mode,
-            ws: Workspace::new(),
+            ws: Workspace::with_products(config.products),
             iteration: 0,
         })
     }

@@ -4,7 +4,8 @@
 //! iteration (forward pass, BPTT and the optimiser update) on synthetic sequences and prints
 //! the median over the timed iterations and the network size, and for the three sizes of issue
 //! #3's speed targets the target and whether the median meets it (`--json`: `target_ms`,
-//! `target_met`, both `null` for other sizes).
+//! `target_met`, both `null` for other sizes). `--products f64` times the `f64` products
+//! instead of the training default `f32` ([`babble_nn::mtrnn::Products`]).
 //!
 //! `babble bench planar --task door [--json]` times one closed-loop check of Figure 2.12: the
 //! planar arm replaying its 1,200-sample (60 s) teaching motion on the crank or door, at the
@@ -16,7 +17,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use babble_nn::matrix::Matrix;
-use babble_nn::mtrnn::{Batch, InitConfig, MtrnnParams, MtrnnSpec, Sequence, TrainConfig, Trainer};
+use babble_nn::mtrnn::{Batch, InitConfig, MtrnnParams, MtrnnSpec, Products, Sequence, TrainConfig, Trainer};
 use clap::{Args, Subcommand};
 
 use crate::exit::UsageError;
@@ -65,6 +66,9 @@ pub struct MtrnnBenchArgs {
     /// Untimed warm-up iterations.
     #[arg(long, default_value_t = 5)]
     pub warmup: usize,
+    /// Precision of the batched products: f32 (the training default) or f64.
+    #[arg(long, default_value_t = Products::F32)]
+    pub products: Products,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -167,7 +171,8 @@ fn mtrnn(a: MtrnnBenchArgs) -> anyhow::Result<()> {
     let params = MtrnnParams::random(&model, a.batch, &InitConfig::default());
     let (lo, hi) = model.io_activation().range();
     let batch = Batch::new(&model, &synthetic(model.n_io(), lo, hi, a.batch, a.steps))?;
-    let mut trainer = Trainer::new(&model, params, TrainConfig::default())?;
+    let config = TrainConfig { products: a.products, ..TrainConfig::default() };
+    let mut trainer = Trainer::new(&model, params, config)?;
     for _ in 0..a.warmup {
         trainer.iterate(&batch)?;
     }
@@ -186,13 +191,13 @@ fn mtrnn(a: MtrnnBenchArgs) -> anyhow::Result<()> {
             "median_ms": median, "min_ms": min, "max_ms": max, "preset": a.preset, "batch": a.batch,
             "steps": a.steps, "iterations": a.iterations, "parameters": parameters,
             "weights": model.n_weights(), "nodes": model.n_nodes(), "threads": 1,
-            "target_ms": target, "target_met": met,
+            "target_ms": target, "target_met": met, "products": a.products.to_string(),
         });
         println!("{out}");
     } else {
         println!(
-            "mtrnn {} batch {} x {} steps: median {median:.3} ms per iteration (min {min:.3}, max {max:.3}, {} timed)",
-            a.preset, a.batch, a.steps, a.iterations
+            "mtrnn {} batch {} x {} steps, {} products: median {median:.3} ms per iteration (min {min:.3}, max {max:.3}, {} timed)",
+            a.preset, a.batch, a.steps, a.products, a.iterations
         );
         println!(
             "  {} nodes, {} weights + {} initial-state values = {parameters} parameters",
