@@ -274,6 +274,24 @@ pub(crate) fn simd<R>(f: impl FnOnce() -> R) -> R {
     pulp::Arch::new().dispatch(f)
 }
 
+/// `out = src` rounded to `S`, reusing `out`'s allocation.
+pub(crate) fn round_into<S: Real>(src: &[f64], out: &mut Vec<S>) {
+    out.clear();
+    out.resize(src.len(), S::ZERO);
+    simd(
+        #[inline(always)]
+        || round_slice(src, out),
+    );
+}
+
+/// `out[i] = src[i]` rounded to `S` (inlined into the SIMD context it is called from).
+#[inline(always)]
+pub(crate) fn round_slice<S: Real>(src: &[f64], out: &mut [S]) {
+    for (o, &x) in out.iter_mut().zip(src) {
+        *o = S::from_f64(x);
+    }
+}
+
 /// A row-major operand of [`gemm`]: `(data, rows, cols, op)` as stored, before `op`.
 pub type Operand<'a, S = f64> = (&'a [S], usize, usize, Op);
 

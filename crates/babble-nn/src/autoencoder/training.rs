@@ -133,15 +133,7 @@ pub(crate) fn gather_rows<S: Scalar>(images: &Matrix, rows: &[usize], out: &mut 
     }
 }
 
-/// `out = src` rounded to `S`.
-pub(crate) fn round_into<S: Scalar>(src: &[f64], out: &mut Vec<S>) {
-    out.clear();
-    out.resize(src.len(), S::ZERO);
-    simd(
-        #[inline(always)]
-        || out.iter_mut().zip(src).for_each(|(o, &x)| *o = S::from_f64(x)),
-    );
-}
+pub(crate) use crate::matrix::round_into;
 
 /// Buffers reused by objective and gradient evaluations, computing in `S`.
 #[derive(Clone, Debug, Default)]

@@ -22,7 +22,9 @@ use super::math;
 use super::params::MtrnnParams;
 use super::spec::{Activation, MtrnnModel};
 use crate::error::{Error, Result};
-use crate::matrix::{Op, Parallelism, Real, gemm, gemm_strided, pad_rows, padded_len, vecmat_padded};
+use crate::matrix::{
+    Op, Parallelism, Real, gemm, gemm_strided, pad_rows, padded_len, round_into, round_slice, vecmat_padded,
+};
 
 /// The floating-point type of the matrix products of a batched pass.
 ///
@@ -660,20 +662,6 @@ fn run_step_fused(
             }
         },
     );
-}
-
-/// `out = src` rounded to `f32`, reusing `out`'s allocation.
-pub(crate) fn round_into(src: &[f64], out: &mut Vec<f32>) {
-    out.resize(src.len(), 0.0);
-    round_slice(src, out);
-}
-
-/// `out[i] = src[i]` rounded to `f32` (inlined into the SIMD context where it is called).
-#[inline(always)]
-pub(crate) fn round_slice(src: &[f64], out: &mut [f32]) {
-    for (o, &x) in out.iter_mut().zip(src) {
-        *o = x as f32;
-    }
 }
 
 /// For each sequence: moves `y(t)`, which [`integrate_activate`] left in the input part of
