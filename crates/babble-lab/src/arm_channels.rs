@@ -21,9 +21,9 @@ pub struct ArmScalingConfig {
     pub velocity_bound: f64,
     /// Joint torques are mapped from [-t, t] [N m]. Default 200.0 (the URDF effort limit).
     pub torque_bound: f64,
-    /// End-effector box, lower corner, root frame [m]. Default (-0.7, -0.7, -0.7) (arm 0.684 m).
+    /// End-effector box, lower corner, root frame \[m\]. Default (-0.7, -0.7, -0.7) (arm 0.684 m).
     pub workspace_min: [f64; 3],
-    /// End-effector box, upper corner, root frame [m]. Default (0.7, 0.7, 0.7).
+    /// End-effector box, upper corner, root frame \[m\]. Default (0.7, 0.7, 0.7).
     pub workspace_max: [f64; 3],
 }
 

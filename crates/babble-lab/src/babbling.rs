@@ -43,15 +43,15 @@ pub struct BabblingConfig {
     pub count: usize,
     /// Active-passive or active only. Default active-passive (§2.3.2).
     pub mode: BabblingMode,
-    /// Step of the recorded window at which torque switches off [samples]. Default 5 (0.5 s).
+    /// Step of the recorded window at which torque switches off \[samples\]. Default 5 (0.5 s).
     pub switch_step: usize,
     /// Random desired angles per joint. Default 3 (§2.3.2).
     pub targets_per_joint: usize,
-    /// Time each desired angle is held [s]. Default 3.0 (§2.3.2).
+    /// Time each desired angle is held \[s\]. Default 3.0 (§2.3.2).
     pub target_interval: f64,
-    /// Sampling interval [s]. Default 0.1 (§2.3.2).
+    /// Sampling interval \[s\]. Default 0.1 (§2.3.2).
     pub sample_interval: f64,
-    /// Start of the recorded window [s]. Default 5.5 (§2.3.2).
+    /// Start of the recorded window \[s\]. Default 5.5 (§2.3.2).
     pub window_start: f64,
     /// Number of samples in the recorded window. Default 30 (5.5–8.5 s at 0.1 s).
     pub window_steps: usize,
@@ -106,7 +106,7 @@ impl BabblingConfig {
         self.robot == "pr2-like"
     }
 
-    /// Total simulated time [s]: the targets' span (9.0 s by default).
+    /// Total simulated time \[s\]: the targets' span (9.0 s by default).
     pub fn duration(&self) -> f64 {
         self.targets_per_joint as f64 * self.target_interval
     }

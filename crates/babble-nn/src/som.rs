@@ -1,4 +1,4 @@
-//! Self-organising maps (Kohonen 1982 [105]): the image-feature baseline the thesis compares the
+//! Self-organising maps (Kohonen 1982 \[105\]): the image-feature baseline the thesis compares the
 //! autoencoder with (§3.5.1, Figures 3.14-3.16).
 //!
 //! A map is a `rows x cols` grid of units, each with a reference vector `w_i` of the input's

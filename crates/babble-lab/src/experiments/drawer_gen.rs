@@ -39,11 +39,11 @@ use super::pd_compare::replay_targets;
 
 /// The situations of §2.4.3.2.
 pub const SITUATIONS: [&str; 5] = ["repeat4", "ee_only", "ee_noise25", "ee_delay50", "joint_noise10"];
-/// End-effector noise of `ee_noise25` [m] (§2.4.3.2).
+/// End-effector noise of `ee_noise25` \[m\] (§2.4.3.2).
 pub const EE_NOISE_M: f64 = 0.025;
-/// End-effector delay of `ee_delay50` [samples] (§2.4.3.2).
+/// End-effector delay of `ee_delay50` \[samples\] (§2.4.3.2).
 pub const EE_DELAY: usize = 50;
-/// Joint-angle noise of `joint_noise10` [deg] (§2.4.3.2).
+/// Joint-angle noise of `joint_noise10` \[deg\] (§2.4.3.2).
 pub const JOINT_NOISE_DEG: f64 = 10.0;
 /// Methods compared.
 pub const METHODS: [&str; 3] = ["none", "ap1", "pd"];

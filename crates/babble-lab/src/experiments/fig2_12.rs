@@ -216,7 +216,7 @@ fn union(a: &SequenceSet, b: &SequenceSet) -> SequenceSet {
 /// What the exploratory artefact records about the variance (for the map and the tests).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VarianceRecord {
-    /// Per-step mean joint-angle variance [deg²] of the 15 random motions under the
+    /// Per-step mean joint-angle variance \[deg²\] of the 15 random motions under the
     /// first-phase network (learned `Cs(0)`).
     pub random_before: Vec<Vec<f64>>,
     /// The same for the 15 exploratory motions under the first-phase network (inferred `Cs(0)`).
@@ -225,7 +225,7 @@ pub struct VarianceRecord {
     pub union_after: Vec<Vec<f64>>,
     /// The amplitude a_i of eq. 2.17 per random motion.
     pub amplitudes: Vec<f64>,
-    /// Mean |change| of the commanded angles per motion [deg].
+    /// Mean |change| of the commanded angles per motion \[deg\].
     pub plan_change_deg: Vec<f64>,
 }
 
@@ -342,7 +342,7 @@ pub struct Check {
     pub loss: f64,
     /// Completed turns or cycles.
     pub count: usize,
-    /// Crank: fractional turns; door: largest angle [deg].
+    /// Crank: fractional turns; door: largest angle \[deg\].
     pub progress: f64,
 }
 
@@ -351,11 +351,11 @@ pub struct Check {
 pub struct FineTuneOutcome {
     /// First checked iteration that succeeds; `None` = not by the cap.
     pub success_iteration: Option<usize>,
-    /// Wall time of the learning cycle (training and checks) [s].
+    /// Wall time of the learning cycle (training and checks) \[s\].
     pub seconds: f64,
     /// Every check.
     pub checks: Vec<Check>,
-    /// Mechanism angle of the last check's run [rad].
+    /// Mechanism angle of the last check's run \[rad\].
     pub last_mechanism: Vec<f64>,
 }
 

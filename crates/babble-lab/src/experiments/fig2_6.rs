@@ -329,7 +329,7 @@ pub struct Check {
     /// Training MSE per scored value at that iteration.
     pub mse: f64,
     /// Progress of the offline run: crank turns (fractional: max displacement / 2π); door:
-    /// largest angle [deg] (the field keeps its crank name so older cell files still read).
+    /// largest angle \[deg\] (the field keeps its crank name so older cell files still read).
     pub turns: f64,
     /// Completed turns (door: completed cycles).
     pub count: usize,

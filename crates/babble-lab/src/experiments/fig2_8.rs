@@ -38,7 +38,7 @@ pub const ANGLE_DIMS: std::ops::Range<usize> = 0..7;
 /// End-effector channels (21..24) of the 24 IO nodes (Table 2.3).
 pub const EE_DIMS: std::ops::Range<usize> = 21..24;
 
-/// Crank diameters of Figure 2.8 [m] (§2.3.4.2): the trained one first.
+/// Crank diameters of Figure 2.8 \[m\] (§2.3.4.2): the trained one first.
 pub const DIAMETERS: [f64; 3] = [0.30, 0.18, 0.14];
 
 /// Conditions of Figure 2.8 (§2.3.4.2, caption): name and babbling (mode, thesis count).
@@ -119,7 +119,7 @@ pub fn generalization_sizes(settings: &Settings) -> Sizes {
     Sizes { seeds: settings.seeds_or(if settings.quick { 1 } else { 10 }), ..base }
 }
 
-/// The crank of `sizes` with diameter `d` [m].
+/// The crank of `sizes` with diameter `d` \[m\].
 pub fn crank_with_diameter(sizes: &Sizes, d: f64) -> Task {
     let mut crank = CrankTask { turns: sizes.crank_turns, steps: sizes.crank_steps, ..CrankTask::default() };
     crank.crank.diameter = d;

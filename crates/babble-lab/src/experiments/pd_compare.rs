@@ -32,7 +32,7 @@ use crate::training::TrainedModel;
 use super::fig2_6::{self, Sizes, TaskKind, teaching_signal};
 use super::fig2_8::{Feedback, babbling_of, fine_tuned_crank, generalization_sizes, mtrnn_online};
 
-/// Joint-angle noise amplitude of `noise5` [deg] (§2.3.4.3).
+/// Joint-angle noise amplitude of `noise5` \[deg\] (§2.3.4.3).
 pub const NOISE_DEG: f64 = 5.0;
 /// Crank Coulomb friction of `friction2` [N m] (§2.3.4.3).
 pub const CRANK_FRICTION: f64 = 2.0;
@@ -56,7 +56,7 @@ pub fn disturbed(sizes: &Sizes, disturbance: &str, seed: u64) -> Result<(Task, S
     Ok((Task::Crank(crank), noise))
 }
 
-/// The teaching signal's joint angles, rows 1.. (PD replay set points) [rad].
+/// The teaching signal's joint angles, rows 1.. (PD replay set points) \[rad\].
 pub fn replay_targets(teaching: &SequenceSet) -> Result<Vec<Vec<f64>>> {
     let seq = teaching.sequences.first().ok_or_else(|| Error::data("pd replay", "empty teaching set"))?;
     Ok((1..seq.steps).map(|t| seq.row(t)[..7].to_vec()).collect())

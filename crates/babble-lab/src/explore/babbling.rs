@@ -51,7 +51,7 @@ pub struct PlanarBabblingConfig {
     pub count: usize,
     /// Samples per motion. Default 30 (§2.5.2.2).
     pub steps: usize,
-    /// Duration of a motion [s]. Default 2.07 (§2.5.2.2).
+    /// Duration of a motion \[s\]. Default 2.07 (§2.5.2.2).
     pub duration: f64,
     /// Random desired angles per joint. Default 3 (chapter 2's count, §2.3.2; not in §2.5).
     pub targets: usize,
@@ -100,13 +100,13 @@ impl PlanarBabblingConfig {
         Ok(())
     }
 
-    /// Sampling interval [s] (69 ms by default).
+    /// Sampling interval \[s\] (69 ms by default).
     pub fn sample_interval(&self) -> f64 {
         self.duration / self.steps as f64
     }
 }
 
-/// The commanded angles of one motion: initial pose and desired angles (joints 2, 4, 6) [rad].
+/// The commanded angles of one motion: initial pose and desired angles (joints 2, 4, 6) \[rad\].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MotionPlan {
     /// Initial pose, at rest.
@@ -163,9 +163,9 @@ pub fn simulate_plan(config: &PlanarBabblingConfig, plan: &MotionPlan) -> Result
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum NoiseForm {
-    /// `a_i · x`, `x ~ N(0, σ²)` [deg] (babble's reading).
+    /// `a_i · x`, `x ~ N(0, σ²)` \[deg\] (babble's reading).
     Gaussian,
-    /// `a_i · exp(−x²/2σ²) / sqrt(2πσ²)` [deg], `x ~ N(0, σ²)` (as printed).
+    /// `a_i · exp(−x²/2σ²) / sqrt(2πσ²)` \[deg\], `x ~ N(0, σ²)` (as printed).
     Literal,
 }
 
@@ -173,7 +173,7 @@ pub enum NoiseForm {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ExplorationConfig {
-    /// σ² of eq. 2.17 [deg²]. Default 15.0 (§2.5.1.2).
+    /// σ² of eq. 2.17 \[deg²\]. Default 15.0 (§2.5.1.2).
     pub sigma2: f64,
     /// Reading of the noise term. Default [`NoiseForm::Gaussian`] (module docs).
     pub noise: NoiseForm,
@@ -234,7 +234,7 @@ pub fn exploratory_plans(
         .collect()
 }
 
-/// Mean absolute change of the commanded angles between two plans [deg].
+/// Mean absolute change of the commanded angles between two plans \[deg\].
 pub fn plan_change_deg(a: &MotionPlan, b: &MotionPlan) -> f64 {
     let pairs = std::iter::once((&a.start, &b.start)).chain(a.targets.iter().zip(&b.targets));
     let (sum, n) = pairs.fold((0.0, 0usize), |(s, n), (x, y)| {

@@ -49,10 +49,10 @@ pub const CHANNELS: usize = 11;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlanarConfig {
-    /// Hold angles of joints 1, 3, 5, 7 [rad]. Default (π/2, π/2, π/2, 0): axes of joints 2, 4, 6
+    /// Hold angles of joints 1, 3, 5, 7 \[rad\]. Default (π/2, π/2, π/2, 0): axes of joints 2, 4, 6
     /// vertical (module docs; the thesis says only "maintained constant", §2.5.2.1).
     pub held_angles: [f64; 4],
-    /// Half-width of the narrowed limits around a held joint's angle [rad]. Default 1e-4
+    /// Half-width of the narrowed limits around a held joint's angle \[rad\]. Default 1e-4
     /// (babble's).
     pub hold_band: f64,
     /// Lock the held joints in the simulator (module docs). Default true; false holds them by
@@ -67,10 +67,10 @@ pub struct PlanarConfig {
     pub velocity_bound: f64,
     /// Joint torques are mapped from [−t, t] [N m]. Default 200 (the URDF effort limit).
     pub torque_bound: f64,
-    /// EE box in the plane, lower corner (x, y), root frame [m]. Default (−0.6, −0.8): the
+    /// EE box in the plane, lower corner (x, y), root frame \[m\]. Default (−0.6, −0.8): the
     /// reach of the arm (shoulder at (0, −0.171), 0.513 m) seen by `examples/planar_probe.rs`.
     pub workspace_min: [f64; 2],
-    /// EE box in the plane, upper corner (x, y), root frame [m]. Default (0.6, 0.2).
+    /// EE box in the plane, upper corner (x, y), root frame \[m\]. Default (0.6, 0.2).
     pub workspace_max: [f64; 2],
     /// Simulator stepper (inner step 1 ms).
     pub sim: SimParams,
@@ -138,7 +138,7 @@ impl PlanarConfig {
         Ok(sim)
     }
 
-    /// The 7 joint angles with the moving ones `moving` [rad].
+    /// The 7 joint angles with the moving ones `moving` \[rad\].
     pub fn full_pose(&self, moving: &[f64]) -> Vec<f64> {
         let mut q = vec![0.0; 7];
         for (k, &j) in HELD.iter().enumerate() {
@@ -150,7 +150,7 @@ impl PlanarConfig {
         q
     }
 
-    /// Limits of the moving joints (lower, upper) [rad], from the model (Table 2.1).
+    /// Limits of the moving joints (lower, upper) \[rad\], from the model (Table 2.1).
     pub fn moving_limits(&self) -> Result<(Vec<f64>, Vec<f64>)> {
         let (lo, hi) = ArmModel::actoroid()?.limits();
         Ok((MOVING.iter().map(|&j| lo[j]).collect(), MOVING.iter().map(|&j| hi[j]).collect()))
@@ -177,7 +177,7 @@ impl PlanarConfig {
         Ok(Scaling { channels })
     }
 
-    /// Height of the plane of motion: the EE's z at the hold angles [m] (any moving angles).
+    /// Height of the plane of motion: the EE's z at the hold angles \[m\] (any moving angles).
     pub fn plane_height(&self) -> Result<f64> {
         let model = ArmModel::actoroid()?;
         let mut data = ArmData::new(&model);

@@ -47,29 +47,29 @@ pub struct PlanarTask {
     pub repetitions: usize,
     /// Samples per turn or cycle. Default 240 (crank, §2.5.2.3).
     pub steps_per_repetition: usize,
-    /// Sampling and control interval [s]. Default 0.05 (12 s / 240, §2.5.2.3).
+    /// Sampling and control interval \[s\]. Default 0.05 (12 s / 240, §2.5.2.3).
     pub sample_interval: f64,
-    /// Crank diameter [m]. Default 0.30 (§2.5.2.3).
+    /// Crank diameter \[m\]. Default 0.30 (§2.5.2.3).
     pub crank_diameter: f64,
-    /// Crank centre (x, y) in the plane [m]. Default (0.20, −0.47): 0.36 m from the shoulder,
+    /// Crank centre (x, y) in the plane \[m\]. Default (0.20, −0.47): 0.36 m from the shoulder,
     /// forward right, inside the shoulder-roll range all round (babble's; at (0.23, −0.40) the
     /// near side needs q2 below its −30° limit and the demonstration stalls at 0.66 turns).
     pub crank_centre: [f64; 2],
-    /// Door handle radius [m]. Default 0.55 (§2.5.2.3).
+    /// Door handle radius \[m\]. Default 0.55 (§2.5.2.3).
     pub door_radius: f64,
-    /// Door hinge (x, y) in the plane [m]. Default (0.45, −0.17): 0.45 m straight ahead of the
+    /// Door hinge (x, y) in the plane \[m\]. Default (0.45, −0.17): 0.45 m straight ahead of the
     /// shoulder (babble's).
     pub door_hinge: [f64; 2],
-    /// Angle of the handle about the hinge when closed, from +x [deg]. Default 198 (babble's:
+    /// Angle of the handle about the hinge when closed, from +x \[deg\]. Default 198 (babble's:
     /// the handle 0.19 m from the shoulder, opening away from it).
     pub door_closed_angle_deg: f64,
-    /// Door opening of the demonstration [deg]. Default 35 (module docs: the reach allows ~38°).
+    /// Door opening of the demonstration \[deg\]. Default 35 (module docs: the reach allows ~38°).
     pub door_open_deg: f64,
-    /// A door cycle starts at or below this angle [deg]. Default 8 (chapter 2, §2.3.4.1).
+    /// A door cycle starts at or below this angle \[deg\]. Default 8 (chapter 2, §2.3.4.1).
     pub door_success_low_deg: f64,
-    /// A door cycle reaches at least this angle [deg]. Default 28 (open − 7°, chapter 2's margin).
+    /// A door cycle reaches at least this angle \[deg\]. Default 28 (open − 7°, chapter 2's margin).
     pub door_success_high_deg: f64,
-    /// IK guess for attaching the hand (q2, q4, q6) [rad]. Default (0.6, 1.2, 0).
+    /// IK guess for attaching the hand (q2, q4, q6) \[rad\]. Default (0.6, 1.2, 0).
     pub attach_guess: [f64; 3],
 }
 
@@ -180,12 +180,12 @@ pub struct PlanarRecording {
     pub steps: usize,
     /// Row-major `steps x 11`, physical units.
     pub rows: Vec<f64>,
-    /// Crank or door angle per row [rad].
+    /// Crank or door angle per row \[rad\].
     pub mechanism: Vec<f64>,
 }
 
 impl PlanarRecording {
-    /// Moving joint angles of row `k` [rad].
+    /// Moving joint angles of row `k` \[rad\].
     pub fn q(&self, k: usize) -> [f64; 3] {
         let r = &self.rows[k * CHANNELS..];
         [r[0], r[1], r[2]]
@@ -266,7 +266,7 @@ pub fn teaching_signal(task: &PlanarTask, planar: &PlanarConfig) -> Result<(Sequ
     Ok((set, demo))
 }
 
-/// Runs `targets` (q2, q4, q6 [rad], one per interval) as PD set points from the attached
+/// Runs `targets` (q2, q4, q6 \[rad\], one per interval) as PD set points from the attached
 /// start; the recording has `targets.len() + 1` rows.
 pub fn execute_offline(
     task: &PlanarTask,

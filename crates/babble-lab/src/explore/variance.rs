@@ -151,7 +151,7 @@ fn joint_variance_per_step(set: &SequenceSet, v: &Matrix) -> Vec<f64> {
         .collect()
 }
 
-/// Per-sequence, per-step mean joint-angle variance [deg²] of the sequences `model` was
+/// Per-sequence, per-step mean joint-angle variance \[deg²\] of the sequences `model` was
 /// trained on (sequence k uses learned initial state k).
 pub fn trained_variance(model: &TrainedModel, set: &SequenceSet) -> Result<Vec<Vec<f64>>> {
     (0..set.sequences.len())

@@ -150,11 +150,11 @@ pub trait Experiment: Sync {
     fn depends_on(&self) -> &'static [&'static str] {
         &[]
     }
-    /// Rough wall time of the full-size experiment on this machine [s], printed before a run:
+    /// Rough wall time of the full-size experiment on this machine \[s\], printed before a run:
     /// its own part, without [`Experiment::shared_seconds`].
     fn expected_seconds(&self, settings: &Settings) -> f64;
     /// Work this experiment shares with others through the artefact cache (e.g. chapter 3's
-    /// autoencoder, body model and modulation): a name and its wall time [s]. Estimates count
+    /// autoencoder, body model and modulation): a name and its wall time \[s\]. Estimates count
     /// each name once, however many selected experiments share it ([`expected_seconds`]).
     fn shared_seconds(&self, _settings: &Settings) -> Option<(&'static str, f64)> {
         None
@@ -178,7 +178,7 @@ pub fn cell_file_name(id: &str) -> String {
     format!("{safe}.json")
 }
 
-/// Expected wall time [s] of running `experiments` together: their own parts plus each shared
+/// Expected wall time \[s\] of running `experiments` together: their own parts plus each shared
 /// piece of work once.
 pub fn expected_seconds(experiments: &[&dyn Experiment], settings: &Settings) -> f64 {
     let mut shared: Vec<(&'static str, f64)> = Vec::new();

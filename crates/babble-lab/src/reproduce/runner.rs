@@ -48,7 +48,7 @@ pub struct ExperimentOutcome {
     pub id: String,
     /// Its title.
     pub title: String,
-    /// Sum of its cells' wall times plus its reduction [s] (independent of `--jobs`).
+    /// Sum of its cells' wall times plus its reduction \[s\] (independent of `--jobs`).
     pub seconds: f64,
     /// Claims and figures.
     pub reduced: Reduced,

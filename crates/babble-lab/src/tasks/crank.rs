@@ -41,14 +41,14 @@ pub struct CrankTask {
     pub turns: usize,
     /// Samples of the teaching signal. Default 979 (§2.3.3, 48.95 s at 0.05 s).
     pub steps: usize,
-    /// Half-width w of each active window around the nearest and farthest points [deg].
+    /// Half-width w of each active window around the nearest and farthest points \[deg\].
     /// Default 89 (babble's: the thesis gives none; see the module docs for why).
     pub active_half_width_deg: f64,
     /// PD gains of eq. 2.7 (not in the thesis; babble's ACTOROID defaults).
     pub gains: PdGains,
     /// Channel ranges mapped to [0.1, 0.9]: the babbling ranges of the ACTOROID arm.
     pub scaling: ArmScalingConfig,
-    /// IK starting guess for attaching the hand at s = 0 [rad]. Default the reach posture.
+    /// IK starting guess for attaching the hand at s = 0 \[rad\]. Default the reach posture.
     pub initial_q: Vec<f64>,
 }
 

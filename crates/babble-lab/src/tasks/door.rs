@@ -46,21 +46,21 @@ pub struct DoorTask {
     pub cycles: usize,
     /// Samples of the teaching signal. Default 1339 (§2.3.3, 66.95 s at 0.05 s).
     pub steps: usize,
-    /// Open angle of the drive [deg]. Default 60 (module docs; the thesis's is 145).
+    /// Open angle of the drive \[deg\]. Default 60 (module docs; the thesis's is 145).
     pub open_deg: f64,
-    /// A cycle starts at or below this angle [deg]. Default 8 (§2.3.4.1).
+    /// A cycle starts at or below this angle \[deg\]. Default 8 (§2.3.4.1).
     pub success_low_deg: f64,
-    /// A cycle reaches at least this angle [deg]. Default 53 (= open − 7°, the thesis's
+    /// A cycle reaches at least this angle \[deg\]. Default 53 (= open − 7°, the thesis's
     /// 145° − 138° margin; the thesis's value is 138).
     pub success_high_deg: f64,
-    /// Width of the active part at the start of each stroke [deg]. Default 50 (babble's; the
+    /// Width of the active part at the start of each stroke \[deg\]. Default 50 (babble's; the
     /// thesis gives none).
     pub active_width_deg: f64,
     /// PD gains of eq. 2.7 (not in the thesis; babble's ACTOROID defaults).
     pub gains: PdGains,
     /// Channel ranges mapped to [0.1, 0.9]: the babbling ranges of the ACTOROID arm.
     pub scaling: ArmScalingConfig,
-    /// IK starting guess for attaching the hand to the closed door [rad].
+    /// IK starting guess for attaching the hand to the closed door \[rad\].
     pub initial_q: Vec<f64>,
 }
 
@@ -99,7 +99,7 @@ impl DoorTask {
         Ok(())
     }
 
-    /// Duration of one stroke [s].
+    /// Duration of one stroke \[s\].
     pub fn half_period(&self, sample_interval: f64) -> f64 {
         self.steps as f64 * sample_interval / (2.0 * self.cycles as f64)
     }
@@ -113,7 +113,7 @@ impl DoorTask {
         }
     }
 
-    /// Whether step 3 pushes at time `t` [s] with the door at `s` [rad].
+    /// Whether step 3 pushes at time `t` \[s\] with the door at `s` \[rad\].
     pub fn is_active(&self, t: f64, s: f64, sample_interval: f64) -> bool {
         let stroke = (t / self.half_period(sample_interval) + 1e-9).floor() as u64;
         let w = self.active_width_deg.to_radians();
@@ -124,7 +124,7 @@ impl DoorTask {
         }
     }
 
-    /// Cycles covering the success range, and the largest door angle reached [deg].
+    /// Cycles covering the success range, and the largest door angle reached \[deg\].
     pub fn score(&self, angle: &[f64]) -> TaskScore {
         let (lo, hi) = (self.success_low_deg.to_radians(), self.success_high_deg.to_radians());
         let max = angle.iter().copied().fold(f64::NEG_INFINITY, f64::max);

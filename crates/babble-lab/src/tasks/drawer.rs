@@ -39,14 +39,14 @@ pub struct DrawerTask {
     pub cycles: usize,
     /// Samples of the teaching signal. Default 400 (§2.4.2.1, 20.0 s at 0.05 s).
     pub steps: usize,
-    /// Out-and-back excursion that counts as a cycle [m]. Default 0.36 (§2.4.3.1).
+    /// Out-and-back excursion that counts as a cycle \[m\]. Default 0.36 (§2.4.3.1).
     pub success_length: f64,
     /// PD gains of eq. 2.8 (not in the thesis). Default P = 300 N m/rad, D = 20 N m s/rad,
     /// torque limits the URDF efforts (30 N m; 10 N m on the wrist).
     pub gains: PdGains,
     /// Channel ranges mapped to [0.1, 0.9] (see [`pr2_scaling`]).
     pub scaling: ArmScalingConfig,
-    /// IK starting guess [rad]. Default [`PR2_REACH_POSTURE`].
+    /// IK starting guess \[rad\]. Default [`PR2_REACH_POSTURE`].
     pub initial_q: Vec<f64>,
     /// Whether the passive counterbalance of §2.4.1 acts. Default true.
     pub counterbalance: bool,
@@ -80,7 +80,7 @@ impl DrawerTask {
         Ok(())
     }
 
-    /// Duration of one stroke [s].
+    /// Duration of one stroke \[s\].
     pub fn half_period(&self, sample_interval: f64) -> f64 {
         self.steps as f64 * sample_interval / (2.0 * self.cycles as f64)
     }
@@ -109,7 +109,7 @@ impl DrawerTask {
         Ok((closed, q))
     }
 
-    /// Cycles of at least `success_length` out and back, and the largest opening [m].
+    /// Cycles of at least `success_length` out and back, and the largest opening \[m\].
     pub fn score(&self, opening: &[f64]) -> TaskScore {
         let max = opening.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         TaskScore { count: metrics::excursion_cycles(opening, self.success_length), progress: max }

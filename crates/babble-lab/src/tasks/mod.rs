@@ -146,7 +146,7 @@ impl Task {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DemoParams {
-    /// Sampling and control interval Δt [s]. Default 0.05 (§2.3.3, §2.4.2.1).
+    /// Sampling and control interval Δt \[s\]. Default 0.05 (§2.3.3, §2.4.2.1).
     pub sample_interval: f64,
     /// Feed the set point's backward difference as the PD desired velocity (eq. 2.7's θ̇_d).
     /// Default true (babble's; the thesis does not say).
@@ -179,8 +179,8 @@ pub struct TaskScore {
     /// Crank: full turns in the turning direction; door: cycles covering the success range;
     /// drawer: out-and-back excursions of at least the success length.
     pub count: usize,
-    /// Crank: turns as a fraction (max displacement / 2π); door: largest angle [deg];
-    /// drawer: largest opening [m].
+    /// Crank: turns as a fraction (max displacement / 2π); door: largest angle \[deg\];
+    /// drawer: largest opening \[m\].
     pub progress: f64,
 }
 
@@ -273,7 +273,7 @@ pub fn demonstration(task: &Task, params: &DemoParams) -> Result<SequenceSet> {
     })
 }
 
-/// Runs `targets` (joint angles [rad], one per interval) as PD set points on the task's
+/// Runs `targets` (joint angles \[rad\], one per interval) as PD set points on the task's
 /// mechanism, starting attached and at rest; the recording has `targets.len() + 1` rows.
 pub fn execute_offline(task: &Task, params: &DemoParams, targets: &[Vec<f64>]) -> Result<Execution> {
     task.check()?;
@@ -289,7 +289,7 @@ pub fn execute_offline(task: &Task, params: &DemoParams, targets: &[Vec<f64>]) -
 }
 
 /// Runs `steps` rows with the set point of interval k from `policy(k, &measured_state_k)`
-/// [rad] (online generation, §2.3.4.2).
+/// \[rad\] (online generation, §2.3.4.2).
 pub fn execute_online(
     task: &Task,
     params: &DemoParams,

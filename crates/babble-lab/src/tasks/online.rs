@@ -27,13 +27,13 @@ use crate::error::Result;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorNoise {
-    /// Joint-angle noise amplitude a [deg]: uniform in ±a per joint and interval. Default 0;
+    /// Joint-angle noise amplitude a \[deg\]: uniform in ±a per joint and interval. Default 0;
     /// 5 in §2.3.4.3 (crank), 10 in §2.4.3.2 (drawer).
     pub joint_deg: f64,
-    /// End-effector noise amplitude b [m]: uniform in ±b per axis and interval. Default 0;
+    /// End-effector noise amplitude b \[m\]: uniform in ±b per axis and interval. Default 0;
     /// 0.025 in §2.4.3.2.
     pub ee_m: f64,
-    /// End-effector delay d [samples]. Default 0; 50 in §2.4.3.2.
+    /// End-effector delay d \[samples\]. Default 0; 50 in §2.4.3.2.
     pub ee_delay: usize,
     /// Seed of the noise draws.
     pub seed: u64,
@@ -92,7 +92,7 @@ fn uniform(rng: &mut ChaCha8Rng, a: f64) -> f64 {
     if a > 0.0 { rng.random_range(-a..=a) } else { 0.0 }
 }
 
-/// Runs `steps` rows; interval k's set point [rad] is `policy(k, &measured_k)`, and the PD
+/// Runs `steps` rows; interval k's set point \[rad\] is `policy(k, &measured_k)`, and the PD
 /// closes on the measured joint angles (module docs). The recording holds the true state.
 pub fn execute_measured(
     task: &Task,

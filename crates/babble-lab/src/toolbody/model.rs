@@ -30,7 +30,7 @@ use crate::error::{Error, Result};
 pub enum Modulator {
     /// Extra-context nodes with a finite time constant (§3.2.2, the thesis's model).
     Ce,
-    /// Parametric-bias nodes, constant over a sequence (§3.5.2, the baseline of [29]).
+    /// Parametric-bias nodes, constant over a sequence (§3.5.2, the baseline of \[29\]).
     Pb,
 }
 

@@ -1,4 +1,4 @@
-//! Hessian-free training of the autoencoder (Martens 2010 [100], thesis §3.2.1.1).
+//! Hessian-free training of the autoencoder (Martens 2010 \[100\], thesis §3.2.1.1).
 //!
 //! Each outer iteration minimises the local quadratic model of eq. 3.2,
 //!

@@ -57,10 +57,10 @@ pub struct AutoencoderConfig {
     /// Image height, pixels. Default 24 (§3.3.3).
     pub image_height: usize,
     /// Training loss on the output layer. Default cross-entropy: the thesis does not say; it is
-    /// the matching loss of sigmoid outputs Martens (2010) [100] used for his autoencoders.
+    /// the matching loss of sigmoid outputs Martens (2010) \[100\] used for his autoencoders.
     pub loss: Loss,
     /// Sparse initialisation: incoming non-zero weights per unit, each N(0, 1), biases 0.
-    /// Default 15 (Martens 2010 §5; the thesis follows [100]).
+    /// Default 15 (Martens 2010 §5; the thesis follows \[100\]).
     pub init_connections: usize,
     /// Seed of the initial weights. Default 1.
     pub seed: u64,

@@ -56,7 +56,7 @@ impl Activation {
     }
 
     /// `out = act(u)` element-wise (the match is outside the loop so that it vectorises), in
-    /// blocks of 8 ([`map_blocks`]).
+    /// blocks of 8 (`map_blocks`).
     #[inline(always)]
     pub fn apply_slice(self, u: &[f64], out: &mut [f64]) {
         match self {
@@ -199,7 +199,7 @@ pub struct MtrnnSpec {
     /// Weight blocks `to <- from`; absent blocks are zero.
     pub connections: Vec<Connection>,
     /// Whether every integrating/read-out node has a learned bias. Eq. 2.1 prints none; the
-    /// MTRNN of Yamashita and Tani [61] and eq. 2.9's source [95] have one. Default `true`.
+    /// MTRNN of Yamashita and Tani \[61\] and eq. 2.9's source \[95\] have one. Default `true`.
     pub bias: bool,
     /// S-MTRNN variance floor `v_min` added to `exp(u)`: `v = v_min + exp(u_V)`. Keeps the
     /// likelihood (eq. 2.16) bounded when a dimension is fitted exactly, while leaving the

@@ -152,7 +152,7 @@ fn target_ms(preset: &str, batch: usize, steps: usize) -> Option<f64> {
     TARGETS.iter().find(|t| (t.0, t.1, t.2) == (preset, batch, steps)).map(|t| t.3)
 }
 
-/// `(median, min, max)` of the timed samples [ms].
+/// `(median, min, max)` of the timed samples \[ms\].
 fn summarize(samples: &[f64]) -> (f64, f64, f64) {
     let (min, max) = samples.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &s| (lo.min(s), hi.max(s)));
     (babble_lab::stats::median(samples), min, max)
