@@ -110,7 +110,7 @@ pub struct Workspace {
     pub(crate) loss_seq: Vec<f64>,
     /// Teacher ratios `r` of the last forward pass.
     pub(crate) ratios: Vec<f64>,
-    /// Backward: `dE/da(t)` for `t = 1..steps`, block `t - 1`.
+    /// Backward: `dE/da(t)` for `t = 1..steps`, block `t - 1` (empty in an `f32` pass: `da32`).
     pub(crate) da: Vec<f64>,
     /// Backward: `dE/do(t)` (S-MTRNN), block `t - 1`.
     pub(crate) dout: Vec<f64>,
@@ -175,7 +175,7 @@ impl Workspace {
             (&mut self.a, batch * n_rec),
             (&mut self.o, batch * n_out),
             (&mut self.loss_seq, batch),
-            (&mut self.da, steps1 * n_rec),
+            (&mut self.da, if self.f32_pass { 0 } else { steps1 * n_rec }),
             (&mut self.dout, steps1 * n_out),
             (&mut self.du, batch * n_rec),
             (&mut self.dz, batch * n_in),
