@@ -8,6 +8,7 @@ use babble_lab::dataset::SequenceSet;
 use babble_lab::output::{RunDir, write_csv};
 use babble_lab::plot::{LinePlot, Series, line_plot};
 use babble_lab::training::{Flow, TrainedModel, TrainingConfig, fine_tune_start, fresh_model, train};
+use babble_nn::mtrnn::Products;
 use babble_nn::optim::Method;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -50,6 +51,9 @@ pub struct TrainArgs {
     /// Seed of the initial weights and states.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Precision of the batched matrix products: f32 (default) or f64.
+    #[arg(long)]
+    pub products: Option<Products>,
     /// Output folder (default results/train-<UTC timestamp>); an existing one resumes.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -79,6 +83,9 @@ impl TrainArgs {
         }
         if let Some(s) = self.seed {
             c.init.seed = s;
+        }
+        if let Some(p) = self.products {
+            c.products = p;
         }
         let origin = self.config.as_ref().map_or("command line".to_string(), |p| p.display().to_string());
         c.validate(&origin)?;
