@@ -18,6 +18,8 @@
 //! `dE/du(0) = du + act'(C(0)) ⊙ dz_C(0)`; for PB `act'(C_PB) ⊙ sum_t dz_PB(t)`.
 //! The loss derivatives are `dl/dy = 2 w (y - T)` (eq. 2.4) or, for minus eq. 2.16,
 //! `dl/dy = w (y - T) / v` and `dl/dv = w (1/(2v) - (T - y)^2 / (2 v^2))`.
+//! In an `f32` pass ([`super::Products::F32`]) the two products `da(t) W_rec` and
+//! `sum_t da(t)^T z(t-1)` take `da` and `z` rounded to `f32`; the rest is the same.
 
 use super::data::Batch;
 use super::forward::{Workspace, simd, uniform_activation};

@@ -38,10 +38,12 @@ use crate::matrix::{
 /// mtrnn --products f32|f64`, `docs/results.md`). The price is rounding: each product carries
 /// a relative error of about `2^-24 sqrt(k)` for `k` terms, so every gradient tensor agrees
 /// with the `f64` one to ~2e-7 of its largest entry and the loss to ~2e-9 (test
-/// `f32_products_give_the_f64_gradient_to_single_precision`): noise far below a training step. The thesis does not say what
-/// precision it trained in. Single-sequence passes (vector-matrix products, bound by
-/// dispatch, not arithmetic) and the per-group passes of the other networks stay `f64`
-/// whatever this says, and so does every gradient check.
+/// `f32_products_give_the_f64_gradient_to_single_precision`): noise far below a training
+/// step. The parameters are updated in `f64` and rounded afresh each iteration, so updates
+/// smaller than an `f32` ulp still accumulate. The thesis does not say what precision it
+/// trained in. Single-sequence passes (vector-matrix products, bound by dispatch, not
+/// arithmetic) and the per-group passes of the other networks stay `f64` whatever this says,
+/// and so does every gradient check.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Products {
