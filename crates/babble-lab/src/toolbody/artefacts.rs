@@ -112,8 +112,18 @@ impl Ch3Config {
                 trainer: AeTrainer::Adam(AdamParams { epochs: 10, batch_size: 50, ..AdamParams::default() }),
                 image_stride: 4,
             },
-            body: TrainSettings { iterations: 1500, optimiser: fast.clone(), seed: 0, record_every: 0 },
-            modulation: TrainSettings { iterations: 800, optimiser: fast, seed: 0, record_every: 100 },
+            body: TrainSettings {
+                iterations: 1500,
+                optimiser: fast.clone(),
+                record_every: 0,
+                ..TrainSettings::default()
+            },
+            modulation: TrainSettings {
+                iterations: 800,
+                optimiser: fast,
+                record_every: 100,
+                ..TrainSettings::default()
+            },
             generation: GenerationConfig { iterations: 60, candidates: 8, ..GenerationConfig::default() },
             test_motions: 8,
             ..Self::full()

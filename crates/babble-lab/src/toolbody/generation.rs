@@ -22,7 +22,7 @@
 use babble_nn::autoencoder::Autoencoder;
 use babble_nn::matrix::Matrix;
 use babble_nn::mtrnn::{
-    InferenceConfig, InitialState, MtrnnModel, MtrnnParams, MtrnnSpec, Sequence, generate,
+    InferenceConfig, InitialState, MtrnnModel, MtrnnParams, MtrnnSpec, Products, Sequence, generate,
     infer_initial_state,
 };
 use babble_nn::optim::OptimiserConfig;
@@ -44,11 +44,19 @@ pub struct GenerationConfig {
     pub candidates: usize,
     /// Sample of the target image, counted from 1 (module doc). Default 30 (§3.4.5).
     pub st: usize,
+    /// Precision of the batched products of the search (the candidates are one batch).
+    /// Default `f32`.
+    #[serde(default = "f32_products")]
+    pub products: Products,
+}
+
+fn f32_products() -> Products {
+    Products::F32
 }
 
 impl Default for GenerationConfig {
     fn default() -> Self {
-        Self { iterations: 200, learning_rate: 0.05, candidates: 16, st: 30 }
+        Self { iterations: 200, learning_rate: 0.05, candidates: 16, st: 30, products: Products::F32 }
     }
 }
 
@@ -171,6 +179,7 @@ pub fn infer_motion(
         },
         groups: None,
         candidates: Some(candidates),
+        products: cfg.products,
     };
     let inferred = infer_initial_state(model, params, &goal.sequence()?, &config)?;
     Ok(Trial { outputs: inferred.outputs, code: inferred.code, loss: inferred.loss })

@@ -14,8 +14,8 @@
 
 use babble_nn::matrix::Matrix;
 use babble_nn::mtrnn::{
-    Batch, InitConfig, InitialState, MtrnnModel, MtrnnParams, MtrnnSpec, Sequence, TrainConfig, Trainable,
-    Trainer, generate,
+    Batch, InitConfig, InitialState, MtrnnModel, MtrnnParams, MtrnnSpec, Products, Sequence, TrainConfig,
+    Trainable, Trainer, generate,
 };
 use babble_nn::optim::OptimiserConfig;
 use babble_table::Motion;
@@ -67,6 +67,14 @@ pub struct TrainSettings {
     /// Iterations between records of the grasp-signal error (Figure 3.17); 0 = only the end.
     /// Default 500.
     pub record_every: usize,
+    /// Precision of the batched matrix products ([`Products`]). Default `f32`; the PB network
+    /// of Figure 3.17 runs per-group `f64` passes whatever this says.
+    #[serde(default = "f32_products")]
+    pub products: Products,
+}
+
+fn f32_products() -> Products {
+    Products::F32
 }
 
 impl Default for TrainSettings {
@@ -76,6 +84,7 @@ impl Default for TrainSettings {
             optimiser: OptimiserConfig { init_learning_rate: 1e-2, ..OptimiserConfig::default() },
             seed: 0,
             record_every: 500,
+            products: Products::F32,
         }
     }
 }
@@ -127,7 +136,12 @@ fn run_training(
     progress: &mut dyn FnMut(usize, f64),
 ) -> Result<Trained> {
     let batch = Batch::new(&model, &sequences_of(seqs))?;
-    let config = TrainConfig { optimiser: settings.optimiser.clone(), trainable, ..TrainConfig::default() };
+    let config = TrainConfig {
+        optimiser: settings.optimiser.clone(),
+        trainable,
+        products: settings.products,
+        ..TrainConfig::default()
+    };
     let mut trainer = Trainer::new(&model, params, config)?;
     let mut records = Vec::new();
     for it in 0..settings.iterations {

@@ -16,6 +16,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::data::{Batch, InputMode, Sequence};
+use super::forward::Products;
 use super::generate::{InitialState, generate};
 use super::params::{MtrnnParams, Trainable, learned_init_groups};
 use super::spec::MtrnnModel;
@@ -36,6 +37,8 @@ pub struct InferenceConfig {
     pub groups: Option<Vec<String>>,
     /// Initial-state rows of the parameters to start from; `None` = all of them.
     pub candidates: Option<Vec<usize>>,
+    /// Precision of the batched products (the candidates are one batch). Default `f32`.
+    pub products: Products,
 }
 
 impl Default for InferenceConfig {
@@ -50,6 +53,7 @@ impl Default for InferenceConfig {
             },
             groups: None,
             candidates: None,
+            products: Products::F32,
         }
     }
 }
@@ -92,7 +96,7 @@ pub fn infer_initial_state(
         optimiser: config.optimiser.clone(),
         input_mode: InputMode::ClosedLoop,
         trainable: Trainable::InitialStates(groups),
-        ..TrainConfig::default()
+        products: config.products,
     };
     let mut trainer = Trainer::new(model, start, train)?;
     for _ in 0..config.iterations {
