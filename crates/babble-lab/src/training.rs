@@ -74,7 +74,7 @@ impl Default for TrainingConfig {
             init: InitConfig::default(),
             checkpoint_every: 1000,
             log_every: 100,
-            products: Products::F32,
+            products: Products::training_default(),
         }
     }
 }

@@ -46,17 +46,19 @@ pub struct GenerationConfig {
     pub st: usize,
     /// Precision of the batched products of the search (the candidates are one batch).
     /// Default `f32`.
-    #[serde(default = "f32_products")]
+    #[serde(default = "Products::training_default")]
     pub products: Products,
-}
-
-fn f32_products() -> Products {
-    Products::F32
 }
 
 impl Default for GenerationConfig {
     fn default() -> Self {
-        Self { iterations: 200, learning_rate: 0.05, candidates: 16, st: 30, products: Products::F32 }
+        Self {
+            iterations: 200,
+            learning_rate: 0.05,
+            candidates: 16,
+            st: 30,
+            products: Products::training_default(),
+        }
     }
 }
 

@@ -69,12 +69,8 @@ pub struct TrainSettings {
     pub record_every: usize,
     /// Precision of the batched matrix products ([`Products`]). Default `f32`; the PB network
     /// of Figure 3.17 runs per-group `f64` passes whatever this says.
-    #[serde(default = "f32_products")]
+    #[serde(default = "Products::training_default")]
     pub products: Products,
-}
-
-fn f32_products() -> Products {
-    Products::F32
 }
 
 impl Default for TrainSettings {
@@ -84,7 +80,7 @@ impl Default for TrainSettings {
             optimiser: OptimiserConfig { init_learning_rate: 1e-2, ..OptimiserConfig::default() },
             seed: 0,
             record_every: 500,
-            products: Products::F32,
+            products: Products::training_default(),
         }
     }
 }

@@ -54,6 +54,14 @@ pub enum Products {
     F64,
 }
 
+impl Products {
+    /// The training default, [`Products::F32`]: the default of [`super::TrainConfig`],
+    /// [`super::InferenceConfig`] and the lab's training settings.
+    pub fn training_default() -> Self {
+        Products::F32
+    }
+}
+
 impl std::fmt::Display for Products {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {

@@ -53,7 +53,7 @@ impl Default for InferenceConfig {
             },
             groups: None,
             candidates: None,
-            products: Products::F32,
+            products: Products::training_default(),
         }
     }
 }

@@ -41,7 +41,7 @@ impl Default for TrainConfig {
             optimiser: OptimiserConfig::default(),
             input_mode: InputMode::ClosedLoop,
             trainable: Trainable::All,
-            products: Products::F32,
+            products: Products::training_default(),
         }
     }
 }

@@ -67,7 +67,7 @@ pub struct MtrnnBenchArgs {
     #[arg(long, default_value_t = 5)]
     pub warmup: usize,
     /// Precision of the batched products: f32 (the training default) or f64.
-    #[arg(long, default_value_t = Products::F32)]
+    #[arg(long, default_value_t = Products::training_default())]
     pub products: Products,
     /// Print one JSON object instead of text.
     #[arg(long)]
