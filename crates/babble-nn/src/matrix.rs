@@ -292,6 +292,13 @@ pub(crate) fn round_slice<S: Real>(src: &[f64], out: &mut [S]) {
     }
 }
 
+/// `out[i] = src[i]` as `f64` (exact): the way back from [`round_slice`]'s type.
+pub(crate) fn widen_slice<S: Real>(src: &[S], out: &mut [f64]) {
+    for (o, &x) in out.iter_mut().zip(src) {
+        *o = x.to_f64();
+    }
+}
+
 /// A row-major operand of [`gemm`]: `(data, rows, cols, op)` as stored, before `op`.
 pub type Operand<'a, S = f64> = (&'a [S], usize, usize, Op);
 

@@ -61,9 +61,9 @@ use super::Autoencoder;
 use super::network::{self, Layout, Loss, Scalar};
 use super::training::{
     Control, Evaluator, HfDiagnostics, Outcome, Precision, Progress, TrainReport, all_finite, axpy, dot,
-    gather_rows, lane_sum, parallelism, round_into,
+    gather_rows, lane_sum, parallelism,
 };
-use crate::matrix::{Matrix, Parallelism, simd};
+use crate::matrix::{Matrix, Parallelism, round_into, simd};
 use crate::{Error, Result};
 
 /// Settings of Hessian-free training.

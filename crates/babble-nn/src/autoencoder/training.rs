@@ -7,7 +7,7 @@
 //! *case-sweeps*: one forward, backward or R-forward sweep of one image through the network
 //! counts 1, so optimisers can be compared "for equal passes".
 
-use crate::matrix::{Matrix, Parallelism, simd};
+use crate::matrix::{Matrix, Parallelism, round_into, simd};
 
 use super::network::{self, Activations, Layout, Loss, Scalar, Scratch};
 
@@ -132,8 +132,6 @@ pub(crate) fn gather_rows<S: Scalar>(images: &Matrix, rows: &[usize], out: &mut 
         out.extend(images.row(r).iter().map(|&x| S::from_f64(x)));
     }
 }
-
-pub(crate) use crate::matrix::round_into;
 
 /// Buffers reused by objective and gradient evaluations, computing in `S`.
 #[derive(Clone, Debug, Default)]

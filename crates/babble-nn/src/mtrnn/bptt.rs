@@ -25,7 +25,9 @@ use super::data::Batch;
 use super::forward::{Workspace, simd, uniform_activation};
 use super::params::MtrnnParams;
 use super::spec::{Activation, MtrnnModel};
-use crate::matrix::{Op, Parallelism, Real, gemm, gemm_strided, pad_rows, padded_len, vecmat_padded};
+use crate::matrix::{
+    Op, Parallelism, Real, gemm, gemm_strided, pad_rows, padded_len, vecmat_padded, widen_slice,
+};
 
 /// Writes into `grad` the gradient of the loss of the last [`super::forward`] call on the same
 /// `batch` (connectivity-masked: unconnected weights get 0; biases get 0 when the spec has none).
@@ -62,8 +64,7 @@ pub fn backward(
     }
     if ws.f32_pass {
         // dE/dz(0) came out of the last f32 product.
-        let (dz, dz32) = (&mut ws.dz, &ws.dz32);
-        dz.iter_mut().zip(dz32).for_each(|(d, &x)| *d = f64::from(x));
+        widen_slice(&ws.dz32, &mut ws.dz);
     }
     initial_state_gradients(model, batch, ws, grad);
     weight_gradients(model, batch, ws, grad, uniform.is_some());
@@ -521,7 +522,7 @@ fn weight_gradients(
         g32.resize(n_rec * n_in, 0.0);
         let (lhs, rhs) = ((&ws.da32[..], rows, n_rec, Op::T), (z, rows, n_in, Op::N));
         gemm(g32, n_rec, n_in, 1.0, lhs, rhs, 0.0, Parallelism::Sequential);
-        grad.w_rec.as_mut_slice().iter_mut().zip(&*g32).for_each(|(g, &x)| *g = f64::from(x));
+        widen_slice(g32, grad.w_rec.as_mut_slice());
     } else {
         let z = &ws.z[..rows * n_in];
         let (lhs, rhs) = ((&ws.da[..], rows, n_rec, Op::T), (z, rows, n_in, Op::N));
