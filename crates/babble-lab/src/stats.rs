@@ -25,6 +25,16 @@
 //!
 //! with `R_a` the rank sum of `a` in the pooled sample (ties get their mean rank) and `Q` the
 //! regularised upper incomplete gamma function.
+//!
+//! For iterations to success, which a failed run reports only as "more than the cap", the
+//! survival view: failures are right-censored at the cap, the Kaplan–Meier estimate
+//! `S(t) = prod_{t_j <= t} (1 - d_j / n_j)` gives medians, and the log-rank test compares two
+//! groups (`Z = sum (O - E) / sqrt(sum V)`, `p = P(chi2_1 > Z^2)`, as `scipy.stats.logrank`);
+//! success rates go to Fisher's exact test (as `scipy.stats.fisher_exact`); an accuracy against
+//! chance to a label-permutation test and a difference in means to a permutation test, both with
+//! a fixed seed; a reduction `1 - mean(a) / mean(b)` gets a percentile-bootstrap interval.
+//! `tools/stats_reference.py` computes the scipy values the tests compare with
+//! (`crates/babble-lab/tests/data/stats_reference.json`).
 
 use serde::{Deserialize, Serialize};
 
@@ -236,6 +246,374 @@ pub fn ln_gamma(x: f64) -> f64 {
     0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + series.ln()
 }
 
+/// One subject of a survival sample: the time of its event (iterations to success), or the
+/// time it was last seen without one (a failure, right-censored at the cap).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Observation {
+    /// Event or censoring time.
+    pub time: f64,
+    /// `true` when the event was observed at `time`, `false` when censored there.
+    pub event: bool,
+}
+
+impl Observation {
+    /// Iterations to success of one run: an event at `iterations` when it succeeded, censored
+    /// there (the cap) when it did not.
+    pub fn capped(iterations: f64, success: bool) -> Self {
+        Self { time: iterations, event: success }
+    }
+}
+
+/// The Kaplan–Meier estimate of a survival function: `S(t) = prod_{t_j <= t} (1 - d_j / n_j)`
+/// over the event times `t_j`, with `d_j` events among the `n_j` subjects still at risk
+/// (censored subjects leave the risk set after the events at their time).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct KaplanMeier {
+    /// Distinct event times, ascending.
+    pub times: Vec<f64>,
+    /// `S` just after each of `times`.
+    pub survival: Vec<f64>,
+}
+
+impl KaplanMeier {
+    /// `S(t)`: 1 before the first event.
+    pub fn at(&self, t: f64) -> f64 {
+        let k = self.times.partition_point(|&x| x <= t);
+        if k == 0 { 1.0 } else { self.survival[k - 1] }
+    }
+
+    /// The median time: the first event time at which `S <= 1/2` (lifelines' convention and the
+    /// quantile of `scipy.stats.ecdf(...).sf`); `None` when more than half are censored first.
+    pub fn median(&self) -> Option<f64> {
+        let k = self.survival.iter().position(|&s| s <= 0.5 + 1e-12)?;
+        Some(self.times[k])
+    }
+}
+
+/// The distinct times of `sample` with their event and at-risk counts, ascending:
+/// `(t, events at t, subjects with time >= t)`.
+fn risk_table(sample: &[Observation]) -> Vec<(f64, usize, usize)> {
+    let mut times: Vec<f64> = sample.iter().map(|o| o.time).collect();
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+    let at = |t: f64| {
+        let events = sample.iter().filter(|o| o.event && o.time == t).count();
+        (t, events, sample.iter().filter(|o| o.time >= t).count())
+    };
+    times.into_iter().map(at).collect()
+}
+
+/// Kaplan–Meier estimate of `sample` ([`KaplanMeier`]).
+pub fn kaplan_meier(sample: &[Observation]) -> KaplanMeier {
+    let (mut km, mut s) = (KaplanMeier { times: Vec::new(), survival: Vec::new() }, 1.0);
+    for (t, d, n) in risk_table(sample) {
+        if d > 0 {
+            s *= 1.0 - d as f64 / n as f64;
+            km.times.push(t);
+            km.survival.push(s);
+        }
+    }
+    km
+}
+
+/// The result of a two-sample log-rank test.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LogRankTest {
+    /// `Z = sum_j (O_aj - E_aj) / sqrt(sum_j V_aj)`, negative when the first sample has fewer
+    /// events than expected (it survives longer: more iterations to success); `scipy`'s
+    /// statistic.
+    pub z: f64,
+    /// Two-sided p-value: `P(chi2_1 > Z^2)`.
+    pub p: f64,
+}
+
+/// Two-sided log-rank (Mantel–Cox) test of two censored samples, as `scipy.stats.logrank`:
+/// at each event time `t_j` of the pooled sample, with `O_j` events among `N_j` at risk of which
+/// `N_aj` in `a`, `E_aj = O_j N_aj / N_j` and `V_aj = E_aj (N_j - O_j) / N_j (N_j - N_aj) / (N_j - 1)`.
+/// `None` when a sample is empty or the variance is zero (no event, or one group at risk).
+pub fn log_rank(a: &[Observation], b: &[Observation]) -> Option<LogRankTest> {
+    if a.is_empty() || b.is_empty() {
+        return None;
+    }
+    let pooled: Vec<Observation> = a.iter().chain(b).copied().collect();
+    let (mut o_minus_e, mut var) = (0.0, 0.0);
+    for (t, d, n) in risk_table(&pooled).into_iter().filter(|r| r.1 > 0) {
+        let n_a = a.iter().filter(|o| o.time >= t).count() as f64;
+        let d_a = a.iter().filter(|o| o.event && o.time == t).count() as f64;
+        let (d, n) = (d as f64, n as f64);
+        let e = d * n_a / n;
+        o_minus_e += d_a - e;
+        if n > 1.0 {
+            var += e * (n - d) / n * (n - n_a) / (n - 1.0);
+        }
+    }
+    if var <= 0.0 {
+        return None;
+    }
+    let z = o_minus_e / var.sqrt();
+    Some(LogRankTest { z, p: regularized_gamma_q(0.5, 0.5 * z * z) })
+}
+
+/// The result of Fisher's exact test on a 2x2 table.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FisherTest {
+    /// The sample odds ratio `a d / (b c)` of `[[a, b], [c, d]]` (infinite when only `b c` is
+    /// zero, NaN when both products are).
+    pub odds_ratio: f64,
+    /// Two-sided p-value.
+    pub p: f64,
+}
+
+/// `ln C(n, k)`.
+fn ln_choose(n: u64, k: u64) -> f64 {
+    ln_gamma(n as f64 + 1.0) - ln_gamma(k as f64 + 1.0) - ln_gamma((n - k) as f64 + 1.0)
+}
+
+/// Fisher's exact test of `[[a, b], [c, d]]` (rows: groups; columns: success, failure),
+/// two-sided as `scipy.stats.fisher_exact`: the sum of the hypergeometric probabilities (margins
+/// fixed) of every table no more probable than the observed one (relative tolerance 1e-7).
+pub fn fisher_exact(table: [[u64; 2]; 2]) -> FisherTest {
+    let [[a, b], [c, d]] = table;
+    let (ad, bc) = ((a * d) as f64, (b * c) as f64);
+    let odds_ratio = if bc > 0.0 { ad / bc } else if ad > 0.0 { f64::INFINITY } else { f64::NAN };
+    let (row, other_row, col) = (a + b, c + d, a + c);
+    let n = row + other_row;
+    if row == 0 || other_row == 0 || col == 0 || col == n {
+        return FisherTest { odds_ratio, p: 1.0 };
+    }
+    let ln_pmf = |x: u64| ln_choose(row, x) + ln_choose(other_row, col - x) - ln_choose(n, col);
+    let observed = ln_pmf(a).exp();
+    let lo = col.saturating_sub(other_row);
+    let p: f64 = (lo..=row.min(col))
+        .map(|x| ln_pmf(x).exp())
+        .filter(|&q| q <= observed * (1.0 + 1e-7))
+        .sum();
+    FisherTest { odds_ratio, p: p.min(1.0) }
+}
+
+/// Exact McNemar test of paired successes: of the `b + c` pairs on which two methods disagree,
+/// `b` favour the first; two-sided binomial test of `b` against `Bin(b + c, 1/2)`
+/// (`scipy.stats.binomtest(b, b + c, 0.5).pvalue`), 1 when they never disagree.
+pub fn mcnemar_exact(b: u64, c: u64) -> f64 {
+    let n = b + c;
+    if n == 0 {
+        return 1.0;
+    }
+    let tail: f64 = (0..=b.min(c)).map(|k| (ln_choose(n, k) - n as f64 * std::f64::consts::LN_2).exp()).sum();
+    (2.0 * tail).min(1.0)
+}
+
+/// The result of a randomised permutation test.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PermutationTest {
+    /// The statistic on the data as observed.
+    pub statistic: f64,
+    /// The p-value, `(hits + 1) / (resamples + 1)` (`scipy.stats.permutation_test`'s
+    /// randomised one); two-sided tests double the smaller tail, up to 1.
+    pub p: f64,
+    /// Number of random permutations drawn.
+    pub resamples: usize,
+}
+
+/// Counts `statistic` at or beyond `observed` (greater, less) over `resamples` draws of `draw`,
+/// with `scipy`'s relative tolerance for ties.
+fn tail_counts(observed: f64, resamples: usize, mut draw: impl FnMut() -> f64) -> (usize, usize) {
+    let gamma = 1e-14 * observed.abs().max(1e-300);
+    let (mut ge, mut le) = (0, 0);
+    for _ in 0..resamples {
+        let s = draw();
+        ge += usize::from(s >= observed - gamma);
+        le += usize::from(s <= observed + gamma);
+    }
+    (ge, le)
+}
+
+/// Two-sided permutation test of the difference in means `mean(a) - mean(b)`: the pooled
+/// values are shuffled `resamples` times by `ChaCha8Rng::seed_from_u64(seed)` and split back
+/// into groups of the original sizes (`scipy.stats.permutation_test`,
+/// `permutation_type="independent"`). `None` when a sample is empty or `resamples` is 0.
+pub fn permutation_test_means(a: &[f64], b: &[f64], resamples: usize, seed: u64) -> Option<PermutationTest> {
+    use rand::SeedableRng;
+    use rand::seq::SliceRandom;
+    if a.is_empty() || b.is_empty() || resamples == 0 {
+        return None;
+    }
+    let statistic = mean(a) - mean(b);
+    let mut pooled: Vec<f64> = a.iter().chain(b).copied().collect();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let (ge, le) = tail_counts(statistic, resamples, || {
+        pooled.shuffle(&mut rng);
+        let (x, y) = pooled.split_at(a.len());
+        mean(x) - mean(y)
+    });
+    let tail = |hits: usize| (hits + 1) as f64 / (resamples + 1) as f64;
+    Some(PermutationTest { statistic, p: (2.0 * tail(ge).min(tail(le))).min(1.0), resamples })
+}
+
+/// One-sided permutation test that `statistic(labels)` is larger than chance: the labels are
+/// shuffled `resamples` times by `ChaCha8Rng::seed_from_u64(seed)` (e.g. a clustering's
+/// accuracy against the true classes, the null being that the classes are unrelated to the
+/// clusters). `None` when `resamples` is 0.
+pub fn label_permutation_test<L: Clone>(
+    labels: &[L],
+    resamples: usize,
+    seed: u64,
+    statistic: impl Fn(&[L]) -> f64,
+) -> Option<PermutationTest> {
+    use rand::SeedableRng;
+    use rand::seq::SliceRandom;
+    if resamples == 0 {
+        return None;
+    }
+    let observed = statistic(labels);
+    let mut shuffled = labels.to_vec();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let (ge, _) = tail_counts(observed, resamples, || {
+        shuffled.shuffle(&mut rng);
+        statistic(&shuffled)
+    });
+    Some(PermutationTest { statistic: observed, p: (ge + 1) as f64 / (resamples + 1) as f64, resamples })
+}
+
+/// A statistic and its bootstrap confidence interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Interval {
+    /// The statistic on the data.
+    pub estimate: f64,
+    /// Lower end.
+    pub low: f64,
+    /// Upper end.
+    pub high: f64,
+}
+
+impl Interval {
+    /// Whether zero lies outside `[low, high]`.
+    pub fn excludes_zero(&self) -> bool {
+        self.low > 0.0 || self.high < 0.0
+    }
+}
+
+/// `1 - mean(a) / mean(b)`: the fraction by which `a`'s mean is below `b`'s.
+pub fn reduction(a: &[f64], b: &[f64]) -> f64 {
+    1.0 - mean(a) / mean(b)
+}
+
+/// The `q` quantile of ascending `sorted` with linear interpolation (numpy's default).
+fn quantile_sorted(sorted: &[f64], q: f64) -> f64 {
+    let h = q * (sorted.len() - 1) as f64;
+    let (k, frac) = (h.floor() as usize, h - h.floor());
+    if k + 1 < sorted.len() { sorted[k] + frac * (sorted[k + 1] - sorted[k]) } else { sorted[k] }
+}
+
+/// Percentile bootstrap interval (`confidence`, e.g. 0.95) of a two-sample `statistic`: each
+/// sample is resampled with replacement on its own, `resamples` times, by
+/// `ChaCha8Rng::seed_from_u64(seed)` (`scipy.stats.bootstrap(method="percentile")`). `None` when
+/// a sample is empty or `resamples` is 0.
+pub fn bootstrap_two_sample(
+    a: &[f64],
+    b: &[f64],
+    statistic: impl Fn(&[f64], &[f64]) -> f64,
+    (resamples, confidence, seed): (usize, f64, u64),
+) -> Option<Interval> {
+    use rand::{RngExt, SeedableRng};
+    if a.is_empty() || b.is_empty() || resamples == 0 {
+        return None;
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut resample = |xs: &[f64]| -> Vec<f64> { xs.iter().map(|_| xs[rng.random_range(0..xs.len())]).collect() };
+    let mut stats: Vec<f64> = (0..resamples)
+        .map(|_| {
+            let (x, y) = (resample(a), resample(b));
+            statistic(&x, &y)
+        })
+        .collect();
+    stats.sort_by(f64::total_cmp);
+    let tail = 0.5 * (1.0 - confidence);
+    Some(Interval {
+        estimate: statistic(a, b),
+        low: quantile_sorted(&stats, tail),
+        high: quantile_sorted(&stats, 1.0 - tail),
+    })
+}
+
+/// Two groups' iterations to success, failures censored at the cap, compared the ways a
+/// censored measurement allows ([`compare_censored`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CensoredComparison {
+    /// `1 - mean(a) / mean(b)` of the times with failures at the cap: the reduction of the
+    /// restricted mean survival time (the area under the Kaplan–Meier curve up to the cap, which
+    /// equals the mean of the capped times when every censoring is at the cap).
+    pub reduction: f64,
+    /// 95 % percentile-bootstrap interval of `reduction` (2000 resamples, fixed seed).
+    pub ci: Option<Interval>,
+    /// Kaplan–Meier medians of `a` and `b` (`None`: more than half never succeeded).
+    pub medians: (Option<f64>, Option<f64>),
+    /// Log-rank test of `a` against `b` (`None` without an event or a comparison).
+    pub log_rank: Option<LogRankTest>,
+    /// The smaller group size.
+    pub n: usize,
+}
+
+impl CensoredComparison {
+    /// The log-rank p, NaN without a test.
+    pub fn p(&self) -> f64 {
+        self.log_rank.map_or(f64::NAN, |t| t.p)
+    }
+}
+
+/// Seed of the bootstrap intervals of [`compare_censored`] (any fixed value: the interval is
+/// the same on every run).
+pub const BOOTSTRAP_SEED: u64 = 20;
+/// Resamples of the bootstrap intervals of [`compare_censored`].
+pub const BOOTSTRAP_RESAMPLES: usize = 2000;
+
+/// Compares `a` with `b` (e.g. ap150 with direct learning): reduction of the capped mean with
+/// its bootstrap interval, Kaplan–Meier medians and the log-rank test.
+pub fn compare_censored(a: &[Observation], b: &[Observation]) -> CensoredComparison {
+    let times = |s: &[Observation]| s.iter().map(|o| o.time).collect::<Vec<f64>>();
+    let (ta, tb) = (times(a), times(b));
+    CensoredComparison {
+        reduction: reduction(&ta, &tb),
+        ci: bootstrap_two_sample(&ta, &tb, reduction, (BOOTSTRAP_RESAMPLES, 0.95, BOOTSTRAP_SEED)),
+        medians: (kaplan_meier(a).median(), kaplan_meier(b).median()),
+        log_rank: log_rank(a, b),
+        n: a.len().min(b.len()),
+    }
+}
+
+/// A success-rate comparison: the rates of `a` and `b`, their difference and Fisher's test.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RateComparison {
+    /// Success rate of `a` and of `b`.
+    pub rates: (f64, f64),
+    /// `rates.0 - rates.1`.
+    pub difference: f64,
+    /// Fisher's exact test of the 2x2 table (group x success).
+    pub fisher: FisherTest,
+    /// The smaller group size.
+    pub n: usize,
+}
+
+/// The `n` runs behind a success `rate` as outcomes (`round(rate n)` successes first), for
+/// [`compare_rates`] on a summary that keeps only rates and counts.
+pub fn outcomes_from_rate(rate: f64, n: usize) -> Vec<bool> {
+    let k = (rate * n as f64).round() as usize;
+    (0..n).map(|i| i < k).collect()
+}
+
+/// Compares the successes of `a` with those of `b` ([`RateComparison`]).
+pub fn compare_rates(a: &[bool], b: &[bool]) -> RateComparison {
+    let count = |s: &[bool]| s.iter().filter(|&&x| x).count() as u64;
+    let rate = |s: &[bool]| count(s) as f64 / s.len() as f64;
+    let (na, nb) = (a.len() as u64, b.len() as u64);
+    RateComparison {
+        rates: (rate(a), rate(b)),
+        difference: rate(a) - rate(b),
+        fisher: fisher_exact([[count(a), na - count(a)], [count(b), nb - count(b)]]),
+        n: a.len().min(b.len()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -297,5 +675,118 @@ mod tests {
         assert!(welch_t_test(&[1.0], &[2.0, 3.0]).is_none());
         assert!(welch_t_test(&[1.0, 1.0], &[1.0, 1.0]).is_none());
         assert_eq!(std_dev(&[4.0]), 0.0);
+    }
+
+    /// `tools/stats_reference.py`'s output (scipy 1.17.1), the reference for the tests below.
+    fn reference() -> serde_json::Value {
+        serde_json::from_str(include_str!("../tests/data/stats_reference.json")).unwrap()
+    }
+
+    fn floats(v: &serde_json::Value) -> Vec<f64> {
+        v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    }
+
+    fn observations(v: &serde_json::Value) -> Vec<Observation> {
+        let times = floats(&v[0]);
+        let events = v[1].as_array().unwrap().iter().map(|e| e.as_bool().unwrap());
+        times.into_iter().zip(events).map(|(t, e)| Observation::capped(t, e)).collect()
+    }
+
+    #[test]
+    fn kaplan_meier_matches_scipy_ecdf() {
+        let r = reference();
+        for (name, case) in r["kaplan_meier"].as_object().unwrap() {
+            let sample = observations(&serde_json::json!([case["times"], case["events"]]));
+            let km = kaplan_meier(&sample);
+            for (t, s) in floats(&case["jump_times"]).into_iter().zip(floats(&case["survival"])) {
+                assert!((km.at(t) - s).abs() < 1e-12, "{name}: S({t}) = {} vs scipy {s}", km.at(t));
+            }
+            assert_eq!(km.median(), case["median"].as_f64(), "{name}");
+        }
+        assert_eq!(kaplan_meier(&[]).median(), None);
+    }
+
+    #[test]
+    fn log_rank_matches_scipy() {
+        for (name, case) in reference()["logrank"].as_object().unwrap() {
+            let (a, b) = (observations(&case["a"]), observations(&case["b"]));
+            let t = log_rank(&a, &b).unwrap();
+            assert!(close(t.z, case["z"].as_f64().unwrap(), 1e-10), "{name}: {t:?}");
+            assert!(close(t.p, case["p"].as_f64().unwrap(), 1e-9), "{name}: {t:?}");
+        }
+        let all_censored = [Observation::capped(10.0, false), Observation::capped(10.0, false)];
+        assert!(log_rank(&all_censored, &all_censored).is_none(), "no event: no test");
+        assert!(log_rank(&[], &all_censored).is_none());
+    }
+
+    #[test]
+    fn mcnemar_matches_scipy_binomtest() {
+        for case in reference()["mcnemar"].as_array().unwrap() {
+            let (b, c) = (case["b"].as_u64().unwrap(), case["c"].as_u64().unwrap());
+            assert!(close(mcnemar_exact(b, c), case["p"].as_f64().unwrap(), 1e-9), "{case}");
+        }
+        assert_eq!(mcnemar_exact(0, 0), 1.0);
+    }
+
+    #[test]
+    fn fisher_exact_matches_scipy() {
+        for case in reference()["fisher"].as_array().unwrap() {
+            let t = &case["table"];
+            let cell = |i: usize, j: usize| t[i][j].as_u64().unwrap();
+            let f = fisher_exact([[cell(0, 0), cell(0, 1)], [cell(1, 0), cell(1, 1)]]);
+            assert!(close(f.p, case["p"].as_f64().unwrap(), 1e-9), "{t}: {f:?}");
+            match &case["odds_ratio"] {
+                serde_json::Value::String(s) if s == "nan" => assert!(f.odds_ratio.is_nan(), "{t}"),
+                serde_json::Value::String(_) => assert_eq!(f.odds_ratio, f64::INFINITY, "{t}"),
+                v => assert!(close(f.odds_ratio, v.as_f64().unwrap(), 1e-12), "{t}: {f:?}"),
+            }
+        }
+    }
+
+    /// Four standard errors of a Monte-Carlo p estimated from `n` draws around the exact `p`.
+    fn mc_tolerance(p: f64, n: usize) -> f64 {
+        4.0 * (p * (1.0 - p) / n as f64).sqrt() + 1.0 / n as f64
+    }
+
+    #[test]
+    fn permutation_test_agrees_with_scipy_exact_within_monte_carlo_error() {
+        for (name, case) in reference()["permutation"].as_object().unwrap() {
+            let (a, b) = (floats(&case["a"]), floats(&case["b"]));
+            let t = permutation_test_means(&a, &b, 20_000, 7).unwrap();
+            let exact = case["p"].as_f64().unwrap();
+            assert!(close(t.statistic, case["statistic"].as_f64().unwrap(), 1e-12), "{name}");
+            assert!((t.p - exact).abs() < 2.0 * mc_tolerance(exact, 20_000), "{name}: {} vs exact {exact}", t.p);
+            assert_eq!(t, permutation_test_means(&a, &b, 20_000, 7).unwrap(), "same seed, same bits");
+        }
+        assert!(permutation_test_means(&[], &[1.0], 10, 0).is_none());
+    }
+
+    #[test]
+    fn label_permutation_agrees_with_exact_enumeration() {
+        let r = reference();
+        let case = &r["label_permutation"]["clusters"];
+        let labels: Vec<u64> = case["labels"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).collect();
+        let clusters: Vec<u64> = case["clusters"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).collect();
+        let accuracy = |l: &[u64]| mean(&l.iter().zip(&clusters).map(|(a, b)| f64::from(u8::from(a == b))).collect::<Vec<_>>());
+        let t = label_permutation_test(&labels, 20_000, 3, accuracy).unwrap();
+        let exact = case["p_greater"].as_f64().unwrap();
+        assert!(close(t.statistic, case["accuracy"].as_f64().unwrap(), 1e-12));
+        assert!((t.p - exact).abs() < mc_tolerance(exact, 20_000), "{} vs exact {exact}", t.p);
+        assert_eq!(t, label_permutation_test(&labels, 20_000, 3, accuracy).unwrap(), "same seed, same bits");
+        assert_ne!(t.p, label_permutation_test(&labels, 20_000, 4, accuracy).unwrap().p, "the seed matters");
+    }
+
+    #[test]
+    fn bootstrap_interval_agrees_with_scipy_percentile_within_monte_carlo_error() {
+        let r = reference();
+        let case = &r["bootstrap"]["reduction"];
+        let (a, b) = (floats(&case["a"]), floats(&case["b"]));
+        let ci = bootstrap_two_sample(&a, &b, reduction, (20_000, 0.95, 11)).unwrap();
+        assert!(close(ci.estimate, case["estimate"].as_f64().unwrap(), 1e-12));
+        // The 2.5 % and 97.5 % quantiles of 20,000 draws: Monte-Carlo error ~0.005 here.
+        assert!((ci.low - case["low"].as_f64().unwrap()).abs() < 0.02, "{ci:?}");
+        assert!((ci.high - case["high"].as_f64().unwrap()).abs() < 0.02, "{ci:?}");
+        assert!(ci.excludes_zero());
+        assert_eq!(ci, bootstrap_two_sample(&a, &b, reduction, (20_000, 0.95, 11)).unwrap(), "same seed, same bits");
     }
 }

@@ -73,8 +73,9 @@ impl Experiment for Toy {
             ours: format!("{mean:.4}"),
             verdict,
             rule: "within 0.05".into(),
+            test: String::new(),
         };
-        Ok(Reduced { claims: vec![claim], figures: vec![] })
+        Ok(Reduced { claims: vec![claim], figures: vec![], goals: vec![] })
     }
 }
 

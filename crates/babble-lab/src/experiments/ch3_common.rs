@@ -5,6 +5,11 @@
 //! Cluster score (labels used only to score): nearest-centroid accuracy in the plotted
 //! components, `acc = (1/N) Σ_k [argmin_c ‖z_k − μ_c‖ = label_k]`, with the centroids `μ_c` of
 //! all points (resubstitution). Chance is the largest class's share.
+//!
+//! A cluster claim is scored by [`cluster_claim`]: the code must beat the image features on the
+//! same motions (exact McNemar test on the per-motion hits) and chance (a label-permutation
+//! test of the code's accuracy, fixed seed: the null is a code unrelated to the labels), each
+//! at p < 0.05, the weaker deciding ([`crate::reproduce::verdict`]).
 
 use std::path::{Path, PathBuf};
 
@@ -16,13 +21,14 @@ use serde_json::json;
 
 use crate::error::{Error, Result};
 use crate::plot::PALETTE;
-use crate::reproduce::{Cell, Settings};
+use crate::reproduce::{Cell, Claim, Evidence, QUALITATIVE_ALPHA, Settings, verdict, weakest};
+use crate::stats::{label_permutation_test, mcnemar_exact};
 use crate::toolbody::artefacts::tool_slug;
 
 use super::fig3_12::TOOLS;
 
-/// Nearest-centroid accuracy of `labels` for the points `z` (module doc).
-pub fn nearest_centroid_accuracy(z: &[[f64; 2]], labels: &[usize]) -> f64 {
+/// Whether each point of `z` is nearest its own label's centroid (module doc).
+pub fn nearest_centroid_hits(z: &[[f64; 2]], labels: &[usize]) -> Vec<bool> {
     let classes = labels.iter().max().map_or(0, |m| m + 1);
     let mut sum = vec![[0.0; 2]; classes];
     let mut count = vec![0.0; classes];
@@ -39,8 +45,56 @@ pub fn nearest_centroid_accuracy(z: &[[f64; 2]], labels: &[usize]) -> f64 {
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .map_or(0, |(c, _)| c)
     };
-    let hits = z.iter().zip(labels).filter(|(p, l)| nearest(p) == **l).count();
+    z.iter().zip(labels).map(|(p, l)| nearest(p) == *l).collect()
+}
+
+/// Nearest-centroid accuracy of `labels` for the points `z` (module doc).
+pub fn nearest_centroid_accuracy(z: &[[f64; 2]], labels: &[usize]) -> f64 {
+    let hits = nearest_centroid_hits(z, labels).into_iter().filter(|&h| h).count();
     hits as f64 / z.len().max(1) as f64
+}
+
+/// Resamples of the cluster claims' label-permutation tests.
+pub const PERMUTATION_RESAMPLES: usize = 2000;
+/// Seed of the cluster claims' label-permutation tests.
+pub const PERMUTATION_SEED: u64 = 35;
+
+/// A cluster claim scored against the image features and chance (module doc): `code` and
+/// `features` are the plotted points of the same motions, `labels` their classes.
+pub fn cluster_claim(
+    (claim, thesis, ours): (String, String, String),
+    code: &[[f64; 2]],
+    features: &[[f64; 2]],
+    labels: &[usize],
+) -> Claim {
+    let (hc, hf) = (nearest_centroid_hits(code, labels), nearest_centroid_hits(features, labels));
+    let discordant = |a: bool, b: bool| hc.iter().zip(&hf).filter(|&(&x, &y)| x == a && y == b).count() as u64;
+    let (b, c) = (discordant(true, false), discordant(false, true));
+    let (ac, af) = (nearest_centroid_accuracy(code, labels), nearest_centroid_accuracy(features, labels));
+    let beats_features =
+        Evidence::new(ac - af, 0.0, "McNemar (code vs features)", mcnemar_exact(b, c), QUALITATIVE_ALPHA, labels.len());
+    let chance_level = chance(labels);
+    let permuted = label_permutation_test(labels, PERMUTATION_RESAMPLES, PERMUTATION_SEED, |l| {
+        nearest_centroid_accuracy(code, l)
+    });
+    let beats_chance = Evidence::new(
+        ac - chance_level,
+        0.0,
+        "label permutation (code vs chance)",
+        permuted.map_or(f64::NAN, |t| t.p),
+        QUALITATIVE_ALPHA,
+        labels.len(),
+    );
+    let mut row = Claim::scored(
+        claim,
+        thesis,
+        ours,
+        &beats_features,
+        "the code's accuracy beats the features' (McNemar) and chance (label permutation)",
+    );
+    row.verdict = weakest([verdict(&beats_features), verdict(&beats_chance)]);
+    row.test = format!("{}; {}", beats_features.summary(), beats_chance.summary());
+    row
 }
 
 /// The largest class's share of `labels` (the score of always guessing it).

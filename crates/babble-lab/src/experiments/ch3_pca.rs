@@ -21,11 +21,11 @@ use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::output::write_json;
-use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
+use crate::reproduce::{Cell, Context, Experiment, Reduced, Settings};
 use crate::toolbody::{Pipeline, TargetImage};
 
 use super::ch3_common::{
-    Scatter, cell_tool, chance, nearest_centroid_accuracy, project, relative, scatter, tool_cells,
+    Scatter, cell_tool, chance, cluster_claim, nearest_centroid_accuracy, project, relative, scatter, tool_cells,
 };
 use super::fig3_12::config;
 
@@ -152,21 +152,24 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
     plot.points = &zf;
     scatter(&b, &plot)?;
     let what = if which == Which::GraspPosition { "grasping positions" } else { "grasp states" };
-    let claim = Claim {
-        claim: format!("the network's {code_name} separates {what} better than the image features"),
-        thesis: format!("qualitative ({}: clusters in the RNN code, mixed in the DNN features)", which.id()),
-        ours: format!(
-            "nearest-centroid accuracy: {code_name} {:.0} %, features {:.0} %, chance {:.0} % ({} motions) [{}]",
-            100.0 * ac,
-            100.0 * af,
-            100.0 * chance(&labels),
-            points.len(),
-            if quick { "quick" } else { "full" }
+    let claim = cluster_claim(
+        (
+            format!("the network's {code_name} separates {what} better than the image features"),
+            format!("qualitative ({}: clusters in the RNN code, mixed in the DNN features)", which.id()),
+            format!(
+                "nearest-centroid accuracy: {code_name} {:.0} %, features {:.0} %, chance {:.0} % ({} motions) [{}]",
+                100.0 * ac,
+                100.0 * af,
+                100.0 * chance(&labels),
+                points.len(),
+                if quick { "quick" } else { "full" }
+            ),
         ),
-        verdict: if ac > af && ac > chance(&labels) { Verdict::Reproduced } else { Verdict::NotReproduced },
-        rule: "reproduced if the code's accuracy in its plotted PCs beats the features' and chance".into(),
-    };
-    Ok(Reduced { claims: vec![claim], figures: vec![relative(dir, &a), relative(dir, &b)] })
+        &zc,
+        &zf,
+        &labels,
+    );
+    Ok(Reduced { claims: vec![claim], figures: vec![relative(dir, &a), relative(dir, &b)], ..Reduced::default() })
 }
 
 fn run(ctx: &Context<'_>, which: Which, cell: &Cell) -> Result<Value> {

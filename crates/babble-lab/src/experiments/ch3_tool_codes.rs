@@ -30,7 +30,7 @@ use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verd
 use crate::toolbody::{Pipeline, TargetImage};
 
 use super::ch3_common::{
-    Scatter, cell_tool, chance, component, nearest_centroid_accuracy, pca_scores, project, relative, scatter,
+    Scatter, cell_tool, chance, cluster_claim, component, nearest_centroid_accuracy, pca_scores, project, relative, scatter,
     tool_cells,
 };
 use super::fig3_12::{config, is_trained};
@@ -172,18 +172,21 @@ fn reduce_fig3_9(results: &[(Cell, Value)], dir: &Path, quick: bool) -> Result<R
     let mut figures = plots(dir, "fig3_9a_ce0", "Fig. 3.9a: Ce(0) PC3-PC4", &zc, &labels, &pts)?;
     figures.extend(plots(dir, "fig3_9b_features", "Fig. 3.9b: AE features PC8-PC9", &zf, &labels, &pts)?);
     let pct = |x: f64| format!("{:.0} %", 100.0 * x);
-    let claim = Claim {
-        claim: "Ce(0) separates pulling from swinging among the successful motions, better than the image features".into(),
-        thesis: "qualitative (Fig. 3.9: clustered once failed motions are removed; DNN features weaker)".into(),
-        ours: format!(
-            "nearest-centroid accuracy, successful: Ce(0) {}, features {}, chance {} ({n_success} of {} motions); all: Ce(0) {}, features {} [{}]",
-            pct(cs), pct(fs), pct(chance(&pick(&labels, &success))), pts.len(), pct(ca), pct(fa),
-            if quick { "quick" } else { "full" }
+    let claim = cluster_claim(
+        (
+            "Ce(0) separates pulling from swinging among the successful motions, better than the image features".into(),
+            "qualitative (Fig. 3.9: clustered once failed motions are removed; DNN features weaker)".into(),
+            format!(
+                "nearest-centroid accuracy, successful: Ce(0) {}, features {}, chance {} ({n_success} of {} motions); all: Ce(0) {}, features {} [{}]",
+                pct(cs), pct(fs), pct(chance(&pick(&labels, &success))), pts.len(), pct(ca), pct(fa),
+                if quick { "quick" } else { "full" }
+            ),
         ),
-        verdict: if cs > fs && cs > chance(&pick(&labels, &success)) { Verdict::Reproduced } else { Verdict::NotReproduced },
-        rule: "reproduced if Ce(0)'s accuracy on the successful motions beats the features' and chance".into(),
-    };
-    Ok(Reduced { claims: vec![claim], figures: figures.iter().map(|f| relative(dir, f)).collect() })
+        &pick(&zc, &success),
+        &pick(&zf, &success),
+        &pick(&labels, &success),
+    );
+    Ok(Reduced { claims: vec![claim], figures: figures.iter().map(|f| relative(dir, f)).collect(), ..Reduced::default() })
 }
 
 fn write_points_csv(path: &Path, pts: &[FunctionPoint], zc: &[[f64; 2]], zf: &[[f64; 2]]) -> Result<()> {
@@ -310,8 +313,9 @@ fn reduce_fig3_11(results: &[(Cell, Value)], dir: &Path, quick: bool) -> Result<
         ours: format!("PC3-PC4 distance C-I {ci:.3}, C-T {ct:.3} [{}]", if quick { "quick" } else { "full" }),
         verdict: if ci < ct { Verdict::Reproduced } else { Verdict::NotReproduced },
         rule: "reproduced if C is nearer to I than to T in PC3-PC4".into(),
+        test: "none (a geometric check on three tool centres)".into(),
     };
-    Ok(Reduced { claims: vec![claim], figures: vec![relative(dir, &png)] })
+    Ok(Reduced { claims: vec![claim], figures: vec![relative(dir, &png)], ..Reduced::default() })
 }
 
 /// Figure 3.11.

@@ -9,12 +9,14 @@ use std::path::{Path, PathBuf};
 
 use babble_table::ToolKind;
 use babble_table::protocol::Finish;
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
-use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
+use crate::reproduce::{Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, typed_results};
+use crate::stats::{compare_rates, outcomes_from_rate};
 use crate::toolbody::Pipeline;
 
 use super::fig3_12::{config, is_trained};
@@ -61,15 +63,11 @@ impl Experiment for Fig3_10 {
         rate(ctx, tool)
     }
     fn reduce(&self, _: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
+        let typed: Vec<(&Cell, ToolRates)> = typed_results(results)?;
         let mut summary = serde_json::Map::new();
         let (mut bars, mut rows) = (Vec::new(), Vec::new());
-        let (mut pulls, mut swings) = (Vec::new(), Vec::new());
-        for (_, r) in results {
-            let tool: ToolKind = serde_json::from_value(r["tool"].clone())
-                .map_err(|e| Error::data("fig3.10", e.to_string()))?;
-            let (s, p) = (r["swing"].as_f64().unwrap_or(f64::NAN), r["pull"].as_f64().unwrap_or(f64::NAN));
-            pulls.push(p);
-            swings.push(s);
+        for (_, r) in &typed {
+            let (tool, s, p) = (r.tool, r.swing, r.pull);
             summary.insert(tool.name().into(), json!({"swing": s, "pull": p, "trained": is_trained(tool)}));
             bars.push(Bar { label: format!("{} swing", tool.name()), mean: 100.0 * s, spread: 0.0 });
             bars.push(Bar { label: format!("{} pull", tool.name()), mean: 100.0 * p, spread: 0.0 });
@@ -83,29 +81,79 @@ impl Experiment for Fig3_10 {
             bars,
         };
         let [_, png] = bar_plot(&dir.join("fig3_10"), &plot)?;
-        let range =
-            |v: &[f64]| v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-        let ((pl, ph), (sl, sh)) = (range(&pulls), range(&swings));
-        let claim = Claim {
-            claim: "the tool decides how well a motion pulls the object (tool function)".into(),
-            thesis: "qualitative (Fig. 3.10: success rates differ by tool and motion)".into(),
-            ours: format!(
-                "pull {:.0}-{:.0} %, swing {:.0}-{:.0} % across {} tools",
-                100.0 * pl,
-                100.0 * ph,
-                100.0 * sl,
-                100.0 * sh,
-                results.len()
-            ),
-            verdict: if ph - pl >= 0.15 || sh - sl >= 0.15 {
-                Verdict::Reproduced
-            } else {
-                Verdict::NotReproduced
-            },
-            rule: "reproduced if pull or swing success spans >= 15 points across the tools".into(),
-        };
+        let rates: Vec<ToolRates> = typed.into_iter().map(|(_, r)| r).collect();
+        let claims = vec![protrusion_claim(&rates), c_pulls_claim(&rates)];
         let rel: PathBuf =
             png.strip_prefix(dir.parent().unwrap_or(dir)).map_or_else(|_| png.clone(), Path::to_path_buf);
-        Ok(Reduced { claims: vec![claim], figures: vec![rel] })
+        Ok(Reduced { claims, figures: vec![rel], ..Reduced::default() })
     }
+}
+
+/// One cell's result (one tool's rates), read back typed by `reduce`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ToolRates {
+    /// The tool.
+    pub tool: ToolKind,
+    /// Success rate of the swinging motions.
+    pub swing: f64,
+    /// Success rate of the pulling motions.
+    pub pull: f64,
+    /// Number of swinging motions.
+    pub swing_motions: usize,
+    /// Number of pulling motions.
+    pub pull_motions: usize,
+}
+
+impl ToolRates {
+    /// The motions of `finish` as outcomes (swing when `pull` is false).
+    fn outcomes(&self, pull: bool) -> Vec<bool> {
+        if pull { outcomes_from_rate(self.pull, self.pull_motions) } else { outcomes_from_rate(self.swing, self.swing_motions) }
+    }
+}
+
+/// Whether `tool` has a protrusion on the left (babble-table's tools: T, reverse L, J, C do;
+/// I and L do not).
+fn left_protrusion(tool: ToolKind) -> bool {
+    !matches!(tool, ToolKind::I | ToolKind::L | ToolKind::Hand)
+}
+
+/// The motions of `tools` matching `keep`, pulls and/or swings, as outcomes.
+fn pooled(rates: &[ToolRates], keep: impl Fn(ToolKind) -> bool, finishes: &[bool]) -> Vec<bool> {
+    let kept = rates.iter().filter(|r| keep(r.tool));
+    kept.flat_map(|r| finishes.iter().flat_map(move |&p| r.outcomes(p))).collect()
+}
+
+/// §3.4.4: tools with a protrusion on the left succeed more often than I and L (pulls and
+/// swings pooled; Fisher).
+fn protrusion_claim(rates: &[ToolRates]) -> Claim {
+    let cmp = compare_rates(&pooled(rates, left_protrusion, &[true, false]), &pooled(rates, |t| !left_protrusion(t), &[true, false]));
+    let e = Evidence::new(cmp.difference, 0.0, "Fisher", cmp.fisher.p, QUALITATIVE_ALPHA, cmp.n);
+    let per: Vec<String> =
+        rates.iter().map(|r| format!("{} {:.0}/{:.0}", r.tool.name(), 100.0 * r.pull, 100.0 * r.swing)).collect();
+    Claim::scored(
+        "tools with a protrusion on the left move the object more often than the I and L tools".into(),
+        "success higher for tools with a left protrusion than without (I, L) (§3.4.4, Fig. 3.10)".into(),
+        format!(
+            "pull/swing %: {}; left protrusion {:.0} % vs I and L {:.0} % (pulls and swings pooled)",
+            per.join(", "),
+            100.0 * cmp.rates.0,
+            100.0 * cmp.rates.1
+        ),
+        &e,
+        "the left-protrusion tools' success rate is above I's and L's",
+    )
+}
+
+/// §3.4.4: the longer C tool suits pulling: its pulls succeed more often than the other
+/// tools' (Fisher).
+fn c_pulls_claim(rates: &[ToolRates]) -> Claim {
+    let cmp = compare_rates(&pooled(rates, |t| t == ToolKind::C, &[true]), &pooled(rates, |t| t != ToolKind::C, &[true]));
+    let e = Evidence::new(cmp.difference, 0.0, "Fisher", cmp.fisher.p, QUALITATIVE_ALPHA, cmp.n);
+    Claim::scored(
+        "the longer C-shaped tool suits pulling".into(),
+        "C is longer than the others, so suitable for pulling the object close (§3.4.4, Fig. 3.10)".into(),
+        format!("pull success: C {:.0} % vs the other tools {:.0} %", 100.0 * cmp.rates.0, 100.0 * cmp.rates.1),
+        &e,
+        "C's pulling success rate is above the other tools' pooled",
+    )
 }

@@ -27,8 +27,8 @@ use crate::dataset::SequenceSet;
 use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
-use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
-use crate::stats::mean;
+use crate::reproduce::{Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, verdict, weakest};
+use crate::stats::{compare_rates, mean, outcomes_from_rate};
 use crate::tasks::{DemoParams, DrawerTask, Execution, SensorNoise, Task, execute_offline, pd_replay};
 use crate::training::TrainedModel;
 
@@ -183,39 +183,55 @@ impl Experiment for DrawerGen {
             bars,
         };
         let [_, png] = bar_plot(&dir.join("drawer_generalization"), &plot)?;
-        Ok(Reduced { claims: vec![claim(&summary, &sizes)], figures: vec![fig2_6::relative(dir, &png)] })
+        Ok(Reduced { claims: vec![claim(&summary, &sizes)], figures: vec![fig2_6::relative(dir, &png)], ..Reduced::default() })
     }
 }
 
+/// The runs of method `m` in situation `s` as outcomes, from the summary (none when absent).
+fn outcomes(summary: &Value, m: &str, s: &str) -> Vec<bool> {
+    let cell = &summary[m][s];
+    let n = cell["seeds"].as_u64().unwrap_or(0) as usize;
+    outcomes_from_rate(cell["success_rate"].as_f64().unwrap_or(0.0), n)
+}
+
+/// The §2.4.3.2 claim: ap1 beats none on 4 cycles and EE-only and beats PD under joint noise,
+/// each by the thesis's 100 points (Fisher); the weakest comparison decides. The thesis's
+/// other situations (EE noise, delay: ap1 100 %) have no baseline to test against and are shown.
 fn claim(summary: &Value, sizes: &fig2_6::Sizes) -> Claim {
     let rate = |m: &str, s: &str| summary[m][s]["success_rate"].as_f64().unwrap_or(0.0);
-    let ap_all = SITUATIONS.iter().all(|s| rate("ap1", s) == 1.0);
-    let none_ab = ["repeat4", "ee_only"].iter().map(|s| rate("none", s)).fold(0.0, f64::max);
-    let pd = rate("pd", "joint_noise10");
-    let verdict = if ap_all && none_ab == 0.0 && pd == 0.0 {
-        Verdict::Reproduced
-    } else if SITUATIONS.iter().any(|s| rate("ap1", s) > rate("none", s)) || rate("ap1", "joint_noise10") > pd
-    {
-        Verdict::Partly
-    } else {
-        Verdict::NotReproduced
-    };
+    let pairs = [("repeat4", "none"), ("ee_only", "none"), ("joint_noise10", "pd")];
+    let parts: Vec<Evidence> = pairs
+        .iter()
+        .map(|(s, base)| {
+            let cmp = compare_rates(&outcomes(summary, "ap1", s), &outcomes(summary, base, s));
+            Evidence::new(cmp.difference, 1.0, "Fisher", cmp.fisher.p, QUALITATIVE_ALPHA, cmp.n)
+        })
+        .collect();
     let show =
         |m: &str| SITUATIONS.iter().map(|s| format!("{s} {:.0}", 100.0 * rate(m, s))).collect::<Vec<_>>();
-    Claim {
-        claim: "after babbling the drawer generalises (4 cycles, EE-only with noise and delay, joint noise); PD does not"
+    let worst = parts.iter().min_by(|a, b| a.effect.total_cmp(&b.effect)).cloned();
+    let worst = worst.unwrap_or_else(|| Evidence::new(f64::NAN, 1.0, "Fisher", f64::NAN, QUALITATIVE_ALPHA, 0));
+    let mut c = Claim::scored(
+        "after babbling the drawer generalises (4 cycles, EE-only with noise and delay, joint noise); PD does not"
             .into(),
-        thesis: "ap1 100 % in all; none 0 % for 4 cycles and EE-only; PD fails under 10° joint noise (§2.4.3.2)".into(),
-        ours: format!(
+        "ap1 100 % in all; none 0 % for 4 cycles and EE-only; PD fails under 10° joint noise (§2.4.3.2)".into(),
+        format!(
             "success %: ap1 {}; none {}; PD joint_noise10 {:.0} ({} seed(s))",
             show("ap1").join(", "),
             show("none").join(", "),
-            100.0 * pd,
+            100.0 * rate("pd", "joint_noise10"),
             sizes.seeds
         ),
-        verdict,
-        rule: "reproduced if ap1 succeeds everywhere, none fails 4 cycles and EE-only, and PD fails; \
-               partly if ap1 beats none or PD anywhere"
-            .into(),
-    }
+        &worst,
+        "ap1's success rate is 100 points above none's (4 cycles, EE-only) and PD's (joint noise), Fisher \
+         each, the weakest deciding",
+    );
+    c.verdict = weakest(parts.iter().map(verdict));
+    c.test = pairs
+        .iter()
+        .zip(&parts)
+        .map(|((s, base), e)| format!("{s} vs {base}: {}", e.summary()))
+        .collect::<Vec<_>>()
+        .join("; ");
+    c
 }

@@ -211,6 +211,7 @@ impl Experiment for Fig3_13 {
             ours: format!("MSE / mean-image MSE: trained {rt:.2}, untrained {ru:.2}; HF training {:.0} s", r["training_seconds"].as_f64().unwrap_or(f64::NAN)),
             verdict: if recovers(rt) && recovers(ru) { Verdict::Reproduced } else if recovers(rt) { Verdict::Partly } else { Verdict::NotReproduced },
             rule: "reproduced if MSE <= 0.5 x the mean-image baseline on trained and untrained tools; partly if on trained only".into(),
+            test: "none (a level against the mean-image baseline)".into(),
         };
         let unknown = Claim {
             claim: "unknown tools are recovered as well as trained ones".into(),
@@ -218,9 +219,10 @@ impl Experiment for Fig3_13 {
             ours: format!("MSE per pixel: trained {tr:.5}, untrained {un:.5}"),
             verdict: if !recovers(rt) { Verdict::NotReproduced } else if un <= 2.0 * tr { Verdict::Reproduced } else { Verdict::Partly },
             rule: "only if the images are recovered at all (row above); then reproduced if untrained MSE <= 2 x trained MSE, else partly".into(),
+            test: "none (a ratio of two MSEs)".into(),
         };
         let figures = vec![relative(dir, &figure), relative(dir, &loss_png)];
-        Ok(Reduced { claims: vec![recovery, unknown], figures })
+        Ok(Reduced { claims: vec![recovery, unknown], figures, ..Reduced::default() })
     }
 }
 
@@ -302,8 +304,9 @@ impl Experiment for SomBaseline {
             verdict,
             rule: "reproduced if every SOM's MSE exceeds the autoencoder's on trained and on untrained tools"
                 .into(),
+            test: "none (MSEs of single trained models)".into(),
         };
-        Ok(Reduced { claims: vec![claim], figures })
+        Ok(Reduced { claims: vec![claim], figures, ..Reduced::default() })
     }
 }
 

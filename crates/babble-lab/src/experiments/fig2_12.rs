@@ -45,8 +45,8 @@ use crate::explore::variance::{
 };
 use crate::output::{read_json, write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, LinePlot, Series, bar_plot, line_plot, success_label};
-use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
-use crate::stats::{mann_whitney_u, mean, median, std_dev, welch_t_test};
+use crate::reproduce::{Cell, Claim, Context, Event, Evidence, Experiment, Reduced, Settings, Verdict, typed_results};
+use crate::stats::{Observation, compare_censored, kaplan_meier, mean, median, std_dev};
 use crate::training::{TrainedModel, TrainingConfig, fine_tune_start};
 
 /// A condition of Figure 2.12.
@@ -491,63 +491,85 @@ impl Experiment for Fig2_12 {
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
         let sizes = Sizes::for_settings(ctx.settings);
-        let per = |task: &str, c: Condition, key: &str| -> Vec<f64> {
-            results
-                .iter()
-                .filter(|(_, r)| r["task"] == task && r["condition"] == c.name())
-                .filter_map(|(_, r)| {
-                    r[key].as_f64().or_else(|| r[key].as_bool().map(|b| f64::from(u8::from(b))))
-                })
-                .collect()
+        let typed: Vec<(&Cell, CellResult)> = typed_results(results)?;
+        let group = |task: &str, c: Condition| -> Vec<&CellResult> {
+            typed.iter().map(|(_, r)| r).filter(|r| r.task == task && r.condition == c).collect()
         };
         let mut summary = json!({"sizes": sizes});
-        let (mut claims, mut figures) = (Vec::new(), Vec::new());
+        let mut reduced = Reduced::default();
         for kind in TASKS {
             let t = task_name(kind);
             let mut bars = Vec::new();
             for c in Condition::ALL {
-                let (it, rate) = (per(t, c, "iterations"), mean(&per(t, c, "success")));
+                let g = group(t, c);
+                let it: Vec<f64> = g.iter().map(|r| r.iterations as f64).collect();
+                let rate = mean(&g.iter().map(|r| f64::from(u8::from(r.success))).collect::<Vec<_>>());
+                let secs: Vec<f64> = g.iter().map(|r| r.seconds).collect();
                 summary[t][c.name()] = json!({
                     "iterations_mean": mean(&it),
                     "iterations_std": std_dev(&it),
                     "iterations_median": median(&it),
-                    "seconds_mean": mean(&per(t, c, "seconds")),
+                    "iterations_median_kaplan_meier": kaplan_meier(&iteration_observations(&g)).median(),
+                    "seconds_mean": mean(&secs),
                     "seeds": it.len(),
                     "success_rate": rate,
                 });
-                bars.push(Bar {
-                    label: success_label(c.name(), rate),
-                    mean: mean(&it),
-                    spread: std_dev(&it),
-                });
+                bars.push(Bar { label: success_label(c.name(), rate), mean: mean(&it), spread: std_dev(&it) });
             }
-            let (ex, ra) =
-                (per(t, Condition::Exploratory, "iterations"), per(t, Condition::Random, "iterations"));
-            let reduction = 1.0 - mean(&ex) / mean(&ra);
-            let p = welch_t_test(&ex, &ra).map_or(f64::NAN, |w| w.p);
-            summary[t]["reduction_exploratory_vs_random"] = json!(reduction);
-            summary[t]["p_value_exploratory_vs_random"] = json!(p);
-            // Capped failures decide the means: the medians and a rank test beside them.
-            let ranks = RankComparison {
-                medians: (median(&ex), median(&ra)),
-                p: mann_whitney_u(&ex, &ra).map_or(f64::NAN, |r| r.p),
-            };
-            summary[t]["p_value_rank_sum_exploratory_vs_random"] = json!(ranks.p);
+            let (ex, ra) = (group(t, Condition::Exploratory), group(t, Condition::Random));
+            let cmp = compare_censored(&iteration_observations(&ex), &iteration_observations(&ra));
+            summary[t]["reduction_exploratory_vs_random"] = json!(cmp.reduction);
+            summary[t]["reduction_exploratory_vs_random_ci95"] = json!(cmp.ci.map(|c| [c.low, c.high]));
+            summary[t]["p_value_log_rank_exploratory_vs_random"] = json!(cmp.p());
             let plot = BarPlot {
                 title: format!("{t}: learning cycles to success (cap {})", sizes.max_iterations),
                 y_label: "iterations (mean ± s.d. over seeds)".into(),
                 bars,
             };
-            figures.push(relative(dir, &bar_plot(&dir.join(format!("fig2_12_{t}")), &plot)?[1]));
-            figures.push(relative(dir, &angle_plot(ctx, &sizes, kind, results, dir)?));
-            let secs: Vec<f64> = Condition::ALL.iter().map(|&c| mean(&per(t, c, "seconds"))).collect();
-            claims.extend(claims_for(kind, &sizes, (reduction, p, ranks), &secs, ctx.settings.quick));
+            reduced.figures.push(relative(dir, &bar_plot(&dir.join(format!("fig2_12_{t}")), &plot)?[1]));
+            reduced.figures.push(relative(dir, &angle_plot(ctx, &sizes, kind, results, dir)?));
+            let groups = Condition::ALL.map(|c| group(t, c));
+            let (claims, goals) = claims_for(kind, &sizes, &groups, ctx.settings.quick);
+            reduced.claims.extend(claims);
+            reduced.goals.extend(goals);
         }
         write_json(&dir.join("summary.json"), &summary)?;
         write_cells_csv(&dir.join("cells.csv"), results)?;
-        figures.push(relative(dir, &variance_map(&variance_record(ctx, &sizes, 0)?, dir)?));
-        Ok(Reduced { claims, figures })
+        reduced.figures.push(relative(dir, &variance_map(&variance_record(ctx, &sizes, 0)?, dir)?));
+        Ok(reduced)
     }
+}
+
+/// One cell's result as `run_cell` stores it, read back typed by `reduce`
+/// ([`typed_results`]): a missing or mistyped field is an error naming the cell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    /// `crank` or `door`.
+    pub task: String,
+    /// Babbling condition.
+    pub condition: Condition,
+    /// Seed.
+    pub seed: u64,
+    /// Whether the task succeeded by the cap.
+    pub success: bool,
+    /// First successful check, or the cap.
+    pub iterations: usize,
+    /// Wall time of the learning cycle \[s\] (a failed cell's: its capped run's).
+    pub seconds: f64,
+    /// Every check.
+    pub checks: Vec<Check>,
+    /// The mechanism angle of the last generation (seed 0 only, else `null`).
+    pub last_mechanism: Option<Vec<f64>>,
+}
+
+/// Learning cycles to success, failures censored at the cap.
+fn iteration_observations(g: &[&CellResult]) -> Vec<Observation> {
+    g.iter().map(|r| Observation::capped(r.iterations as f64, r.success)).collect()
+}
+
+/// Wall time to success, failures censored at their capped run's time.
+fn time_observations(g: &[&CellResult]) -> Vec<Observation> {
+    g.iter().map(|r| Observation::capped(r.seconds, r.success)).collect()
 }
 
 /// Figure 2.13-style: the mechanism angle of each condition's last run (seed 0) against the
@@ -595,27 +617,18 @@ fn variance_map(record: &VarianceRecord, dir: &Path) -> Result<PathBuf> {
     )
 }
 
-/// Medians of the exploratory and random iteration counts and their Mann–Whitney p.
-#[derive(Debug, Clone, Copy)]
-struct RankComparison {
-    medians: (f64, f64),
-    p: f64,
-}
-
-/// The claims of one task: `(reduction of the mean, Welch p, ranks)` of exploratory vs random.
-fn claims_for(
-    kind: PlanarTaskKind,
-    sizes: &Sizes,
-    (reduction, p, ranks): (f64, f64, RankComparison),
-    secs: &[f64],
-    quick: bool,
-) -> Vec<Claim> {
-    let (thesis_red, thesis_secs) = match kind {
+/// The thesis's learning-cycle reduction \[%\] and mean wall times \[s\] (none, random,
+/// exploratory) of `kind` (§2.5.3).
+fn thesis_numbers(kind: PlanarTaskKind) -> (f64, [f64; 3]) {
+    match kind {
         PlanarTaskKind::Crank => (87.2, [2650.2, 2453.0, 273.5]),
         PlanarTaskKind::Door => (75.0, [2130.7, 1916.3, 535.0]),
-    };
-    let t = task_name(kind);
-    let setting = if quick {
+    }
+}
+
+/// The run's setting in a few words, for the "ours" column.
+fn setting(kind: PlanarTaskKind, sizes: &Sizes, quick: bool) -> String {
+    if quick {
         format!(
             "quick: {} seed(s), {} turn(s)/cycle(s), cap {}, babbling {} iterations per phase",
             sizes.seeds,
@@ -624,53 +637,79 @@ fn claims_for(
             sizes.babbling_iterations
         )
     } else {
+        format!("full: {} seeds, cap {}, check every {}", sizes.seeds, sizes.max_iterations, sizes.check_every)
+    }
+}
+
+/// The thesis claims of one task (learning cycles; wall time, full size only) and babble's
+/// goal on wall time; `groups` are the cells of [`Condition::ALL`], in order.
+fn claims_for(
+    kind: PlanarTaskKind,
+    sizes: &Sizes,
+    groups: &[Vec<&CellResult>; 3],
+    quick: bool,
+) -> (Vec<Claim>, Vec<Claim>) {
+    let (thesis_red, thesis_secs) = thesis_numbers(kind);
+    let t = task_name(kind);
+    let [_, ra, ex] = groups;
+    let cmp = compare_censored(&iteration_observations(ex), &iteration_observations(ra));
+    let median = |m: Option<f64>| m.map_or("> cap".to_string(), |m| format!("{m:.0}"));
+    let evidence = Evidence::new(cmp.reduction, thesis_red / 100.0, "log-rank", cmp.p(), 0.05, cmp.n).with_ci(cmp.ci);
+    let mut claims = vec![Claim::scored(
+        format!("{t}: exploratory babbling needs fewer learning cycles than random babbling"),
+        format!("{thesis_red} % fewer, t-test p < 0.05 (§2.5.3, Fig. 2.12)"),
         format!(
-            "full: {} seeds, cap {}, check every {}",
-            sizes.seeds, sizes.max_iterations, sizes.check_every
-        )
-    };
-    let verdict = if reduction >= 0.5 && p < 0.05 {
-        Verdict::Reproduced
-    } else if reduction > 0.0 {
-        Verdict::Partly
-    } else {
-        Verdict::NotReproduced
-    };
-    let speed_verdict = if secs.iter().zip(&thesis_secs).all(|(o, t)| *o * 10.0 <= *t) {
-        Verdict::Reproduced
-    } else {
-        Verdict::NotReproduced
-    };
-    let mut claims = vec![Claim {
-            claim: format!("{t}: exploratory babbling needs fewer learning cycles than random babbling"),
-            thesis: format!("{thesis_red} % fewer, t-test p < 0.05 (§2.5.3, Fig. 2.12)"),
-            ours: format!(
-                "{:.1} % fewer, Welch p = {p:.3}; medians {:.0} vs {:.0}, rank-sum p = {:.3} ({setting})",
-                100.0 * reduction,
-                ranks.medians.0,
-                ranks.medians.1,
-                ranks.p
-            ),
-            verdict,
-            rule: "reproduced if >= 50 % fewer and Welch p < 0.05; partly if fewer at all; failed runs count at the cap".into(),
-        }];
+            "{:.1} % fewer (failures at the cap); Kaplan–Meier medians {} vs {} ({})",
+            100.0 * cmp.reduction,
+            median(cmp.medians.0),
+            median(cmp.medians.1),
+            setting(kind, sizes, quick)
+        ),
+        &evidence,
+        &format!(">= {thesis_red} % fewer learning cycles (capped mean; failures censored at the cap in the test)"),
+    )];
     if quick {
         // Quick runs are a different protocol (1 turn or cycle, small cap): no time claim.
-        return claims;
+        return (claims, Vec::new());
     }
-    claims.push(Claim {
+    let secs: Vec<f64> = groups.iter().map(|g| mean(&g.iter().map(|r| r.seconds).collect::<Vec<_>>())).collect();
+    let time = compare_censored(&time_observations(ex), &time_observations(ra));
+    let thesis_time = 1.0 - thesis_secs[2] / thesis_secs[1];
+    let evidence = Evidence::new(time.reduction, thesis_time, "log-rank", time.p(), 0.05, time.n).with_ci(time.ci);
+    claims.push(Claim::scored(
+        format!("{t}: exploratory babbling learns in less wall time than random babbling"),
+        format!(
+            "{} s vs {} s, {:.1} % less ({:.1}x faster) (§2.5.3)",
+            thesis_secs[2],
+            thesis_secs[1],
+            100.0 * thesis_time,
+            thesis_secs[1] / thesis_secs[2]
+        ),
+        format!(
+            "{:.1} s vs {:.1} s, {:.1} % less ({})",
+            secs[2],
+            secs[1],
+            100.0 * time.reduction,
+            setting(kind, sizes, quick)
+        ),
+        &evidence,
+        &format!(">= {:.1} % less wall time (failures censored at their capped run's time in the test)", 100.0 * thesis_time),
+    ));
+    let below = secs.iter().zip(&thesis_secs).all(|(o, t)| *o * 10.0 <= *t);
+    let goal = Claim {
         claim: format!("{t}: wall time of the learning cycle (none / random / exploratory)"),
         thesis: format!(
-            "{} / {} / {} s on an i7-4790 (§2.5.3)",
+            "10x below the thesis's {} / {} / {} s on an i7-4790 (§2.5.3)",
             thesis_secs[0], thesis_secs[1], thesis_secs[2]
         ),
-        ours: format!("{:.1} / {:.1} / {:.1} s ({setting})", secs[0], secs[1], secs[2]),
-        verdict: speed_verdict,
-        rule: "reproduced if every mean is at least 10x below the thesis's (babble's goal); \
-                   a failed cell's time is that of its capped run"
+        ours: format!("{:.1} / {:.1} / {:.1} s ({})", secs[0], secs[1], secs[2], setting(kind, sizes, quick)),
+        verdict: if below { Verdict::Reproduced } else { Verdict::NotReproduced },
+        rule: "met (\"reproduced\") if every mean is at least 10x below the thesis's (babble's goal, not a \
+               thesis claim); a failed cell's time is that of its capped run"
             .into(),
-    });
-    claims
+        test: "none (a target on means)".into(),
+    };
+    (claims, vec![goal])
 }
 
 fn write_cells_csv(path: &Path, results: &[(Cell, Value)]) -> Result<()> {

@@ -32,8 +32,11 @@ use crate::dataset::SequenceSet;
 use crate::error::{Error, Result};
 use crate::output::{read_json, write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot, success_label};
-use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
-use crate::stats::{mean, std_dev, welch_t_test};
+use crate::reproduce::{
+    Cell, Claim, Context, Event, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, p_text, typed_results,
+    verdict, weakest,
+};
+use crate::stats::{Observation, compare_censored, compare_rates, kaplan_meier, mean, std_dev};
 use crate::tasks::{CrankTask, DemoParams, DoorTask, Execution, Task, demonstration, execute_offline};
 use crate::training::{
     self, Flow, TrainedModel, TrainingConfig, TrainingLog, fine_tune_start, fresh_model, nn_sequences,
@@ -537,16 +540,15 @@ impl Experiment for Fig2_6 {
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
         let sizes = Sizes::for_settings(ctx.settings);
+        let typed: Vec<(&Cell, CellResult)> = typed_results(results)?;
         let mut summary = json!({"sizes": sizes});
         let mut reduced = Reduced::default();
         for kind in TaskKind::ALL {
-            let mine: Vec<&Value> =
-                results.iter().map(|(_, r)| r).filter(|r| result_task(r) == kind.name()).collect();
+            let mine: Vec<&CellResult> = typed.iter().map(|(_, r)| r).filter(|r| r.task_kind() == kind).collect();
             if mine.is_empty() {
                 continue; // a run restricted to the other task's cells (`--cells crank/`)
             }
-            let (task_summary, bars, reduction, p) = summarise_task(&mine);
-            let thesis_way = task_summary["reduction_ap150_vs_none_successful"].as_f64();
+            let (task_summary, bars) = summarise_task(&mine);
             summary[kind.name()] = task_summary;
             let cap = sizes.for_task(kind).max_iterations;
             let stem = dir.join(format!("fig2_6_{}", kind.name()));
@@ -557,11 +559,41 @@ impl Experiment for Fig2_6 {
             };
             let [_, png] = bar_plot(&stem, &plot)?;
             reduced.figures.push(relative(dir, &png));
-            reduced.claims.push(claim(kind, &sizes, (reduction, thesis_way), p, ctx.settings.quick));
+            reduced.claims.extend(claims(kind, &sizes, &mine, ctx.settings.quick));
         }
         write_json(&dir.join("summary.json"), &summary)?;
         write_cells_csv(&dir.join("cells.csv"), results)?;
         Ok(reduced)
+    }
+}
+
+/// One cell's result as `run_cell` stores it in `cells/<cell>.json`, read back typed by
+/// `reduce` ([`typed_results`]): a missing or mistyped field is an error naming the cell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    /// `door` for the door's cells; absent for the crank's (they predate the door).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task: Option<TaskKind>,
+    /// Pre-training condition.
+    pub condition: Condition,
+    /// Seed.
+    pub seed: u64,
+    /// Whether the task succeeded by the cap.
+    pub success: bool,
+    /// First successful check, or the cap.
+    pub iterations: usize,
+    /// Pre-training iterations (0 for direct learning).
+    pub babbling_iterations: usize,
+    /// Pre-training's last MSE (`null` for direct learning).
+    pub babbling_mse: Option<f64>,
+    /// Every closed-loop check.
+    pub checks: Vec<Check>,
+}
+
+impl CellResult {
+    /// The cell's task.
+    pub fn task_kind(&self) -> TaskKind {
+        self.task.unwrap_or(TaskKind::Crank)
     }
 }
 
@@ -570,48 +602,62 @@ fn result_task(r: &Value) -> &str {
     r["task"].as_str().unwrap_or("crank")
 }
 
-/// One task's summary (per condition, plus `reduction_ap150_vs_none` and
-/// `p_value_ap150_vs_none`), its bars, the reduction and the Welch p-value.
+/// The cells of `c` among `results`.
+fn group<'a>(results: &[&'a CellResult], c: Condition) -> Vec<&'a CellResult> {
+    results.iter().copied().filter(|r| r.condition == c).collect()
+}
+
+/// Fine-tuning iterations to success, failures censored at the cap; with `babbling`, the
+/// pre-training iterations added (the thesis's "total number of training iterations").
+fn observations(g: &[&CellResult], babbling: bool) -> Vec<Observation> {
+    let total = |r: &CellResult| r.iterations + if babbling { r.babbling_iterations } else { 0 };
+    g.iter().map(|r| Observation::capped(total(r) as f64, r.success)).collect()
+}
+
+fn successes(g: &[&CellResult]) -> Vec<bool> {
+    g.iter().map(|r| r.success).collect()
+}
+
+/// One task's summary (per condition, plus `reduction_ap150_vs_none`, its bootstrap interval,
+/// the Kaplan–Meier medians and the log-rank and Fisher p-values) and its bars.
 ///
-/// `iterations_mean` and `iterations_std` count a failed seed at the cap (babble's rule: a
-/// failure is not free); `iterations_mean_successful` and `iterations_std_successful` average
+/// `iterations_mean` and `iterations_std` count a failed seed at the cap (the restricted mean:
+/// a failure is not free); `iterations_mean_successful` and `iterations_std_successful` average
 /// the successful seeds only, as the thesis does (§2.3.4.1: "calculated from the number of
 /// motions with successful learning"), and `reduction_ap150_vs_none_successful` compares those.
-fn summarise_task(results: &[&Value]) -> (Value, Vec<Bar>, f64, f64) {
-    let per = |c: Condition, key: &str| -> Vec<f64> {
-        results
-            .iter()
-            .filter(|r| r["condition"] == c.name())
-            .filter_map(|r| r[key].as_f64().or_else(|| r[key].as_bool().map(|b| f64::from(u8::from(b)))))
-            .collect()
-    };
+fn summarise_task(results: &[&CellResult]) -> (Value, Vec<Bar>) {
     let mut summary = json!({});
     let mut bars = Vec::new();
-    let successful = |c: Condition| -> Vec<f64> {
-        let it = results.iter().filter(|r| r["condition"] == c.name() && r["success"] == true);
-        it.filter_map(|r| r["iterations"].as_f64()).collect()
+    let iterations = |g: &[&CellResult], only_ok: bool| -> Vec<f64> {
+        g.iter().filter(|r| r.success || !only_ok).map(|r| r.iterations as f64).collect()
     };
     for c in Condition::ALL {
-        let (it, ok, rate) = (per(c, "iterations"), successful(c), mean(&per(c, "success")));
+        let g = group(results, c);
+        let (it, ok) = (iterations(&g, false), iterations(&g, true));
+        let rate = mean(&successes(&g).iter().map(|&s| f64::from(u8::from(s))).collect::<Vec<_>>());
+        let babbling: Vec<f64> = g.iter().map(|r| r.babbling_iterations as f64).collect();
         summary[c.name()] = json!({
             "success_rate": rate,
             "iterations_mean": mean(&it),
             "iterations_std": std_dev(&it),
+            "iterations_median_kaplan_meier": kaplan_meier(&observations(&g, false)).median(),
             "iterations_mean_successful": finite_or_null(mean(&ok)),
             "iterations_std_successful": finite_or_null(std_dev(&ok)),
             "seeds": it.len(),
-            "babbling_iterations_mean": mean(&per(c, "babbling_iterations")),
+            "babbling_iterations_mean": mean(&babbling),
         });
         bars.push(Bar { label: success_label(c.name(), rate), mean: mean(&it), spread: std_dev(&it) });
     }
-    let (ap, none) = (per(Condition::Ap150, "iterations"), per(Condition::None, "iterations"));
-    let reduction = 1.0 - mean(&ap) / mean(&none);
-    let p = welch_t_test(&ap, &none).map_or(f64::NAN, |t| t.p);
-    summary["reduction_ap150_vs_none"] = json!(reduction);
-    let thesis_way = 1.0 - mean(&successful(Condition::Ap150)) / mean(&successful(Condition::None));
+    let (ap, none) = (group(results, Condition::Ap150), group(results, Condition::None));
+    let cmp = compare_censored(&observations(&ap, false), &observations(&none, false));
+    summary["reduction_ap150_vs_none"] = finite_or_null(cmp.reduction);
+    summary["reduction_ap150_vs_none_ci95"] = json!(cmp.ci.map(|c| [c.low, c.high]));
+    let thesis_way = 1.0 - mean(&iterations(&ap, true)) / mean(&iterations(&none, true));
     summary["reduction_ap150_vs_none_successful"] = finite_or_null(thesis_way);
-    summary["p_value_ap150_vs_none"] = json!(p);
-    (summary, bars, reduction, p)
+    summary["p_value_log_rank_ap150_vs_none"] = finite_or_null(cmp.p());
+    let rates = compare_rates(&successes(&ap), &successes(&none));
+    summary["p_value_fisher_success_ap150_vs_none"] = finite_or_null(rates.fisher.p);
+    (summary, bars)
 }
 
 /// `x` as JSON, `null` when it is not finite (the mean of no successful seed).
@@ -619,18 +665,9 @@ fn finite_or_null(x: f64) -> Value {
     if x.is_finite() { json!(x) } else { Value::Null }
 }
 
-/// The Figure 2.6 claim of `kind` and its verdict rule; `reduction` is (failures at the cap,
-/// successful seeds only when both conditions have one).
-fn claim(kind: TaskKind, sizes: &Sizes, reduction: (f64, Option<f64>), p: f64, quick: bool) -> Claim {
-    let (reduction, thesis_way) = reduction;
-    let verdict = if reduction >= 0.4 && p < 0.01 {
-        Verdict::Reproduced
-    } else if reduction > 0.0 {
-        Verdict::Partly
-    } else {
-        Verdict::NotReproduced
-    };
-    let setting = if quick {
+/// The run's setting in a few words, for the "ours" column.
+fn setting(kind: TaskKind, sizes: &Sizes, quick: bool) -> String {
+    if quick {
         let length = match kind {
             TaskKind::Crank => format!("{} turn(s)", sizes.crank_turns),
             TaskKind::Door => format!("{} cycle(s)", sizes.door_cycles),
@@ -643,33 +680,169 @@ fn claim(kind: TaskKind, sizes: &Sizes, reduction: (f64, Option<f64>), p: f64, q
             sizes.large_babbling_count
         )
     } else {
-        format!(
-            "full: {} seeds, cap {}, check every {}",
-            sizes.seeds, sizes.max_iterations, sizes.check_every
-        )
-    };
-    Claim {
-        claim: format!(
-            "active-passive babbling (150 motions) cuts the {}'s fine-tuning iterations",
-            kind.name()
-        ),
-        thesis: format!(
-            "{} fewer iterations (ap150 vs none), p < 0.01 (§2.3.4.1, Fig. 2.6)",
-            kind.thesis_reduction()
-        ),
-        ours: format!(
-            "{:.1} % fewer, Welch p = {p:.3} ({setting}){}",
-            100.0 * reduction,
-            thesis_way.map_or(String::new(), |r| format!(
-                "; averaging successful seeds only, as the thesis does: {:.1} % fewer",
-                100.0 * r
-            ))
-        ),
-        verdict,
-        rule: "reproduced if >= 40 % fewer iterations and Welch p < 0.01; partly if fewer at all; \
-               failed runs count at the cap"
-            .into(),
+        format!("full: {} seeds, cap {}, check every {}", sizes.seeds, sizes.max_iterations, sizes.check_every)
     }
+}
+
+/// A Kaplan–Meier median, `> cap` when more than half never succeeded.
+fn median_text(m: Option<f64>) -> String {
+    m.map_or("> cap".into(), |m| format!("{m:.0}"))
+}
+
+/// The thesis's ap150 success rate of `kind` (§2.3.4.1: "60 and 80%", crank then door).
+fn thesis_ap150_rate(kind: TaskKind) -> f64 {
+    match kind {
+        TaskKind::Crank => 0.6,
+        TaskKind::Door => 0.8,
+    }
+}
+
+/// The Figure 2.6 claims of `kind` (§2.3.4.1), each scored by the one rule
+/// ([`crate::reproduce::verdict`]).
+fn claims(kind: TaskKind, sizes: &Sizes, results: &[&CellResult], quick: bool) -> Vec<Claim> {
+    vec![
+        reduction_claim(kind, sizes, results, quick),
+        small_babbling_claim(kind, results),
+        trade_off_claim(kind, results),
+        active_only_claim(kind, results),
+        total_iterations_claim(kind, results),
+    ]
+}
+
+/// ap150 needs >= 40 % fewer fine-tuning iterations than direct learning (thesis 60.7 % /
+/// 66.0 %, t-test p < 0.01): log-rank on the censored counts, the reduction of the capped mean.
+fn reduction_claim(kind: TaskKind, sizes: &Sizes, results: &[&CellResult], quick: bool) -> Claim {
+    let (ap, none) = (group(results, Condition::Ap150), group(results, Condition::None));
+    let cmp = compare_censored(&observations(&ap, false), &observations(&none, false));
+    let rates = compare_rates(&successes(&ap), &successes(&none));
+    let ok = |g: &[&CellResult]| -> Vec<f64> { g.iter().filter(|r| r.success).map(|r| r.iterations as f64).collect() };
+    let thesis_way = 1.0 - mean(&ok(&ap)) / mean(&ok(&none));
+    let evidence = Evidence::new(cmp.reduction, 0.40, "log-rank", cmp.p(), 0.01, cmp.n).with_ci(cmp.ci);
+    Claim::scored(
+        format!("active-passive babbling (150 motions) cuts the {}'s fine-tuning iterations", kind.name()),
+        format!("{} fewer iterations (ap150 vs none), p < 0.01 (§2.3.4.1, Fig. 2.6)", kind.thesis_reduction()),
+        format!(
+            "{:.1} % fewer (failures at the cap); Kaplan–Meier medians {} vs {}; success {:.0} % vs {:.0} % \
+             (Fisher p = {}){} ({})",
+            100.0 * cmp.reduction,
+            median_text(cmp.medians.0),
+            median_text(cmp.medians.1),
+            100.0 * rates.rates.0,
+            100.0 * rates.rates.1,
+            p_text(rates.fisher.p),
+            if thesis_way.is_finite() {
+                format!("; successful seeds only, as the thesis averages: {:.1} % fewer", 100.0 * thesis_way)
+            } else {
+                String::new()
+            },
+            setting(kind, sizes, quick)
+        ),
+        &evidence,
+        ">= 40 % fewer iterations (capped mean; failures censored at the cap in the test)",
+    )
+}
+
+/// The ap1 and ap2 cells together.
+fn small_sets<'a>(results: &[&'a CellResult]) -> Vec<&'a CellResult> {
+    [Condition::Ap1, Condition::Ap2].into_iter().flat_map(|c| group(results, c)).collect()
+}
+
+/// ap1 and ap2 succeed 100 %, more often than ap150 (60 % / 80 %): Fisher on the success rates.
+fn small_babbling_claim(kind: TaskKind, results: &[&CellResult]) -> Claim {
+    let (small, ap) = (small_sets(results), group(results, Condition::Ap150));
+    let rates = compare_rates(&successes(&small), &successes(&ap));
+    let thesis_gap = 1.0 - thesis_ap150_rate(kind);
+    let evidence = Evidence::new(rates.difference, thesis_gap, "Fisher", rates.fisher.p, QUALITATIVE_ALPHA, rates.n);
+    let per = |c: Condition| mean(&successes(&group(results, c)).iter().map(|&s| f64::from(u8::from(s))).collect::<Vec<_>>());
+    Claim::scored(
+        format!("{}: 1 or 2 active-passive babbling motions succeed every time, more often than 150", kind.name()),
+        format!(
+            "ap1 100 %, ap2 100 % vs ap150 {:.0} % (§2.3.4.1, Fig. 2.6)",
+            100.0 * thesis_ap150_rate(kind)
+        ),
+        format!(
+            "ap1 {:.0} %, ap2 {:.0} % vs ap150 {:.0} %",
+            100.0 * per(Condition::Ap1),
+            100.0 * per(Condition::Ap2),
+            100.0 * rates.rates.1
+        ),
+        &evidence,
+        &format!("ap1/ap2's success rate >= {:.0} points above ap150's (the thesis's gap)", 100.0 * thesis_gap),
+    )
+}
+
+/// The trade-off: 150 motions need fewer fine-tuning iterations than 1 or 2 but succeed less
+/// often; scored as the weaker of the two halves (log-rank on iterations, Fisher on successes).
+fn trade_off_claim(kind: TaskKind, results: &[&CellResult]) -> Claim {
+    let (small, ap) = (small_sets(results), group(results, Condition::Ap150));
+    let iterations = compare_censored(&observations(&ap, false), &observations(&small, false));
+    let rates = compare_rates(&successes(&small), &successes(&ap));
+    let faster = Evidence::new(iterations.reduction, 0.0, "log-rank", iterations.p(), QUALITATIVE_ALPHA, iterations.n)
+        .with_ci(iterations.ci);
+    let surer = Evidence::new(rates.difference, 0.0, "Fisher", rates.fisher.p, QUALITATIVE_ALPHA, rates.n);
+    let mut c = Claim::scored(
+        format!("{}: trade-off: more babbling motions, fewer iterations but a lower success rate", kind.name()),
+        "150 motions: much fewer iterations; 1 and 2: higher success (§2.3.4.1)".into(),
+        format!(
+            "ap150 {:.1} % fewer iterations than ap1/ap2 (log-rank p = {}); success ap1/ap2 {:.0} % vs ap150 {:.0} % (Fisher p = {})",
+            100.0 * iterations.reduction,
+            p_text(iterations.p()),
+            100.0 * rates.rates.0,
+            100.0 * rates.rates.1,
+            p_text(rates.fisher.p)
+        ),
+        &faster,
+        "ap150 needs fewer iterations than ap1/ap2 (log-rank) and ap1/ap2 succeed more often (Fisher), \
+         the weaker half deciding",
+    );
+    c.verdict = weakest([verdict(&faster), verdict(&surer)]);
+    c.test = format!("{}; {}", faster.summary(), surer.summary());
+    c
+}
+
+/// Active-only babbling: notably low success (qualitative): Fisher, ap150 against active150.
+fn active_only_claim(kind: TaskKind, results: &[&CellResult]) -> Claim {
+    let (ap, active) = (group(results, Condition::Ap150), group(results, Condition::Active150));
+    let rates = compare_rates(&successes(&ap), &successes(&active));
+    let evidence = Evidence::new(rates.difference, 0.0, "Fisher", rates.fisher.p, QUALITATIVE_ALPHA, rates.n);
+    Claim::scored(
+        format!("{}: active-only babbling (150 motions) has a notably low success rate", kind.name()),
+        "active150's success rate notably low (§2.3.4.1, Fig. 2.6)".into(),
+        format!("success active150 {:.0} % vs ap150 {:.0} %", 100.0 * rates.rates.1, 100.0 * rates.rates.0),
+        &evidence,
+        "active150 succeeds less often than ap150",
+    )
+}
+
+/// Total iterations including babbling: every active-passive condition below direct learning
+/// and below active-only babbling (log-rank on the totals, failures censored at babbling + cap),
+/// the weakest of the six comparisons deciding.
+fn total_iterations_claim(kind: TaskKind, results: &[&CellResult]) -> Claim {
+    let aps = [Condition::Ap1, Condition::Ap2, Condition::Ap150];
+    let mut parts = Vec::new();
+    let mut words = Vec::new();
+    for base in [Condition::None, Condition::Active150] {
+        let b = observations(&group(results, base), true);
+        for ap in aps {
+            let cmp = compare_censored(&observations(&group(results, ap), true), &b);
+            words.push(format!("{} vs {} {:.1} % (p = {})", ap.name(), base.name(), 100.0 * cmp.reduction, p_text(cmp.p())));
+            parts.push(Evidence::new(cmp.reduction, 0.0, "log-rank", cmp.p(), QUALITATIVE_ALPHA, cmp.n).with_ci(cmp.ci));
+        }
+    }
+    let weakest_part = parts
+        .iter()
+        .min_by(|a, b| a.effect.partial_cmp(&b.effect).unwrap_or(std::cmp::Ordering::Equal))
+        .cloned()
+        .unwrap_or_else(|| Evidence::new(f64::NAN, 0.0, "log-rank", f64::NAN, QUALITATIVE_ALPHA, 0));
+    let mut c = Claim::scored(
+        format!("{}: total iterations including babbling are below direct learning's and active-only's", kind.name()),
+        "ap1, ap2, ap150 (babbling + fine-tuning) < none and < active150 (§2.3.4.1)".into(),
+        format!("fewer total iterations: {}", words.join(", ")),
+        &weakest_part,
+        "every ap condition's total is below none's and active150's (six log-rank tests, the weakest deciding)",
+    );
+    c.verdict = weakest(parts.iter().map(verdict));
+    c
 }
 
 fn write_cells_csv(path: &Path, results: &[(Cell, Value)]) -> Result<()> {
@@ -704,24 +877,65 @@ pub(crate) fn relative(dir: &Path, path: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::reproduce::Verdict;
+
+    fn cell(c: &str, seed: u64, success: bool, it: f64) -> (Cell, Value) {
+        let r = json!({"condition": c, "seed": seed, "success": success, "iterations": it, "babbling_iterations": 0, "babbling_mse": null, "checks": []});
+        (Cell { id: format!("crank/{c}/seed{seed}"), params: json!({}) }, r)
+    }
+
+    fn typed(results: &[(Cell, Value)]) -> Vec<CellResult> {
+        typed_results(results).unwrap().into_iter().map(|(_, r)| r).collect()
+    }
 
     #[test]
     fn successful_means_leave_out_the_capped_failures_as_the_thesis_does() {
-        let cell = |c: &str, seed: u64, success: bool, it: f64| json!({"condition": c, "seed": seed, "success": success, "iterations": it, "babbling_iterations": 0});
         let results = [
             cell("none", 0, false, 160_000.0),
             cell("none", 1, true, 100_000.0),
             cell("ap150", 0, true, 40_000.0),
             cell("ap150", 1, true, 60_000.0),
         ];
-        let refs: Vec<&Value> = results.iter().collect();
-        let (s, _, reduction, _) = summarise_task(&refs);
+        let cells = typed(&results);
+        let refs: Vec<&CellResult> = cells.iter().collect();
+        let (s, _) = summarise_task(&refs);
         assert_eq!(s["none"]["iterations_mean"], 130_000.0, "a failure counts at the cap");
         assert_eq!(s["none"]["iterations_mean_successful"], 100_000.0);
         assert_eq!(s["none"]["success_rate"], 0.5);
+        let reduction = s["reduction_ap150_vs_none"].as_f64().unwrap();
         assert!((reduction - (1.0 - 50_000.0 / 130_000.0)).abs() < 1e-12);
         let thesis_way = s["reduction_ap150_vs_none_successful"].as_f64().unwrap();
         assert!((thesis_way - 0.5).abs() < 1e-12, "{thesis_way}");
         assert!(s["active150"]["iterations_mean_successful"].is_null(), "no seed: no mean");
+        assert_eq!(s["ap150"]["iterations_median_kaplan_meier"], 40_000.0);
+    }
+
+    #[test]
+    fn a_misspelt_field_is_an_error_naming_the_cell_and_the_field() {
+        let (c, mut r) = cell("none", 0, true, 100.0);
+        r["iteration"] = r["iterations"].take();
+        r.as_object_mut().unwrap().remove("iterations");
+        let err = typed_results::<CellResult>(&[(c, r)]).unwrap_err().to_string();
+        assert!(err.contains("crank__none__seed0.json") && err.contains("iterations"), "{err}");
+    }
+
+    #[test]
+    fn capped_failures_are_censored_not_averaged() {
+        // Five seeds each: ap150 succeeds by 60,000 in four, direct learning fails four of five.
+        let mut results = Vec::new();
+        for s in 0..5 {
+            results.push(cell("ap150", s, s != 4, if s == 4 { 160_000.0 } else { 40_000.0 + 5_000.0 * s as f64 }));
+            results.push(cell("none", s, s == 0, if s == 0 { 100_000.0 } else { 160_000.0 }));
+        }
+        let cells = typed(&results);
+        let refs: Vec<&CellResult> = cells.iter().collect();
+        let sizes = Sizes::full();
+        let c = reduction_claim(TaskKind::Crank, &sizes, &refs, false);
+        // 1 - 84,000 / 148,000 = 43 % fewer; log-rank p ~ 0.03 (the Welch p on capped counts
+        // would be ~0.004): significant at 0.10, not at the thesis's 0.01.
+        assert_eq!(c.verdict, Verdict::Partly, "{c:?}");
+        assert!(c.test.starts_with("log-rank p = 0.0"), "{}", c.test);
+        let one_seed: Vec<&CellResult> = refs.iter().copied().filter(|r| r.seed == 0).collect();
+        assert_eq!(reduction_claim(TaskKind::Crank, &sizes, &one_seed, false).verdict, Verdict::Inconclusive);
     }
 }

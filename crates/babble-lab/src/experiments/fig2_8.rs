@@ -26,8 +26,8 @@ use crate::babbling::{BabblingConfig, BabblingMode};
 use crate::error::{Error, Result};
 use crate::output::{read_json, write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
-use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
-use crate::stats::mean;
+use crate::reproduce::{Cell, Claim, Context, Event, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings};
+use crate::stats::{compare_rates, mean};
 use crate::tasks::{CrankTask, DemoParams, Execution, SensorNoise, Task, check_reachable, execute_measured};
 use crate::training::{TrainedModel, fine_tune_start, fresh_model};
 
@@ -288,24 +288,32 @@ impl Experiment for Fig2_8 {
             bars,
         };
         let [_, png] = bar_plot(&dir.join("fig2_8"), &plot)?;
-        Ok(Reduced { claims: vec![claim(&summary, &sizes)], figures: vec![fig2_6::relative(dir, &png)] })
+        Ok(Reduced { claims: vec![claim(&summary, &sizes)], figures: vec![fig2_6::relative(dir, &png)], ..Reduced::default() })
     }
 }
 
+/// Successes and runs of `condition` at `diameter`, from the summary's rate and seed count.
+fn counts(summary: &Value, condition: &str, d: f64) -> (u64, u64) {
+    let cell = &summary[condition][diameter_key(d)];
+    let n = cell["seeds"].as_u64().unwrap_or(0);
+    let rate = cell["success_rate"].as_f64().unwrap_or(0.0);
+    ((rate * n as f64).round() as u64, n)
+}
+
 /// The Figure 2.8 claim: no babbling fails on the smaller cranks, babbling does not always.
+/// Fisher's test on the smaller cranks' runs (each seed at 0.18 and 0.14 m), every babbling
+/// condition pooled against none.
 fn claim(summary: &Value, sizes: &Sizes) -> Claim {
     let rate = |c: &str, d: f64| summary[c][diameter_key(d)]["success_rate"].as_f64().unwrap_or(0.0);
     let small = [0.18, 0.14];
-    let none_small = small.iter().map(|d| rate("none", *d)).fold(0.0, f64::max);
-    let babbled_small =
-        CONDITIONS[1..].iter().flat_map(|(c, _)| small.iter().map(move |d| rate(c, *d))).fold(0.0, f64::max);
-    let verdict = if none_small == 0.0 && babbled_small > 0.0 {
-        Verdict::Reproduced
-    } else if babbled_small > none_small {
-        Verdict::Partly
-    } else {
-        Verdict::NotReproduced
+    let pooled = |conditions: &[&str]| -> Vec<bool> {
+        let runs = conditions.iter().flat_map(|c| small.iter().map(move |&d| counts(summary, c, d)));
+        runs.flat_map(|(k, n)| (0..n).map(move |i| i < k)).collect()
     };
+    let babbled: Vec<&str> = CONDITIONS[1..].iter().map(|(c, _)| *c).collect();
+    let cmp = compare_rates(&pooled(&babbled), &pooled(&["none"]));
+    let n = CONDITIONS.iter().map(|(c, _)| counts(summary, c, small[0]).1 as usize).min().unwrap_or(0);
+    let evidence = Evidence { n, ..Evidence::new(cmp.difference, 0.0, "Fisher", cmp.fisher.p, QUALITATIVE_ALPHA, 0) };
     let cells: Vec<String> = CONDITIONS
         .iter()
         .map(|(c, _)| {
@@ -317,19 +325,19 @@ fn claim(summary: &Value, sizes: &Sizes) -> Claim {
             format!("{c} {}", r.join("/"))
         })
         .collect();
-    Claim {
-        claim: "after babbling, online generation turns cranks of unseen diameters".into(),
-        thesis: "none: 0 % at 0.18 and 0.14 m; with babbling above 0 % (§2.3.4.2, Fig. 2.8)".into(),
-        ours: format!(
-            "success % (mean turns) at 0.30/0.18/0.14 m: {} ({} seed(s), {} turn(s); a turn counts \
-             from 0.995)",
+    Claim::scored(
+        "after babbling, online generation turns cranks of unseen diameters".into(),
+        "none: 0 % at 0.18 and 0.14 m; with babbling above 0 % (§2.3.4.2, Fig. 2.8)".into(),
+        format!(
+            "success % (mean turns) at 0.30/0.18/0.14 m: {}; smaller cranks pooled: babbling {:.0} % vs none {:.0} % \
+             ({} seed(s), {} turn(s); a turn counts from 0.995)",
             cells.join(", "),
+            100.0 * cmp.rates.0,
+            100.0 * cmp.rates.1,
             sizes.seeds,
             sizes.crank_turns
         ),
-        verdict,
-        rule: "reproduced if none succeeds on no smaller crank and some babbling condition does; \
-               partly if babbling does better than none there"
-            .into(),
-    }
+        &evidence,
+        "the babbling conditions succeed more often than none on the smaller cranks (runs at 0.18 and 0.14 m pooled)",
+    )
 }

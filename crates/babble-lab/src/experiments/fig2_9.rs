@@ -19,12 +19,27 @@ use crate::dataset::SequenceSet;
 use crate::error::{Error, Result};
 use crate::output::{read_json, write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot, success_label};
-use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
-use crate::stats::{mean, std_dev, welch_t_test};
+use crate::reproduce::{Cell, Claim, Context, Event, Evidence, Experiment, Reduced, Settings, typed_results};
+use crate::stats::{Observation, compare_censored, mean, std_dev};
 use crate::tasks::{DemoParams, DrawerTask, Task, demonstration};
 use crate::training::{TrainedModel, fine_tune_start, fresh_model};
 
 use super::fig2_6::{self, Sizes, fine_tune_to_model, pretrained};
+
+/// One cell's result as stored, read back typed by `reduce`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DrawerCell {
+    /// `none` or `ap1`.
+    pub condition: String,
+    /// Seed.
+    pub seed: u64,
+    /// Whether the drawer task succeeded by the cap.
+    pub success: bool,
+    /// First successful check, or the cap.
+    pub iterations: usize,
+    /// Pre-training iterations (0 for direct learning).
+    pub babbling_iterations: usize,
+}
 
 /// Conditions of Figure 2.9.
 pub const CONDITIONS: [&str; 2] = ["none", "ap1"];
@@ -160,13 +175,19 @@ impl Experiment for Fig2_9 {
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
         let sizes = drawer_sizes(ctx.settings);
+        let typed: Vec<(&Cell, DrawerCell)> = typed_results(results)?;
         let per = |c: &str, key: &str| -> Vec<f64> {
-            results
-                .iter()
-                .map(|(_, r)| r)
-                .filter(|r| r["condition"] == c)
-                .filter_map(|r| r[key].as_f64().or_else(|| r[key].as_bool().map(|b| f64::from(u8::from(b)))))
-                .collect()
+            let mine = typed.iter().map(|(_, r)| r).filter(|r| r.condition == c);
+            mine.map(|r| match key {
+                "iterations" => r.iterations as f64,
+                "success" => f64::from(u8::from(r.success)),
+                _ => r.babbling_iterations as f64,
+            })
+            .collect()
+        };
+        let observed = |c: &str| -> Vec<Observation> {
+            let mine = typed.iter().map(|(_, r)| r).filter(|r| r.condition == c);
+            mine.map(|r| Observation::capped(r.iterations as f64, r.success)).collect()
         };
         let mut summary = json!({"sizes": sizes});
         let (mut bars, mut rows) = (Vec::new(), Vec::new());
@@ -182,11 +203,10 @@ impl Experiment for Fig2_9 {
             bars.push(Bar { label: success_label(c, rate), mean: mean(&it), spread: std_dev(&it) });
             rows.push(vec![c.to_string(), rate.to_string(), mean(&it).to_string()]);
         }
-        let (ap, none) = (per("ap1", "iterations"), per("none", "iterations"));
-        let reduction = 1.0 - mean(&ap) / mean(&none);
-        let p = welch_t_test(&ap, &none).map_or(f64::NAN, |t| t.p);
-        summary["reduction_ap1_vs_none"] = json!(reduction);
-        summary["p_value_ap1_vs_none"] = json!(p);
+        let cmp = compare_censored(&observed("ap1"), &observed("none"));
+        summary["reduction_ap1_vs_none"] = json!(cmp.reduction);
+        summary["reduction_ap1_vs_none_ci95"] = json!(cmp.ci.map(|c| [c.low, c.high]));
+        summary["p_value_log_rank_ap1_vs_none"] = json!(cmp.p());
         write_json(&dir.join("summary.json"), &summary)?;
         write_csv_text(
             &dir.join("iterations.csv"),
@@ -202,29 +222,24 @@ impl Experiment for Fig2_9 {
             bars,
         };
         let [_, png] = bar_plot(&dir.join("fig2_9"), &plot)?;
-        let verdict = if reduction >= 0.3 && p < 0.01 {
-            Verdict::Reproduced
-        } else if reduction > 0.0 {
-            Verdict::Partly
-        } else {
-            Verdict::NotReproduced
-        };
-        let claim = Claim {
-            claim: "one active-passive babbling motion cuts the drawer's fine-tuning iterations".into(),
-            thesis: "51.5 % fewer iterations (ap1 vs none), p < 0.01 (§2.4.3.1, Fig. 2.9)".into(),
-            ours: format!(
-                "{:.1} % fewer, Welch p = {p:.3} ({} seed(s), cap {}, check every {}, {})",
-                100.0 * reduction,
+        let evidence = Evidence::new(cmp.reduction, 0.515, "log-rank", cmp.p(), 0.01, cmp.n).with_ci(cmp.ci);
+        let median = |m: Option<f64>| m.map_or("> cap".to_string(), |m| format!("{m:.0}"));
+        let claim = Claim::scored(
+            "one active-passive babbling motion cuts the drawer's fine-tuning iterations".into(),
+            "51.5 % fewer iterations (ap1 vs none), p < 0.01 (§2.4.3.1, Fig. 2.9)".into(),
+            format!(
+                "{:.1} % fewer (failures at the cap); Kaplan–Meier medians {} vs {} ({} seed(s), cap {}, check every {}, {})",
+                100.0 * cmp.reduction,
+                median(cmp.medians.0),
+                median(cmp.medians.1),
                 sizes.seeds,
                 sizes.max_iterations,
                 sizes.check_every,
                 if ctx.settings.quick { "Adam lr 1e-3" } else { "plain GD" }
             ),
-            verdict,
-            rule: "reproduced if >= 30 % fewer iterations and Welch p < 0.01; partly if fewer at all; \
-                   failed runs count at the cap"
-                .into(),
-        };
-        Ok(Reduced { claims: vec![claim], figures: vec![fig2_6::relative(dir, &png)] })
+            &evidence,
+            ">= 51.5 % fewer iterations (capped mean; failures censored at the cap in the test)",
+        );
+        Ok(Reduced { claims: vec![claim], figures: vec![fig2_6::relative(dir, &png)], ..Reduced::default() })
     }
 }

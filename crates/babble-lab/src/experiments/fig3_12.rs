@@ -32,7 +32,10 @@ use serde_json::{Value, json};
 use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{LinePlot, Series, line_plot};
-use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
+use crate::reproduce::{
+    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, p_text, verdict, weakest,
+};
+use crate::stats::{compare_rates, mcnemar_exact};
 use crate::toolbody::data::feature_dims;
 use crate::toolbody::pictures;
 use crate::toolbody::{
@@ -180,7 +183,8 @@ impl Experiment for Fig3_12 {
         write_motions_csv(&dir.join("motions.csv"), &per_tool)?;
         let png = plot(dir, &per_tool)?;
         write_gifs(ctx, &dir.join("episodes"), &per_tool)?;
-        Ok(Reduced { claims: claims(&summary, ctx.settings.quick), figures: vec![relative(dir, &png)] })
+        let claims = claims(&per_tool, &summary, ctx.settings.quick);
+        Ok(Reduced { claims, figures: vec![relative(dir, &png)], ..Reduced::default() })
     }
 }
 
@@ -290,77 +294,134 @@ fn num(v: &Value, key: &str) -> f64 {
     v[key].as_f64().unwrap_or(f64::NAN)
 }
 
-fn claims(s: &Value, quick: bool) -> Vec<Claim> {
+/// Generated hits against a baseline's on the same motions: the rate difference and the exact
+/// McNemar test of the discordant pairs.
+fn paired(ms: &[&MotionResult], hit: impl Fn(&MotionResult) -> bool, base: impl Fn(&MotionResult) -> bool, test: &str) -> Evidence {
+    let count = |f: &dyn Fn(&MotionResult) -> bool| ms.iter().filter(|m| f(m)).count();
+    let (b, c) = (count(&|m| hit(m) && !base(m)), count(&|m| !hit(m) && base(m)));
+    let n = ms.len().max(1) as f64;
+    let effect = (count(&hit) as f64 - count(&base) as f64) / n;
+    Evidence::new(effect, 0.0, test, mcnemar_exact(b as u64, c as u64), QUALITATIVE_ALPHA, ms.len())
+}
+
+/// "More than half": the rate of `hit` minus 1/2 and the exact two-sided binomial test against 1/2.
+fn above_half(ms: &[&MotionResult], hit: impl Fn(&MotionResult) -> bool, test: &str) -> Evidence {
+    let k = ms.iter().filter(|m| hit(m)).count();
+    let rate = k as f64 / ms.len().max(1) as f64;
+    Evidence::new(rate - 0.5, 0.0, test, mcnemar_exact(k as u64, (ms.len() - k) as u64), QUALITATIVE_ALPHA, ms.len())
+}
+
+/// A row whose verdict is the weakest of `parts` (the first sets the rule text).
+fn weakest_row(texts: (String, String, String), parts: &[Evidence], condition: &str) -> Claim {
+    let mut c = Claim::scored(texts.0, texts.1, texts.2, &parts[0], condition);
+    c.verdict = weakest(parts.iter().map(verdict));
+    c.test = parts.iter().map(Evidence::summary).collect::<Vec<_>>().join("; ");
+    c
+}
+
+/// The Figure 3.12 claims. Every rate has its baselines beside it, on the same motions: a random
+/// training code, the object left in place, and the targets at least 2d from the start.
+fn claims(per_tool: &[(ToolKind, Vec<MotionResult>)], s: &Value, quick: bool) -> Vec<Claim> {
     let size = if quick { "quick" } else { "full" };
-    let (w1, w2, b1, b2) = (
-        num(s, "all_within_1d"),
-        num(s, "all_within_2d"),
-        num(s, "baseline_within_1d"),
-        num(s, "baseline_within_2d"),
-    );
-    let (tr, un) = (num(s, "trained_within_2d"), num(s, "untrained_within_2d"));
+    let all: Vec<&MotionResult> = per_tool.iter().flat_map(|(_, m)| m.iter()).collect();
+    let of = |trained: bool| -> Vec<&MotionResult> {
+        per_tool.iter().filter(|(t, _)| is_trained(*t) == trained).flat_map(|(_, m)| m.iter()).collect()
+    };
+    let (trained, untrained) = (of(true), of(false));
+    let far: Vec<&MotionResult> = all.iter().copied().filter(|m| m.initial_distance >= 2.0 * DIAMETER).collect();
+    let within_n = |n: f64| move |m: &MotionResult| m.distance <= n * DIAMETER;
+    let base_n = |n: f64| move |m: &MotionResult| m.baseline_distance <= n * DIAMETER;
+    let stay_n = |n: f64| move |m: &MotionResult| m.initial_distance <= n * DIAMETER;
+    let rate = |ms: &[&MotionResult], f: &dyn Fn(&MotionResult) -> bool| {
+        ms.iter().filter(|m| f(m)).count() as f64 / ms.len().max(1) as f64
+    };
     let pct = |x: f64| format!("{:.0} %", 100.0 * x);
-    let within_d = Claim {
-        claim: "generated motions bring the object within d of the target".into(),
-        thesis: "about 20-35 % within d (Fig. 3.12)".into(),
-        ours: format!(
-            "{} within d (random code: {}, object left in place: {}) [{size}]",
-            pct(w1),
-            pct(b1),
-            pct(num(s, "stay_within_1d"))
+    let w1 = rate(&all, &within_n(1.0));
+    let parts_d = [
+        paired(&all, within_n(1.0), base_n(1.0), "McNemar vs random code"),
+        paired(&all, within_n(1.0), stay_n(1.0), "McNemar vs object left in place"),
+    ];
+    let mut within_d = weakest_row(
+        (
+            "generated motions bring the object within d of the target".into(),
+            "about 20-35 % within d (Fig. 3.12)".into(),
+            format!(
+                "{} within d (random code: {}, object left in place: {}) [{size}]",
+                pct(w1),
+                pct(rate(&all, &base_n(1.0))),
+                pct(rate(&all, &stay_n(1.0)))
+            ),
         ),
-        verdict: if (0.2..=0.35).contains(&w1) && w1 > b1 {
-            Verdict::Reproduced
-        } else if w1 > b1 {
-            Verdict::Partly
-        } else {
-            Verdict::NotReproduced
-        },
-        rule: "reproduced if 20-35 % and above the random-code baseline; partly if only above it".into(),
-    };
-    let within_2d = Claim {
-        claim: "more than half within 2d, untrained tools too".into(),
-        thesis: "> 50 % within 2d for trained and untrained tools (Fig. 3.12)".into(),
-        ours: format!(
-            "trained {}, untrained {}, random code {}, object left in place {} [{size}]",
-            pct(tr),
-            pct(un),
-            pct(b2),
-            pct(num(s, "stay_within_2d"))
+        &parts_d,
+        "the rate beats the random code and the object left in place (McNemar each), and lies in 20-35 % \
+         (else at most partly)",
+    );
+    if within_d.verdict == Verdict::Reproduced && !(0.2..=0.35).contains(&w1) {
+        within_d.verdict = Verdict::Partly;
+    }
+    let parts_2d = [
+        above_half(&trained, within_n(2.0), "binomial vs 50 % (trained)"),
+        above_half(&untrained, within_n(2.0), "binomial vs 50 % (untrained)"),
+        paired(&all, within_n(2.0), base_n(2.0), "McNemar vs random code"),
+        paired(&all, within_n(2.0), stay_n(2.0), "McNemar vs object left in place"),
+        paired(&far, within_n(2.0), base_n(2.0), "McNemar vs random code, targets >= 2d away"),
+    ];
+    let within_2d = weakest_row(
+        (
+            "more than half within 2d, untrained tools too".into(),
+            "> 50 % within 2d for trained and untrained tools (Fig. 3.12)".into(),
+            format!(
+                "trained {}, untrained {}, random code {}, object left in place {}; targets >= 2d away ({}): {} vs random code {} [{size}]",
+                pct(rate(&trained, &within_n(2.0))),
+                pct(rate(&untrained, &within_n(2.0))),
+                pct(rate(&all, &base_n(2.0))),
+                pct(rate(&all, &stay_n(2.0))),
+                far.len(),
+                pct(rate(&far, &within_n(2.0))),
+                pct(rate(&far, &base_n(2.0)))
+            ),
         ),
-        verdict: if tr > 0.5 && un > 0.5 && w2 > b2 {
-            Verdict::Reproduced
-        } else if w2 > b2 {
-            Verdict::Partly
-        } else {
-            Verdict::NotReproduced
-        },
-        rule: "reproduced if both > 50 % and above the random-code baseline; partly if only above it".into(),
-    };
+        &parts_2d,
+        "trained and untrained each above 50 % (binomial) and the rate above the random code, the object \
+         left in place and, on targets >= 2d away, the random code (McNemar), the weakest deciding",
+    );
+    let (tr, un) = (rate(&trained, &within_n(2.0)), rate(&untrained, &within_n(2.0)));
+    let hits = |ms: &[&MotionResult]| ms.iter().map(|m| within_n(2.0)(m)).collect::<Vec<bool>>();
+    let gap_test = compare_rates(&hits(&trained), &hits(&untrained));
     let gap = Claim {
         claim: "no gap between trained and untrained tools".into(),
         thesis: "no difference in success rate (§3.4.5)".into(),
         ours: format!("within 2d: trained {}, untrained {} [{size}]", pct(tr), pct(un)),
-        verdict: if (tr - un).abs() <= 0.15 && w2 > b2 {
+        verdict: if gap_test.n < crate::reproduce::MIN_PER_GROUP {
+            Verdict::Inconclusive
+        } else if gap_test.fisher.p < QUALITATIVE_ALPHA {
+            Verdict::NotReproduced
+        } else if (tr - un).abs() <= 0.15 {
             Verdict::Reproduced
         } else {
-            Verdict::NotReproduced
+            Verdict::Partly
         },
-        rule: "reproduced if |trained - untrained| <= 15 points and the motions beat the random code".into(),
+        rule: "a claim of no difference: not reproduced if Fisher finds a gap (p < 0.05); reproduced if \
+               |trained - untrained| <= 15 points; partly if larger but not significant"
+            .into(),
+        test: format!("Fisher p = {}; n = {} per group", p_text(gap_test.fisher.p), gap_test.n),
     };
-    let (to, tb) = (num(s, "toward_target"), num(s, "baseline_toward_target"));
-    let toward = Claim {
-        claim: "the inferred motion, not any motion, moves the object toward the target".into(),
-        thesis: "implied by Fig. 3.12 (motion generated from the target image)".into(),
-        ours: format!(
+    let moved: Vec<&MotionResult> = all.iter().copied().filter(|m| m.initial_distance > MOVED).collect();
+    let approach = |m: &MotionResult| m.distance < m.initial_distance;
+    let base_approach = |m: &MotionResult| m.baseline_distance < m.initial_distance;
+    let e = paired(&moved, approach, base_approach, "McNemar vs random code");
+    let toward = Claim::scored(
+        "the inferred motion, not any motion, moves the object toward the target".into(),
+        "implied by Fig. 3.12 (motion generated from the target image)".into(),
+        format!(
             "{} of {} moved targets approached, random code {} [{size}]",
-            pct(to),
+            pct(num(s, "toward_target")),
             s["moved_targets"],
-            pct(tb)
+            pct(num(s, "baseline_toward_target"))
         ),
-        verdict: if to > tb { Verdict::Reproduced } else { Verdict::NotReproduced },
-        rule: "reproduced if the inferred motions approach moved targets more often than random codes".into(),
-    };
+        &e,
+        "the inferred motions approach moved targets more often than random codes",
+    );
     vec![within_d, within_2d, gap, toward]
 }
 

@@ -15,8 +15,8 @@ use serde_json::{Value, json};
 use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{LinePlot, Series, line_plot};
-use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
-use crate::stats::{mean, std_dev};
+use crate::reproduce::{Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings};
+use crate::stats::{mean, std_dev, welch_t_test};
 use crate::toolbody::model::Record;
 use crate::toolbody::{Modulator, Pipeline};
 
@@ -113,7 +113,7 @@ impl Experiment for Fig3_17 {
         write_curves_csv(&dir.join("grasp_error.csv"), &curves)?;
         let png = plot(dir, &curves)?;
         let (ce, pb) = (finals(Modulator::Ce, "final_grasp_mse"), finals(Modulator::Pb, "final_grasp_mse"));
-        Ok(Reduced { claims: vec![claim(&ce, &pb, ctx.settings.quick)], figures: vec![relative(dir, &png)] })
+        Ok(Reduced { claims: vec![claim(&ce, &pb, ctx.settings.quick)], figures: vec![relative(dir, &png)], ..Reduced::default() })
     }
 }
 
@@ -143,28 +143,26 @@ fn curves(results: &[(Cell, Value)]) -> Result<Vec<Curve>> {
     Ok(out)
 }
 
+/// PB's final grasp MSE stays high, Ce's falls: Welch's t-test on log10 of the final MSEs (the
+/// thesis's 3 runs each are too few for a permutation test to reach p < 0.10), the stated size
+/// a factor of 2 between the means of the logs.
 fn claim(ce: &[f64], pb: &[f64], quick: bool) -> Claim {
-    let max_ce = ce.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let min_pb = pb.iter().copied().fold(f64::INFINITY, f64::min);
     let (mc, mp) = (mean(ce), mean(pb));
-    Claim {
-        claim: "PB nodes cannot learn the switch to grasping: their grasp error stays high".into(),
-        thesis: "grasp-signal training error of PB stays high, Ce's falls (Fig. 3.17, 3 runs)".into(),
-        ours: format!(
+    let log = |v: &[f64]| v.iter().map(|x| x.log10()).collect::<Vec<f64>>();
+    let (lc, lp) = (log(ce), log(pb));
+    let p = welch_t_test(&lp, &lc).map_or(f64::NAN, |t| t.p);
+    let e = Evidence::new(mean(&lp) - mean(&lc), 2f64.log10(), "Welch t on log10 MSE", p, QUALITATIVE_ALPHA, ce.len().min(pb.len()));
+    Claim::scored(
+        "PB nodes cannot learn the switch to grasping: their grasp error stays high".into(),
+        "grasp-signal training error of PB stays high, Ce's falls (Fig. 3.17, 3 runs)".into(),
+        format!(
             "final grasp MSE: Ce {mc:.2e}, PB {mp:.2e} ({} seeds each) [{}]",
             ce.len(),
             if quick { "quick" } else { "full" }
         ),
-        verdict: if min_pb >= 2.0 * max_ce {
-            Verdict::Reproduced
-        } else if mp > mc {
-            Verdict::Partly
-        } else {
-            Verdict::NotReproduced
-        },
-        rule: "reproduced if every PB seed ends at >= 2x the worst Ce seed; partly if PB's mean is higher"
-            .into(),
-    }
+        &e,
+        "PB's final grasp MSE is >= 2x Ce's (geometric means)",
+    )
 }
 
 fn write_curves_csv(path: &Path, curves: &[Curve]) -> Result<()> {

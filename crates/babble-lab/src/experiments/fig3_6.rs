@@ -246,8 +246,9 @@ fn reduce(ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Re
         },
         rule: "reproduced if the rule holds pooled over trained and over untrained tools; partly if for one"
             .into(),
+        test: "none (the grasping rule checked on every tested motion)".into(),
     };
-    Ok(Reduced { claims: vec![claim], figures: figures.iter().map(|f| relative(dir, f)).collect() })
+    Ok(Reduced { claims: vec![claim], figures: figures.iter().map(|f| relative(dir, f)).collect(), ..Reduced::default() })
 }
 
 /// Figure 3.6.

@@ -24,8 +24,8 @@ use crate::dataset::SequenceSet;
 use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
-use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
-use crate::stats::mean;
+use crate::reproduce::{Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, verdict, weakest};
+use crate::stats::{compare_rates, mean, outcomes_from_rate};
 use crate::tasks::{CrankTask, DemoParams, Execution, SensorNoise, Task, pd_replay};
 use crate::training::TrainedModel;
 
@@ -165,24 +165,30 @@ impl Experiment for PdCompare {
             bars,
         };
         let [_, png] = bar_plot(&dir.join("pd_compare"), &plot)?;
-        Ok(Reduced { claims: vec![claim(&summary, &sizes)], figures: vec![fig2_6::relative(dir, &png)] })
+        Ok(Reduced { claims: vec![claim(&summary, &sizes)], figures: vec![fig2_6::relative(dir, &png)], ..Reduced::default() })
     }
 }
 
-/// The §2.3.4.3 claim: the MTRNN succeeds under every disturbance, PD under none.
+/// The runs of method `m` under disturbance `d` as outcomes, from the summary.
+fn outcomes(summary: &Value, m: &str, d: &str) -> Vec<bool> {
+    let cell = &summary[m][d];
+    let n = cell["seeds"].as_u64().unwrap_or(0) as usize;
+    outcomes_from_rate(cell["success_rate"].as_f64().unwrap_or(0.0), n)
+}
+
+/// The §2.3.4.3 claim: the MTRNN succeeds under every disturbance, PD under none. Per
+/// disturbance Fisher's test of MTRNN against PD, the thesis's gap being 100 points; the
+/// weakest disturbance decides.
 fn claim(summary: &Value, sizes: &Sizes) -> Claim {
     let rate = |m: &str, d: &str| summary[m][d]["success_rate"].as_f64().unwrap_or(0.0);
     let hard = &DISTURBANCES[1..];
-    let mtrnn_min = hard.iter().map(|d| rate("mtrnn", d)).fold(1.0, f64::min);
-    let pd_max = hard.iter().map(|d| rate("pd", d)).fold(0.0, f64::max);
-    let better = hard.iter().filter(|d| rate("mtrnn", d) > rate("pd", d)).count();
-    let verdict = if mtrnn_min == 1.0 && pd_max == 0.0 {
-        Verdict::Reproduced
-    } else if better > 0 {
-        Verdict::Partly
-    } else {
-        Verdict::NotReproduced
-    };
+    let parts: Vec<Evidence> = hard
+        .iter()
+        .map(|d| {
+            let cmp = compare_rates(&outcomes(summary, "mtrnn", d), &outcomes(summary, "pd", d));
+            Evidence::new(cmp.difference, 1.0, "Fisher", cmp.fisher.p, QUALITATIVE_ALPHA, cmp.n)
+        })
+        .collect();
     let show = |m: &str| -> String {
         let turns = |d: &str| summary[m][d]["turns_mean"].as_f64().unwrap_or(f64::NAN);
         DISTURBANCES
@@ -191,20 +197,24 @@ fn claim(summary: &Value, sizes: &Sizes) -> Claim {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    Claim {
-        claim: "under joint noise, crank friction and a resisting torque the MTRNN turns the crank, PD replay does not"
+    let worst = parts.iter().min_by(|a, b| a.effect.total_cmp(&b.effect)).cloned();
+    let worst = worst.unwrap_or_else(|| Evidence::new(f64::NAN, 1.0, "Fisher", f64::NAN, QUALITATIVE_ALPHA, 0));
+    let mut c = Claim::scored(
+        "under joint noise, crank friction and a resisting torque the MTRNN turns the crank, PD replay does not"
             .into(),
-        thesis: "MTRNN (ap1) 100 % in all three situations, PD control fails (§2.3.4.3)".into(),
-        ours: format!(
+        "MTRNN (ap1) 100 % in all three situations, PD control fails (§2.3.4.3)".into(),
+        format!(
             "success %: MTRNN {}; PD {} ({} seed(s), {} turn(s))",
             show("mtrnn"),
             show("pd"),
             sizes.seeds,
             sizes.crank_turns
         ),
-        verdict,
-        rule: "reproduced if the MTRNN succeeds in every seed of every disturbance and PD in none; \
-               partly if the MTRNN beats PD in at least one"
-            .into(),
-    }
+        &worst,
+        "the MTRNN's success rate is 100 points above PD's under each disturbance (Fisher per disturbance, \
+         the weakest deciding)",
+    );
+    c.verdict = weakest(parts.iter().map(verdict));
+    c.test = hard.iter().zip(&parts).map(|(d, e)| format!("{d}: {}", e.summary())).collect::<Vec<_>>().join("; ");
+    c
 }

@@ -22,9 +22,11 @@
 mod cache;
 mod report;
 mod runner;
+mod verdict;
 
 pub use cache::{ArtefactCache, cache_key};
 pub use report::{Claim, Verdict, write_report};
+pub use verdict::{Evidence, MIN_PER_GROUP, PARTLY_P, QUALITATIVE_ALPHA, p_text, verdict, weakest};
 pub use runner::{
     ExperimentOutcome, PlanFormat, Settings, load_settings, plan, reduce_all, resolve, run_cell,
     run_experiments, selected_cells,
@@ -134,8 +136,12 @@ impl std::fmt::Debug for Context<'_> {
 /// What a reduction produced: the claims it checks and the figures it drew.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct Reduced {
-    /// Rows of the report's claims table.
+    /// Rows of the report's claims table: the thesis's claims only.
     pub claims: Vec<Claim>,
+    /// Rows of the report's "babble's goals" table (wall time against the thesis's seconds,
+    /// speed): babble's own targets, never thesis claims.
+    #[serde(default)]
+    pub goals: Vec<Claim>,
     /// PNG figures (paths relative to the output folder), shown in the report.
     pub figures: Vec<PathBuf>,
 }
@@ -166,6 +172,18 @@ pub trait Experiment: Sync {
     /// Turns all cells' results into `dir/summary.json`, CSV, plots and claims.
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, serde_json::Value)], dir: &Path)
     -> Result<Reduced>;
+}
+
+/// Each cell's result read back as `T`: a missing or mistyped field is an error naming the
+/// cell's file and the field (serde's message), never a NaN in a verdict.
+pub fn typed_results<T: serde::de::DeserializeOwned>(results: &[(Cell, serde_json::Value)]) -> Result<Vec<(&Cell, T)>> {
+    let read = |(cell, r): &(Cell, serde_json::Value)| {
+        T::deserialize(r).map(|t| (cell, t)).map_err(|e| {
+            let file = Path::new("cells").join(cell_file_name(&cell.id));
+            crate::error::Error::data(file, format!("cell `{}`: {e}", cell.id))
+        })
+    };
+    results.iter().map(|c| read(c)).collect()
 }
 
 /// A cell id as a file name: `/` becomes `__`, anything outside `[A-Za-z0-9._-]` becomes `_`.

@@ -7,6 +7,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use super::verdict::{Evidence, verdict};
 use super::{ExperimentOutcome, Settings};
 use crate::error::{Error, Result};
 use crate::output::write_atomic;
@@ -21,6 +22,8 @@ pub enum Verdict {
     Partly,
     /// The claim does not hold in our numbers.
     NotReproduced,
+    /// The run is too small to decide (e.g. one seed per condition).
+    Inconclusive,
 }
 
 impl Verdict {
@@ -29,6 +32,7 @@ impl Verdict {
             Verdict::Reproduced => "reproduced",
             Verdict::Partly => "partly",
             Verdict::NotReproduced => "not reproduced",
+            Verdict::Inconclusive => "inconclusive",
         }
     }
 }
@@ -46,6 +50,26 @@ pub struct Claim {
     pub verdict: Verdict,
     /// The rule that turned the numbers into the verdict.
     pub rule: String,
+    /// The test behind the verdict and its p (`log-rank p = 0.031; n = 5 per group`); empty
+    /// in result files written before rows printed it.
+    #[serde(default)]
+    pub test: String,
+}
+
+impl Claim {
+    /// A row scored by the one rule ([`verdict`]): `condition` is what "reproduced" asks of the
+    /// effect (`>= 40 % fewer iterations`), the rule text and the test column follow from
+    /// `evidence`.
+    pub fn scored(claim: String, thesis: String, ours: String, evidence: &Evidence, condition: &str) -> Self {
+        Self {
+            claim,
+            thesis,
+            ours,
+            verdict: verdict(evidence),
+            rule: evidence.rule(condition),
+            test: evidence.summary(),
+        }
+    }
 }
 
 fn md_cell(s: &str) -> String {
@@ -74,6 +98,34 @@ pub fn base64(bytes: &[u8]) -> String {
     out
 }
 
+/// One markdown row of the claims or goals table.
+fn md_row(md: &mut String, id: &str, c: &Claim) {
+    let _ = writeln!(
+        md,
+        "| {id} | {} | {} | {} | {} | **{}** | {} |",
+        md_cell(&c.claim),
+        md_cell(&c.thesis),
+        md_cell(&c.ours),
+        md_cell(&c.test),
+        c.verdict.label(),
+        md_cell(&c.rule)
+    );
+}
+
+/// `Thesis claims: 12 — 3 reproduced, 2 partly, 5 not reproduced, 2 inconclusive.`
+pub fn tally_line(outcomes: &[ExperimentOutcome]) -> String {
+    let verdicts: Vec<Verdict> = outcomes.iter().flat_map(|o| o.reduced.claims.iter().map(|c| c.verdict)).collect();
+    let count = |v: Verdict| verdicts.iter().filter(|&&x| x == v).count();
+    format!(
+        "Thesis claims: {} — {} reproduced, {} partly, {} not reproduced, {} inconclusive.",
+        verdicts.len(),
+        count(Verdict::Reproduced),
+        count(Verdict::Partly),
+        count(Verdict::NotReproduced),
+        count(Verdict::Inconclusive)
+    )
+}
+
 fn markdown(settings: &Settings, outcomes: &[ExperimentOutcome]) -> String {
     let mut md = String::from("# babble: reproduction report\n\n");
     let size =
@@ -87,22 +139,23 @@ fn markdown(settings: &Settings, outcomes: &[ExperimentOutcome]) -> String {
             .as_ref()
             .map_or(String::new(), |p| format!(" Only the cells whose id starts with `{p}`."))
     );
-    md.push_str("Verdicts are computed from the numbers by the rule in each row; a quick run uses fewer seeds and shorter training, so its verdicts speak for the quick size only.\n\n");
+    md.push_str("Verdicts are computed from the numbers by one rule (reproduced: the thesis's direction, its size and its significance level; partly: its direction with p < 0.10 or a CI excluding 0; inconclusive: fewer than 2 runs per group); each row names its test. A quick run uses fewer seeds and shorter training, so its verdicts speak for the quick size only.\n\n");
+    let _ = writeln!(md, "{}\n", tally_line(outcomes));
     md.push_str(
-        "| experiment | claim | thesis | ours | verdict | rule |\n| --- | --- | --- | --- | --- | --- |\n",
+        "| experiment | claim | thesis | ours | test | verdict | rule |\n| --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for o in outcomes {
         for c in &o.reduced.claims {
-            let _ = writeln!(
-                md,
-                "| {} | {} | {} | {} | **{}** | {} |",
-                o.id,
-                md_cell(&c.claim),
-                md_cell(&c.thesis),
-                md_cell(&c.ours),
-                c.verdict.label(),
-                md_cell(&c.rule)
-            );
+            md_row(&mut md, &o.id, c);
+        }
+    }
+    if outcomes.iter().any(|o| !o.reduced.goals.is_empty()) {
+        md.push_str("\n## babble's goals\n\nbabble's own targets (not thesis claims), scored by the rule in each row.\n\n");
+        md.push_str("| experiment | goal | target | ours | test | verdict | rule |\n| --- | --- | --- | --- | --- | --- | --- |\n");
+        for o in outcomes {
+            for c in &o.reduced.goals {
+                md_row(&mut md, &o.id, c);
+            }
         }
     }
     md.push_str("\n## Experiments\n\n| experiment | what | wall time [s] |\n| --- | --- | --- |\n");
@@ -118,27 +171,43 @@ fn markdown(settings: &Settings, outcomes: &[ExperimentOutcome]) -> String {
     md
 }
 
+/// One HTML row of the claims or goals table.
+fn html_row(h: &mut String, id: &str, c: &Claim) {
+    let _ = write!(
+        h,
+        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td><b>{}</b></td><td>{}</td></tr>",
+        html_escape(id),
+        html_escape(&c.claim),
+        html_escape(&c.thesis),
+        html_escape(&c.ours),
+        html_escape(&c.test),
+        c.verdict.label(),
+        html_escape(&c.rule)
+    );
+}
+
 fn html(out: &Path, settings: &Settings, outcomes: &[ExperimentOutcome]) -> Result<String> {
     let mut h = String::from(
         "<!doctype html><html><head><meta charset=\"utf-8\"><title>babble report</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:4px 8px;vertical-align:top}img{max-width:100%}</style></head><body><h1>babble: reproduction report</h1>",
     );
     let _ = write!(h, "<p>Size: {}.</p>", if settings.quick { "quick" } else { "full" });
-    h.push_str("<table><tr><th>experiment</th><th>claim</th><th>thesis</th><th>ours</th><th>verdict</th><th>rule</th></tr>");
+    let _ = write!(h, "<p>{}</p>", html_escape(&tally_line(outcomes)));
+    h.push_str("<table><tr><th>experiment</th><th>claim</th><th>thesis</th><th>ours</th><th>test</th><th>verdict</th><th>rule</th></tr>");
     for o in outcomes {
         for c in &o.reduced.claims {
-            let _ = write!(
-                h,
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td><b>{}</b></td><td>{}</td></tr>",
-                html_escape(&o.id),
-                html_escape(&c.claim),
-                html_escape(&c.thesis),
-                html_escape(&c.ours),
-                c.verdict.label(),
-                html_escape(&c.rule)
-            );
+            html_row(&mut h, &o.id, c);
         }
     }
     h.push_str("</table>");
+    if outcomes.iter().any(|o| !o.reduced.goals.is_empty()) {
+        h.push_str("<h2>babble's goals</h2><table><tr><th>experiment</th><th>goal</th><th>target</th><th>ours</th><th>test</th><th>verdict</th><th>rule</th></tr>");
+        for o in outcomes {
+            for c in &o.reduced.goals {
+                html_row(&mut h, &o.id, c);
+            }
+        }
+        h.push_str("</table>");
+    }
     for o in outcomes {
         let _ = write!(
             h,
