@@ -375,7 +375,13 @@ fn ln_choose(n: u64, k: u64) -> f64 {
 pub fn fisher_exact(table: [[u64; 2]; 2]) -> FisherTest {
     let [[a, b], [c, d]] = table;
     let (ad, bc) = ((a * d) as f64, (b * c) as f64);
-    let odds_ratio = if bc > 0.0 { ad / bc } else if ad > 0.0 { f64::INFINITY } else { f64::NAN };
+    let odds_ratio = if bc > 0.0 {
+        ad / bc
+    } else if ad > 0.0 {
+        f64::INFINITY
+    } else {
+        f64::NAN
+    };
     let (row, other_row, col) = (a + b, c + d, a + c);
     let n = row + other_row;
     if row == 0 || other_row == 0 || col == 0 || col == n {
@@ -384,10 +390,7 @@ pub fn fisher_exact(table: [[u64; 2]; 2]) -> FisherTest {
     let ln_pmf = |x: u64| ln_choose(row, x) + ln_choose(other_row, col - x) - ln_choose(n, col);
     let observed = ln_pmf(a).exp();
     let lo = col.saturating_sub(other_row);
-    let p: f64 = (lo..=row.min(col))
-        .map(|x| ln_pmf(x).exp())
-        .filter(|&q| q <= observed * (1.0 + 1e-7))
-        .sum();
+    let p: f64 = (lo..=row.min(col)).map(|x| ln_pmf(x).exp()).filter(|&q| q <= observed * (1.0 + 1e-7)).sum();
     FisherTest { odds_ratio, p: p.min(1.0) }
 }
 
@@ -520,7 +523,8 @@ pub fn bootstrap_two_sample(
         return None;
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut resample = |xs: &[f64]| -> Vec<f64> { xs.iter().map(|_| xs[rng.random_range(0..xs.len())]).collect() };
+    let mut resample =
+        |xs: &[f64]| -> Vec<f64> { xs.iter().map(|_| xs[rng.random_range(0..xs.len())]).collect() };
     let mut stats: Vec<f64> = (0..resamples)
         .map(|_| {
             let (x, y) = (resample(a), resample(b));
@@ -755,7 +759,11 @@ mod tests {
             let t = permutation_test_means(&a, &b, 20_000, 7).unwrap();
             let exact = case["p"].as_f64().unwrap();
             assert!(close(t.statistic, case["statistic"].as_f64().unwrap(), 1e-12), "{name}");
-            assert!((t.p - exact).abs() < 2.0 * mc_tolerance(exact, 20_000), "{name}: {} vs exact {exact}", t.p);
+            assert!(
+                (t.p - exact).abs() < 2.0 * mc_tolerance(exact, 20_000),
+                "{name}: {} vs exact {exact}",
+                t.p
+            );
             assert_eq!(t, permutation_test_means(&a, &b, 20_000, 7).unwrap(), "same seed, same bits");
         }
         assert!(permutation_test_means(&[], &[1.0], 10, 0).is_none());
@@ -765,9 +773,13 @@ mod tests {
     fn label_permutation_agrees_with_exact_enumeration() {
         let r = reference();
         let case = &r["label_permutation"]["clusters"];
-        let labels: Vec<u64> = case["labels"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).collect();
-        let clusters: Vec<u64> = case["clusters"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).collect();
-        let accuracy = |l: &[u64]| mean(&l.iter().zip(&clusters).map(|(a, b)| f64::from(u8::from(a == b))).collect::<Vec<_>>());
+        let labels: Vec<u64> =
+            case["labels"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).collect();
+        let clusters: Vec<u64> =
+            case["clusters"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).collect();
+        let accuracy = |l: &[u64]| {
+            mean(&l.iter().zip(&clusters).map(|(a, b)| f64::from(u8::from(a == b))).collect::<Vec<_>>())
+        };
         let t = label_permutation_test(&labels, 20_000, 3, accuracy).unwrap();
         let exact = case["p_greater"].as_f64().unwrap();
         assert!(close(t.statistic, case["accuracy"].as_f64().unwrap(), 1e-12));
@@ -787,6 +799,10 @@ mod tests {
         assert!((ci.low - case["low"].as_f64().unwrap()).abs() < 0.02, "{ci:?}");
         assert!((ci.high - case["high"].as_f64().unwrap()).abs() < 0.02, "{ci:?}");
         assert!(ci.excludes_zero());
-        assert_eq!(ci, bootstrap_two_sample(&a, &b, reduction, (20_000, 0.95, 11)).unwrap(), "same seed, same bits");
+        assert_eq!(
+            ci,
+            bootstrap_two_sample(&a, &b, reduction, (20_000, 0.95, 11)).unwrap(),
+            "same seed, same bits"
+        );
     }
 }

@@ -56,8 +56,14 @@ fn cells_cover_both_tasks_every_condition_and_seed() {
 fn quick_fig2_12_writes_the_summary_and_figures() {
     let dir = tempfile::tempdir().unwrap();
     let experiments = babble_lab::experiments::registry();
-    run_experiments(&experiments, &Settings::new(true, None, vec!["fig2.12".into()]), dir.path(), 2, &Silent)
-        .unwrap();
+    let outcomes = run_experiments(
+        &experiments,
+        &Settings::new(true, None, vec!["fig2.12".into()]),
+        dir.path(),
+        2,
+        &Silent,
+    )
+    .unwrap();
     let out = dir.path().join("fig2.12");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
@@ -76,10 +82,12 @@ fn quick_fig2_12_writes_the_summary_and_figures() {
             }
         }
         assert!(summary[task]["reduction_exploratory_vs_random"].is_number());
-        assert!(!summary[task]["p_value_exploratory_vs_random"].is_string());
-        // One seed per condition: the rank test can say nothing (p = 1, or null if tied).
-        let rank_p = &summary[task]["p_value_rank_sum_exploratory_vs_random"];
-        assert!(rank_p.is_null() || rank_p.as_f64() == Some(1.0), "{rank_p}");
+        let log_rank = &summary[task]["p_value_log_rank_exploratory_vs_random"];
+        assert!(log_rank.is_null() || log_rank.is_number(), "{log_rank}");
+    }
+    // One seed per condition decides nothing: every row says so.
+    for c in &outcomes[0].reduced.claims {
+        assert_eq!(c.verdict, babble_lab::reproduce::Verdict::Inconclusive, "{c:?}");
     }
     for f in
         ["fig2_12_crank.png", "fig2_12_door.png", "fig2_13_crank.png", "fig2_13_door.png", "variance_map.png"]

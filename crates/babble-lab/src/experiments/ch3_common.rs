@@ -68,11 +68,18 @@ pub fn cluster_claim(
     labels: &[usize],
 ) -> Claim {
     let (hc, hf) = (nearest_centroid_hits(code, labels), nearest_centroid_hits(features, labels));
-    let discordant = |a: bool, b: bool| hc.iter().zip(&hf).filter(|&(&x, &y)| x == a && y == b).count() as u64;
+    let discordant =
+        |a: bool, b: bool| hc.iter().zip(&hf).filter(|&(&x, &y)| x == a && y == b).count() as u64;
     let (b, c) = (discordant(true, false), discordant(false, true));
     let (ac, af) = (nearest_centroid_accuracy(code, labels), nearest_centroid_accuracy(features, labels));
-    let beats_features =
-        Evidence::new(ac - af, 0.0, "McNemar (code vs features)", mcnemar_exact(b, c), QUALITATIVE_ALPHA, labels.len());
+    let beats_features = Evidence::new(
+        ac - af,
+        0.0,
+        "McNemar (code vs features)",
+        mcnemar_exact(b, c),
+        QUALITATIVE_ALPHA,
+        labels.len(),
+    );
     let chance_level = chance(labels);
     let permuted = label_permutation_test(labels, PERMUTATION_RESAMPLES, PERMUTATION_SEED, |l| {
         nearest_centroid_accuracy(code, l)

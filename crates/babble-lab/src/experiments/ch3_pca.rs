@@ -25,7 +25,8 @@ use crate::reproduce::{Cell, Context, Experiment, Reduced, Settings};
 use crate::toolbody::{Pipeline, TargetImage};
 
 use super::ch3_common::{
-    Scatter, cell_tool, chance, cluster_claim, nearest_centroid_accuracy, project, relative, scatter, tool_cells,
+    Scatter, cell_tool, chance, cluster_claim, nearest_centroid_accuracy, project, relative, scatter,
+    tool_cells,
 };
 use super::fig3_12::config;
 
@@ -169,7 +170,11 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
         &zf,
         &labels,
     );
-    Ok(Reduced { claims: vec![claim], figures: vec![relative(dir, &a), relative(dir, &b)], ..Reduced::default() })
+    Ok(Reduced {
+        claims: vec![claim],
+        figures: vec![relative(dir, &a), relative(dir, &b)],
+        ..Reduced::default()
+    })
 }
 
 fn run(ctx: &Context<'_>, which: Which, cell: &Cell) -> Result<Value> {

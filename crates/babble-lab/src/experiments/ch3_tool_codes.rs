@@ -30,8 +30,8 @@ use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verd
 use crate::toolbody::{Pipeline, TargetImage};
 
 use super::ch3_common::{
-    Scatter, cell_tool, chance, cluster_claim, component, nearest_centroid_accuracy, pca_scores, project, relative, scatter,
-    tool_cells,
+    Scatter, cell_tool, chance, cluster_claim, component, nearest_centroid_accuracy, pca_scores, project,
+    relative, scatter, tool_cells,
 };
 use super::fig3_12::{config, is_trained};
 
@@ -186,7 +186,11 @@ fn reduce_fig3_9(results: &[(Cell, Value)], dir: &Path, quick: bool) -> Result<R
         &pick(&zf, &success),
         &pick(&labels, &success),
     );
-    Ok(Reduced { claims: vec![claim], figures: figures.iter().map(|f| relative(dir, f)).collect(), ..Reduced::default() })
+    Ok(Reduced {
+        claims: vec![claim],
+        figures: figures.iter().map(|f| relative(dir, f)).collect(),
+        ..Reduced::default()
+    })
 }
 
 fn write_points_csv(path: &Path, pts: &[FunctionPoint], zc: &[[f64; 2]], zf: &[[f64; 2]]) -> Result<()> {

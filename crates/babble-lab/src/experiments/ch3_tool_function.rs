@@ -15,7 +15,9 @@ use serde_json::{Value, json};
 use crate::error::Result;
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
-use crate::reproduce::{Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, typed_results};
+use crate::reproduce::{
+    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, typed_results,
+};
 use crate::stats::{compare_rates, outcomes_from_rate};
 use crate::toolbody::Pipeline;
 
@@ -107,7 +109,11 @@ pub struct ToolRates {
 impl ToolRates {
     /// The motions of `finish` as outcomes (swing when `pull` is false).
     fn outcomes(&self, pull: bool) -> Vec<bool> {
-        if pull { outcomes_from_rate(self.pull, self.pull_motions) } else { outcomes_from_rate(self.swing, self.swing_motions) }
+        if pull {
+            outcomes_from_rate(self.pull, self.pull_motions)
+        } else {
+            outcomes_from_rate(self.swing, self.swing_motions)
+        }
     }
 }
 
@@ -126,10 +132,15 @@ fn pooled(rates: &[ToolRates], keep: impl Fn(ToolKind) -> bool, finishes: &[bool
 /// §3.4.4: tools with a protrusion on the left succeed more often than I and L (pulls and
 /// swings pooled; Fisher).
 fn protrusion_claim(rates: &[ToolRates]) -> Claim {
-    let cmp = compare_rates(&pooled(rates, left_protrusion, &[true, false]), &pooled(rates, |t| !left_protrusion(t), &[true, false]));
+    let cmp = compare_rates(
+        &pooled(rates, left_protrusion, &[true, false]),
+        &pooled(rates, |t| !left_protrusion(t), &[true, false]),
+    );
     let e = Evidence::new(cmp.difference, 0.0, "Fisher", cmp.fisher.p, QUALITATIVE_ALPHA, cmp.n);
-    let per: Vec<String> =
-        rates.iter().map(|r| format!("{} {:.0}/{:.0}", r.tool.name(), 100.0 * r.pull, 100.0 * r.swing)).collect();
+    let per: Vec<String> = rates
+        .iter()
+        .map(|r| format!("{} {:.0}/{:.0}", r.tool.name(), 100.0 * r.pull, 100.0 * r.swing))
+        .collect();
     Claim::scored(
         "tools with a protrusion on the left move the object more often than the I and L tools".into(),
         "success higher for tools with a left protrusion than without (I, L) (§3.4.4, Fig. 3.10)".into(),
@@ -147,12 +158,19 @@ fn protrusion_claim(rates: &[ToolRates]) -> Claim {
 /// §3.4.4: the longer C tool suits pulling: its pulls succeed more often than the other
 /// tools' (Fisher).
 fn c_pulls_claim(rates: &[ToolRates]) -> Claim {
-    let cmp = compare_rates(&pooled(rates, |t| t == ToolKind::C, &[true]), &pooled(rates, |t| t != ToolKind::C, &[true]));
+    let cmp = compare_rates(
+        &pooled(rates, |t| t == ToolKind::C, &[true]),
+        &pooled(rates, |t| t != ToolKind::C, &[true]),
+    );
     let e = Evidence::new(cmp.difference, 0.0, "Fisher", cmp.fisher.p, QUALITATIVE_ALPHA, cmp.n);
     Claim::scored(
         "the longer C-shaped tool suits pulling".into(),
         "C is longer than the others, so suitable for pulling the object close (§3.4.4, Fig. 3.10)".into(),
-        format!("pull success: C {:.0} % vs the other tools {:.0} %", 100.0 * cmp.rates.0, 100.0 * cmp.rates.1),
+        format!(
+            "pull success: C {:.0} % vs the other tools {:.0} %",
+            100.0 * cmp.rates.0,
+            100.0 * cmp.rates.1
+        ),
         &e,
         "C's pulling success rate is above the other tools' pooled",
     )

@@ -27,7 +27,9 @@ use crate::dataset::SequenceSet;
 use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
-use crate::reproduce::{Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, verdict, weakest};
+use crate::reproduce::{
+    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, verdict, weakest,
+};
 use crate::stats::{compare_rates, mean, outcomes_from_rate};
 use crate::tasks::{DemoParams, DrawerTask, Execution, SensorNoise, Task, execute_offline, pd_replay};
 use crate::training::TrainedModel;
@@ -183,7 +185,11 @@ impl Experiment for DrawerGen {
             bars,
         };
         let [_, png] = bar_plot(&dir.join("drawer_generalization"), &plot)?;
-        Ok(Reduced { claims: vec![claim(&summary, &sizes)], figures: vec![fig2_6::relative(dir, &png)], ..Reduced::default() })
+        Ok(Reduced {
+            claims: vec![claim(&summary, &sizes)],
+            figures: vec![fig2_6::relative(dir, &png)],
+            ..Reduced::default()
+        })
     }
 }
 
@@ -210,7 +216,8 @@ fn claim(summary: &Value, sizes: &fig2_6::Sizes) -> Claim {
     let show =
         |m: &str| SITUATIONS.iter().map(|s| format!("{s} {:.0}", 100.0 * rate(m, s))).collect::<Vec<_>>();
     let worst = parts.iter().min_by(|a, b| a.effect.total_cmp(&b.effect)).cloned();
-    let worst = worst.unwrap_or_else(|| Evidence::new(f64::NAN, 1.0, "Fisher", f64::NAN, QUALITATIVE_ALPHA, 0));
+    let worst =
+        worst.unwrap_or_else(|| Evidence::new(f64::NAN, 1.0, "Fisher", f64::NAN, QUALITATIVE_ALPHA, 0));
     let mut c = Claim::scored(
         "after babbling the drawer generalises (4 cycles, EE-only with noise and delay, joint noise); PD does not"
             .into(),

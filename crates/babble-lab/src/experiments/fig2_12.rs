@@ -45,7 +45,9 @@ use crate::explore::variance::{
 };
 use crate::output::{read_json, write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, LinePlot, Series, bar_plot, line_plot, success_label};
-use crate::reproduce::{Cell, Claim, Context, Event, Evidence, Experiment, Reduced, Settings, Verdict, typed_results};
+use crate::reproduce::{
+    Cell, Claim, Context, Event, Evidence, Experiment, Reduced, Settings, Verdict, typed_results,
+};
 use crate::stats::{Observation, compare_censored, kaplan_meier, mean, median, std_dev};
 use crate::training::{TrainedModel, TrainingConfig, fine_tune_start};
 
@@ -514,7 +516,11 @@ impl Experiment for Fig2_12 {
                     "seeds": it.len(),
                     "success_rate": rate,
                 });
-                bars.push(Bar { label: success_label(c.name(), rate), mean: mean(&it), spread: std_dev(&it) });
+                bars.push(Bar {
+                    label: success_label(c.name(), rate),
+                    mean: mean(&it),
+                    spread: std_dev(&it),
+                });
             }
             let (ex, ra) = (group(t, Condition::Exploratory), group(t, Condition::Random));
             let cmp = compare_censored(&iteration_observations(&ex), &iteration_observations(&ra));
@@ -637,7 +643,10 @@ fn setting(kind: PlanarTaskKind, sizes: &Sizes, quick: bool) -> String {
             sizes.babbling_iterations
         )
     } else {
-        format!("full: {} seeds, cap {}, check every {}", sizes.seeds, sizes.max_iterations, sizes.check_every)
+        format!(
+            "full: {} seeds, cap {}, check every {}",
+            sizes.seeds, sizes.max_iterations, sizes.check_every
+        )
     }
 }
 
@@ -654,7 +663,8 @@ fn claims_for(
     let [_, ra, ex] = groups;
     let cmp = compare_censored(&iteration_observations(ex), &iteration_observations(ra));
     let median = |m: Option<f64>| m.map_or("> cap".to_string(), |m| format!("{m:.0}"));
-    let evidence = Evidence::new(cmp.reduction, thesis_red / 100.0, "log-rank", cmp.p(), 0.05, cmp.n).with_ci(cmp.ci);
+    let evidence =
+        Evidence::new(cmp.reduction, thesis_red / 100.0, "log-rank", cmp.p(), 0.05, cmp.n).with_ci(cmp.ci);
     let mut claims = vec![Claim::scored(
         format!("{t}: exploratory babbling needs fewer learning cycles than random babbling"),
         format!("{thesis_red} % fewer, t-test p < 0.05 (§2.5.3, Fig. 2.12)"),
@@ -666,16 +676,20 @@ fn claims_for(
             setting(kind, sizes, quick)
         ),
         &evidence,
-        &format!(">= {thesis_red} % fewer learning cycles (capped mean; failures censored at the cap in the test)"),
+        &format!(
+            ">= {thesis_red} % fewer learning cycles (capped mean; failures censored at the cap in the test)"
+        ),
     )];
     if quick {
         // Quick runs are a different protocol (1 turn or cycle, small cap): no time claim.
         return (claims, Vec::new());
     }
-    let secs: Vec<f64> = groups.iter().map(|g| mean(&g.iter().map(|r| r.seconds).collect::<Vec<_>>())).collect();
+    let secs: Vec<f64> =
+        groups.iter().map(|g| mean(&g.iter().map(|r| r.seconds).collect::<Vec<_>>())).collect();
     let time = compare_censored(&time_observations(ex), &time_observations(ra));
     let thesis_time = 1.0 - thesis_secs[2] / thesis_secs[1];
-    let evidence = Evidence::new(time.reduction, thesis_time, "log-rank", time.p(), 0.05, time.n).with_ci(time.ci);
+    let evidence =
+        Evidence::new(time.reduction, thesis_time, "log-rank", time.p(), 0.05, time.n).with_ci(time.ci);
     claims.push(Claim::scored(
         format!("{t}: exploratory babbling learns in less wall time than random babbling"),
         format!(
@@ -693,7 +707,10 @@ fn claims_for(
             setting(kind, sizes, quick)
         ),
         &evidence,
-        &format!(">= {:.1} % less wall time (failures censored at their capped run's time in the test)", 100.0 * thesis_time),
+        &format!(
+            ">= {:.1} % less wall time (failures censored at their capped run's time in the test)",
+            100.0 * thesis_time
+        ),
     ));
     let below = secs.iter().zip(&thesis_secs).all(|(o, t)| *o * 10.0 <= *t);
     let goal = Claim {

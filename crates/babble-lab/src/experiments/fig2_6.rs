@@ -33,8 +33,8 @@ use crate::error::{Error, Result};
 use crate::output::{read_json, write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot, success_label};
 use crate::reproduce::{
-    Cell, Claim, Context, Event, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, p_text, typed_results,
-    verdict, weakest,
+    Cell, Claim, Context, Event, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, p_text,
+    typed_results, verdict, weakest,
 };
 use crate::stats::{Observation, compare_censored, compare_rates, kaplan_meier, mean, std_dev};
 use crate::tasks::{CrankTask, DemoParams, DoorTask, Execution, Task, demonstration, execute_offline};
@@ -544,7 +544,8 @@ impl Experiment for Fig2_6 {
         let mut summary = json!({"sizes": sizes});
         let mut reduced = Reduced::default();
         for kind in TaskKind::ALL {
-            let mine: Vec<&CellResult> = typed.iter().map(|(_, r)| r).filter(|r| r.task_kind() == kind).collect();
+            let mine: Vec<&CellResult> =
+                typed.iter().map(|(_, r)| r).filter(|r| r.task_kind() == kind).collect();
             if mine.is_empty() {
                 continue; // a run restricted to the other task's cells (`--cells crank/`)
             }
@@ -680,7 +681,10 @@ fn setting(kind: TaskKind, sizes: &Sizes, quick: bool) -> String {
             sizes.large_babbling_count
         )
     } else {
-        format!("full: {} seeds, cap {}, check every {}", sizes.seeds, sizes.max_iterations, sizes.check_every)
+        format!(
+            "full: {} seeds, cap {}, check every {}",
+            sizes.seeds, sizes.max_iterations, sizes.check_every
+        )
     }
 }
 
@@ -715,12 +719,17 @@ fn reduction_claim(kind: TaskKind, sizes: &Sizes, results: &[&CellResult], quick
     let (ap, none) = (group(results, Condition::Ap150), group(results, Condition::None));
     let cmp = compare_censored(&observations(&ap, false), &observations(&none, false));
     let rates = compare_rates(&successes(&ap), &successes(&none));
-    let ok = |g: &[&CellResult]| -> Vec<f64> { g.iter().filter(|r| r.success).map(|r| r.iterations as f64).collect() };
+    let ok = |g: &[&CellResult]| -> Vec<f64> {
+        g.iter().filter(|r| r.success).map(|r| r.iterations as f64).collect()
+    };
     let thesis_way = 1.0 - mean(&ok(&ap)) / mean(&ok(&none));
     let evidence = Evidence::new(cmp.reduction, 0.40, "log-rank", cmp.p(), 0.01, cmp.n).with_ci(cmp.ci);
     Claim::scored(
         format!("active-passive babbling (150 motions) cuts the {}'s fine-tuning iterations", kind.name()),
-        format!("{} fewer iterations (ap150 vs none), p < 0.01 (§2.3.4.1, Fig. 2.6)", kind.thesis_reduction()),
+        format!(
+            "{} fewer iterations (ap150 vs none), p < 0.01 (§2.3.4.1, Fig. 2.6)",
+            kind.thesis_reduction()
+        ),
         format!(
             "{:.1} % fewer (failures at the cap); Kaplan–Meier medians {} vs {}; success {:.0} % vs {:.0} % \
              (Fisher p = {}){} ({})",
@@ -752,10 +761,16 @@ fn small_babbling_claim(kind: TaskKind, results: &[&CellResult]) -> Claim {
     let (small, ap) = (small_sets(results), group(results, Condition::Ap150));
     let rates = compare_rates(&successes(&small), &successes(&ap));
     let thesis_gap = 1.0 - thesis_ap150_rate(kind);
-    let evidence = Evidence::new(rates.difference, thesis_gap, "Fisher", rates.fisher.p, QUALITATIVE_ALPHA, rates.n);
-    let per = |c: Condition| mean(&successes(&group(results, c)).iter().map(|&s| f64::from(u8::from(s))).collect::<Vec<_>>());
+    let evidence =
+        Evidence::new(rates.difference, thesis_gap, "Fisher", rates.fisher.p, QUALITATIVE_ALPHA, rates.n);
+    let per = |c: Condition| {
+        mean(&successes(&group(results, c)).iter().map(|&s| f64::from(u8::from(s))).collect::<Vec<_>>())
+    };
     Claim::scored(
-        format!("{}: 1 or 2 active-passive babbling motions succeed every time, more often than 150", kind.name()),
+        format!(
+            "{}: 1 or 2 active-passive babbling motions succeed every time, more often than 150",
+            kind.name()
+        ),
         format!(
             "ap1 100 %, ap2 100 % vs ap150 {:.0} % (§2.3.4.1, Fig. 2.6)",
             100.0 * thesis_ap150_rate(kind)
@@ -767,7 +782,10 @@ fn small_babbling_claim(kind: TaskKind, results: &[&CellResult]) -> Claim {
             100.0 * rates.rates.1
         ),
         &evidence,
-        &format!("ap1/ap2's success rate >= {:.0} points above ap150's (the thesis's gap)", 100.0 * thesis_gap),
+        &format!(
+            "ap1/ap2's success rate >= {:.0} points above ap150's (the thesis's gap)",
+            100.0 * thesis_gap
+        ),
     )
 }
 
@@ -777,11 +795,15 @@ fn trade_off_claim(kind: TaskKind, results: &[&CellResult]) -> Claim {
     let (small, ap) = (small_sets(results), group(results, Condition::Ap150));
     let iterations = compare_censored(&observations(&ap, false), &observations(&small, false));
     let rates = compare_rates(&successes(&small), &successes(&ap));
-    let faster = Evidence::new(iterations.reduction, 0.0, "log-rank", iterations.p(), QUALITATIVE_ALPHA, iterations.n)
-        .with_ci(iterations.ci);
+    let faster =
+        Evidence::new(iterations.reduction, 0.0, "log-rank", iterations.p(), QUALITATIVE_ALPHA, iterations.n)
+            .with_ci(iterations.ci);
     let surer = Evidence::new(rates.difference, 0.0, "Fisher", rates.fisher.p, QUALITATIVE_ALPHA, rates.n);
     let mut c = Claim::scored(
-        format!("{}: trade-off: more babbling motions, fewer iterations but a lower success rate", kind.name()),
+        format!(
+            "{}: trade-off: more babbling motions, fewer iterations but a lower success rate",
+            kind.name()
+        ),
         "150 motions: much fewer iterations; 1 and 2: higher success (§2.3.4.1)".into(),
         format!(
             "ap150 {:.1} % fewer iterations than ap1/ap2 (log-rank p = {}); success ap1/ap2 {:.0} % vs ap150 {:.0} % (Fisher p = {})",
@@ -825,8 +847,17 @@ fn total_iterations_claim(kind: TaskKind, results: &[&CellResult]) -> Claim {
         let b = observations(&group(results, base), true);
         for ap in aps {
             let cmp = compare_censored(&observations(&group(results, ap), true), &b);
-            words.push(format!("{} vs {} {:.1} % (p = {})", ap.name(), base.name(), 100.0 * cmp.reduction, p_text(cmp.p())));
-            parts.push(Evidence::new(cmp.reduction, 0.0, "log-rank", cmp.p(), QUALITATIVE_ALPHA, cmp.n).with_ci(cmp.ci));
+            words.push(format!(
+                "{} vs {} {:.1} % (p = {})",
+                ap.name(),
+                base.name(),
+                100.0 * cmp.reduction,
+                p_text(cmp.p())
+            ));
+            parts.push(
+                Evidence::new(cmp.reduction, 0.0, "log-rank", cmp.p(), QUALITATIVE_ALPHA, cmp.n)
+                    .with_ci(cmp.ci),
+            );
         }
     }
     let weakest_part = parts
@@ -835,7 +866,10 @@ fn total_iterations_claim(kind: TaskKind, results: &[&CellResult]) -> Claim {
         .cloned()
         .unwrap_or_else(|| Evidence::new(f64::NAN, 0.0, "log-rank", f64::NAN, QUALITATIVE_ALPHA, 0));
     let mut c = Claim::scored(
-        format!("{}: total iterations including babbling are below direct learning's and active-only's", kind.name()),
+        format!(
+            "{}: total iterations including babbling are below direct learning's and active-only's",
+            kind.name()
+        ),
         "ap1, ap2, ap150 (babbling + fine-tuning) < none and < active150 (§2.3.4.1)".into(),
         format!("fewer total iterations: {}", words.join(", ")),
         &weakest_part,
@@ -880,7 +914,7 @@ mod tests {
     use crate::reproduce::Verdict;
 
     fn cell(c: &str, seed: u64, success: bool, it: f64) -> (Cell, Value) {
-        let r = json!({"condition": c, "seed": seed, "success": success, "iterations": it, "babbling_iterations": 0, "babbling_mse": null, "checks": []});
+        let r = json!({"condition": c, "seed": seed, "success": success, "iterations": it as u64, "babbling_iterations": 0, "babbling_mse": null, "checks": []});
         (Cell { id: format!("crank/{c}/seed{seed}"), params: json!({}) }, r)
     }
 
@@ -924,15 +958,21 @@ mod tests {
         // Five seeds each: ap150 succeeds by 60,000 in four, direct learning fails four of five.
         let mut results = Vec::new();
         for s in 0..5 {
-            results.push(cell("ap150", s, s != 4, if s == 4 { 160_000.0 } else { 40_000.0 + 5_000.0 * s as f64 }));
+            results.push(cell(
+                "ap150",
+                s,
+                s != 4,
+                if s == 4 { 160_000.0 } else { 40_000.0 + 5_000.0 * s as f64 },
+            ));
             results.push(cell("none", s, s == 0, if s == 0 { 100_000.0 } else { 160_000.0 }));
         }
         let cells = typed(&results);
         let refs: Vec<&CellResult> = cells.iter().collect();
         let sizes = Sizes::full();
         let c = reduction_claim(TaskKind::Crank, &sizes, &refs, false);
-        // 1 - 84,000 / 148,000 = 43 % fewer; log-rank p ~ 0.03 (the Welch p on capped counts
-        // would be ~0.004): significant at 0.10, not at the thesis's 0.01.
+        // 1 - 70,000 / 148,000 = 52.7 % fewer; log-rank p = 0.0316 (scipy.stats.logrank on
+        // these samples; Welch on the capped counts: 0.022): significant at 0.10, not at the
+        // thesis's 0.01.
         assert_eq!(c.verdict, Verdict::Partly, "{c:?}");
         assert!(c.test.starts_with("log-rank p = 0.0"), "{}", c.test);
         let one_seed: Vec<&CellResult> = refs.iter().copied().filter(|r| r.seed == 0).collect();

@@ -26,7 +26,9 @@ use crate::babbling::{BabblingConfig, BabblingMode};
 use crate::error::{Error, Result};
 use crate::output::{read_json, write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
-use crate::reproduce::{Cell, Claim, Context, Event, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings};
+use crate::reproduce::{
+    Cell, Claim, Context, Event, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings,
+};
 use crate::stats::{compare_rates, mean};
 use crate::tasks::{CrankTask, DemoParams, Execution, SensorNoise, Task, check_reachable, execute_measured};
 use crate::training::{TrainedModel, fine_tune_start, fresh_model};
@@ -288,7 +290,11 @@ impl Experiment for Fig2_8 {
             bars,
         };
         let [_, png] = bar_plot(&dir.join("fig2_8"), &plot)?;
-        Ok(Reduced { claims: vec![claim(&summary, &sizes)], figures: vec![fig2_6::relative(dir, &png)], ..Reduced::default() })
+        Ok(Reduced {
+            claims: vec![claim(&summary, &sizes)],
+            figures: vec![fig2_6::relative(dir, &png)],
+            ..Reduced::default()
+        })
     }
 }
 
@@ -313,7 +319,8 @@ fn claim(summary: &Value, sizes: &Sizes) -> Claim {
     let babbled: Vec<&str> = CONDITIONS[1..].iter().map(|(c, _)| *c).collect();
     let cmp = compare_rates(&pooled(&babbled), &pooled(&["none"]));
     let n = CONDITIONS.iter().map(|(c, _)| counts(summary, c, small[0]).1 as usize).min().unwrap_or(0);
-    let evidence = Evidence { n, ..Evidence::new(cmp.difference, 0.0, "Fisher", cmp.fisher.p, QUALITATIVE_ALPHA, 0) };
+    let evidence =
+        Evidence { n, ..Evidence::new(cmp.difference, 0.0, "Fisher", cmp.fisher.p, QUALITATIVE_ALPHA, 0) };
     let cells: Vec<String> = CONDITIONS
         .iter()
         .map(|(c, _)| {

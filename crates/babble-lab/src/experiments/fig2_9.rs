@@ -19,7 +19,9 @@ use crate::dataset::SequenceSet;
 use crate::error::{Error, Result};
 use crate::output::{read_json, write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot, success_label};
-use crate::reproduce::{Cell, Claim, Context, Event, Evidence, Experiment, Reduced, Settings, typed_results};
+use crate::reproduce::{
+    Cell, Claim, Context, Event, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, typed_results,
+};
 use crate::stats::{Observation, compare_censored, mean, std_dev};
 use crate::tasks::{DemoParams, DrawerTask, Task, demonstration};
 use crate::training::{TrainedModel, fine_tune_start, fresh_model};
@@ -189,6 +191,11 @@ impl Experiment for Fig2_9 {
             let mine = typed.iter().map(|(_, r)| r).filter(|r| r.condition == c);
             mine.map(|r| Observation::capped(r.iterations as f64, r.success)).collect()
         };
+        let totals = |c: &str| -> Vec<Observation> {
+            let mine = typed.iter().map(|(_, r)| r).filter(|r| r.condition == c);
+            mine.map(|r| Observation::capped((r.iterations + r.babbling_iterations) as f64, r.success))
+                .collect()
+        };
         let mut summary = json!({"sizes": sizes});
         let (mut bars, mut rows) = (Vec::new(), Vec::new());
         for c in CONDITIONS {
@@ -240,6 +247,22 @@ impl Experiment for Fig2_9 {
             &evidence,
             ">= 51.5 % fewer iterations (capped mean; failures censored at the cap in the test)",
         );
-        Ok(Reduced { claims: vec![claim], figures: vec![fig2_6::relative(dir, &png)], ..Reduced::default() })
+        // §2.4.3.1: "the total number of training iterations including active-passive babbling
+        // is larger than that of without babbling" (the drawer, unlike Figure 2.6).
+        let total = compare_censored(&totals("none"), &totals("ap1"));
+        let e = Evidence::new(total.reduction, 0.0, "log-rank", total.p(), QUALITATIVE_ALPHA, total.n)
+            .with_ci(total.ci);
+        let total_claim = Claim::scored(
+            "drawer: the total iterations including babbling are larger than direct learning's".into(),
+            "ap1 (babbling ~20,000 + fine-tuning) > none (§2.4.3.1)".into(),
+            format!(
+                "direct learning needs {:.1} % fewer total iterations than ap1 (babbling included)",
+                100.0 * total.reduction
+            ),
+            &e,
+            "none's total is below ap1's babbling + fine-tuning",
+        );
+        let claims = vec![claim, total_claim];
+        Ok(Reduced { claims, figures: vec![fig2_6::relative(dir, &png)], ..Reduced::default() })
     }
 }

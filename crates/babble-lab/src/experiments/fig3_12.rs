@@ -33,7 +33,8 @@ use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{LinePlot, Series, line_plot};
 use crate::reproduce::{
-    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, p_text, verdict, weakest,
+    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, p_text,
+    verdict, weakest,
 };
 use crate::stats::{compare_rates, mcnemar_exact};
 use crate::toolbody::data::feature_dims;
@@ -296,7 +297,12 @@ fn num(v: &Value, key: &str) -> f64 {
 
 /// Generated hits against a baseline's on the same motions: the rate difference and the exact
 /// McNemar test of the discordant pairs.
-fn paired(ms: &[&MotionResult], hit: impl Fn(&MotionResult) -> bool, base: impl Fn(&MotionResult) -> bool, test: &str) -> Evidence {
+fn paired(
+    ms: &[&MotionResult],
+    hit: impl Fn(&MotionResult) -> bool,
+    base: impl Fn(&MotionResult) -> bool,
+    test: &str,
+) -> Evidence {
     let count = |f: &dyn Fn(&MotionResult) -> bool| ms.iter().filter(|m| f(m)).count();
     let (b, c) = (count(&|m| hit(m) && !base(m)), count(&|m| !hit(m) && base(m)));
     let n = ms.len().max(1) as f64;
@@ -308,7 +314,14 @@ fn paired(ms: &[&MotionResult], hit: impl Fn(&MotionResult) -> bool, base: impl 
 fn above_half(ms: &[&MotionResult], hit: impl Fn(&MotionResult) -> bool, test: &str) -> Evidence {
     let k = ms.iter().filter(|m| hit(m)).count();
     let rate = k as f64 / ms.len().max(1) as f64;
-    Evidence::new(rate - 0.5, 0.0, test, mcnemar_exact(k as u64, (ms.len() - k) as u64), QUALITATIVE_ALPHA, ms.len())
+    Evidence::new(
+        rate - 0.5,
+        0.0,
+        test,
+        mcnemar_exact(k as u64, (ms.len() - k) as u64),
+        QUALITATIVE_ALPHA,
+        ms.len(),
+    )
 }
 
 /// A row whose verdict is the weakest of `parts` (the first sets the rule text).
@@ -328,7 +341,8 @@ fn claims(per_tool: &[(ToolKind, Vec<MotionResult>)], s: &Value, quick: bool) ->
         per_tool.iter().filter(|(t, _)| is_trained(*t) == trained).flat_map(|(_, m)| m.iter()).collect()
     };
     let (trained, untrained) = (of(true), of(false));
-    let far: Vec<&MotionResult> = all.iter().copied().filter(|m| m.initial_distance >= 2.0 * DIAMETER).collect();
+    let far: Vec<&MotionResult> =
+        all.iter().copied().filter(|m| m.initial_distance >= 2.0 * DIAMETER).collect();
     let within_n = |n: f64| move |m: &MotionResult| m.distance <= n * DIAMETER;
     let base_n = |n: f64| move |m: &MotionResult| m.baseline_distance <= n * DIAMETER;
     let stay_n = |n: f64| move |m: &MotionResult| m.initial_distance <= n * DIAMETER;

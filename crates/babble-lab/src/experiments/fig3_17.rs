@@ -113,7 +113,11 @@ impl Experiment for Fig3_17 {
         write_curves_csv(&dir.join("grasp_error.csv"), &curves)?;
         let png = plot(dir, &curves)?;
         let (ce, pb) = (finals(Modulator::Ce, "final_grasp_mse"), finals(Modulator::Pb, "final_grasp_mse"));
-        Ok(Reduced { claims: vec![claim(&ce, &pb, ctx.settings.quick)], figures: vec![relative(dir, &png)], ..Reduced::default() })
+        Ok(Reduced {
+            claims: vec![claim(&ce, &pb, ctx.settings.quick)],
+            figures: vec![relative(dir, &png)],
+            ..Reduced::default()
+        })
     }
 }
 
@@ -151,7 +155,14 @@ fn claim(ce: &[f64], pb: &[f64], quick: bool) -> Claim {
     let log = |v: &[f64]| v.iter().map(|x| x.log10()).collect::<Vec<f64>>();
     let (lc, lp) = (log(ce), log(pb));
     let p = welch_t_test(&lp, &lc).map_or(f64::NAN, |t| t.p);
-    let e = Evidence::new(mean(&lp) - mean(&lc), 2f64.log10(), "Welch t on log10 MSE", p, QUALITATIVE_ALPHA, ce.len().min(pb.len()));
+    let e = Evidence::new(
+        mean(&lp) - mean(&lc),
+        2f64.log10(),
+        "Welch t on log10 MSE",
+        p,
+        QUALITATIVE_ALPHA,
+        ce.len().min(pb.len()),
+    );
     Claim::scored(
         "PB nodes cannot learn the switch to grasping: their grasp error stays high".into(),
         "grasp-signal training error of PB stays high, Ce's falls (Fig. 3.17, 3 runs)".into(),

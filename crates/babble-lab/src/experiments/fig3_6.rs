@@ -248,7 +248,11 @@ fn reduce(ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Re
             .into(),
         test: "none (the grasping rule checked on every tested motion)".into(),
     };
-    Ok(Reduced { claims: vec![claim], figures: figures.iter().map(|f| relative(dir, f)).collect(), ..Reduced::default() })
+    Ok(Reduced {
+        claims: vec![claim],
+        figures: figures.iter().map(|f| relative(dir, f)).collect(),
+        ..Reduced::default()
+    })
 }
 
 /// Figure 3.6.

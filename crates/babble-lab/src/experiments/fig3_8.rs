@@ -209,7 +209,11 @@ fn reduce(results: &[(Cell, Value)], dir: &Path, quick: bool) -> Result<Reduced>
         rule: "reproduced if at least half the inferred pairs branch, at a mean step within 3 of 8; partly if the training codes do or any inferred pair branches".into(),
         test: "none (a level: the mean branching step)".into(),
     };
-    Ok(Reduced { claims: vec![claim], figures: figures.iter().map(|f| relative(dir, f)).collect(), ..Reduced::default() })
+    Ok(Reduced {
+        claims: vec![claim],
+        figures: figures.iter().map(|f| relative(dir, f)).collect(),
+        ..Reduced::default()
+    })
 }
 
 fn plots(

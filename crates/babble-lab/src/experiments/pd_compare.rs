@@ -24,7 +24,9 @@ use crate::dataset::SequenceSet;
 use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
-use crate::reproduce::{Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, verdict, weakest};
+use crate::reproduce::{
+    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, verdict, weakest,
+};
 use crate::stats::{compare_rates, mean, outcomes_from_rate};
 use crate::tasks::{CrankTask, DemoParams, Execution, SensorNoise, Task, pd_replay};
 use crate::training::TrainedModel;
@@ -165,7 +167,11 @@ impl Experiment for PdCompare {
             bars,
         };
         let [_, png] = bar_plot(&dir.join("pd_compare"), &plot)?;
-        Ok(Reduced { claims: vec![claim(&summary, &sizes)], figures: vec![fig2_6::relative(dir, &png)], ..Reduced::default() })
+        Ok(Reduced {
+            claims: vec![claim(&summary, &sizes)],
+            figures: vec![fig2_6::relative(dir, &png)],
+            ..Reduced::default()
+        })
     }
 }
 
@@ -198,7 +204,8 @@ fn claim(summary: &Value, sizes: &Sizes) -> Claim {
             .join(", ")
     };
     let worst = parts.iter().min_by(|a, b| a.effect.total_cmp(&b.effect)).cloned();
-    let worst = worst.unwrap_or_else(|| Evidence::new(f64::NAN, 1.0, "Fisher", f64::NAN, QUALITATIVE_ALPHA, 0));
+    let worst =
+        worst.unwrap_or_else(|| Evidence::new(f64::NAN, 1.0, "Fisher", f64::NAN, QUALITATIVE_ALPHA, 0));
     let mut c = Claim::scored(
         "under joint noise, crank friction and a resisting torque the MTRNN turns the crank, PD replay does not"
             .into(),
@@ -215,6 +222,7 @@ fn claim(summary: &Value, sizes: &Sizes) -> Claim {
          the weakest deciding)",
     );
     c.verdict = weakest(parts.iter().map(verdict));
-    c.test = hard.iter().zip(&parts).map(|(d, e)| format!("{d}: {}", e.summary())).collect::<Vec<_>>().join("; ");
+    c.test =
+        hard.iter().zip(&parts).map(|(d, e)| format!("{d}: {}", e.summary())).collect::<Vec<_>>().join("; ");
     c
 }

@@ -26,11 +26,11 @@ mod verdict;
 
 pub use cache::{ArtefactCache, cache_key};
 pub use report::{Claim, Verdict, write_report};
-pub use verdict::{Evidence, MIN_PER_GROUP, PARTLY_P, QUALITATIVE_ALPHA, p_text, verdict, weakest};
 pub use runner::{
     ExperimentOutcome, PlanFormat, Settings, load_settings, plan, reduce_all, resolve, run_cell,
     run_experiments, selected_cells,
 };
+pub use verdict::{Evidence, MIN_PER_GROUP, PARTLY_P, QUALITATIVE_ALPHA, p_text, verdict, weakest};
 
 use std::path::{Path, PathBuf};
 
@@ -176,14 +176,18 @@ pub trait Experiment: Sync {
 
 /// Each cell's result read back as `T`: a missing or mistyped field is an error naming the
 /// cell's file and the field (serde's message), never a NaN in a verdict.
-pub fn typed_results<T: serde::de::DeserializeOwned>(results: &[(Cell, serde_json::Value)]) -> Result<Vec<(&Cell, T)>> {
-    let read = |(cell, r): &(Cell, serde_json::Value)| {
-        T::deserialize(r).map(|t| (cell, t)).map_err(|e| {
-            let file = Path::new("cells").join(cell_file_name(&cell.id));
-            crate::error::Error::data(file, format!("cell `{}`: {e}", cell.id))
-        })
-    };
-    results.iter().map(|c| read(c)).collect()
+pub fn typed_results<T: serde::de::DeserializeOwned>(
+    results: &[(Cell, serde_json::Value)],
+) -> Result<Vec<(&Cell, T)>> {
+    results.iter().map(|(cell, r)| read_typed(cell, r).map(|t| (cell, t))).collect()
+}
+
+/// One cell's result as `T` ([`typed_results`]).
+fn read_typed<T: serde::de::DeserializeOwned>(cell: &Cell, r: &serde_json::Value) -> Result<T> {
+    T::deserialize(r).map_err(|e| {
+        let file = Path::new("cells").join(cell_file_name(&cell.id));
+        crate::error::Error::data(file, format!("cell `{}`: {e}", cell.id))
+    })
 }
 
 /// A cell id as a file name: `/` becomes `__`, anything outside `[A-Za-z0-9._-]` becomes `_`.

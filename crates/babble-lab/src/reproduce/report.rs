@@ -7,6 +7,8 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+#[cfg(test)]
+use super::Reduced;
 use super::verdict::{Evidence, verdict};
 use super::{ExperimentOutcome, Settings};
 use crate::error::{Error, Result};
@@ -114,7 +116,8 @@ fn md_row(md: &mut String, id: &str, c: &Claim) {
 
 /// `Thesis claims: 12 — 3 reproduced, 2 partly, 5 not reproduced, 2 inconclusive.`
 pub fn tally_line(outcomes: &[ExperimentOutcome]) -> String {
-    let verdicts: Vec<Verdict> = outcomes.iter().flat_map(|o| o.reduced.claims.iter().map(|c| c.verdict)).collect();
+    let verdicts: Vec<Verdict> =
+        outcomes.iter().flat_map(|o| o.reduced.claims.iter().map(|c| c.verdict)).collect();
     let count = |v: Verdict| verdicts.iter().filter(|&&x| x == v).count();
     format!(
         "Thesis claims: {} — {} reproduced, {} partly, {} not reproduced, {} inconclusive.",
@@ -253,5 +256,33 @@ mod tests {
         ] {
             assert_eq!(base64(input.as_bytes()), want);
         }
+    }
+
+    fn row(claim: &str, verdict: Verdict) -> Claim {
+        let (claim, thesis, ours, rule, test) =
+            (claim.into(), "t".into(), "o".into(), "r".into(), "log-rank p = 0.5".into());
+        Claim { claim, thesis, ours, verdict, rule, test }
+    }
+
+    #[test]
+    fn goals_stay_out_of_the_claims_table_and_the_tally() {
+        let reduced = Reduced {
+            claims: vec![
+                row("fewer iterations", Verdict::Partly),
+                row("higher success", Verdict::Inconclusive),
+            ],
+            goals: vec![row("wall time 10x below the thesis", Verdict::Reproduced)],
+            figures: vec![],
+        };
+        let outcome = ExperimentOutcome { id: "fig2.12".into(), title: "x".into(), seconds: 1.0, reduced };
+        let md = markdown(&Settings::new(true, None, vec![]), std::slice::from_ref(&outcome));
+        assert!(
+            md.contains("Thesis claims: 2 — 0 reproduced, 1 partly, 0 not reproduced, 1 inconclusive."),
+            "{md}"
+        );
+        let (claims, goals) = md.split_once("## babble's goals").unwrap();
+        assert!(claims.contains("fewer iterations") && !claims.contains("wall time"), "{claims}");
+        assert!(goals.contains("wall time 10x below the thesis"), "{goals}");
+        assert!(claims.contains("| log-rank p = 0.5 | **partly** |"), "{claims}");
     }
 }

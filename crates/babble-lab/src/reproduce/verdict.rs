@@ -66,7 +66,11 @@ impl Evidence {
 
     /// What the report prints in the "test" column: `log-rank p = 0.031` (and the CI).
     pub fn summary(&self) -> String {
-        let p = if self.p.is_nan() { "no test (degenerate samples)".to_string() } else { format!("p = {}", p_text(self.p)) };
+        let p = if self.p.is_nan() {
+            "no test (degenerate samples)".to_string()
+        } else {
+            format!("p = {}", p_text(self.p))
+        };
         let ci = self.ci.map_or(String::new(), |c| format!(", 95 % CI [{:.3}, {:.3}]", c.low, c.high));
         format!("{} {p}{ci}; n = {} per group", self.test, self.n)
     }
@@ -170,7 +174,10 @@ mod tests {
     fn summary_and_rule_name_the_test() {
         let e = fig2_6(0.5, 0.031, 5);
         assert_eq!(e.summary(), "log-rank p = 0.031; n = 5 per group");
-        assert!(e.rule(">= 40 % fewer iterations").starts_with("reproduced if >= 40 % fewer iterations and log-rank p < 0.01"));
+        assert!(
+            e.rule(">= 40 % fewer iterations")
+                .starts_with("reproduced if >= 40 % fewer iterations and log-rank p < 0.01")
+        );
         assert_eq!(p_text(4.2e-5), "4.2e-5");
     }
 }
