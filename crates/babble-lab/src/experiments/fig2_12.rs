@@ -546,8 +546,9 @@ impl Experiment for Fig2_12 {
     }
 }
 
-/// One cell's result as `run_cell` stores it, read back typed by `reduce`
-/// ([`typed_results`]): a missing or mistyped field is an error naming the cell.
+/// The fields of a cell's result that `reduce` scores, read back typed ([`typed_results`]): a
+/// missing or mistyped field is an error naming the cell. `checks` and `last_mechanism` are
+/// not read here (the angle plot reads the latter from seed 0's result).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CellResult {
     /// `crank` or `door`.
@@ -562,10 +563,6 @@ pub struct CellResult {
     pub iterations: usize,
     /// Wall time of the learning cycle \[s\] (a failed cell's: its capped run's).
     pub seconds: f64,
-    /// Every check.
-    pub checks: Vec<Check>,
-    /// The mechanism angle of the last generation (seed 0 only, else `null`).
-    pub last_mechanism: Option<Vec<f64>>,
 }
 
 /// Learning cycles to success, failures censored at the cap.

@@ -568,8 +568,9 @@ impl Experiment for Fig2_6 {
     }
 }
 
-/// One cell's result as `run_cell` stores it in `cells/<cell>.json`, read back typed by
-/// `reduce` ([`typed_results`]): a missing or mistyped field is an error naming the cell.
+/// The fields of a cell's result (`cells/<cell>.json`) that `reduce` scores, read back typed
+/// ([`typed_results`]): a missing or mistyped field is an error naming the cell. The stored
+/// `checks` are not read (a diverged check's NaN is stored as `null`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CellResult {
     /// `door` for the door's cells; absent for the crank's (they predate the door).
@@ -587,8 +588,6 @@ pub struct CellResult {
     pub babbling_iterations: usize,
     /// Pre-training's last MSE (`null` for direct learning).
     pub babbling_mse: Option<f64>,
-    /// Every closed-loop check.
-    pub checks: Vec<Check>,
 }
 
 impl CellResult {
