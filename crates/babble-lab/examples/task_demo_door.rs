@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p babble-lab --example task_demo_door -- [--open DEG] [W...] [-- F D]`
 //! W: active width at the start of each stroke [deg]; F, D: factors on the thesis's joint
-//! Coulomb friction and viscous damping (default 1 1).
+//! Coulomb friction and viscous damping (default 1 1: the `literal` reading).
 use babble_lab::tasks::{DemoParams, DoorTask, Task, demonstrate};
 
 fn main() {
@@ -19,17 +19,19 @@ fn main() {
     let mut widths: Vec<f64> = args[..split].iter().filter_map(|a| a.parse().ok()).collect();
     let scales: Vec<f64> = args[split..].iter().filter_map(|a| a.parse().ok()).collect();
     if widths.is_empty() {
-        widths.push(task.active_width_deg);
+        widths.push(task.width_deg(babble_sim::JointModel::Literal));
     }
     let params = DemoParams {
-        joint_friction_scale: scales.first().copied().unwrap_or(1.0),
-        joint_damping_scale: scales.get(1).copied().unwrap_or(1.0),
+        joint_model: babble_sim::JointModel::Scaled {
+            friction: scales.first().copied().unwrap_or(1.0),
+            damping: scales.get(1).copied().unwrap_or(1.0),
+        },
         ..DemoParams::default()
     };
     let model = babble_sim::ArmModel::actoroid().expect("shipped ACTOROID model loads");
     let (lo, hi) = model.limits();
     for w in widths {
-        let t = DoorTask { active_width_deg: w, ..task.clone() };
+        let t = DoorTask { active_width_deg: Some(w), ..task.clone() };
         let demo = match demonstrate(&Task::Door(t.clone()), &params) {
             Ok(d) => d,
             Err(e) => {
@@ -50,8 +52,8 @@ fn main() {
             println!(
                 "open {} w={w} friction x{} damping x{} {:>8}: cycles {} max {:.1} deg active {:.2} past limits {:.3} rad max |qd| {:.1} rad/s",
                 t.open_deg,
-                params.joint_friction_scale,
-                params.joint_damping_scale,
+                params.joint_model.factors().0,
+                params.joint_model.factors().1,
                 s.name,
                 s.score.count,
                 s.score.progress,

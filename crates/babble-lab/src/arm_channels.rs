@@ -10,15 +10,15 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::ConfigError;
 use crate::dataset::{Channel, Scaling};
-use babble_sim::{ArmModel, Sensors};
+use babble_sim::{ArmModel, JointModel, Sensors};
 
 /// Physical bounds mapped to [0.1, 0.9] for the non-angle channels.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ArmScalingConfig {
-    /// Joint velocities are mapped from [-v, v] [rad/s]. Default 12.0 (babble's; not in the thesis:
-    /// active babbling on the shipped arm peaks near 11.5 rad/s, `examples/babble_stats.rs`).
-    pub velocity_bound: f64,
+    /// Joint velocities are mapped from [-v, v] [rad/s]. Default (absent): the joint model's,
+    /// [`ArmScalingConfig::velocity_bound_for`] (babble's; not in the thesis).
+    pub velocity_bound: Option<f64>,
     /// Joint torques are mapped from [-t, t] [N m]. Default 200.0 (the URDF effort limit).
     pub torque_bound: f64,
     /// End-effector box, lower corner, root frame \[m\]. Default (-0.7, -0.7, -0.7) (arm 0.684 m).
@@ -29,16 +29,27 @@ pub struct ArmScalingConfig {
 
 impl Default for ArmScalingConfig {
     fn default() -> Self {
-        Self { velocity_bound: 12.0, torque_bound: 200.0, workspace_min: [-0.7; 3], workspace_max: [0.7; 3] }
+        Self { velocity_bound: None, torque_bound: 200.0, workspace_min: [-0.7; 3], workspace_max: [0.7; 3] }
     }
 }
 
 impl ArmScalingConfig {
+    /// The velocity bound v under `joint_model`: `velocity_bound` when given, else 12 rad/s
+    /// under `literal` (and `scaled`), 26 rad/s under `passive-rich`. 150 active-only babbling
+    /// motions (seed 0) peak at 14.3 and 25.5 rad/s at single samples
+    /// (`examples/joint_model_probe.rs speeds`); `literal` keeps its earlier 12 so that its
+    /// results stay comparable with those on record, `passive-rich` covers its peak.
+    pub fn velocity_bound_for(&self, joint_model: JointModel) -> f64 {
+        self.velocity_bound.unwrap_or(match joint_model {
+            JointModel::PassiveRich => 26.0,
+            JointModel::Literal | JointModel::Scaled { .. } => 12.0,
+        })
+    }
+
     /// Refuses empty or non-finite ranges.
     pub fn validate(&self, origin: &str) -> Result<(), ConfigError> {
-        for (field, v) in
-            [("scaling.velocity_bound", self.velocity_bound), ("scaling.torque_bound", self.torque_bound)]
-        {
+        let v = self.velocity_bound.unwrap_or(1.0);
+        for (field, v) in [("scaling.velocity_bound", v), ("scaling.torque_bound", self.torque_bound)] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(ConfigError::field(origin, field, format!("must be a positive number, got {v}")));
             }
@@ -58,13 +69,13 @@ impl ArmScalingConfig {
         Ok(())
     }
 
-    /// The 24 channels of `model` (7 q, 7 qd, 7 tau, ee_x, ee_y, ee_z).
-    pub fn scaling(&self, model: &ArmModel) -> Scaling {
+    /// The 24 channels of `model` under `joint_model` (7 q, 7 qd, 7 tau, ee_x, ee_y, ee_z).
+    pub fn scaling(&self, model: &ArmModel, joint_model: JointModel) -> Scaling {
         let (lo, hi) = model.limits();
         let n = model.dof();
         let mut channels = Vec::with_capacity(3 * n + 3);
         channels.extend((0..n).map(|j| Channel { name: format!("q{}", j + 1), min: lo[j], max: hi[j] }));
-        let v = self.velocity_bound;
+        let v = self.velocity_bound_for(joint_model);
         channels.extend((0..n).map(|j| Channel { name: format!("qd{}", j + 1), min: -v, max: v }));
         let t = self.torque_bound;
         channels.extend((0..n).map(|j| Channel { name: format!("tau{}", j + 1), min: -t, max: t }));

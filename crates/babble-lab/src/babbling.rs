@@ -10,7 +10,7 @@
 //! and switches at `n = 20` (2.0 s into the window); its passive counterbalance
 //! ([`crate::tasks::pr2`]) acts at every simulator step, as on the robot.
 
-use babble_sim::{ArmModel, Control, PdGains, SimParams, Simulator};
+use babble_sim::{ArmModel, Control, JointModel, PdGains, SimParams, Simulator};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -39,6 +39,10 @@ pub struct BabblingConfig {
     /// Robot model: `actoroid` (the shipped 7-DOF arm, §2.3.1) or `pr2-like` (the PR2-like
     /// arm of §2.4.1 with its counterbalance). Default `actoroid`.
     pub robot: String,
+    /// Reading of the §2.3.1 joint friction and damping of the ACTOROID arm. Default
+    /// `passive-rich` ([`babble_sim::JointModel`]: c and d read in N cm); `literal` reads them in
+    /// N m as printed. The PR2-like arm keeps its own pr2_description terms.
+    pub joint_model: JointModel,
     /// Number of babbling motions. Default 150; the thesis also uses 1 and 2 (§2.3.2).
     pub count: usize,
     /// Active-passive or active only. Default active-passive (§2.3.2).
@@ -70,6 +74,7 @@ impl Default for BabblingConfig {
     fn default() -> Self {
         Self {
             robot: "actoroid".into(),
+            joint_model: JointModel::default(),
             count: 150,
             mode: BabblingMode::ActivePassive,
             switch_step: 5,
@@ -118,6 +123,9 @@ impl Validate for BabblingConfig {
         if self.robot != "actoroid" && !self.is_pr2_like() {
             return bad("robot", format!("unknown robot `{}` (known: actoroid, pr2-like)", self.robot));
         }
+        if let Err(e) = self.joint_model.check() {
+            return bad("joint_model", e.to_string());
+        }
         if self.count == 0 {
             return bad("count", "a babbling dataset needs at least 1 motion, got 0".into());
         }
@@ -157,7 +165,11 @@ impl Validate for BabblingConfig {
 
 /// The arm a babbling config names.
 pub fn robot_model(config: &BabblingConfig) -> Result<ArmModel> {
-    if config.is_pr2_like() { crate::tasks::pr2::pr2_like_arm() } else { Ok(ArmModel::actoroid()?) }
+    if config.is_pr2_like() {
+        crate::tasks::pr2::pr2_like_arm()
+    } else {
+        Ok(config.joint_model.actoroid()?)
+    }
 }
 
 /// Records `config.count` babbling motions (in parallel; each one single-threaded).
@@ -168,7 +180,7 @@ pub fn generate(config: &BabblingConfig) -> Result<SequenceSet> {
         .into_par_iter()
         .map(|i| babble_once(config, &model, i as u64))
         .collect::<Result<Vec<_>>>()?;
-    Ok(SequenceSet { scaling: config.scaling.scaling(&model), sequences })
+    Ok(SequenceSet { scaling: config.scaling.scaling(&model, config.joint_model), sequences })
 }
 
 /// The random initial pose and desired angles of motion `index`: uniform inside the limits.
@@ -213,6 +225,75 @@ fn babble_once(config: &BabblingConfig, model: &ArmModel, index: u64) -> Result<
         }
     }
     Ok(Sequence { values, steps: config.window_steps })
+}
+
+/// How much the arm moves once the torque is off: the passive-motion criterion of
+/// [`babble_sim::JointModel`] (§2.2.1: "the joint moves passively under the effect of the
+/// inertia, gravity, and joint friction and stiffness").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PassiveMotion {
+    /// Motions measured.
+    pub motions: usize,
+    /// Mean |qd| per joint over the samples after the switch step, active-passive \[rad/s\].
+    pub passive_per_joint: Vec<f64>,
+    /// The same samples of the same motions babbled active-only \[rad/s\].
+    pub active_per_joint: Vec<f64>,
+    /// Mean over joints of `passive_per_joint` \[rad/s\].
+    pub passive_mean: f64,
+    /// Mean over joints of `active_per_joint` \[rad/s\].
+    pub active_mean: f64,
+    /// Share of the active-passive motions in which some joint is faster than
+    /// [`MOVING_SPEED`] at some sample after the switch step.
+    pub moving_fraction: f64,
+}
+
+impl PassiveMotion {
+    /// `passive_mean / active_mean`.
+    pub fn ratio(&self) -> f64 {
+        self.passive_mean / self.active_mean
+    }
+}
+
+/// A joint "moves" above this speed \[rad/s\] (the criterion of [`PassiveMotion`]).
+pub const MOVING_SPEED: f64 = 0.05;
+
+/// Babbles `config`'s motions active-passive and active-only (same poses and targets) and
+/// measures their joint speeds at the samples after `config.switch_step` (the fully passive
+/// ones: `switch_step + 1 ..`).
+pub fn passive_motion(config: &BabblingConfig) -> Result<PassiveMotion> {
+    let ap = generate(&BabblingConfig { mode: BabblingMode::ActivePassive, ..config.clone() })?;
+    let active = generate(&BabblingConfig { mode: BabblingMode::Active, ..config.clone() })?;
+    let dof = 7;
+    let speeds = |set: &SequenceSet| -> Vec<f64> {
+        let mut sum = vec![0.0; dof];
+        let mut n = 0usize;
+        for seq in &set.sequences {
+            for t in config.switch_step + 1..seq.steps {
+                for (j, s) in sum.iter_mut().enumerate() {
+                    *s += seq.row(t)[dof + j].abs();
+                }
+                n += 1;
+            }
+        }
+        sum.iter().map(|s| s / n.max(1) as f64).collect()
+    };
+    let moving = ap
+        .sequences
+        .iter()
+        .filter(|seq| {
+            (config.switch_step + 1..seq.steps)
+                .any(|t| seq.row(t)[dof..2 * dof].iter().any(|v| v.abs() > MOVING_SPEED))
+        })
+        .count();
+    let (p, a) = (speeds(&ap), speeds(&active));
+    Ok(PassiveMotion {
+        motions: ap.sequences.len(),
+        passive_mean: crate::stats::mean(&p),
+        active_mean: crate::stats::mean(&a),
+        passive_per_joint: p,
+        active_per_joint: a,
+        moving_fraction: moving as f64 / ap.sequences.len().max(1) as f64,
+    })
 }
 
 /// `steps` simulator steps with the counterbalance torque re-evaluated before each.

@@ -1,9 +1,10 @@
 //! The chapter-2 task demonstrations (§2.3.3, §2.4.2.1) produce teaching signals of the thesis's
 //! length (979 / 1339 / 400 samples, 24 channels inside the fixed scaling ranges) that complete
-//! their task, repeat bit for bit, and the thesis's joint friction lets the passive arm coast
-//! only a few degrees (the measured behaviour behind the wide default active windows).
+//! their task, repeat bit for bit, and the thesis's joint friction read literally (N m) lets the
+//! passive arm coast only a few degrees (the measured behaviour behind that reading's wide active
+//! windows; the default `passive-rich` reading is measured in `joint_model_criteria.rs`).
 //!
-//! Numbers below were measured with `examples/task_demo_crank.rs` / `task_demo_door.rs` /
+//! Numbers below were measured with `examples/joint_model_probe.rs` / `task_demo_door.rs` /
 //! `task_demo_drawer.rs` (release build, babble-sim at this commit).
 
 use babble_lab::tasks::{
@@ -11,13 +12,26 @@ use babble_lab::tasks::{
     execute_online,
 };
 
+/// The thesis's friction and damping read in N m as printed (`JointModel::Literal`).
+fn literal() -> DemoParams {
+    DemoParams { joint_model: babble_sim::JointModel::Literal, ..DemoParams::default() }
+}
+
 /// Scaled values must lie in [0.1, 0.9]. A joint pressed on its limit may sit past it by a
 /// few 1e-5 rad: babble-sim's loop-closure projection runs after the limit rows. Measured worst:
-/// door teaching, q1 at step 555, 4.1e-6 scaled (2.0e-5 rad); crank and drawer: none.
-const SCALED_SLACK: f64 = 1e-5;
+/// `literal`, door teaching, q1 at step 555, 4.1e-6 scaled (2.0e-5 rad); `passive-rich` (the
+/// default), door teaching, q5 at step 654, 1.08e-5 scaled (the passive door drags the arm onto
+/// its limits harder); crank and drawer: none.
+const SCALED_SLACK: f64 = 2e-5;
 
 fn assert_in_scaling(task: &Task) {
-    let set = demonstration(task, &DemoParams::default()).unwrap();
+    for params in [DemoParams::default(), literal()] {
+        assert_in_scaling_under(task, &params);
+    }
+}
+
+fn assert_in_scaling_under(task: &Task, params: &DemoParams) {
+    let set = demonstration(task, params).unwrap();
     assert_eq!(set.sequences.len(), 1);
     let seq = &set.sequences[0];
     assert_eq!(seq.steps, task.steps());
@@ -30,7 +44,7 @@ fn assert_in_scaling(task: &Task) {
             (worst, at) = (excess, format!("step {} {}", i / 24, set.scaling.channels[i % 24].name));
         }
     }
-    assert!(worst <= SCALED_SLACK, "{at}: {worst:e} outside [0.1, 0.9]");
+    assert!(worst <= SCALED_SLACK, "{}: {at}: {worst:e} outside [0.1, 0.9]", params.joint_model.name());
 }
 
 #[test]
@@ -50,7 +64,7 @@ fn drawer_teaching_signal_has_400_steps_of_24_channels_inside_the_scaling() {
 
 #[test]
 fn crank_demonstration_completes_10_turns_under_thesis_friction_with_passive_gaps() {
-    let demo = demonstrate(&Task::crank(), &DemoParams::default()).unwrap();
+    let demo = demonstrate(&Task::crank(), &literal()).unwrap();
     let names: Vec<&str> = demo.stages.iter().map(|s| s.name).collect();
     assert_eq!(names, ["guided", "replayed", "teaching"]);
     for stage in &demo.stages {
@@ -70,16 +84,16 @@ fn crank_demonstration_completes_10_turns_under_thesis_friction_with_passive_gap
 fn thesis_friction_stalls_the_crank_within_degrees_once_the_torque_is_off() {
     // Measured: with a ±85° window the crank stops at 0.253 turns (91°), 6° past the window;
     // with ±45°, at 0.14 turns (50°). The passive arm cannot carry a 10° gap.
-    let task = Task::Crank(CrankTask { active_half_width_deg: 85.0, ..CrankTask::default() });
-    let demo = demonstrate(&task, &DemoParams::default()).unwrap();
+    let task = Task::Crank(CrankTask { active_half_width_deg: Some(85.0), ..CrankTask::default() });
+    let demo = demonstrate(&task, &literal()).unwrap();
     let teaching = demo.stages[2].score;
     assert_eq!(teaching.count, 0, "{teaching:?}");
     assert!(teaching.progress > 85.0 / 360.0 && teaching.progress < 100.0 / 360.0, "{teaching:?}");
 }
 
 #[test]
-fn door_demonstration_completes_30_cycles_of_the_reachable_range() {
-    let demo = demonstrate(&Task::door(), &DemoParams::default()).unwrap();
+fn door_demonstration_completes_30_cycles_of_the_reachable_range_under_literal_friction() {
+    let demo = demonstrate(&Task::door(), &literal()).unwrap();
     for stage in &demo.stages {
         assert_eq!(stage.score.count, 30, "{}: {:?}", stage.name, stage.score);
     }

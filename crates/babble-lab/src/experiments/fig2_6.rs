@@ -24,6 +24,7 @@ use std::path::{Path, PathBuf};
 
 use babble_nn::mtrnn::{Batch, InputMode, TrainConfig, Trainable, Trainer};
 use babble_nn::optim::{Method, OptimiserConfig};
+use babble_sim::JointModel;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
@@ -168,6 +169,16 @@ pub struct Sizes {
     /// Optimiser of fine-tuning. Full: plain gradient descent with alpha
     /// [`FINE_TUNE_ALPHA`]; quick: the pre-training optimiser (Adam).
     pub fine_tune_optimiser: OptimiserConfig,
+    /// Reading of the §2.3.1 joint friction and damping ([`JointModel`]) of babbling, the
+    /// demonstrations and every check. Default `passive-rich`; the run's
+    /// [`Settings::joint_model`].
+    #[serde(default = "literal_joint_model")]
+    pub joint_model: JointModel,
+}
+
+/// Summaries written before [`Sizes::joint_model`] existed ran under `literal`.
+fn literal_joint_model() -> JointModel {
+    JointModel::Literal
 }
 
 /// Plain-GD learning rate of fine-tuning on one task sequence (979 / 1339 samples), on the
@@ -208,6 +219,7 @@ impl Sizes {
             babbling_target_mse: 1e-4,
             optimiser: TrainingConfig::default().optimiser,
             fine_tune_optimiser: gradient_descent(FINE_TUNE_ALPHA),
+            joint_model: JointModel::default(),
         }
     }
 
@@ -232,13 +244,19 @@ impl Sizes {
             babbling_target_mse: 1e-4,
             optimiser: quick_adam(),
             fine_tune_optimiser: quick_adam(),
+            joint_model: JointModel::default(),
         }
     }
 
     /// Sizes for `settings` (quick or full; `--seeds` overrides the seed count).
     pub fn for_settings(settings: &Settings) -> Self {
         let base = if settings.quick { Self::quick() } else { Self::full() };
-        Self { seeds: settings.seeds_or(base.seeds), ..base }
+        Self { seeds: settings.seeds_or(base.seeds), joint_model: settings.joint_model, ..base }
+    }
+
+    /// The demonstration and check parameters under [`Sizes::joint_model`].
+    pub fn demo(&self) -> DemoParams {
+        DemoParams { joint_model: self.joint_model, ..DemoParams::default() }
     }
 
     /// The crank task at these sizes (thesis crank, fewer turns in quick runs).
@@ -272,7 +290,7 @@ impl Sizes {
     pub fn babbling(&self, condition: Condition, seed: u64) -> Option<BabblingConfig> {
         let (mode, count) = condition.babbling()?;
         let count = if count == 150 { self.large_babbling_count } else { count };
-        Some(BabblingConfig { count, mode, seed, ..BabblingConfig::default() })
+        Some(BabblingConfig { count, mode, seed, joint_model: self.joint_model, ..BabblingConfig::default() })
     }
 
     /// Training config of pre-training on babbling.
@@ -338,6 +356,10 @@ pub struct Check {
 /// How fine-tuning ended.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FineTuneOutcome {
+    /// Turns or cycles of the teaching signal's own joint angles run offline
+    /// ([`taught_count`]); 0 in cells recorded before it was measured.
+    #[serde(default)]
+    pub taught_count: usize,
     /// First checked iteration whose generation completes exactly the taught turns or cycles
     /// ([`crate::tasks::TaskScore::completes`]); `None` = not by the cap.
     pub success_iteration: Option<usize>,
@@ -367,7 +389,7 @@ pub fn fine_tune_to_model(
     sizes: &Sizes,
     mut on_check: impl FnMut(&Check),
 ) -> Result<(FineTuneOutcome, TrainedModel)> {
-    let demo = DemoParams::default();
+    let demo = sizes.demo();
     let batch = Batch::new(&start.model, &nn_sequences(teaching, 0))?;
     let scored = batch.total_weight().max(1.0);
     let tc = TrainConfig {
@@ -378,7 +400,9 @@ pub fn fine_tune_to_model(
     };
     let mut trainer = Trainer::new(&start.model, start.params.clone(), tc)?;
     let mut current = start;
-    let turns = task_turns(task);
+    let required = task_turns(task);
+    let taught = taught_count(task, &demo, teaching)?;
+    let completes = |count: usize| (taught.min(required)..=required).contains(&count);
     let mut checks = Vec::new();
     let mut iteration = 0;
     while iteration < sizes.max_iterations {
@@ -392,11 +416,27 @@ pub fn fine_tune_to_model(
         let check = Check { iteration, mse, turns: run.score.progress, count: run.score.count };
         on_check(&check);
         checks.push(check);
-        if run.score.completes(turns) {
-            return Ok((FineTuneOutcome { success_iteration: Some(iteration), checks }, current));
+        if completes(run.score.count) {
+            let outcome =
+                FineTuneOutcome { taught_count: taught, success_iteration: Some(iteration), checks };
+            return Ok((outcome, current));
         }
     }
-    Ok((FineTuneOutcome { success_iteration: None, checks }, current))
+    Ok((FineTuneOutcome { taught_count: taught, success_iteration: None, checks }, current))
+}
+
+/// Turns or cycles that the teaching signal's own joint angles complete when run offline as
+/// set points ([`execute_offline`], as a generated motion is checked).
+///
+/// A generated motion succeeds when it completes at least this many (capped at the task's
+/// count) and no more than the task's count. Under `literal` and for the crank under
+/// `passive-rich` the teaching completes all of them, so success is the task's exact count;
+/// under `passive-rich` no measured door window gives a teaching signal that covers all 30
+/// cycles (28 at the default 30°, `examples/joint_model_probe.rs`), so a generation that
+/// reproduces the taught motion is not failed for the cycles the teaching itself misses.
+pub fn taught_count(task: &Task, demo: &DemoParams, teaching: &SequenceSet) -> Result<usize> {
+    let targets = super::pd_compare::replay_targets(teaching)?;
+    Ok(execute_offline(task, demo, &targets)?.score.count)
 }
 
 /// Count of [`crate::tasks::TaskScore::count`] that is a success: every taught turn or cycle,
@@ -414,11 +454,15 @@ pub fn task_turns(task: &Task) -> usize {
 pub struct Fig2_6;
 
 /// The teaching signal of `task` (cached as npz under `<kind>-teaching`).
-pub fn teaching_signal(ctx: &Context<'_>, kind: TaskKind, task: &Task) -> Result<SequenceSet> {
-    let demo = DemoParams::default();
+pub fn teaching_signal(
+    ctx: &Context<'_>,
+    kind: TaskKind,
+    task: &Task,
+    demo: &DemoParams,
+) -> Result<SequenceSet> {
     let name = format!("{}-teaching", kind.name());
-    let (dir, cached) = ctx.cache.get_or_compute(&name, &(task, &demo), |dir| {
-        demonstration(task, &demo)?.write_npz(&dir.join("teaching.npz"))
+    let (dir, cached) = ctx.cache.get_or_compute(&name, &(task, demo), |dir| {
+        demonstration(task, demo)?.write_npz(&dir.join("teaching.npz"))
     })?;
     ctx.progress.event(Event::Artefact { name: &name, cached });
     SequenceSet::read_npz(&dir.join("teaching.npz"))
@@ -500,7 +544,7 @@ impl Experiment for Fig2_6 {
         let sizes = Sizes::for_settings(ctx.settings).for_task(kind);
         let (condition, seed) = cell_condition(cell)?;
         let task = sizes.task(kind);
-        let teaching = teaching_signal(ctx, kind, &task)?;
+        let teaching = teaching_signal(ctx, kind, &task, &sizes.demo())?;
         let mut tune = sizes.pretraining(seed);
         tune.target_mse = 0.0;
         let (start, babbling_log) = match sizes.babbling(condition, seed) {
@@ -528,6 +572,8 @@ impl Experiment for Fig2_6 {
             "iterations": outcome.success_iteration.unwrap_or(sizes.max_iterations),
             "babbling_iterations": babbling_log.as_ref().map_or(0, |l| l.iterations),
             "babbling_mse": babbling_log.as_ref().map(|l| l.mse),
+            "taught_count": outcome.taught_count,
+            "joint_model": sizes.joint_model.name(),
             "checks": outcome.checks,
         });
         if kind != TaskKind::Crank {
@@ -636,16 +682,21 @@ fn claim(kind: TaskKind, sizes: &Sizes, reduction: (f64, Option<f64>), p: f64, q
             TaskKind::Door => format!("{} cycle(s)", sizes.door_cycles),
         };
         format!(
-            "quick: {length}, {} seeds, cap {}, check every {}, '150' sets of {} motions, Adam lr 1e-3",
+            "quick: {length}, {} seeds, cap {}, check every {}, '150' sets of {} motions, Adam lr 1e-3, \
+             joint model {}",
             sizes.seeds,
             sizes.for_task(kind).max_iterations,
             sizes.check_every,
-            sizes.large_babbling_count
+            sizes.large_babbling_count,
+            sizes.joint_model.name()
         )
     } else {
         format!(
-            "full: {} seeds, cap {}, check every {}",
-            sizes.seeds, sizes.max_iterations, sizes.check_every
+            "full: {} seeds, cap {}, check every {}, joint model {}",
+            sizes.seeds,
+            sizes.max_iterations,
+            sizes.check_every,
+            sizes.joint_model.name()
         )
     };
     Claim {

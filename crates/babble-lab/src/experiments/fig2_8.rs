@@ -134,7 +134,7 @@ pub fn babbling_of(sizes: &Sizes, name: &str, seed: u64) -> Result<Option<Babbli
         .ok_or_else(|| Error::data("fig2.8", format!("unknown condition `{name}`")))?;
     Ok(b.map(|(mode, count)| {
         let count = if count == 150 { sizes.large_babbling_count } else { count };
-        BabblingConfig { count, mode, seed, ..BabblingConfig::default() }
+        BabblingConfig { count, mode, seed, joint_model: sizes.joint_model, ..BabblingConfig::default() }
     }))
 }
 
@@ -172,7 +172,7 @@ fn fine_tune_crank(
     seed: u64,
 ) -> Result<(TrainedModel, Option<usize>)> {
     let task = sizes.crank();
-    let teaching = teaching_signal(ctx, TaskKind::Crank, &task)?;
+    let teaching = teaching_signal(ctx, TaskKind::Crank, &task, &sizes.demo())?;
     let mut tune = sizes.pretraining(seed);
     tune.target_mse = 0.0;
     let start = match babbling {
@@ -208,7 +208,7 @@ impl Experiment for Fig2_8 {
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let sizes = generalization_sizes(settings);
-        let demo = DemoParams::default();
+        let demo = sizes.demo();
         for d in DIAMETERS {
             check_reachable(&crank_with_diameter(&sizes, d), &demo)?;
         }
@@ -229,7 +229,7 @@ impl Experiment for Fig2_8 {
             cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
         let babbling = babbling_of(&sizes, name, seed)?;
         let (model, success) = fine_tuned_crank(ctx, "fig2.8", &cell.id, &sizes, babbling.as_ref(), seed)?;
-        let demo = DemoParams::default();
+        let demo = sizes.demo();
         let mut online = json!({});
         for d in DIAMETERS {
             let task = crank_with_diameter(&sizes, d);
@@ -322,10 +322,11 @@ fn claim(summary: &Value, sizes: &Sizes) -> Claim {
         thesis: "none: 0 % at 0.18 and 0.14 m; with babbling above 0 % (§2.3.4.2, Fig. 2.8)".into(),
         ours: format!(
             "success % (mean turns) at 0.30/0.18/0.14 m: {} ({} seed(s), {} turn(s); a turn counts \
-             from 0.995)",
+             from 0.995; joint model {})",
             cells.join(", "),
             sizes.seeds,
-            sizes.crank_turns
+            sizes.crank_turns,
+            sizes.joint_model.name()
         ),
         verdict,
         rule: "reproduced if none succeeds on no smaller crank and some babbling condition does; \

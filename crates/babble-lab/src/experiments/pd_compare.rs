@@ -26,7 +26,7 @@ use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
 use crate::stats::mean;
-use crate::tasks::{CrankTask, DemoParams, Execution, SensorNoise, Task, pd_replay};
+use crate::tasks::{CrankTask, Execution, SensorNoise, Task, pd_replay};
 use crate::training::TrainedModel;
 
 use super::fig2_6::{self, Sizes, TaskKind, teaching_signal};
@@ -72,7 +72,7 @@ fn run(
     seed: u64,
 ) -> Result<Execution> {
     let (task, noise) = disturbed(sizes, disturbance, seed)?;
-    let demo = DemoParams::default();
+    let demo = sizes.demo();
     match model {
         Some(m) => mtrnn_online(
             &task,
@@ -119,7 +119,7 @@ impl Experiment for PdCompare {
         let method = cell.params["method"].as_str().unwrap_or("");
         let seed =
             cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
-        let teaching = teaching_signal(ctx, TaskKind::Crank, &sizes.crank())?;
+        let teaching = teaching_signal(ctx, TaskKind::Crank, &sizes.crank(), &sizes.demo())?;
         let model = match method {
             "mtrnn" => {
                 let babbling = babbling_of(&sizes, "ap1", seed)?;
@@ -196,11 +196,12 @@ fn claim(summary: &Value, sizes: &Sizes) -> Claim {
             .into(),
         thesis: "MTRNN (ap1) 100 % in all three situations, PD control fails (§2.3.4.3)".into(),
         ours: format!(
-            "success %: MTRNN {}; PD {} ({} seed(s), {} turn(s))",
+            "success %: MTRNN {}; PD {} ({} seed(s), {} turn(s), joint model {})",
             show("mtrnn"),
             show("pd"),
             sizes.seeds,
-            sizes.crank_turns
+            sizes.crank_turns,
+            sizes.joint_model.name()
         ),
         verdict,
         rule: "reproduced if the MTRNN succeeds in every seed of every disturbance and PD in none; \

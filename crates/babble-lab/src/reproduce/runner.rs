@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use babble_sim::JointModel;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -27,12 +28,22 @@ pub struct Settings {
     /// `None` runs them all. Each experiment then summarises the selected cells only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cells: Option<String>,
+    /// Reading of the §2.3.1 joint friction and damping for every chapter-2 simulation of the
+    /// run (babbling, demonstrations, checks): [`JointModel`]. Default `passive-rich`; a
+    /// `reproduce.json` written before the setting existed ran under `literal` and reads so.
+    #[serde(default = "literal")]
+    pub joint_model: JointModel,
+}
+
+/// The joint model of runs recorded before [`Settings::joint_model`] existed.
+fn literal() -> JointModel {
+    JointModel::Literal
 }
 
 impl Settings {
     /// Settings of a run of `experiments` (no cell filter).
     pub fn new(quick: bool, seeds: Option<usize>, experiments: Vec<String>) -> Self {
-        Self { quick, seeds, experiments, cells: None }
+        Self { quick, seeds, experiments, cells: None, joint_model: JointModel::default() }
     }
 
     /// `n` unless `--seeds` overrides it.

@@ -7,23 +7,25 @@
 //! of the nearest point (s ≡ 0 mod 2π, see `babble_sim::mechanisms::crank`) or of the farthest
 //! (s ≡ π): with `r = s mod π`, active iff `min(r, π − r) ≤ w`. The thesis does not give w.
 //!
-//! **Friction caveat (measured with `examples/task_demo_crank.rs`, guarded by
-//! `tests/task_demos.rs`).** With the thesis's joint friction (c = 10 N m on joints 1–4, 50 N m
-//! on 5–7; d = 10 / 50 N m s/rad; 1 kg m² links) the passive arm in babble's exact stick-slip
-//! simulator coasts only 3–13° of crank angle once the torque is off: with w = 15, 30, 45, 60,
-//! 75, 85, 88° step 3 stalls for good at 0.08, 0.09, 0.14, 0.18, 0.23, 0.25, 0.25 turns. The
-//! smallest window that completes the 10 turns is w = 89° (passive gaps of ±1° around the sides
-//! of the circle, 1 % of the samples). Less friction alone does not rescue narrow windows at the
-//! thesis's speed (gravity on the 7 kg arm and the PD-only pushes also stop it): w = 70° needs
-//! c and d both × 0.01 (or c = 0, d × 0.1) to complete, with 27–33 % of the samples passive;
-//! w = 45° fails even with c = d = 0 (3.4 turns). The default w = 89° is therefore babble's
-//! minimal adjustment at the thesis friction, not a thesis value.
+//! **Active window per joint model (measured with `examples/joint_model_probe.rs`, guarded by
+//! `tests/task_demos.rs` and `tests/joint_model_criteria.rs`).** The thesis gives no w.
+//! * `literal` (c = 10 / 50 N m, d = 10 / 50 N m s/rad; 1 kg m² links): the passive arm in
+//!   babble's exact stick-slip simulator coasts only 3–13° of crank angle once the torque is
+//!   off: with w = 15, 30, 45, 60, 75, 85, 88° step 3 stalls for good at 0.08, 0.09, 0.14, 0.18,
+//!   0.23, 0.25, 0.25 turns. The smallest window that completes the 10 turns is w = 89° (passive
+//!   gaps of ±1° around the sides of the circle, 1 % of the samples): the default under it.
+//! * `passive-rich` (c, d × 0.01): w = 55° and 60° complete the 10 turns with 51 % and 43 % of
+//!   the samples passive, w = 50° stalls at 0.85 turns; the default is 60°. The thesis's "only
+//!   at the nearest and most distant positions" (the issue's ±20°) completes under no reading:
+//!   with the torque off the crank and the 7 kg arm swing as a gravity pendulum about the sides
+//!   of the circle (traced with ±20° windows: 30°–153° and back), and c = d = 0 gives 1.85 turns.
+//!   A crank inertia of 0.3 kg m² instead of 0.01 carries ±20° to 4.6 turns, not 10.
 
 use std::f64::consts::{PI, TAU};
 
 use babble_sim::ik::ACTOROID_REACH_POSTURE;
 use babble_sim::mechanisms::{CrankParams, MechanismConfig};
-use babble_sim::{ArmModel, PdGains, Trajectory};
+use babble_sim::{ArmModel, JointModel, PdGains, Trajectory};
 use serde::{Deserialize, Serialize};
 
 use super::rig::Setup;
@@ -42,8 +44,9 @@ pub struct CrankTask {
     /// Samples of the teaching signal. Default 979 (§2.3.3, 48.95 s at 0.05 s).
     pub steps: usize,
     /// Half-width w of each active window around the nearest and farthest points \[deg\].
-    /// Default 89 (babble's: the thesis gives none; see the module docs for why).
-    pub active_half_width_deg: f64,
+    /// Default (absent): the joint model's measured window, [`CrankTask::half_width_deg`]
+    /// (babble's: the thesis gives none; see the module docs for why).
+    pub active_half_width_deg: Option<f64>,
     /// PD gains of eq. 2.7 (not in the thesis; babble's ACTOROID defaults).
     pub gains: PdGains,
     /// Channel ranges mapped to [0.1, 0.9]: the babbling ranges of the ACTOROID arm.
@@ -58,7 +61,7 @@ impl Default for CrankTask {
             crank: CrankParams::default(),
             turns: 10,
             steps: 979,
-            active_half_width_deg: 89.0,
+            active_half_width_deg: None,
             gains: PdGains::default(),
             scaling: ArmScalingConfig::default(),
             initial_q: ACTOROID_REACH_POSTURE.to_vec(),
@@ -71,7 +74,9 @@ impl CrankTask {
     pub fn check(&self) -> Result<()> {
         check_count("crank.turns", self.turns, 1)?;
         check_count("crank.steps", self.steps, 2)?;
-        check_in_range("crank.active_half_width_deg", self.active_half_width_deg, 0.0, 90.0)?;
+        if let Some(w) = self.active_half_width_deg {
+            check_in_range("crank.active_half_width_deg", w, 0.0, 90.0)?;
+        }
         Ok(())
     }
 
@@ -95,10 +100,21 @@ impl CrankTask {
         }
     }
 
-    /// Whether step 3 pushes at crank angle `s` (rad).
-    pub fn is_active(&self, s: f64) -> bool {
+    /// The active half-width w \[deg\] under `joint_model`: `active_half_width_deg` when
+    /// given, else the smallest window (in 5° steps) whose demonstration completes the 10
+    /// turns under that reading (module docs): 89° under `literal` (and any `scaled` reading),
+    /// 60° under `passive-rich`.
+    pub fn half_width_deg(&self, joint_model: JointModel) -> f64 {
+        self.active_half_width_deg.unwrap_or(match joint_model {
+            JointModel::PassiveRich => 60.0,
+            JointModel::Literal | JointModel::Scaled { .. } => 89.0,
+        })
+    }
+
+    /// Whether step 3 pushes at crank angle `s` (rad) with the half-width `w_deg`.
+    pub fn is_active(s: f64, w_deg: f64) -> bool {
         let r = s.rem_euclid(PI);
-        r.min(PI - r) <= self.active_half_width_deg.to_radians()
+        r.min(PI - r) <= w_deg.to_radians()
     }
 
     /// Full turns in the turning direction, and the fractional turns (max displacement / 2π).

@@ -19,15 +19,22 @@
 //! and counts a cycle when the door covers `[success_low_deg, success_high_deg]` = [8°, 53°]:
 //! the thesis's 8° margin at the closed end and its 7° margin (145° − 138°) at the open end.
 //!
-//! **Active width (measured, `examples/task_demo_door.rs`, thesis joint friction).** As for the
-//! crank, the passive arm coasts only a few degrees: w = 10° and 20° stall the door for good at
-//! 16.6° and 27.0°; w = 30°, 40°, 45° give 29 of the 30 cycles; w = 50° (the default, babble's
-//! choice; the thesis gives none) gives all 30 with 30 % of the samples passive. The door's own
-//! inertia carries it past the 60° drive target (up to 79°) in the passive parts.
+//! **Active width per joint model (measured, `examples/task_demo_door.rs` and
+//! `examples/joint_model_probe.rs door`; the thesis gives none).**
+//! * `literal`: as for the crank, the passive arm coasts only a few degrees: w = 10° and 20°
+//!   stall the door for good at 16.6° and 27.0°; w = 30°, 40°, 45° give 29 of the 30 cycles;
+//!   w = 50° (the default under it) gives all 30 with 30 % of the samples passive. The door's own
+//!   inertia carries it past the 60° drive target (up to 79°) in the passive parts.
+//! * `passive-rich`: the door coasts (and overshoots up to the arm's reach, 86.5°): w = 15, 20,
+//!   25, 30, 35, 45, 55° cover 25, 26, 26, 28, 20, 22, 22 of the 30 cycles of 8–53° (open 60°);
+//!   70° open, a hinge damping of 1–3 N m s/rad or a hinge friction of 1–3 N m do no better.
+//!   The default is 30° (28 cycles, 52 % of the samples passive); Figure 2.6 then counts a
+//!   generated door as successful when it covers at least the cycles the teaching signal's own
+//!   joint angles cover when run offline (`fig2_6::taught_count`), and at most 30.
 
 use babble_sim::ik::ACTOROID_REACH_POSTURE;
 use babble_sim::mechanisms::{DoorParams, MechanismConfig};
-use babble_sim::{ArmModel, PdGains, Trajectory, metrics};
+use babble_sim::{ArmModel, JointModel, PdGains, Trajectory, metrics};
 use serde::{Deserialize, Serialize};
 
 use super::rig::Setup;
@@ -53,9 +60,9 @@ pub struct DoorTask {
     /// A cycle reaches at least this angle \[deg\]. Default 53 (= open − 7°, the thesis's
     /// 145° − 138° margin; the thesis's value is 138).
     pub success_high_deg: f64,
-    /// Width of the active part at the start of each stroke \[deg\]. Default 50 (babble's; the
-    /// thesis gives none).
-    pub active_width_deg: f64,
+    /// Width of the active part at the start of each stroke \[deg\]. Default (absent): the
+    /// joint model's measured width, [`DoorTask::width_deg`] (babble's; the thesis gives none).
+    pub active_width_deg: Option<f64>,
     /// PD gains of eq. 2.7 (not in the thesis; babble's ACTOROID defaults).
     pub gains: PdGains,
     /// Channel ranges mapped to [0.1, 0.9]: the babbling ranges of the ACTOROID arm.
@@ -73,7 +80,7 @@ impl Default for DoorTask {
             open_deg: 60.0,
             success_low_deg: 8.0,
             success_high_deg: 53.0,
-            active_width_deg: 50.0,
+            active_width_deg: None,
             gains: PdGains::default(),
             scaling: ArmScalingConfig::default(),
             initial_q: ACTOROID_REACH_POSTURE.to_vec(),
@@ -87,7 +94,9 @@ impl DoorTask {
         check_count("door.cycles", self.cycles, 1)?;
         check_count("door.steps", self.steps, 2)?;
         check_in_range("door.open_deg", self.open_deg, self.door.lower_deg, self.door.upper_deg)?;
-        check_in_range("door.active_width_deg", self.active_width_deg, 0.0, self.open_deg)?;
+        if let Some(w) = self.active_width_deg {
+            check_in_range("door.active_width_deg", w, 0.0, self.open_deg)?;
+        }
         if self.success_low_deg.partial_cmp(&self.success_high_deg) != Some(std::cmp::Ordering::Less) {
             return Err(ConfigError::field(
                 "door task",
@@ -113,10 +122,22 @@ impl DoorTask {
         }
     }
 
-    /// Whether step 3 pushes at time `t` \[s\] with the door at `s` \[rad\].
-    pub fn is_active(&self, t: f64, s: f64, sample_interval: f64) -> bool {
+    /// The active width w \[deg\] under `joint_model`: `active_width_deg` when given, else the
+    /// measured one (module docs): 50° under `literal` (and any `scaled` reading), the smallest
+    /// that completes all 30 cycles; 30° under `passive-rich`, the width with the most cycles
+    /// (28 of 30: no width completes them all).
+    pub fn width_deg(&self, joint_model: JointModel) -> f64 {
+        self.active_width_deg.unwrap_or(match joint_model {
+            JointModel::PassiveRich => 30.0,
+            JointModel::Literal | JointModel::Scaled { .. } => 50.0,
+        })
+    }
+
+    /// Whether step 3 pushes at time `t` \[s\] with the door at `s` \[rad\] and the active width
+    /// `w_deg`.
+    pub fn is_active(&self, t: f64, s: f64, sample_interval: f64, w_deg: f64) -> bool {
         let stroke = (t / self.half_period(sample_interval) + 1e-9).floor() as u64;
-        let w = self.active_width_deg.to_radians();
+        let w = w_deg.to_radians();
         if stroke.is_multiple_of(2) {
             s <= self.door.lower_deg.to_radians() + w
         } else {

@@ -34,7 +34,7 @@ pub mod online;
 pub mod pr2;
 mod rig;
 
-use babble_sim::{Control, Sensors, SimParams};
+use babble_sim::{Control, JointModel, Sensors, SimParams};
 use serde::{Deserialize, Serialize};
 
 pub use crank::CrankTask;
@@ -122,23 +122,19 @@ impl Task {
         }
     }
 
-    /// The rig description with the joint friction and damping of `params`.
+    /// The rig description with the joint friction and damping of `params.joint_model` (the
+    /// ACTOROID tasks; the PR2-like drawer keeps its own pr2_description terms).
     fn setup(&self, params: &DemoParams) -> Result<Setup> {
         let mut setup = self.base_setup()?;
-        check_in_range("joint_friction_scale", params.joint_friction_scale, 0.0, f64::MAX)?;
-        check_in_range("joint_damping_scale", params.joint_damping_scale, 0.0, f64::MAX)?;
-        for i in 0..setup.model.dof() {
-            let mut p = setup.model.joints()[i].passive;
-            p.friction *= params.joint_friction_scale;
-            p.damping *= params.joint_damping_scale;
-            setup.model = setup.model.with_passive(i, p)?;
+        if !matches!(self, Self::Drawer(_)) {
+            setup.model = params.joint_model.apply(setup.model)?;
         }
         Ok(setup)
     }
 
-    /// The 24 channels and their ranges for this task's arm.
-    pub fn scaling(&self) -> Result<crate::dataset::Scaling> {
-        Ok(self.scaling_config().scaling(&self.base_setup()?.model))
+    /// The 24 channels and their ranges for this task's arm under `joint_model`.
+    pub fn scaling(&self, joint_model: JointModel) -> Result<crate::dataset::Scaling> {
+        Ok(self.scaling_config().scaling(&self.base_setup()?.model, joint_model))
     }
 }
 
@@ -151,12 +147,9 @@ pub struct DemoParams {
     /// Feed the set point's backward difference as the PD desired velocity (eq. 2.7's θ̇_d).
     /// Default true (babble's; the thesis does not say).
     pub track_velocity: bool,
-    /// Factor on every arm joint's Coulomb friction c. Default 1.0 (the thesis's c = 10 / 50 N m,
-    /// §2.3.1); other values only for the friction study of [`crank`].
-    pub joint_friction_scale: f64,
-    /// Factor on every arm joint's viscous damping d. Default 1.0 (the thesis's d = 10 / 50
-    /// N m s/rad, §2.3.1); other values only for the friction study of [`crank`].
-    pub joint_damping_scale: f64,
+    /// Reading of the §2.3.1 joint friction and damping of the ACTOROID arm. Default
+    /// `passive-rich` ([`babble_sim::JointModel`]); `literal` reads c and d in N m as printed.
+    pub joint_model: JointModel,
     /// Simulator stepper (inner step 1 ms).
     pub sim: SimParams,
 }
@@ -166,8 +159,7 @@ impl Default for DemoParams {
         Self {
             sample_interval: 0.05,
             track_velocity: true,
-            joint_friction_scale: 1.0,
-            joint_damping_scale: 1.0,
+            joint_model: JointModel::default(),
             sim: SimParams::default(),
         }
     }
@@ -241,11 +233,13 @@ pub fn demonstrate(task: &Task, params: &DemoParams) -> Result<Demonstration> {
     let dt = params.sample_interval;
     let recordings = match task {
         Task::Crank(t) => {
-            let gate = |_: f64, s: f64| t.is_active(s);
+            let w = t.half_width_deg(params.joint_model);
+            let gate = |_: f64, s: f64| CrankTask::is_active(s, w);
             three_steps(&setup, params, task.steps(), t.drive(dt), gate)?
         }
         Task::Door(t) => {
-            let gate = |time: f64, s: f64| t.is_active(time, s, dt);
+            let w = t.width_deg(params.joint_model);
+            let gate = |time: f64, s: f64| t.is_active(time, s, dt, w);
             three_steps(&setup, params, task.steps(), t.drive(dt), gate)?
         }
         Task::Drawer(t) => vec![("teaching", drawer_teaching(t, &setup, params)?)],
@@ -268,7 +262,7 @@ pub fn demonstration(task: &Task, params: &DemoParams) -> Result<SequenceSet> {
     let demo = demonstrate(task, params)?;
     let rec = demo.teaching();
     Ok(SequenceSet {
-        scaling: task.scaling()?,
+        scaling: task.scaling(params.joint_model)?,
         sequences: vec![Sequence { values: rec.rows.clone(), steps: rec.steps }],
     })
 }

@@ -52,7 +52,7 @@ pub fn pr2_like_arm() -> Result<ArmModel> {
 /// the thesis gives no ranges).
 pub fn pr2_scaling() -> ArmScalingConfig {
     ArmScalingConfig {
-        velocity_bound: 12.0,
+        velocity_bound: Some(12.0),
         torque_bound: 30.0,
         workspace_min: [-1.2, -1.2, -1.2],
         workspace_max: [1.2, 1.2, 1.2],

@@ -8,6 +8,7 @@ use babble_lab::output::RunDir;
 use babble_lab::plot::{LinePlot, Series, line_plot};
 use clap::{Args, ValueEnum};
 
+use crate::cmd::JointModelArg;
 use crate::exit::UsageError;
 
 /// Babbling mode on the command line.
@@ -28,6 +29,10 @@ pub struct BabbleArgs {
     /// Robot (`actoroid`).
     #[arg(long)]
     pub robot: Option<String>,
+    /// Reading of the §2.3.1 joint friction and damping: `passive-rich` (default: c and d in
+    /// N cm) or `literal` (N m as printed).
+    #[arg(long, value_enum)]
+    pub joint_model: Option<JointModelArg>,
     /// Number of motions (thesis: 1, 2, 150).
     #[arg(long)]
     pub count: Option<usize>,
@@ -54,6 +59,9 @@ impl BabbleArgs {
         };
         if let Some(r) = &self.robot {
             c.robot = r.clone();
+        }
+        if let Some(j) = self.joint_model {
+            c.joint_model = j.into();
         }
         if let Some(n) = self.count {
             c.count = n;

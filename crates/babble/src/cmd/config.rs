@@ -32,6 +32,13 @@ pub fn run(cmd: ConfigCommand) -> anyhow::Result<()> {
             for k in configs::KINDS {
                 println!("{:<16} {}", k.name, k.about);
             }
+            println!();
+            println!("joint_model (babbling configs, `--joint-model`): the reading of §2.3.1's c and d");
+            for m in babble_sim::JointModel::NAMED {
+                let (c, d) = m.factors();
+                let default = if m == babble_sim::JointModel::default() { ", default" } else { "" };
+                println!("  {:<14} c x {c}, d x {d}{default}", m.name());
+            }
             Ok(())
         }
         ConfigCommand::Show { name } => {

@@ -8,6 +8,7 @@ use babble_lab::output::RunDir;
 use babble_lab::reproduce::{self, PlanFormat, Settings};
 use clap::{Args, ValueEnum};
 
+use crate::cmd::JointModelArg;
 use crate::exit::UsageError;
 use crate::progress;
 
@@ -26,12 +27,20 @@ pub struct RunSelection {
     /// summaries then cover those cells only. Cell ids are listed by `babble plan`.
     #[arg(long, value_name = "PREFIX")]
     pub cells: Option<String>,
+    /// Reading of the §2.3.1 joint friction and damping for the chapter-2 simulations:
+    /// `passive-rich` (default: c and d in N cm) or `literal` (N m as printed).
+    #[arg(long, value_enum, default_value_t = JointModelArg::PassiveRich)]
+    pub joint_model: JointModelArg,
 }
 
 impl RunSelection {
     /// The run's settings, `experiments` as named (the runner adds their dependencies).
     fn settings(&self) -> Settings {
-        Settings { cells: self.cells.clone(), ..Settings::new(self.quick, self.seeds, self.ids.clone()) }
+        Settings {
+            cells: self.cells.clone(),
+            joint_model: self.joint_model.into(),
+            ..Settings::new(self.quick, self.seeds, self.ids.clone())
+        }
     }
 }
 
