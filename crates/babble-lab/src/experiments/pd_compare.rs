@@ -28,7 +28,7 @@ use crate::reproduce::{
     Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, verdict, weakest,
 };
 use crate::stats::{compare_rates, mean, outcomes_from_rate};
-use crate::tasks::{CrankTask, DemoParams, Execution, SensorNoise, Task, pd_replay};
+use crate::tasks::{CrankTask, Execution, SensorNoise, Task, pd_replay};
 use crate::training::TrainedModel;
 
 use super::fig2_6::{self, Sizes, TaskKind, teaching_signal};
@@ -74,7 +74,7 @@ fn run(
     seed: u64,
 ) -> Result<Execution> {
     let (task, noise) = disturbed(sizes, disturbance, seed)?;
-    let demo = DemoParams::default();
+    let demo = sizes.demo();
     match model {
         Some(m) => mtrnn_online(
             &task,
@@ -121,7 +121,7 @@ impl Experiment for PdCompare {
         let method = cell.params["method"].as_str().unwrap_or("");
         let seed =
             cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
-        let teaching = teaching_signal(ctx, TaskKind::Crank, &sizes.crank())?;
+        let teaching = teaching_signal(ctx, TaskKind::Crank, &sizes.crank(), &sizes.demo())?;
         let model = match method {
             "mtrnn" => {
                 let babbling = babbling_of(&sizes, "ap1", seed)?;
@@ -211,11 +211,12 @@ fn claim(summary: &Value, sizes: &Sizes) -> Claim {
             .into(),
         "MTRNN (ap1) 100 % in all three situations, PD control fails (§2.3.4.3)".into(),
         format!(
-            "success %: MTRNN {}; PD {} ({} seed(s), {} turn(s))",
+            "success %: MTRNN {}; PD {} ({} seed(s), {} turn(s), joint model {})",
             show("mtrnn"),
             show("pd"),
             sizes.seeds,
-            sizes.crank_turns
+            sizes.crank_turns,
+            sizes.joint_model.name()
         ),
         &worst,
         "the MTRNN's success rate is 100 points above PD's under each disturbance (Fisher per disturbance, \
