@@ -2,12 +2,19 @@
 //! `babble config check FILE` validates against.
 //!
 //! Each entry is a config struct whose `Default` is the thesis value; checking a file parses
-//! it (unknown fields are errors) and then runs the struct's own [`Validate`] check.
+//! it (unknown fields are errors), then runs [`check_config`]: the struct's own [`Validate`]
+//! check and its memory budget ([`crate::memory`]). The commands run the same [`check_config`]
+//! on their resolved config, so `config check` says "valid" exactly when the command would
+//! start.
+//!
+//! A file names its kind by its stem (`babbling.toml`), or by the part of the stem before the
+//! first `_` (`sim_crank.toml` is a `sim` config); `--kind` overrides both.
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
 use crate::config::{self, ConfigError};
+use crate::memory::MemoryEstimate;
 
 /// A config that can check its own values after parsing (linfa's `Params::check`).
 pub trait Validate {
@@ -42,8 +49,14 @@ fn default_toml_of<T: Default + Serialize>() -> String {
     config::to_toml(&T::default())
 }
 
-fn check_as<T: DeserializeOwned + Validate>(text: &str, origin: &str) -> Result<(), ConfigError> {
-    config::parse::<T>(text, origin)?.validate(origin)
+/// The checks a command runs on its resolved config before any work: values, then memory.
+pub fn check_config<T: Validate + MemoryEstimate>(value: &T, origin: &str) -> Result<(), ConfigError> {
+    value.validate(origin)?;
+    crate::memory::check(value, origin)
+}
+
+fn check_as<T: DeserializeOwned + Validate + MemoryEstimate>(text: &str, origin: &str) -> Result<(), ConfigError> {
+    check_config(&config::parse::<T>(text, origin)?, origin)
 }
 
 macro_rules! kind {
@@ -69,7 +82,46 @@ pub const KINDS: &[ConfigKind] = &[
         "one scripted episode of the 7-DOF arm, optionally holding a crank, door or drawer (§2.3.3)",
         babble_sim::episode::EpisodeConfig
     ),
+    kind!(
+        "training",
+        "training an MTRNN on a dataset: `babble train --config` (thesis §2.2, eq. 2.4-2.6)",
+        crate::training::TrainingConfig
+    ),
+    kind!(
+        "table",
+        "the tabletop world of chapter 3: `babble table --config` (arm, desk, camera, protocol; §3.3)",
+        babble_table::WorldParams
+    ),
 ];
+
+impl Validate for crate::training::TrainingConfig {
+    fn validate(&self, origin: &str) -> Result<(), ConfigError> {
+        crate::training::TrainingConfig::validate(self, origin)
+    }
+}
+
+impl Validate for babble_table::WorldParams {
+    fn validate(&self, origin: &str) -> Result<(), ConfigError> {
+        self.check().map_err(|e| {
+            let field = match &e {
+                babble_table::TableError::InvalidParameter { field, .. } => *field,
+                babble_table::TableError::ImageSizeNotDivisible { .. } => "camera.render_width",
+                _ => "(world)",
+            };
+            ConfigError::field(origin, field, e.to_string())
+        })
+    }
+}
+
+impl MemoryEstimate for babble_table::WorldParams {
+    /// One rendered episode (`table render`); `table dataset` checks its own, larger run.
+    fn memory_bytes(&self) -> f64 {
+        crate::memory::TableRun { params: self, motions: 1 }.memory_bytes()
+    }
+    fn memory_field(&self) -> &'static str {
+        "camera"
+    }
+}
 
 /// Joints of the shipped ACTOROID arm that `babble sim` runs (Table 2.1).
 const SIM_DOF: usize = 7;
@@ -117,6 +169,19 @@ pub fn find(name: &str) -> Result<&'static ConfigKind, ConfigError> {
     })
 }
 
+/// The kind of the config file `path`: its stem, else the stem's part before the first `_`
+/// (`configs/sim_crank.toml` is `sim`).
+pub fn kind_of_path(path: &std::path::Path) -> Result<&'static ConfigKind, ConfigError> {
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or_default();
+    let prefix = stem.split('_').next().unwrap_or(stem);
+    find(stem).or_else(|_| find(prefix)).map_err(|e| ConfigError {
+        origin: path.display().to_string(),
+        line: None,
+        field: None,
+        message: format!("cannot tell which config this is ({}); pass --kind", e.message),
+    })
+}
+
 /// The names of all kinds.
 pub fn names() -> Vec<&'static str> {
     KINDS.iter().map(|k| k.name).collect()
@@ -134,12 +199,31 @@ mod tests {
     }
 
     #[test]
-    fn shipped_config_files_parse_and_validate() {
+    fn every_shipped_config_file_is_known_by_its_name_and_valid() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
-        for kind in KINDS {
-            let path = dir.join(format!("{}.toml", kind.name));
-            let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            kind.check(&text, &path.display().to_string()).unwrap();
+        let mut checked = Vec::new();
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+                continue;
+            }
+            let kind = kind_of_path(&path).unwrap_or_else(|e| panic!("{e}"));
+            let text = std::fs::read_to_string(&path).unwrap();
+            kind.check(&text, &path.display().to_string()).unwrap_or_else(|e| panic!("{e}"));
+            checked.push(kind.name);
         }
+        // The four shipped files at the time of writing; a new file is checked by the loop.
+        for name in ["babbling", "sim", "training"] {
+            assert!(checked.contains(&name), "no configs/{name}*.toml checked: {checked:?}");
+        }
+        assert!(checked.len() >= 4, "{checked:?}");
+    }
+
+    #[test]
+    fn the_kind_is_the_stem_or_its_part_before_an_underscore() {
+        let kind = |p: &str| kind_of_path(std::path::Path::new(p)).map(|k| k.name);
+        assert_eq!(kind("configs/sim_crank.toml").unwrap(), "sim");
+        assert_eq!(kind("x/training.toml").unwrap(), "training");
+        assert!(kind("x/crank.toml").unwrap_err().to_string().contains("pass --kind"));
     }
 }

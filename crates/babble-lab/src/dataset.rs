@@ -178,7 +178,15 @@ impl SequenceSet {
     pub fn read_npz(path: &Path) -> Result<Self> {
         let npz = Npz::read(path)?;
         let data = npz.get_rank("data", 3)?;
-        let (n, t, d) = (data.shape[0], data.shape[1], data.shape[2]);
+        let &[n, t, d] = data.shape.as_slice() else {
+            return Err(Error::data(path, format!("`data` should be N x T x D, has shape {:?}", data.shape)));
+        };
+        if n == 0 || t == 0 || d == 0 {
+            return Err(Error::data(
+                path,
+                format!("`data` has shape {:?}: it holds no sequences, steps or channels", data.shape),
+            ));
+        }
         let names = npz.get_strings("channels")?;
         let min = &npz.get_rank("channel_min", 1)?.data;
         let max = &npz.get_rank("channel_max", 1)?.data;
@@ -191,7 +199,11 @@ impl SequenceSet {
                 ));
             }
         }
-        let channels = (0..d).map(|c| Channel { name: names[c].clone(), min: min[c], max: max[c] }).collect();
+        let channels = names
+            .iter()
+            .zip(min.iter().zip(max))
+            .map(|(name, (&min, &max))| Channel { name: name.clone(), min, max })
+            .collect();
         let scaling = Scaling::new(channels, path)?;
         let lengths = &npz.get_rank("lengths", 1)?.data;
         if lengths.len() != n {
@@ -200,8 +212,14 @@ impl SequenceSet {
                 format!("`lengths` has {} entries but `data` holds {n} sequences", lengths.len()),
             ));
         }
-        let sequences = (0..n)
-            .map(|i| read_sequence(path, &data.data[i * t * d..(i + 1) * t * d], lengths[i], t, d, i))
+        // `Npz::read` checked that the shape's product is the number of values, so each of the
+        // n blocks of t x d values is whole.
+        let sequences = data
+            .data
+            .chunks_exact(t * d)
+            .zip(lengths)
+            .enumerate()
+            .map(|(i, (block, &length))| read_sequence(path, block, length, t, d, i))
             .collect::<Result<Vec<_>>>()?;
         Ok(Self { scaling, sequences })
     }
@@ -212,7 +230,7 @@ fn read_sequence(path: &Path, block: &[f64], length: f64, t: usize, d: usize, i:
         return Err(Error::data(path, format!("sequence {i}: length {length} is not in 1..={t}")));
     }
     let steps = length as usize;
-    let values = block[..steps * d].to_vec();
+    let values = block.get(..steps * d).unwrap_or(block).to_vec();
     if let Some(k) = values.iter().position(|v| !v.is_finite()) {
         return Err(Error::data(
             path,

@@ -52,6 +52,11 @@ impl RunDir {
         self.path.join(name)
     }
 
+    /// Claims the folder for this process until the returned lock is dropped ([`RunLock`]).
+    pub fn lock(&self) -> Result<RunLock> {
+        RunLock::acquire(&self.path)
+    }
+
     /// Writes the resolved config as `config.toml`.
     pub fn write_config<T: Serialize>(&self, config: &T) -> Result<PathBuf> {
         let path = self.join("config.toml");
@@ -63,6 +68,113 @@ impl RunDir {
     pub fn metrics(&self) -> Result<MetricsLog> {
         MetricsLog::open(&self.join("metrics.jsonl"))
     }
+}
+
+/// Name of the lock file in a run folder.
+pub const LOCK_FILE: &str = ".lock";
+
+/// An exclusive claim on a run folder, held while one process writes into it: the file
+/// `OUT/.lock` holding the holder's process id, created atomically (written under a temporary
+/// name, then hard-linked into place, which fails if the lock exists) and removed on drop.
+///
+/// A lock whose process is no longer alive (a killed run) is taken over. Liveness is read from
+/// `/proc/<pid>`; where there is no `/proc`, every holder counts as alive and a stale lock must
+/// be deleted by hand (the error names it). Two processes taking over the same stale lock at
+/// the same instant can both succeed; a live lock is never taken.
+#[derive(Debug)]
+pub struct RunLock {
+    path: PathBuf,
+}
+
+impl RunLock {
+    /// Claims `dir` (which must exist) for this process, or refuses with a configuration
+    /// error naming the process that holds it.
+    pub fn acquire(dir: &Path) -> Result<Self> {
+        let path = dir.join(LOCK_FILE);
+        let me = std::process::id();
+        let tmp = dir.join(format!(".lock.tmp{me}"));
+        fs::write(&tmp, format!("{me}\n")).map_err(|e| Error::io(&tmp, e))?;
+        let result = Self::link(&tmp, &path, me);
+        let _ = fs::remove_file(&tmp);
+        result
+    }
+
+    fn link(tmp: &Path, path: &Path, me: u32) -> Result<Self> {
+        for _ in 0..3 {
+            match fs::hard_link(tmp, path) {
+                Ok(()) => return Ok(Self { path: path.to_path_buf() }),
+                Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists => return Err(Error::io(path, e)),
+                Err(_) => {}
+            }
+            let holder = fs::read_to_string(path).ok().and_then(|t| t.trim().parse::<u32>().ok());
+            match holder {
+                Some(pid) if pid != me && process_alive(pid) => {
+                    return Err(Error::Config(crate::config::ConfigError {
+                        origin: path.parent().unwrap_or(path).display().to_string(),
+                        line: None,
+                        field: None,
+                        message: format!(
+                            "another babble run (pid {pid}) is writing into this folder; wait for it or \
+                             choose another folder (lock file {})",
+                            path.display()
+                        ),
+                    }));
+                }
+                // Ours, dead, or unreadable: stale. Take it over.
+                _ => {
+                    let _ = fs::remove_file(path);
+                }
+            }
+        }
+        Err(Error::data(path, "cannot take the run folder's lock (it keeps reappearing)"))
+    }
+}
+
+impl Drop for RunLock {
+    fn drop(&mut self) {
+        let mine = fs::read_to_string(&self.path)
+            .ok()
+            .and_then(|t| t.trim().parse::<u32>().ok())
+            .is_some_and(|pid| pid == std::process::id());
+        if mine {
+            let _ = fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// Whether process `pid` exists on this machine (`/proc/<pid>`); true when `/proc` is missing.
+pub fn process_alive(pid: u32) -> bool {
+    if !Path::new("/proc/self").exists() {
+        return true;
+    }
+    Path::new("/proc").join(pid.to_string()).exists()
+}
+
+/// Removes the temporary files and folders (`.NAME.tmpPID`) that killed processes left
+/// directly inside `dir`; those of live processes are kept. Returns how many were removed.
+pub fn remove_stale_temporaries(dir: &Path) -> usize {
+    let Ok(entries) = fs::read_dir(dir) else { return 0 };
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let Some(pid) = temporary_owner(&name) else { continue };
+        if pid == std::process::id() || process_alive(pid) {
+            continue;
+        }
+        let path = entry.path();
+        let gone = if path.is_dir() { fs::remove_dir_all(&path) } else { fs::remove_file(&path) };
+        removed += usize::from(gone.is_ok());
+    }
+    removed
+}
+
+/// The process id of a temporary name `.NAME.tmpPID`, if `name` is one.
+fn temporary_owner(name: &str) -> Option<u32> {
+    let (head, pid) = name.strip_prefix('.')?.rsplit_once(".tmp")?;
+    if head.is_empty() || pid.is_empty() || !pid.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    pid.parse().ok()
 }
 
 /// `YYYYmmddTHHMMSSZ` for `time` in UTC (civil-from-days, proleptic Gregorian).
@@ -329,7 +441,7 @@ impl Npz {
             let npy = npy.ok_or_else(|| Error::data(path, format!("array `{name}` vanished")))?;
             let bad = |r: String| Error::data(path, format!("array `{name}`: {r}"));
             if npy.dtype().descr().trim_matches('\'').starts_with("<U") {
-                strings.insert(name.clone(), npy.into_vec::<String>().map_err(|e| bad(e.to_string()))?);
+                strings.insert(name.clone(), read_strings(npy).map_err(bad)?);
             } else {
                 arrays.insert(name.clone(), read_array(npy).map_err(bad)?);
             }
@@ -376,36 +488,117 @@ impl Npz {
     }
 }
 
+/// The number of values a shape holds, or `None` when the product does not fit in `usize`.
+pub fn shape_len(shape: &[usize]) -> Option<usize> {
+    shape.iter().try_fold(1usize, |n, &s| n.checked_mul(s))
+}
+
+/// The header's shape, refused when its product overflows or exceeds what the file can hold
+/// (an npy header may claim any shape; the reader must not trust it for allocations).
+fn checked_shape(header: &[u64]) -> std::result::Result<Vec<usize>, String> {
+    let shape: Vec<usize> = header
+        .iter()
+        .map(|&s| usize::try_from(s).map_err(|_| format!("shape {header:?}: dimension {s} is too large")))
+        .collect::<std::result::Result<_, _>>()?;
+    match shape_len(&shape) {
+        Some(n) if u64::try_from(n).is_ok() => Ok(shape),
+        _ => Err(format!("shape {header:?} holds more values than fit in memory (the product overflows)")),
+    }
+}
+
 fn read_array<R: std::io::Read>(npy: npyz::NpyFile<R>) -> std::result::Result<Array, String> {
-    let shape: Vec<usize> = npy.shape().iter().map(|&s| s as usize).collect();
+    let shape = checked_shape(npy.shape())?;
     if npy.order() == npyz::Order::Fortran {
         return Err("Fortran-ordered arrays are not supported; save with C order".into());
     }
     let descr = npy.dtype().descr();
     let data: Vec<f64> = match descr.trim_matches('\'') {
-        "<f8" => npy.into_vec::<f64>().map_err(|e| e.to_string())?,
-        "<f4" => npy.into_vec::<f32>().map_err(|e| e.to_string())?.into_iter().map(f64::from).collect(),
-        "<i8" => npy.into_vec::<i64>().map_err(|e| e.to_string())?.into_iter().map(|v| v as f64).collect(),
-        "<i4" => npy.into_vec::<i32>().map_err(|e| e.to_string())?.into_iter().map(f64::from).collect(),
-        "|u1" => npy.into_vec::<u8>().map_err(|e| e.to_string())?.into_iter().map(f64::from).collect(),
-        "|b1" => npy
-            .into_vec::<bool>()
-            .map_err(|e| e.to_string())?
-            .into_iter()
-            .map(|b| f64::from(u8::from(b)))
-            .collect(),
+        "<f8" => values(npy, |v: f64| v)?,
+        "<f4" => values(npy, |v: f32| f64::from(v))?,
+        "<i8" => values(npy, |v: i64| v as f64)?,
+        "<i4" => values(npy, |v: i32| f64::from(v))?,
+        "|u1" => values(npy, |v: u8| f64::from(v))?,
+        "|b1" => values(npy, |b: bool| f64::from(u8::from(b)))?,
         other => {
             return Err(format!(
                 "unsupported dtype {other} (use float64, float32, int64, int32, uint8 or bool)"
             ));
         }
     };
+    if shape_len(&shape) != Some(data.len()) {
+        return Err(format!("shape {shape:?} does not match the {} values stored", data.len()));
+    }
     Ok(Array { shape, data })
+}
+
+/// Every value of `npy`, converted by `f`. The vector grows with the data actually read, never
+/// with the count the header claims (`into_vec` reserves that count up front, so a header
+/// claiming 2^40 values of a 1 kB file would abort on allocation).
+fn values<T: npyz::Deserialize, R: std::io::Read>(
+    npy: npyz::NpyFile<R>,
+    f: impl Fn(T) -> f64,
+) -> std::result::Result<Vec<f64>, String> {
+    let mut out = Vec::new();
+    for v in npy.data::<T>().map_err(|e| e.to_string())? {
+        out.push(f(v.map_err(|e| format!("truncated or unreadable data: {e}"))?));
+    }
+    Ok(out)
+}
+
+/// Every string of `npy` (numpy `<U`), read like [`values`].
+fn read_strings<R: std::io::Read>(npy: npyz::NpyFile<R>) -> std::result::Result<Vec<String>, String> {
+    let _ = checked_shape(npy.shape())?;
+    let mut out = Vec::new();
+    for v in npy.data::<String>().map_err(|e| e.to_string())? {
+        out.push(v.map_err(|e| format!("truncated or unreadable data: {e}"))?);
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_second_lock_on_a_folder_is_refused_naming_the_holder_and_a_dead_holder_is_taken_over() {
+        let dir = tempfile::tempdir().unwrap();
+        let lock = RunLock::acquire(dir.path()).unwrap();
+        // A live holder other than us: the parent of this test process (pid 1 may be hidden).
+        let parent = fs::read_to_string("/proc/self/stat")
+            .ok()
+            .and_then(|s| s.rsplit(')').next().and_then(|r| r.split_whitespace().nth(1)?.parse::<u32>().ok()));
+        drop(lock);
+        assert!(!dir.path().join(LOCK_FILE).exists(), "dropping the lock removes its file");
+        if let Some(pid) = parent.filter(|&p| process_alive(p)) {
+            fs::write(dir.path().join(LOCK_FILE), format!("{pid}\n")).unwrap();
+            let err = RunLock::acquire(dir.path()).unwrap_err();
+            assert!(matches!(err, Error::Config(_)), "{err}");
+            assert!(err.to_string().contains(&format!("pid {pid}")), "{err}");
+        }
+        // pid_max is at most 2^22 on Linux: this pid cannot be alive.
+        fs::write(dir.path().join(LOCK_FILE), "4999999\n").unwrap();
+        let _taken = RunLock::acquire(dir.path()).unwrap();
+        let held = fs::read_to_string(dir.path().join(LOCK_FILE)).unwrap();
+        assert_eq!(held.trim(), std::process::id().to_string());
+    }
+
+    #[test]
+    fn stale_temporaries_of_dead_processes_are_removed_and_live_ones_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let dead = dir.path().join(".fig2.6-pretrain-ab.tmp4999999");
+        let live = dir.path().join(format!(".data-cd.tmp{}", std::process::id()));
+        let work = dir.path().join(".model-ef.work");
+        for d in [&dead, &live, &work] {
+            fs::create_dir_all(d.join("inner")).unwrap();
+        }
+        fs::write(dir.path().join(".x.json.tmp4999998"), "{").unwrap();
+        assert_eq!(remove_stale_temporaries(dir.path()), 2);
+        assert!(!dead.exists() && live.exists() && work.exists());
+        assert!(!dir.path().join(".x.json.tmp4999998").exists());
+        assert_eq!(temporary_owner(".a.tmp12"), Some(12));
+        assert_eq!(temporary_owner(".a.tmp"), None);
+        assert_eq!(temporary_owner("a.tmp12"), None);
+    }
 
     #[test]
     fn timestamp_is_utc_civil_time() {

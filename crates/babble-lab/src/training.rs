@@ -96,7 +96,16 @@ impl TrainingConfig {
         if self.checkpoint_every == 0 || self.log_every == 0 {
             return Err(ConfigError::field(origin, "checkpoint_every", "intervals must be at least 1"));
         }
-        self.optimiser.check().map_err(|e| ConfigError::field(origin, "optimiser", e.to_string()))
+        self.init.check().map_err(|e| ConfigError::field(origin, nn_field("init", &e), e.to_string()))?;
+        self.optimiser.check().map_err(|e| ConfigError::field(origin, nn_field("optimiser", &e), e.to_string()))
+    }
+}
+
+/// The dotted config field of a `babble-nn` parameter error inside the `table` section.
+fn nn_field(table: &str, e: &babble_nn::Error) -> String {
+    match e {
+        babble_nn::Error::InvalidParameter { field, .. } => format!("{table}.{field}"),
+        _ => table.to_string(),
     }
 }
 
@@ -253,9 +262,13 @@ pub fn train(
     }
     let batch = Batch::new(&start.model, &nn_sequences(set, 0))?;
     let scored = batch.total_weight().max(1.0);
+    let inputs = inputs_key(&start, set, config);
     let (mut current, mut log) =
         match dir.map(|d| d.join("checkpoint")).filter(|c| c.join("log.json").exists()) {
-            Some(ckpt) => (TrainedModel::load(&ckpt)?, read_json::<TrainingLog>(&ckpt.join("log.json"))?),
+            Some(ckpt) => {
+                check_checkpoint_inputs(&ckpt, &inputs)?;
+                (TrainedModel::load(&ckpt)?, read_json::<TrainingLog>(&ckpt.join("log.json"))?)
+            }
             None => (
                 start,
                 TrainingLog { iterations: 0, mse: f64::INFINITY, reached_target: false, curve: Vec::new() },
@@ -284,7 +297,7 @@ pub fn train(
         }
         if let Some(d) = dir.filter(|_| log.iterations % config.checkpoint_every == 0) {
             current.params.clone_from(trainer.params());
-            checkpoint(d, &current, &log)?;
+            checkpoint(d, &current, &log, &inputs)?;
         }
     }
     log.curve.push((log.iterations, log.mse));
@@ -302,10 +315,87 @@ fn shift_iteration(e: babble_nn::Error, done: usize) -> Error {
     }
 }
 
-fn checkpoint(dir: &Path, model: &TrainedModel, log: &TrainingLog) -> Result<()> {
+fn checkpoint(dir: &Path, model: &TrainedModel, log: &TrainingLog, inputs: &str) -> Result<()> {
     let ckpt = dir.join("checkpoint");
     model.save(&ckpt)?;
+    write_json(&ckpt.join(INPUTS_FILE), &inputs)?;
     write_json(&ckpt.join("log.json"), log)
+}
+
+/// The checkpoint's record of what it was trained on ([`inputs_key`]).
+const INPUTS_FILE: &str = "inputs.json";
+
+/// A key of everything a checkpoint's weights depend on: the data (values and scaling), the
+/// starting weights and the config fields that change the path of training. The stopping and
+/// logging fields (`max_iterations`, `target_mse`, `checkpoint_every`, `log_every`) are left
+/// out, so a run may be resumed with a higher cap.
+fn inputs_key(start: &TrainedModel, set: &SequenceSet, config: &TrainingConfig) -> String {
+    let mut h = Fnv::default();
+    for s in &set.sequences {
+        h.write(&(s.steps as u64).to_le_bytes());
+        s.values.iter().for_each(|v| h.write(&v.to_le_bytes()));
+    }
+    for (_, t) in start.params.tensors() {
+        h.write(&(t.len() as u64).to_le_bytes());
+        t.iter().for_each(|v| h.write(&v.to_le_bytes()));
+    }
+    let fields = (&config.preset, &config.optimiser, &config.init, &config.products, &set.scaling);
+    h.write(serde_json::to_string(&fields).unwrap_or_default().as_bytes());
+    format!("{:016x}", h.0)
+}
+
+/// 64-bit FNV-1a (the hash of `reproduce::cache_key`), fed piece by piece.
+#[derive(Debug)]
+struct Fnv(u64);
+
+impl Default for Fnv {
+    fn default() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+}
+
+/// Refuses a run folder `dir` whose checkpoint (if any) was trained on other data, starting
+/// weights or config than these; [`train`] runs the same check before resuming. Call it before
+/// writing anything into `dir`.
+pub fn check_resumable(dir: &Path, start: &TrainedModel, set: &SequenceSet, config: &TrainingConfig) -> Result<()> {
+    let ckpt = dir.join("checkpoint");
+    if !ckpt.join("log.json").exists() {
+        return Ok(());
+    }
+    check_checkpoint_inputs(&ckpt, &inputs_key(start, set, config))
+}
+
+/// Refuses to resume `ckpt` when it was trained on other data, weights or config. A
+/// checkpoint written before babble kept this record is trusted.
+fn check_checkpoint_inputs(ckpt: &Path, inputs: &str) -> Result<()> {
+    let path = ckpt.join(INPUTS_FILE);
+    if !path.exists() {
+        return Ok(());
+    }
+    let old: String = read_json(&path)?;
+    if old == inputs {
+        return Ok(());
+    }
+    let dir = ckpt.parent().unwrap_or(ckpt);
+    Err(Error::Config(ConfigError {
+        origin: dir.display().to_string(),
+        line: None,
+        field: None,
+        message: format!(
+            "holds a training checkpoint of other data, starting weights or config (inputs {old}, this run {inputs}); \
+             pass another --out, or delete {} to start over",
+            ckpt.display()
+        ),
+    }))
 }
 
 #[cfg(test)]

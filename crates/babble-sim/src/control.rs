@@ -32,17 +32,22 @@ pub enum Control {
 }
 
 impl Control {
-    /// Checks vector lengths against `n` joints.
+    /// Checks vector lengths against `n` joints and that every value is finite.
     pub fn check(&self, n: usize) -> Result<()> {
         match self {
             Control::Passive => Ok(()),
-            Control::Torque { tau } => check_len("joint torques", n, tau.len()),
+            Control::Torque { tau } => {
+                check_len("joint torques", n, tau.len())?;
+                check_finite("schedule.control.tau", tau)
+            }
             Control::Pd { target, target_velocity } => {
                 check_len("desired joint angles", n, target.len())?;
+                check_finite("schedule.control.target", target)?;
                 if target_velocity.is_empty() {
                     Ok(())
                 } else {
-                    check_len("desired joint velocities", n, target_velocity.len())
+                    check_len("desired joint velocities", n, target_velocity.len())?;
+                    check_finite("schedule.control.target_velocity", target_velocity)
                 }
             }
         }
@@ -92,7 +97,8 @@ impl PdGains {
                 return Err(SimError::Param { field: field.into(), value: v, reason: "must be >= 0".into() });
             }
         }
-        Ok(())
+        check_finite("gains.p", &self.p)?;
+        check_finite("gains.d", &self.d)
     }
 }
 
@@ -110,18 +116,27 @@ pub struct Disturbance {
 }
 
 impl Disturbance {
-    /// Checks lengths for `n` joints.
+    /// Checks lengths for `n` joints and that every value is finite.
     pub fn check(&self, n: usize) -> Result<()> {
-        if self.joint_torque.is_empty() {
-            Ok(())
-        } else {
-            check_len("disturbance joint torques", n, self.joint_torque.len())
+        if !self.joint_torque.is_empty() {
+            check_len("disturbance joint torques", n, self.joint_torque.len())?;
         }
+        check_finite("disturbances.disturbance.joint_torque", &self.joint_torque)?;
+        check_finite("disturbances.disturbance.ee_force", &self.ee_force)?;
+        check_finite("disturbances.disturbance.mechanism_torque", &[self.mechanism_torque])
     }
 
     /// The end-effector force as a vector.
     pub fn ee_force(&self) -> Vector3<f64> {
         Vector3::from(self.ee_force)
+    }
+}
+
+/// Refuses the first NaN or infinite value of `values`, naming `field`.
+pub(crate) fn check_finite(field: &str, values: &[f64]) -> Result<()> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(&value) => Err(SimError::Param { field: field.into(), value, reason: "must be finite".into() }),
+        None => Ok(()),
     }
 }
 

@@ -98,6 +98,8 @@ impl EpisodeConfig {
         self.noise.check()?;
         self.gains.check(n)?;
         check_len("initial joint angles", n, self.initial_q.len())?;
+        crate::control::check_finite("initial_q", &self.initial_q)?;
+        crate::control::check_finite("initial_s", &[self.initial_s])?;
         let bad = |field: &str, value: f64, reason: &str| {
             Err(SimError::Param { field: field.into(), value, reason: reason.into() })
         };

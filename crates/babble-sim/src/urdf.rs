@@ -130,6 +130,15 @@ fn serial_chain(robot: &urdf_rs::Robot) -> Result<(String, Vec<&urdf_rs::Joint>)
     Ok((root.to_owned(), chain))
 }
 
+/// Refuses an `<origin>` with a NaN or infinite `xyz` or `rpy`; `owner` names its element.
+fn check_pose(p: &urdf_rs::Pose, owner: impl FnOnce(String) -> SimError) -> Result<()> {
+    if p.xyz.0.iter().chain(&p.rpy.0).all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(owner(format!("origin xyz {:?} rpy {:?} is not finite", p.xyz.0, p.rpy.0)))
+    }
+}
+
 /// Orientation and origin of a URDF `<origin>`.
 fn pose(p: &urdf_rs::Pose) -> (Matrix3<f64>, Vector3<f64>) {
     let [r, pi, y] = p.rpy.0;
@@ -154,6 +163,7 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<Inertia> {
         }
         return Ok(Inertia::zero());
     }
+    check_pose(&link.inertial.origin, |p| bad(format!("inertial {p}")))?;
     let eig = im.symmetric_eigenvalues();
     let min = eig.min();
     if min <= 0.0 {
@@ -220,6 +230,7 @@ fn build_model(robot: &urdf_rs::Robot, stiffness: &HashMap<String, (f64, f64)>) 
     for j in chain {
         let child = links[j.child.link.as_str()];
         let inertia = link_inertia(child)?;
+        check_pose(&j.origin, |problem| SimError::BadJoint { joint: j.name.clone(), problem })?;
         let (o_rot, o_pos) = pose(&j.origin);
         let (rot, pos) = (acc_rot * o_rot, acc_pos + acc_rot * o_pos);
         match joint_kind(j)? {

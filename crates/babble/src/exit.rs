@@ -9,7 +9,11 @@ pub struct UsageError(pub String);
 
 /// Whether `err` (or anything in its chain) is a usage/configuration error.
 fn is_usage(err: &anyhow::Error) -> bool {
-    err.chain().any(|e| e.is::<UsageError>() || e.is::<babble_lab::config::ConfigError>())
+    err.chain().any(|e| {
+        e.is::<UsageError>()
+            || e.is::<babble_lab::config::ConfigError>()
+            || matches!(e.downcast_ref::<babble_lab::Error>(), Some(babble_lab::Error::Config(_)))
+    })
 }
 
 /// Prints `err` and its causes to stderr and returns the exit code for it.

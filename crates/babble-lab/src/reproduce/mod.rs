@@ -26,7 +26,7 @@ mod runner;
 pub use cache::{ArtefactCache, cache_key};
 pub use report::{Claim, Verdict, write_report};
 pub use runner::{
-    ExperimentOutcome, PlanFormat, Settings, load_settings, plan, reduce_all, resolve, run_cell,
+    ExperimentOutcome, PlanFormat, Settings, TaskLimits, load_settings, plan, reduce_all, resolve, run_cell,
     run_experiments, selected_cells,
 };
 
@@ -158,6 +158,12 @@ pub trait Experiment: Sync {
     /// each name once, however many selected experiments share it ([`expected_seconds`]).
     fn shared_seconds(&self, _settings: &Settings) -> Option<(&'static str, f64)> {
         None
+    }
+    /// Peak memory of one cell \[MB\], for the `--mem` of a planned Slurm job. The default,
+    /// 2048 MB, is a ceiling with room to spare, not a measurement: babble's cells hold a few
+    /// small networks and datasets (a quick fig2.6 cell peaks near 60 MB, `/usr/bin/time -v`).
+    fn cell_memory_mb(&self, _settings: &Settings) -> u64 {
+        2048
     }
     /// The independent cells, for these settings.
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>>;

@@ -35,6 +35,14 @@ impl Settings {
         Self { quick, seeds, experiments, cells: None }
     }
 
+    /// Refuses settings that would run nothing: `--seeds 0`.
+    pub fn check(&self) -> Result<()> {
+        if self.seeds == Some(0) {
+            return Err(usage("--seeds", "must be at least 1, got 0 (a run with no seeds has no results)"));
+        }
+        Ok(())
+    }
+
     /// `n` unless `--seeds` overrides it.
     pub fn seeds_or(&self, n: usize) -> usize {
         self.seeds.unwrap_or(n)
@@ -62,10 +70,20 @@ struct CellRecord {
     seconds: f64,
 }
 
+/// A usage error (exit code 2 at the CLI) about the command-line input `origin`.
+fn usage(origin: &str, message: impl Into<String>) -> Error {
+    Error::Config(crate::config::ConfigError {
+        origin: origin.into(),
+        line: None,
+        field: None,
+        message: message.into(),
+    })
+}
+
 fn find<'a>(registry: &[&'a dyn Experiment], id: &str) -> Result<&'a dyn Experiment> {
     registry.iter().copied().find(|e| e.id() == id).ok_or_else(|| {
         let known: Vec<&str> = registry.iter().map(|e| e.id()).collect();
-        Error::data("reproduce", format!("unknown experiment `{id}` (known: {})", known.join(", ")))
+        usage("experiment", format!("unknown experiment `{id}` (known: {})", known.join(", ")))
     })
 }
 
@@ -111,8 +129,8 @@ fn store_settings(out: &Path, settings: &Settings) -> Result<()> {
     if path.exists() {
         let old: Settings = read_json(&path)?;
         if (old.quick, old.seeds) != (settings.quick, settings.seeds) {
-            return Err(Error::data(
-                &path,
+            return Err(usage(
+                &path.display().to_string(),
                 format!(
                     "this folder holds a run with quick = {}, seeds = {:?}; cannot resume it with quick = {}, seeds = {:?}",
                     old.quick, old.seeds, settings.quick, settings.seeds
@@ -127,8 +145,8 @@ fn store_settings(out: &Path, settings: &Settings) -> Result<()> {
 pub fn load_settings(out: &Path) -> Result<Settings> {
     let path = settings_path(out);
     if !path.exists() {
-        return Err(Error::data(
-            &path,
+        return Err(usage(
+            &path.display().to_string(),
             "no run here (reproduce.json is missing); run `babble plan` or `babble reproduce` first",
         ));
     }
@@ -143,7 +161,7 @@ pub fn selected_cells(exp: &dyn Experiment, settings: &Settings) -> Result<Vec<C
     let first = cells.first().map(|c| c.id.clone()).unwrap_or_default();
     let kept: Vec<Cell> = cells.into_iter().filter(|c| c.id.starts_with(prefix.as_str())).collect();
     if kept.is_empty() {
-        return Err(Error::data(
+        return Err(usage(
             "--cells",
             format!(
                 "`{prefix}` selects none of experiment `{}`'s cells (they look like `{first}`)",
@@ -184,7 +202,14 @@ pub fn run_experiments(
     progress: &dyn Progress,
 ) -> Result<Vec<ExperimentOutcome>> {
     let settings = Settings { experiments: resolve(registry, &request.experiments)?, ..request.clone() };
+    settings.check()?;
+    let selections = settings
+        .experiments
+        .iter()
+        .map(|id| Ok((find(registry, id)?, selected_cells(find(registry, id)?, &settings)?)))
+        .collect::<Result<Vec<_>>>()?;
     store_settings(out, &settings)?;
+    remove_killed_temporaries(out, &settings);
     let cache = ArtefactCache::new(out.join("cache"));
     let ctx = Context { settings: &settings, cache: &cache, progress };
     let pool = rayon::ThreadPoolBuilder::new()
@@ -192,9 +217,8 @@ pub fn run_experiments(
         .build()
         .map_err(|e| Error::data(out, format!("cannot start {jobs} worker threads: {e}")))?;
     let mut outcomes = Vec::new();
-    for id in &settings.experiments {
-        let exp = find(registry, id)?;
-        let cells = selected_cells(exp, &settings)?;
+    for (exp, cells) in selections {
+        let id = exp.id();
         let done = cells.iter().filter(|c| cell_path(out, id, c).exists()).count();
         progress.event(Event::ExperimentStarted { experiment: id, cells: cells.len(), done });
         let records: Vec<CellRecord> =
@@ -203,6 +227,15 @@ pub fn run_experiments(
     }
     super::write_report(out, &settings, &outcomes)?;
     Ok(outcomes)
+}
+
+/// Removes what killed runs left half-done in `out`: temporary artefact folders
+/// (`cache/.NAME.tmpPID`) and temporary files of the cell records, when their process is gone.
+fn remove_killed_temporaries(out: &Path, settings: &Settings) {
+    crate::output::remove_stale_temporaries(&out.join("cache"));
+    for id in &settings.experiments {
+        crate::output::remove_stale_temporaries(&out.join(id).join("cells"));
+    }
 }
 
 fn reduce_one(
@@ -227,14 +260,51 @@ fn reduce_one(
 /// The format of a plan's job script.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PlanFormat {
-    /// A Slurm job-array script (`sbatch --array=1-N jobs.slurm`).
+    /// A Slurm job array (`plan/jobs.slurm`), a dependent reduce job (`plan/reduce.slurm`) and
+    /// `plan/submit.sh`, which submits both (`sbatch --dependency=afterok:<array>`).
     Slurm,
-    /// A shell script running the commands with `xargs -P`.
+    /// A shell script running the commands with `xargs -P`, then `reduce`.
     Shell,
 }
 
-/// Writes `out/plan/commands.txt` (one `babble run-cell` per cell) and a job script; returns
-/// the number of commands. `exe` is how the script calls babble.
+/// Slurm limits of one array task of a plan, from the experiments' estimates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TaskLimits {
+    /// `--time` in minutes.
+    pub minutes: u64,
+    /// `--mem` in megabytes.
+    pub memory_mb: u64,
+}
+
+impl TaskLimits {
+    /// The largest cell of `experiments`: its own share of the experiment's expected time plus
+    /// the shared artefact it may have to compute first (the first cell to need one computes
+    /// it), doubled and rounded up to whole minutes with 10 minutes to spare; memory the
+    /// largest [`Experiment::cell_memory_mb`].
+    pub fn of(experiments: &[(&dyn Experiment, usize)], settings: &Settings) -> Self {
+        let mut seconds: f64 = 0.0;
+        let mut memory_mb = 0;
+        for &(e, cells) in experiments {
+            let own = e.expected_seconds(settings) / cells.max(1) as f64;
+            let shared = e.shared_seconds(settings).map_or(0.0, |(_, s)| s);
+            seconds = seconds.max(own + shared);
+            memory_mb = memory_mb.max(e.cell_memory_mb(settings));
+        }
+        let minutes = if seconds.is_finite() { (2.0 * seconds / 60.0).ceil() as u64 + 10 } else { 10 };
+        Self { minutes, memory_mb: memory_mb.max(256) }
+    }
+
+    /// `D-HH:MM:00` for `--time`.
+    fn slurm_time(&self) -> String {
+        let (d, h, m) = (self.minutes / 1440, self.minutes % 1440 / 60, self.minutes % 60);
+        format!("{d}-{h:02}:{m:02}:00")
+    }
+}
+
+/// Writes `out/plan/commands.txt` (one `babble run-cell` per cell) and the job scripts of
+/// `format`; returns the number of commands. `exe` is how the scripts call babble; it and
+/// `out` are written as absolute paths, so the scripts run from anywhere (Slurm runs a copy of
+/// a batch script from its spool folder, so a script must never find its files through `$0`).
 pub fn plan(
     registry: &[&dyn Experiment],
     request: &Settings,
@@ -243,36 +313,108 @@ pub fn plan(
     format: PlanFormat,
 ) -> Result<usize> {
     let settings = Settings { experiments: resolve(registry, &request.experiments)?, ..request.clone() };
-    store_settings(out, &settings)?;
+    settings.check()?;
+    let out = std::path::absolute(out).map_err(|e| Error::io(out, e))?;
+    let exe = std::path::absolute(exe).map_or_else(|_| exe.to_string(), |p| p.display().to_string());
+    let (q_exe, q_out) = (shell_quote(&exe), shell_quote(&out.display().to_string()));
     let mut lines = Vec::new();
+    let mut sizes = Vec::new();
     for id in &settings.experiments {
-        for cell in selected_cells(find(registry, id)?, &settings)? {
-            lines.push(format!(
-                "{exe} run-cell --json --out {} {id} {}",
-                shell_quote(&out.display().to_string()),
-                cell.id
-            ));
+        let exp = find(registry, id)?;
+        let cells = selected_cells(exp, &settings)?;
+        sizes.push((exp, cells.len()));
+        for cell in cells {
+            lines.push(format!("{q_exe} run-cell --json --out {q_out} {id} {}", shell_quote(&cell.id)));
         }
     }
+    store_settings(&out, &settings)?;
     let dir = out.join("plan");
-    write_atomic(&dir.join("commands.txt"), (lines.join("\n") + "\n").as_bytes())?;
-    let reduce = format!("{exe} reduce {}", shell_quote(&out.display().to_string()));
-    let script = match format {
-        PlanFormat::Slurm => format!(
-            "#!/bin/bash\n#SBATCH --job-name=babble\n#SBATCH --array=1-{n}\n#SBATCH --cpus-per-task=1\n# Submit with: sbatch jobs.slurm; when all tasks are done: {reduce}\nset -euo pipefail\ncmd=$(sed -n \"${{SLURM_ARRAY_TASK_ID}}p\" \"$(dirname \"$0\")/commands.txt\")\neval \"$cmd\"\n",
-            n = lines.len()
-        ),
-        PlanFormat::Shell => format!(
-            "#!/bin/bash\n# Runs every cell, JOBS at a time (default 2), then merges them.\nset -euo pipefail\ncd \"$(dirname \"$0\")\"\nxargs -P \"${{JOBS:-2}}\" -I CMD sh -c CMD < commands.txt\n{reduce}\n"
-        ),
-    };
-    let name = if format == PlanFormat::Slurm { "jobs.slurm" } else { "run.sh" };
-    write_atomic(&dir.join(name), script.as_bytes())?;
+    let commands = dir.join("commands.txt");
+    write_atomic(&commands, (lines.join("\n") + "\n").as_bytes())?;
+    let reduce = format!("{q_exe} reduce {q_out}");
+    let q_commands = shell_quote(&commands.display().to_string());
+    match format {
+        PlanFormat::Slurm => {
+            let limits = TaskLimits::of(&sizes, &settings);
+            let logs = dir.join("logs");
+            std::fs::create_dir_all(&logs).map_err(|e| Error::io(&logs, e))?;
+            write_atomic(&dir.join("jobs.slurm"), slurm_array(lines.len(), &limits, &q_commands).as_bytes())?;
+            write_atomic(&dir.join("reduce.slurm"), slurm_reduce(&reduce).as_bytes())?;
+            write_atomic(&dir.join("submit.sh"), slurm_submit(&dir).as_bytes())?;
+        }
+        PlanFormat::Shell => write_atomic(&dir.join("run.sh"), shell_script(&q_commands, &reduce).as_bytes())?,
+    }
     Ok(lines.len())
 }
 
+/// The array job: task `SLURM_ARRAY_TASK_ID` runs line that of the commands file.
+fn slurm_array(n: usize, limits: &TaskLimits, q_commands: &str) -> String {
+    format!(
+        "#!/bin/bash\n\
+         #SBATCH --job-name=babble-cells\n\
+         #SBATCH --array=1-{n}\n\
+         #SBATCH --cpus-per-task=1\n\
+         #SBATCH --time={time}\n\
+         #SBATCH --mem={mem}M\n\
+         # One babble cell per array task; submit with plan/submit.sh (which also queues reduce).\n\
+         # Paths are absolute: Slurm runs a copy of this script from its spool folder.\n\
+         set -euo pipefail\n\
+         cmd=$(sed -n \"${{SLURM_ARRAY_TASK_ID}}p\" {q_commands})\n\
+         if [ -z \"$cmd\" ]; then echo \"no command on line $SLURM_ARRAY_TASK_ID of \"{q_commands} >&2; exit 2; fi\n\
+         eval \"$cmd\"\n",
+        time = limits.slurm_time(),
+        mem = limits.memory_mb,
+    )
+}
+
+/// The reduce job, queued after the whole array succeeded.
+fn slurm_reduce(reduce: &str) -> String {
+    format!(
+        "#!/bin/bash\n\
+         #SBATCH --job-name=babble-reduce\n\
+         #SBATCH --cpus-per-task=1\n\
+         #SBATCH --time=0-01:00:00\n\
+         #SBATCH --mem=2048M\n\
+         # Merges the cells into summaries and the report (queued by plan/submit.sh).\n\
+         set -euo pipefail\n\
+         {reduce}\n"
+    )
+}
+
+/// Submits the array, then reduce with `--dependency=afterok:<array id>`.
+fn slurm_submit(dir: &Path) -> String {
+    let q = |name: &str| shell_quote(&dir.join(name).display().to_string());
+    format!(
+        "#!/bin/bash\n\
+         # Submits the cells as a job array and reduce as a job that starts when all of them succeeded.\n\
+         set -euo pipefail\n\
+         array=$(sbatch --parsable --output={logs} {jobs})\n\
+         array=${{array%%;*}}\n\
+         reduce=$(sbatch --parsable --dependency=afterok:\"$array\" --output={reduce_log} {reduce})\n\
+         echo \"submitted cells as job $array and reduce as job ${{reduce%%;*}}\"\n",
+        logs = q("logs/cell-%A_%a.out"),
+        jobs = q("jobs.slurm"),
+        reduce_log = q("logs/reduce-%j.out"),
+        reduce = q("reduce.slurm"),
+    )
+}
+
+/// Runs every line of the commands file, JOBS at a time, then reduce. `xargs -d '\n'` passes
+/// each line whole (no quote processing), and `bash -c 'eval "$1"'` reads the shell quoting
+/// the plan wrote, so any output path works (spaces, quotes).
+fn shell_script(q_commands: &str, reduce: &str) -> String {
+    format!(
+        "#!/bin/bash\n\
+         # Runs every cell, JOBS at a time (default 2), then merges them.\n\
+         set -euo pipefail\n\
+         xargs -d '\\n' -n 1 -P \"${{JOBS:-2}}\" bash -c 'eval \"$1\"' cell < {q_commands}\n\
+         {reduce}\n"
+    )
+}
+
+/// `s` quoted for a POSIX shell (as is when it needs no quoting).
 fn shell_quote(s: &str) -> String {
-    if s.chars().all(|c| c.is_ascii_alphanumeric() || "/._-".contains(c)) {
+    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "/._-=:+,".contains(c)) {
         s.to_string()
     } else {
         format!("'{}'", s.replace('\'', "'\\''"))
@@ -293,7 +435,13 @@ pub fn run_cell(
     let cell = cells
         .iter()
         .find(|c| c.id == cell_id)
-        .ok_or_else(|| Error::data(out, format!("experiment `{experiment}` has no cell `{cell_id}`")))?;
+        .ok_or_else(|| {
+            let first = cells.first().map_or("", |c| c.id.as_str());
+            usage(
+                "cell",
+                format!("experiment `{experiment}` has no cell `{cell_id}` (they look like `{first}`)"),
+            )
+        })?;
     let cache = ArtefactCache::new(out.join("cache"));
     let ctx = Context { settings: &settings, cache: &cache, progress };
     ensure_cell(exp, &ctx, out, cell).map(|_| ())

@@ -60,7 +60,10 @@ impl Autoencoder {
             .collect::<std::result::Result<Vec<_>, _>>()
             .map_err(|e| file_error(&weights, e))?;
         let meta = HashMap::from([("format".to_string(), "babble-nn autoencoder".to_string())]);
-        safetensors::serialize_to_file(views, Some(meta), &weights).map_err(|e| file_error(&weights, e))?;
+        // `serialize` + `fs::write` rather than `serialize_to_file`, which created the file 0600
+        // (every other output is 0644 under the usual umask).
+        let bytes = safetensors::serialize(views, Some(meta)).map_err(|e| file_error(&weights, e))?;
+        std::fs::write(&weights, bytes).map_err(|e| file_error(&weights, e))?;
         let config = dir.join(CONFIG_FILE);
         let saved = SavedModel { config: self.config().clone(), scaling: self.scaling().cloned() };
         let json = serde_json::to_string_pretty(&saved).map_err(|e| file_error(&config, e))?;

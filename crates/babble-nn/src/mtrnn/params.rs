@@ -55,6 +55,22 @@ impl Default for InitConfig {
     }
 }
 
+impl InitConfig {
+    /// Refuses scales that are negative, NaN or infinite (the uniform ranges `±scale` would be
+    /// empty or unbounded); zero is allowed (all-zero weights or states).
+    pub fn check(&self) -> Result<()> {
+        for (field, v) in [("weight_scale", self.weight_scale), ("init_scale", self.init_scale)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::InvalidParameter {
+                    field: field.into(),
+                    reason: format!("must be finite and >= 0, got {v}"),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 fn random_masked(mask: &Matrix, scale: f64, rng: &mut ChaCha8Rng) -> Matrix {
     let mut w = Matrix::zeros(mask.rows(), mask.cols());
     for r in 0..mask.rows() {

@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 
 use babble_lab::babbling::{BabblingConfig, BabblingMode, generate};
-use babble_lab::configs::Validate;
 use babble_lab::output::RunDir;
 use babble_lab::plot::{LinePlot, Series, line_plot};
 use clap::{Args, ValueEnum};
@@ -71,7 +70,7 @@ impl BabbleArgs {
             c.seed = s;
         }
         let origin = self.config.as_ref().map_or("command line".to_string(), |p| p.display().to_string());
-        c.validate(&origin)?;
+        babble_lab::configs::check_config(&c, &origin)?;
         Ok(c)
     }
 }
@@ -80,6 +79,7 @@ impl BabbleArgs {
 pub fn run(args: BabbleArgs) -> anyhow::Result<()> {
     let config = args.resolve().map_err(|e| UsageError(format!("{e:#}")))?;
     let run = RunDir::create(args.out.clone().unwrap_or_else(|| RunDir::default_path("babble")))?;
+    let _lock = run.lock()?;
     run.write_config(&config)?;
     let started = std::time::Instant::now();
     eprintln!("babbling: {} motions, {:?}, seed {}", config.count, config.mode, config.seed);

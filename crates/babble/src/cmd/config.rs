@@ -19,7 +19,8 @@ pub enum ConfigCommand {
     Check {
         /// The TOML file.
         file: PathBuf,
-        /// Config kind; defaults to the file's stem (`configs/babbling.toml` is `babbling`).
+        /// Config kind; defaults to the file's stem, or its part before the first `_`
+        /// (`configs/babbling.toml` is `babbling`, `configs/sim_crank.toml` is `sim`).
         #[arg(long)]
         kind: Option<String>,
     },
@@ -43,15 +44,10 @@ pub fn run(cmd: ConfigCommand) -> anyhow::Result<()> {
 }
 
 fn check(file: &std::path::Path, kind: Option<&str>) -> anyhow::Result<()> {
-    let stem = file.file_stem().and_then(|s| s.to_str()).unwrap_or_default();
-    let name = kind.unwrap_or(stem);
-    let kind = configs::find(name).map_err(|e| {
-        UsageError(format!(
-            "{}: cannot tell which config this is ({}); pass --kind",
-            file.display(),
-            e.message
-        ))
-    })?;
+    let kind = match kind {
+        Some(name) => configs::find(name)?,
+        None => configs::kind_of_path(file)?,
+    };
     let text = std::fs::read_to_string(file)
         .map_err(|e| UsageError(format!("{}: cannot read: {e}", file.display())))?;
     kind.check(&text, &file.display().to_string())?;

@@ -57,7 +57,29 @@ fn answer(model: &ArmModel, data: &mut ArmData, query: &Query) -> babble_sim::Re
     let bias = dynamics::bias_forces(model, data, &query.q, &query.qd)?.as_slice().to_vec();
     let qdd = dynamics::forward_dynamics(model, data, &query.q, &query.qd, &query.tau)?.as_slice().to_vec();
     let ee = kinematics::ee_position_at(model, data, &query.q)?;
-    Ok(Answer { qdd, ee: [ee.x, ee.y, ee.z], mass, bias })
+    let answer = Answer { qdd, ee: [ee.x, ee.y, ee.z], mass, bias };
+    check_finite(query, &answer)?;
+    Ok(answer)
+}
+
+/// Refuses an answer holding NaN or infinity (JSON would print it as `null`), naming the
+/// input that produced it.
+fn check_finite(query: &Query, answer: &Answer) -> babble_sim::Result<()> {
+    for (field, values) in [("q", &query.q), ("qd", &query.qd), ("tau", &query.tau)] {
+        if let Some(&value) = values.iter().find(|v| !v.is_finite()) {
+            return Err(babble_sim::SimError::Param { field: field.into(), value, reason: "must be finite".into() });
+        }
+    }
+    let out = answer.qdd.iter().chain(&answer.ee).chain(answer.mass.iter().flatten()).chain(&answer.bias);
+    if out.into_iter().all(|v| v.is_finite()) {
+        return Ok(());
+    }
+    let value = query.q.iter().chain(&query.qd).chain(&query.tau).fold(0.0_f64, |m, v| m.max(v.abs()));
+    Err(babble_sim::SimError::Param {
+        field: "q, qd, tau".into(),
+        value,
+        reason: "are too large: the dynamics are not finite (NaN or infinity) for this state".into(),
+    })
 }
 
 /// Runs the filter over stdin.

@@ -211,6 +211,7 @@ fn train_command(args: TrainArgs) -> anyhow::Result<()> {
     let (w, h) = (config.autoencoder.image_width, config.autoencoder.image_height);
     let (images, _) = read_images(&args.data, &args.array, w, h)?;
     let run = RunDir::create(&args.out)?;
+    let _lock = run.lock()?;
     run.write_config(&config)?;
     let mut net = Autoencoder::new(config.autoencoder.clone()).map_err(|e| UsageError(e.to_string()))?;
     net.set_parallelism(Parallelism::Threads(config.hf.threads.max(config.adam.threads)));

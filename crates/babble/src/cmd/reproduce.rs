@@ -65,32 +65,33 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         return Err(UsageError("--jobs must be at least 1".into()).into());
     }
     let run = &args.run;
-    let ids = reproduce::resolve(&experiments, &run.ids).map_err(|e| UsageError(e.to_string()))?;
+    // Resuming without naming experiments resumes the ones the folder holds.
+    let stored = args.resume.as_deref().map(reproduce::load_settings).transpose()?;
+    let named = match &stored {
+        Some(old) if run.ids.is_empty() => old.experiments.clone(),
+        _ => run.ids.clone(),
+    };
+    let ids = reproduce::resolve(&experiments, &named).map_err(|e| UsageError(e.to_string()))?;
     if ids.is_empty() {
         return Err(UsageError("no experiments are implemented yet".into()).into());
     }
-    let out = match (&args.resume, &args.out) {
-        (Some(dir), _) => {
-            let old = reproduce::load_settings(dir).map_err(|e| UsageError(e.to_string()))?;
-            if (old.quick, old.seeds, &old.cells) != (run.quick, run.seeds, &run.cells) {
-                return Err(UsageError(format!(
-                    "{} was started with quick = {}, seeds = {:?}, cells = {:?}; pass the same flags to resume it",
-                    dir.display(),
-                    old.quick,
-                    old.seeds,
-                    old.cells
-                ))
-                .into());
-            }
-            dir.clone()
-        }
-        (None, Some(dir)) => dir.clone(),
-        (None, None) => RunDir::default_path("reproduce"),
-    };
-    RunDir::create(&out)?;
     let settings = Settings { experiments: ids.clone(), ..run.settings() };
     let selected: Vec<&dyn reproduce::Experiment> =
         ids.iter().filter_map(|id| experiments.iter().find(|e| e.id() == id)).copied().collect();
+    // Everything the command line chose is checked before the folder is made.
+    settings.check()?;
+    for e in &selected {
+        reproduce::selected_cells(*e, &settings)?;
+    }
+    let out = match (&args.resume, &args.out, &stored) {
+        (Some(dir), _, Some(old)) => {
+            check_resumable(dir, old, &settings)?;
+            dir.clone()
+        }
+        (_, Some(dir), _) => dir.clone(),
+        _ => RunDir::default_path("reproduce"),
+    };
+    let _lock = RunDir::create(&out)?.lock()?;
     let expected = reproduce::expected_seconds(&selected, &settings);
     eprintln!(
         "babble reproduce: {} ({}), expected about {:.0} min of compute on this machine, {} jobs, into {}",
@@ -115,6 +116,31 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         }
     }
     println!("report: {}", out.join("report.md").display());
+    Ok(())
+}
+
+/// Refuses to resume `dir` with other settings than the ones it was started with: sizes,
+/// seeds, cell filter and the experiments (with their dependencies).
+fn check_resumable(dir: &std::path::Path, old: &Settings, settings: &Settings) -> anyhow::Result<()> {
+    if (old.quick, old.seeds, &old.cells) != (settings.quick, settings.seeds, &settings.cells) {
+        return Err(UsageError(format!(
+            "{} was started with quick = {}, seeds = {:?}, cells = {:?}; pass the same flags to resume it",
+            dir.display(),
+            old.quick,
+            old.seeds,
+            old.cells
+        ))
+        .into());
+    }
+    if old.experiments != settings.experiments {
+        return Err(UsageError(format!(
+            "{} holds a run of {} (with dependencies), not {}; name the same experiments to resume it",
+            dir.display(),
+            old.experiments.join(", "),
+            settings.experiments.join(", ")
+        ))
+        .into());
+    }
     Ok(())
 }
 

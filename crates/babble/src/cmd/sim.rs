@@ -12,7 +12,6 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use babble_lab::configs::Validate;
 use babble_lab::output::{NpzArray, RunDir, write_json, write_npz};
 use babble_lab::plot::{LinePlot, Series, line_plot};
 use babble_sim::episode::{EpisodeConfig, Recording, run_episode};
@@ -66,7 +65,8 @@ struct SimMetrics {
 /// Loads and validates the config; every failure is a usage error naming file, line and field.
 fn load_config(path: &Path) -> anyhow::Result<EpisodeConfig> {
     let config: EpisodeConfig = babble_lab::config::load(path).map_err(|e| UsageError(e.to_string()))?;
-    config.validate(&path.display().to_string()).map_err(|e| UsageError(e.to_string()))?;
+    babble_lab::configs::check_config(&config, &path.display().to_string())
+        .map_err(|e| UsageError(e.to_string()))?;
     Ok(config)
 }
 
@@ -75,6 +75,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let config = load_config(&args.config)?;
     let model = ArmModel::actoroid().context("loading the shipped ACTOROID arm")?;
     let run = RunDir::create(args.out.clone().unwrap_or_else(|| RunDir::default_path("sim")))?;
+    let _lock = run.lock()?;
     run.write_config(&config)?;
     eprintln!(
         "sim: {} s, {} mechanism, sampled every {} s",

@@ -101,7 +101,9 @@ pub fn run(cmd: TableCommand) -> anyhow::Result<()> {
     }
 }
 
-fn load_params(config: Option<&Path>) -> anyhow::Result<WorldParams> {
+/// The world parameters of `config` (or the defaults), checked for a run of `motions` motions:
+/// values, then the memory the run would need.
+fn load_params(config: Option<&Path>, motions: usize) -> anyhow::Result<WorldParams> {
     let params: WorldParams = match config {
         None => WorldParams::default(),
         Some(path) => {
@@ -111,6 +113,8 @@ fn load_params(config: Option<&Path>) -> anyhow::Result<WorldParams> {
         }
     };
     params.check().map_err(|e| UsageError(format!("world parameters: {e}")))?;
+    let origin = config.map_or_else(|| "world parameters".to_string(), |p| p.display().to_string());
+    babble_lab::memory::check(&babble_lab::memory::TableRun { params: &params, motions }, &origin)?;
     Ok(params)
 }
 
@@ -134,7 +138,7 @@ fn sidecar(out: &Path) -> PathBuf {
 
 fn dataset(a: DatasetArgs) -> anyhow::Result<()> {
     let tools = ToolKind::parse_list(&a.tools).map_err(usage)?;
-    let params = load_params(a.config.as_deref())?;
+    let params = load_params(a.config.as_deref(), 128 * tools.len())?;
     let t0 = Instant::now();
     let data = generate_dataset(&tools, &params, a.seed).context("running the babbling protocol")?;
     let secs = t0.elapsed().as_secs_f64();
@@ -194,7 +198,7 @@ fn render(a: RenderArgs) -> anyhow::Result<()> {
     if !matches!(ext.as_deref(), Some("png" | "gif")) {
         return Err(UsageError(format!("--out {}: must end in .png or .gif", a.out.display())).into());
     }
-    let params = load_params(a.config.as_deref())?;
+    let params = load_params(a.config.as_deref(), 1)?;
     let model = TableModel::new(params).map_err(usage)?;
     let keys = KeyPoses::new(&model).map_err(usage)?;
     let motion = Motion {

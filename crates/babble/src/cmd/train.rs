@@ -7,7 +7,9 @@ use std::path::PathBuf;
 use babble_lab::dataset::SequenceSet;
 use babble_lab::output::{RunDir, write_csv};
 use babble_lab::plot::{LinePlot, Series, line_plot};
-use babble_lab::training::{Flow, TrainedModel, TrainingConfig, fine_tune_start, fresh_model, train};
+use babble_lab::training::{
+    Flow, TrainedModel, TrainingConfig, check_resumable, fine_tune_start, fresh_model, train,
+};
 use babble_nn::mtrnn::Products;
 use babble_nn::optim::Method;
 use clap::{Args, ValueEnum};
@@ -101,7 +103,10 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
         Some(dir) => fine_tune_start(&TrainedModel::load(dir)?, &set, &config)?,
         None => fresh_model(&set, &config).map_err(|e| UsageError(e.to_string()))?,
     };
-    let run = RunDir::create(args.out.clone().unwrap_or_else(|| RunDir::default_path("train")))?;
+    let out = args.out.clone().unwrap_or_else(|| RunDir::default_path("train"));
+    check_resumable(&out, &start, &set, &config)?;
+    let run = RunDir::create(out)?;
+    let _lock = run.lock()?;
     run.write_config(&config)?;
     let mut metrics = run.metrics()?;
     let bar = ProgressBar::new(config.max_iterations as u64).with_style(
