@@ -12,7 +12,7 @@ use crate::error::{Result, SimError, check_len};
 
 /// What drives the joints.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "mode", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(tag = "mode", rename_all = "snake_case", deny_unknown_fields, from = "StrictControl")]
 pub enum Control {
     /// No actuator torque (passive motion, §2.3.1).
     Passive,
@@ -29,6 +29,33 @@ pub enum Control {
         #[serde(default)]
         target_velocity: Vec<f64>,
     },
+}
+
+/// How a [`Control`] is read: the same, with `passive` as an empty struct variant, because
+/// serde ignores unknown fields of an internally tagged *unit* variant even under
+/// `deny_unknown_fields` (`mode = "passive"` with a stray `target = [...]` was accepted).
+#[derive(Deserialize)]
+#[serde(tag = "mode", rename_all = "snake_case", deny_unknown_fields)]
+enum StrictControl {
+    Passive {},
+    Torque {
+        tau: Vec<f64>,
+    },
+    Pd {
+        target: Vec<f64>,
+        #[serde(default)]
+        target_velocity: Vec<f64>,
+    },
+}
+
+impl From<StrictControl> for Control {
+    fn from(c: StrictControl) -> Self {
+        match c {
+            StrictControl::Passive {} => Control::Passive,
+            StrictControl::Torque { tau } => Control::Torque { tau },
+            StrictControl::Pd { target, target_velocity } => Control::Pd { target, target_velocity },
+        }
+    }
 }
 
 impl Control {

@@ -153,7 +153,8 @@ fn train_refuses_negative_nan_and_infinite_init_scales_naming_the_field() {
         ("init_scale = inf", "init.init_scale"),
     ] {
         let config = dir.path().join("training.toml");
-        std::fs::write(&config, format!("[init]\n{line}\n")).unwrap();
+        let other = if field == "init.init_scale" { "weight_scale = 1.0" } else { "init_scale = 1.0" };
+        std::fs::write(&config, format!("[init]\n{line}\n{other}\nseed = 0\n")).unwrap();
         let out_dir = dir.path().join("run");
         let out = babble(&[
             "train",
@@ -244,11 +245,23 @@ fn dynamics(args: &[&str], stdin: &str) -> Output {
 }
 
 #[test]
-fn dynamics_with_q_1e308_is_an_error_not_null() {
-    let line = r#"{"q":[1e308,0,0,0,0,0,0],"qd":[0,0,0,0,0,0,0],"tau":[0,0,0,0,0,0,0]}"#;
-    let out = dynamics(&[], &format!("{line}\n"));
-    assert_usage_error(&out, &["line 1", "q"]);
-    assert!(!String::from_utf8_lossy(&out.stdout).contains("null"));
+fn dynamics_with_q_or_qd_1e308_never_answers_null() {
+    // q = 1e308 rad: sin and cos of any finite angle are finite, so the answer is a finite
+    // (if physically meaningless) set of numbers; it is printed, and must hold no `null`.
+    let q_line = r#"{"q":[1e308,0,0,0,0,0,0],"qd":[0,0,0,0,0,0,0],"tau":[0,0,0,0,0,0,0]}"#;
+    let out = dynamics(&[], &format!("{q_line}\n"));
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let answer: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let qdd = answer["qdd"].as_array().unwrap();
+    assert!(qdd.len() == 7 && qdd.iter().all(|v| v.as_f64().is_some_and(f64::is_finite)), "{answer}");
+    // qd = 1e308 rad/s: the Coriolis terms (qd^2) overflow to infinity, which JSON would print
+    // as `null`: refused with exit 2 naming the line, and nothing printed for it.
+    let qd_line = r#"{"q":[0,0,0,0,0,0,0],"qd":[1e308,1e308,0,0,0,0,0],"tau":[0,0,0,0,0,0,0]}"#;
+    let out = dynamics(&[], &format!("{q_line}\n{qd_line}\n"));
+    assert_usage_error(&out, &["line 2", "not finite"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(stdout.lines().count(), 1, "only line 1 is answered: {stdout}");
+    assert!(!stdout.contains("null"), "{stdout}");
 }
 
 #[test]

@@ -56,7 +56,7 @@ impl CrankParams {
     pub fn build(&self) -> Result<Mechanism> {
         positive("crank.diameter", self.diameter)?;
         let dir = if self.direction < 0.0 { -1.0 } else { 1.0 };
-        let (u, w) = super::plane_basis(Vector3::from(self.axis), Vector3::x());
+        let (u, w) = super::plane_basis("crank.axis", Vector3::from(self.axis), Vector3::x())?;
         Ok(Mechanism {
             kind: MechanismKind::Crank,
             path: HandlePath::Circle {

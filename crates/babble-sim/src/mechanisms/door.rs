@@ -59,7 +59,7 @@ impl DoorParams {
     /// The door as a [`Mechanism`].
     pub fn build(&self) -> Result<Mechanism> {
         positive("door.handle_radius", self.handle_radius)?;
-        let (u, w) = super::plane_basis(Vector3::from(self.axis), Vector3::x());
+        let (u, w) = super::plane_basis("door.axis", Vector3::from(self.axis), Vector3::x())?;
         Ok(Mechanism {
             kind: MechanismKind::Door,
             path: HandlePath::Circle {

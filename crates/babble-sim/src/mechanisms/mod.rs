@@ -122,16 +122,34 @@ impl Mechanism {
         if self.lower.is_nan() || self.upper.is_nan() || self.lower >= self.upper {
             return Err(bad("lower", self.lower, "must be below upper"));
         }
+        let point = match self.path {
+            HandlePath::Circle { centre, .. } => centre,
+            HandlePath::Line { origin, .. } => origin,
+        };
+        let field = match self.kind {
+            MechanismKind::Crank => "centre",
+            MechanismKind::Door => "hinge",
+            MechanismKind::Drawer => "closed_handle",
+        };
+        if let Some(&v) = point.iter().find(|v| !v.is_finite()) {
+            return Err(bad(field, v, "must be finite"));
+        }
         Ok(())
     }
 }
 
 /// Orthonormal in-plane pair (u, w) with u × w = n for a plane with unit normal `n`, u chosen
 /// as the projection of `hint` onto the plane.
-pub(crate) fn plane_basis(n: Vector3<f64>, hint: Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let n = n.normalize();
+pub(crate) fn plane_basis(field: &str, n: Vector3<f64>, hint: Vector3<f64>) -> Result<(Vector3<f64>, Vector3<f64>)> {
+    let norm = n.norm();
+    if !(norm.is_finite() && norm > 1e-12) {
+        return Err(SimError::Param { field: field.into(), value: norm, reason: "must be a finite, non-zero direction (its norm is given)".into() });
+    }
+    let n = n / norm;
+    // An axis along the hint has no projection of it: fall back to the next root axis.
+    let hint = if (hint - n * n.dot(&hint)).norm() > 1e-9 { hint } else { Vector3::y() };
     let u = (hint - n * n.dot(&hint)).normalize();
-    (u, n.cross(&u))
+    Ok((u, n.cross(&u)))
 }
 
 /// Configuration of the mechanism of an episode (serde, thesis defaults).
