@@ -55,7 +55,10 @@ pub fn check_config<T: Validate + MemoryEstimate>(value: &T, origin: &str) -> Re
     crate::memory::check(value, origin)
 }
 
-fn check_as<T: DeserializeOwned + Validate + MemoryEstimate>(text: &str, origin: &str) -> Result<(), ConfigError> {
+fn check_as<T: DeserializeOwned + Validate + MemoryEstimate>(
+    text: &str,
+    origin: &str,
+) -> Result<(), ConfigError> {
     check_config(&config::parse::<T>(text, origin)?, origin)
 }
 

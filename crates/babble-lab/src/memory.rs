@@ -60,12 +60,18 @@ pub fn check<T: MemoryEstimate>(value: &T, origin: &str) -> Result<(), ConfigErr
 }
 
 /// Refuses `needed` bytes above `available` (or above 2^64 when `available` is unknown).
-pub fn check_bytes(needed: f64, available: Option<f64>, origin: &str, field: &str) -> Result<(), ConfigError> {
+pub fn check_bytes(
+    needed: f64,
+    available: Option<f64>,
+    origin: &str,
+    field: &str,
+) -> Result<(), ConfigError> {
     let limit = available.unwrap_or(u64::MAX as f64);
     if needed.is_finite() && needed <= limit {
         return Ok(());
     }
-    let have = available.map_or_else(|| "more than can be addressed".to_string(), |a| format!("{} here", gb(a)));
+    let have =
+        available.map_or_else(|| "more than can be addressed".to_string(), |a| format!("{} here", gb(a)));
     Err(ConfigError::field(
         origin,
         field,
@@ -157,7 +163,10 @@ mod tests {
         assert!((c.memory_bytes() - 115.2e9).abs() < 1e6, "{}", c.memory_bytes());
         let err = check_bytes(c.memory_bytes(), Some(24e9), "cli", c.memory_field()).unwrap_err();
         assert!(err.to_string().contains("115.2 GB") && err.to_string().contains("24.0 GB"), "{err}");
-        assert!(check_bytes(crate::babbling::BabblingConfig::default().memory_bytes(), Some(24e9), "c", "n").is_ok());
+        assert!(
+            check_bytes(crate::babbling::BabblingConfig::default().memory_bytes(), Some(24e9), "c", "n")
+                .is_ok()
+        );
     }
 
     #[test]

@@ -564,9 +564,9 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let lock = RunLock::acquire(dir.path()).unwrap();
         // A live holder other than us: the parent of this test process (pid 1 may be hidden).
-        let parent = fs::read_to_string("/proc/self/stat")
-            .ok()
-            .and_then(|s| s.rsplit(')').next().and_then(|r| r.split_whitespace().nth(1)?.parse::<u32>().ok()));
+        let parent = fs::read_to_string("/proc/self/stat").ok().and_then(|s| {
+            s.rsplit(')').next().and_then(|r| r.split_whitespace().nth(1)?.parse::<u32>().ok())
+        });
         drop(lock);
         assert!(!dir.path().join(LOCK_FILE).exists(), "dropping the lock removes its file");
         if let Some(pid) = parent.filter(|&p| process_alive(p)) {

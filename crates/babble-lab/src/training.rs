@@ -97,7 +97,9 @@ impl TrainingConfig {
             return Err(ConfigError::field(origin, "checkpoint_every", "intervals must be at least 1"));
         }
         self.init.check().map_err(|e| ConfigError::field(origin, nn_field("init", &e), e.to_string()))?;
-        self.optimiser.check().map_err(|e| ConfigError::field(origin, nn_field("optimiser", &e), e.to_string()))
+        self.optimiser
+            .check()
+            .map_err(|e| ConfigError::field(origin, nn_field("optimiser", &e), e.to_string()))
     }
 }
 
@@ -366,7 +368,12 @@ impl Fnv {
 /// Refuses a run folder `dir` whose checkpoint (if any) was trained on other data, starting
 /// weights or config than these; [`train`] runs the same check before resuming. Call it before
 /// writing anything into `dir`.
-pub fn check_resumable(dir: &Path, start: &TrainedModel, set: &SequenceSet, config: &TrainingConfig) -> Result<()> {
+pub fn check_resumable(
+    dir: &Path,
+    start: &TrainedModel,
+    set: &SequenceSet,
+    config: &TrainingConfig,
+) -> Result<()> {
     let ckpt = dir.join("checkpoint");
     if !ckpt.join("log.json").exists() {
         return Ok(());

@@ -54,7 +54,8 @@ fn descr() -> impl Strategy<Value = &'static str> {
 }
 
 fn entry() -> impl Strategy<Value = (String, Vec<u8>)> {
-    let name = prop::sample::select(vec!["data", "lengths", "channels", "channel_min", "channel_max", "images"]);
+    let name =
+        prop::sample::select(vec!["data", "lengths", "channels", "channel_min", "channel_max", "images"]);
     (name, descr(), shape(), prop::collection::vec(any::<u8>(), 0..96))
         .prop_map(|(n, d, s, bytes)| (n.to_string(), npy(d, &s, &bytes)))
 }
@@ -101,7 +102,10 @@ proptest! {
 
 fn valid_dataset(path: &Path) {
     use babble_lab::dataset::{Channel, Scaling, Sequence};
-    let channels = vec![Channel { name: "q1".into(), min: -1.0, max: 1.0 }, Channel { name: "q2".into(), min: 0.0, max: 2.0 }];
+    let channels = vec![
+        Channel { name: "q1".into(), min: -1.0, max: 1.0 },
+        Channel { name: "q2".into(), min: 0.0, max: 2.0 },
+    ];
     let scaling = Scaling::new(channels, path).unwrap();
     let sequences = vec![Sequence { values: vec![0.0, 1.0, 0.5, 1.5, -0.5, 0.2], steps: 3 }];
     SequenceSet { scaling, sequences }.write_npz(path).unwrap();
@@ -123,7 +127,8 @@ fn toml_value() -> impl Strategy<Value = toml::Value> {
             3.0
         ])
         .prop_map(toml::Value::Float),
-        prop::sample::select(vec![0i64, 1, -1, 2, 7, 100_000_000, i64::MAX, i64::MIN]).prop_map(toml::Value::Integer),
+        prop::sample::select(vec![0i64, 1, -1, 2, 7, 100_000_000, i64::MAX, i64::MIN])
+            .prop_map(toml::Value::Integer),
         prop::sample::select(vec!["", "x", "crank", "passive", "f16", "gradient_descent"])
             .prop_map(|s| toml::Value::String(s.into())),
         any::<bool>().prop_map(toml::Value::Boolean),

@@ -21,8 +21,28 @@ fn arm(v: &[String]) -> String {
   <joint name="j2" type="prismatic"><parent link="a"/><child link="b"/><axis xyz="1 0 0"/>
     <limit lower="-1" upper="1" effort="5" velocity="1"/><babble_stiffness value="{}" rest="{}"/></joint>
 </robot>"#,
-        v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11], v[12], v[13], v[14], v[15],
-        v[16], v[17], v[18], v[19], v[20], v[21]
+        v[0],
+        v[1],
+        v[2],
+        v[3],
+        v[4],
+        v[5],
+        v[6],
+        v[7],
+        v[8],
+        v[9],
+        v[10],
+        v[11],
+        v[12],
+        v[13],
+        v[14],
+        v[15],
+        v[16],
+        v[17],
+        v[18],
+        v[19],
+        v[20],
+        v[21]
     )
 }
 

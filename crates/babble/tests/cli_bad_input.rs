@@ -98,7 +98,8 @@ fn train_refuses_an_npz_whose_header_claims_more_values_than_it_holds() {
     let data = dir.path().join("short.npz");
     // 2^40 values claimed, 4 stored: reading must stop at the data, not reserve 8 TB.
     dataset_claiming(&data, "(1, 1099511627776, 1)", &[1.0]);
-    let out = babble(&["train", "--data", data.to_str().unwrap(), "--out", dir.path().join("r").to_str().unwrap()]);
+    let out =
+        babble(&["train", "--data", data.to_str().unwrap(), "--out", dir.path().join("r").to_str().unwrap()]);
     assert_usage_error(&out, &["short.npz", "array `data`", "truncated"]);
 }
 
@@ -136,7 +137,8 @@ fn features_train_and_encode_refuse_images_shaped_2_pow_61_by_3_by_24_by_32() {
     assert!(!train_out.exists());
     let enc_out = dir.path().join("f.npz");
     let m = model.to_str().unwrap();
-    let encode = babble(&["features", "encode", "--model", m, "--data", d, "--out", enc_out.to_str().unwrap()]);
+    let encode =
+        babble(&["features", "encode", "--model", m, "--data", d, "--out", enc_out.to_str().unwrap()]);
     assert_usage_error(&encode, &["images.npz", "array `images`", "overflows"]);
     assert!(!enc_out.exists());
 }
@@ -225,10 +227,14 @@ fn sim_refuses_a_duration_of_1e12_s_up_front() {
     let config = dir.path().join("sim.toml");
     std::fs::write(&config, "duration = 1e12\n").unwrap();
     let out_dir = dir.path().join("s");
-    let out = babble_on_24_gb(&["sim", "--config", config.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let out =
+        babble_on_24_gb(&["sim", "--config", config.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
     assert_usage_error(&out, &["sim.toml", "field `duration`", "GB of memory"]);
     assert!(!out_dir.exists());
-    assert_usage_error(&babble_on_24_gb(&["config", "check", config.to_str().unwrap()]), &["field `duration`"]);
+    assert_usage_error(
+        &babble_on_24_gb(&["config", "check", config.to_str().unwrap()]),
+        &["field `duration`"],
+    );
 }
 
 fn dynamics(args: &[&str], stdin: &str) -> Output {

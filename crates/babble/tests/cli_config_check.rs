@@ -42,7 +42,13 @@ fn sim_values_the_simulator_cannot_run_are_refused_naming_file_and_field() {
         assert!(err.contains("sim_case.toml") && err.contains(&format!("field `{field}`")), "{text}: {err}");
         // The command refuses the same file the same way, before writing anything.
         let run = dir.path().join("run");
-        let sim = babble(&["sim", "--config", dir.path().join("sim_case.toml").to_str().unwrap(), "--out", run.to_str().unwrap()]);
+        let sim = babble(&[
+            "sim",
+            "--config",
+            dir.path().join("sim_case.toml").to_str().unwrap(),
+            "--out",
+            run.to_str().unwrap(),
+        ]);
         assert_eq!(sim.status.code(), Some(2), "{text}: {}", stderr(&sim));
         assert!(!run.exists(), "{text}: sim wrote {}", run.display());
     }
@@ -51,11 +57,19 @@ fn sim_values_the_simulator_cannot_run_are_refused_naming_file_and_field() {
 #[test]
 fn an_unknown_field_inside_schedule_control_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let out = check_text(dir.path(), "sim.toml", "[[schedule]]\nat = 0.0\n[schedule.control]\nmode = \"passive\"\ntarget = [0.0]\n");
+    let out = check_text(
+        dir.path(),
+        "sim.toml",
+        "[[schedule]]\nat = 0.0\n[schedule.control]\nmode = \"passive\"\ntarget = [0.0]\n",
+    );
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("target"), "{err}");
-    let ok = check_text(dir.path(), "sim.toml", "[[schedule]]\nat = 0.0\n[schedule.control]\nmode = \"passive\"\n");
+    let ok = check_text(
+        dir.path(),
+        "sim.toml",
+        "[[schedule]]\nat = 0.0\n[schedule.control]\nmode = \"passive\"\n",
+    );
     assert_eq!(ok.status.code(), Some(0), "{}", stderr(&ok));
 }
 
@@ -107,9 +121,15 @@ fn resume_refuses_a_folder_of_another_experiment_and_leaves_it_as_it_was() {
     let o = out.to_str().unwrap();
     assert!(babble(&["plan", "fig2.6", "--quick", "--seeds", "1", "--out", o]).status.success());
     let before = std::fs::read_to_string(out.join("reproduce.json")).unwrap();
-    assert_usage(&babble(&["reproduce", "fig3.13", "--quick", "--seeds", "1", "--resume", o]), "holds a run of fig2.6");
+    assert_usage(
+        &babble(&["reproduce", "fig3.13", "--quick", "--seeds", "1", "--resume", o]),
+        "holds a run of fig2.6",
+    );
     assert_eq!(std::fs::read_to_string(out.join("reproduce.json")).unwrap(), before);
-    assert_usage(&babble(&["reproduce", "fig2.6", "--quick", "--seeds", "2", "--resume", o]), "seeds = Some(1)");
+    assert_usage(
+        &babble(&["reproduce", "fig2.6", "--quick", "--seeds", "2", "--resume", o]),
+        "seeds = Some(1)",
+    );
 }
 
 #[test]
@@ -127,9 +147,8 @@ fn a_second_run_into_a_locked_folder_is_refused_naming_the_holder_and_a_dead_hol
     let data = dir.path().join("d");
     assert!(babble(&["babble", "--count", "1", "--out", data.to_str().unwrap()]).status.success());
     let npz = data.join("babbling.npz");
-    let train = |out: &str| {
-        babble(&["train", "--data", npz.to_str().unwrap(), "--iterations", "2", "--out", out])
-    };
+    let train =
+        |out: &str| babble(&["train", "--data", npz.to_str().unwrap(), "--iterations", "2", "--out", out]);
     assert_usage(&train(o), &format!("pid {}", holder.id()));
     assert!(!out.join("config.toml").exists(), "the refused run wrote nothing");
     holder.kill().unwrap();
@@ -145,7 +164,11 @@ fn train_refuses_a_checkpoint_of_other_data_and_resumes_its_own() {
     let dir = tempfile::tempdir().unwrap();
     let make = |name: &str, seed: &str| {
         let d = dir.path().join(name);
-        assert!(babble(&["babble", "--count", "1", "--seed", seed, "--out", d.to_str().unwrap()]).status.success());
+        assert!(
+            babble(&["babble", "--count", "1", "--seed", seed, "--out", d.to_str().unwrap()])
+                .status
+                .success()
+        );
         d.join("babbling.npz")
     };
     let (a, b) = (make("a", "0"), make("b", "1"));
@@ -174,7 +197,11 @@ fn train_refuses_a_checkpoint_of_other_data_and_resumes_its_own() {
     // The same data with a higher cap resumes.
     let resumed = train(&a, "3");
     assert_eq!(resumed.status.code(), Some(0), "{}", stderr(&resumed));
-    assert!(String::from_utf8_lossy(&resumed.stdout).starts_with("3 iterations"), "{}", String::from_utf8_lossy(&resumed.stdout));
+    assert!(
+        String::from_utf8_lossy(&resumed.stdout).starts_with("3 iterations"),
+        "{}",
+        String::from_utf8_lossy(&resumed.stdout)
+    );
 }
 
 #[cfg(unix)]
@@ -197,7 +224,12 @@ fn every_file_of_a_train_run_and_an_autoencoder_is_written_0644_under_umask_022(
     std::fs::write(dir.path().join("plain"), "x").unwrap();
     let plain = std::fs::metadata(dir.path().join("plain")).unwrap().permissions().mode() & 0o777;
     let weights = model.join("autoencoder.safetensors");
-    assert_eq!(std::fs::metadata(&weights).unwrap().permissions().mode() & 0o777, plain, "{}", weights.display());
+    assert_eq!(
+        std::fs::metadata(&weights).unwrap().permissions().mode() & 0o777,
+        plain,
+        "{}",
+        weights.display()
+    );
     let mut stack = vec![run, dir.path().join("d")];
     let mut files = 0;
     while let Some(d) = stack.pop() {

@@ -37,7 +37,8 @@ fn plan(out: &Path, format: &str) {
 }
 
 fn summary(root: &Path) -> String {
-    std::fs::read_to_string(root.join("fig2.6/summary.json")).unwrap_or_else(|e| panic!("{}: {e}", root.display()))
+    std::fs::read_to_string(root.join("fig2.6/summary.json"))
+        .unwrap_or_else(|e| panic!("{}: {e}", root.display()))
 }
 
 fn direct(dir: &Path) -> String {
@@ -82,13 +83,18 @@ fn slurm_conf() -> Option<PathBuf> {
 
 /// Submits the plan through `sbatch` and waits for its reduce job to end.
 fn run_on_slurm(plan_dir: &Path, conf: &Path) {
-    let submit = Command::new("bash").arg(plan_dir.join("submit.sh")).env("SLURM_CONF", conf).output().unwrap();
+    let submit =
+        Command::new("bash").arg(plan_dir.join("submit.sh")).env("SLURM_CONF", conf).output().unwrap();
     assert!(submit.status.success(), "{}", stderr(&submit));
     let text = String::from_utf8_lossy(&submit.stdout).into_owned();
     let reduce_id = text.split_whitespace().last().unwrap().to_string();
     let start = Instant::now();
     loop {
-        let q = Command::new("squeue").args(["-h", "-j", &reduce_id, "-o", "%r"]).env("SLURM_CONF", conf).output().unwrap();
+        let q = Command::new("squeue")
+            .args(["-h", "-j", &reduce_id, "-o", "%r"])
+            .env("SLURM_CONF", conf)
+            .output()
+            .unwrap();
         let reason = String::from_utf8_lossy(&q.stdout).trim().to_string();
         if reason.is_empty() {
             break;
@@ -147,7 +153,10 @@ fn plan_run_by_xargs_from_a_quoted_path_and_by_slurm_equals_reproduce() {
     match slurm_conf() {
         Some(conf) => run_on_slurm(&slurm.join("plan"), &conf),
         None => {
-            assert!(std::env::var_os("BABBLE_TEST_SLURM").is_none(), "BABBLE_TEST_SLURM is set but no Slurm answers");
+            assert!(
+                std::env::var_os("BABBLE_TEST_SLURM").is_none(),
+                "BABBLE_TEST_SLURM is set but no Slurm answers"
+            );
             run_like_slurmd(&slurm.join("plan"), &dir.path().join("spool/job00001"), 5);
         }
     }

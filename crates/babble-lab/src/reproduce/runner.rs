@@ -342,7 +342,9 @@ pub fn plan(
             write_atomic(&dir.join("reduce.slurm"), slurm_reduce(&reduce).as_bytes())?;
             write_atomic(&dir.join("submit.sh"), slurm_submit(&dir).as_bytes())?;
         }
-        PlanFormat::Shell => write_atomic(&dir.join("run.sh"), shell_script(&q_commands, &reduce).as_bytes())?,
+        PlanFormat::Shell => {
+            write_atomic(&dir.join("run.sh"), shell_script(&q_commands, &reduce).as_bytes())?
+        }
     }
     Ok(lines.len())
 }
@@ -432,16 +434,10 @@ pub fn run_cell(
     let settings = load_settings(out)?;
     let exp = find(registry, experiment)?;
     let cells = selected_cells(exp, &settings)?;
-    let cell = cells
-        .iter()
-        .find(|c| c.id == cell_id)
-        .ok_or_else(|| {
-            let first = cells.first().map_or("", |c| c.id.as_str());
-            usage(
-                "cell",
-                format!("experiment `{experiment}` has no cell `{cell_id}` (they look like `{first}`)"),
-            )
-        })?;
+    let cell = cells.iter().find(|c| c.id == cell_id).ok_or_else(|| {
+        let first = cells.first().map_or("", |c| c.id.as_str());
+        usage("cell", format!("experiment `{experiment}` has no cell `{cell_id}` (they look like `{first}`)"))
+    })?;
     let cache = ArtefactCache::new(out.join("cache"));
     let ctx = Context { settings: &settings, cache: &cache, progress };
     ensure_cell(exp, &ctx, out, cell).map(|_| ())

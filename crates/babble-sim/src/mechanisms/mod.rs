@@ -140,10 +140,18 @@ impl Mechanism {
 
 /// Orthonormal in-plane pair (u, w) with u × w = n for a plane with unit normal `n`, u chosen
 /// as the projection of `hint` onto the plane.
-pub(crate) fn plane_basis(field: &str, n: Vector3<f64>, hint: Vector3<f64>) -> Result<(Vector3<f64>, Vector3<f64>)> {
+pub(crate) fn plane_basis(
+    field: &str,
+    n: Vector3<f64>,
+    hint: Vector3<f64>,
+) -> Result<(Vector3<f64>, Vector3<f64>)> {
     let norm = n.norm();
     if !(norm.is_finite() && norm > 1e-12) {
-        return Err(SimError::Param { field: field.into(), value: norm, reason: "must be a finite, non-zero direction (its norm is given)".into() });
+        return Err(SimError::Param {
+            field: field.into(),
+            value: norm,
+            reason: "must be a finite, non-zero direction (its norm is given)".into(),
+        });
     }
     let n = n / norm;
     // An axis along the hint has no projection of it: fall back to the next root axis.

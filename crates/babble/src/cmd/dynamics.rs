@@ -67,7 +67,11 @@ fn answer(model: &ArmModel, data: &mut ArmData, query: &Query) -> babble_sim::Re
 fn check_finite(query: &Query, answer: &Answer) -> babble_sim::Result<()> {
     for (field, values) in [("q", &query.q), ("qd", &query.qd), ("tau", &query.tau)] {
         if let Some(&value) = values.iter().find(|v| !v.is_finite()) {
-            return Err(babble_sim::SimError::Param { field: field.into(), value, reason: "must be finite".into() });
+            return Err(babble_sim::SimError::Param {
+                field: field.into(),
+                value,
+                reason: "must be finite".into(),
+            });
         }
     }
     let out = answer.qdd.iter().chain(&answer.ee).chain(answer.mass.iter().flatten()).chain(&answer.bias);
