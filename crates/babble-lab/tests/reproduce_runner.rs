@@ -110,6 +110,22 @@ fn resumed_run_recomputes_nothing_finished_and_matches_an_uninterrupted_one() {
 }
 
 #[test]
+fn resume_removes_the_temporary_folders_of_killed_runs_and_keeps_live_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    // pid_max is at most 2^22 on Linux, so pid 4999999 is no process: a run killed by SIGTERM.
+    let killed = cache.join(".toy-data-0123.tmp4999999");
+    let live = cache.join(format!(".toy-data-4567.tmp{}", std::process::id()));
+    let work = cache.join(".toy-model-89ab.work");
+    for d in [&killed, &live, &work] {
+        std::fs::create_dir_all(d.join("part")).unwrap();
+    }
+    run_experiments(&[&Toy::new(None)], &Settings::new(true, None, vec![]), dir.path(), 1, &Silent).unwrap();
+    assert!(!killed.exists(), "the killed run's half-computed artefact is gone");
+    assert!(live.exists() && work.exists(), "a live process's folder and resumable checkpoints stay");
+}
+
+#[test]
 fn resume_with_other_sizes_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     run_experiments(&[&Toy::new(None)], &Settings::new(true, None, vec![]), dir.path(), 1, &Silent).unwrap();

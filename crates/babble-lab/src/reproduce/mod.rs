@@ -161,7 +161,8 @@ pub trait Experiment: Sync {
     }
     /// Peak memory of one cell \[MB\], for the `--mem` of a planned Slurm job. The default,
     /// 2048 MB, is a ceiling with room to spare, not a measurement: babble's cells hold a few
-    /// small networks and datasets (a quick fig2.6 cell peaks near 60 MB, `/usr/bin/time -v`).
+    /// small networks and datasets (a quick fig2.6 crank cell, its pre-training included, peaked at
+    /// 11 MB resident, `/usr/bin/time -v babble run-cell ...`).
     fn cell_memory_mb(&self, _settings: &Settings) -> u64 {
         2048
     }

@@ -315,7 +315,11 @@ pub fn plan(
     let settings = Settings { experiments: resolve(registry, &request.experiments)?, ..request.clone() };
     settings.check()?;
     let out = std::path::absolute(out).map_err(|e| Error::io(out, e))?;
-    let exe = std::path::absolute(exe).map_or_else(|_| exe.to_string(), |p| p.display().to_string());
+    // A path is made absolute; a bare name (`babble`) is left to the job's PATH.
+    let exe = match exe.contains('/') {
+        true => std::path::absolute(exe).map_or_else(|_| exe.to_string(), |p| p.display().to_string()),
+        false => exe.to_string(),
+    };
     let (q_exe, q_out) = (shell_quote(&exe), shell_quote(&out.display().to_string()));
     let mut lines = Vec::new();
     let mut sizes = Vec::new();
