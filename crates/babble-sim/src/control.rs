@@ -12,7 +12,7 @@ use crate::error::{Result, SimError, check_len};
 
 /// What drives the joints.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "mode", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(tag = "mode", rename_all = "snake_case", deny_unknown_fields, from = "StrictControl")]
 pub enum Control {
     /// No actuator torque (passive motion, §2.3.1).
     Passive,
@@ -31,18 +31,50 @@ pub enum Control {
     },
 }
 
+/// How a [`Control`] is read: the same, with `passive` as an empty struct variant, because
+/// serde ignores unknown fields of an internally tagged *unit* variant even under
+/// `deny_unknown_fields` (`mode = "passive"` with a stray `target = [...]` was accepted).
+#[derive(Deserialize)]
+#[serde(tag = "mode", rename_all = "snake_case", deny_unknown_fields)]
+enum StrictControl {
+    Passive {},
+    Torque {
+        tau: Vec<f64>,
+    },
+    Pd {
+        target: Vec<f64>,
+        #[serde(default)]
+        target_velocity: Vec<f64>,
+    },
+}
+
+impl From<StrictControl> for Control {
+    fn from(c: StrictControl) -> Self {
+        match c {
+            StrictControl::Passive {} => Control::Passive,
+            StrictControl::Torque { tau } => Control::Torque { tau },
+            StrictControl::Pd { target, target_velocity } => Control::Pd { target, target_velocity },
+        }
+    }
+}
+
 impl Control {
-    /// Checks vector lengths against `n` joints.
+    /// Checks vector lengths against `n` joints and that every value is finite.
     pub fn check(&self, n: usize) -> Result<()> {
         match self {
             Control::Passive => Ok(()),
-            Control::Torque { tau } => check_len("joint torques", n, tau.len()),
+            Control::Torque { tau } => {
+                check_len("joint torques", n, tau.len())?;
+                check_finite("schedule.control.tau", tau)
+            }
             Control::Pd { target, target_velocity } => {
                 check_len("desired joint angles", n, target.len())?;
+                check_finite("schedule.control.target", target)?;
                 if target_velocity.is_empty() {
                     Ok(())
                 } else {
-                    check_len("desired joint velocities", n, target_velocity.len())
+                    check_len("desired joint velocities", n, target_velocity.len())?;
+                    check_finite("schedule.control.target_velocity", target_velocity)
                 }
             }
         }
@@ -92,7 +124,8 @@ impl PdGains {
                 return Err(SimError::Param { field: field.into(), value: v, reason: "must be >= 0".into() });
             }
         }
-        Ok(())
+        check_finite("gains.p", &self.p)?;
+        check_finite("gains.d", &self.d)
     }
 }
 
@@ -110,18 +143,27 @@ pub struct Disturbance {
 }
 
 impl Disturbance {
-    /// Checks lengths for `n` joints.
+    /// Checks lengths for `n` joints and that every value is finite.
     pub fn check(&self, n: usize) -> Result<()> {
-        if self.joint_torque.is_empty() {
-            Ok(())
-        } else {
-            check_len("disturbance joint torques", n, self.joint_torque.len())
+        if !self.joint_torque.is_empty() {
+            check_len("disturbance joint torques", n, self.joint_torque.len())?;
         }
+        check_finite("disturbances.disturbance.joint_torque", &self.joint_torque)?;
+        check_finite("disturbances.disturbance.ee_force", &self.ee_force)?;
+        check_finite("disturbances.disturbance.mechanism_torque", &[self.mechanism_torque])
     }
 
     /// The end-effector force as a vector.
     pub fn ee_force(&self) -> Vector3<f64> {
         Vector3::from(self.ee_force)
+    }
+}
+
+/// Refuses the first NaN or infinite value of `values`, naming `field`.
+pub(crate) fn check_finite(field: &str, values: &[f64]) -> Result<()> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(&value) => Err(SimError::Param { field: field.into(), value, reason: "must be finite".into() }),
+        None => Ok(()),
     }
 }
 

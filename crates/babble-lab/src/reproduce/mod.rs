@@ -27,7 +27,7 @@ mod verdict;
 pub use cache::{ArtefactCache, cache_key};
 pub use report::{Claim, Verdict, write_report};
 pub use runner::{
-    ExperimentOutcome, PlanFormat, Settings, load_settings, plan, reduce_all, resolve, run_cell,
+    ExperimentOutcome, PlanFormat, Settings, TaskLimits, load_settings, plan, reduce_all, resolve, run_cell,
     run_experiments, selected_cells,
 };
 pub use verdict::{Evidence, MIN_PER_GROUP, PARTLY_P, QUALITATIVE_ALPHA, p_text, verdict, weakest};
@@ -164,6 +164,13 @@ pub trait Experiment: Sync {
     /// each name once, however many selected experiments share it ([`expected_seconds`]).
     fn shared_seconds(&self, _settings: &Settings) -> Option<(&'static str, f64)> {
         None
+    }
+    /// Peak memory of one cell \[MB\], for the `--mem` of a planned Slurm job. The default,
+    /// 2048 MB, is a ceiling with room to spare, not a measurement: babble's cells hold a few
+    /// small networks and datasets (a quick fig2.6 crank cell, its pre-training included, peaked at
+    /// 11 MB resident, `/usr/bin/time -v babble run-cell ...`).
+    fn cell_memory_mb(&self, _settings: &Settings) -> u64 {
+        2048
     }
     /// The independent cells, for these settings.
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>>;
