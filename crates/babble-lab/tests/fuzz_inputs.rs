@@ -11,19 +11,9 @@ use babble_lab::dataset::SequenceSet;
 use babble_lab::output::Npz;
 use proptest::prelude::*;
 
-/// An npy (format 1.0) entry: `descr`, a shape literal and raw data bytes.
-fn npy(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
-    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut out = b"\x93NUMPY\x01\x00".to_vec();
-    out.extend((header.len() as u16).to_le_bytes());
-    out.extend(header.as_bytes());
-    out.extend(data);
-    out
-}
+#[path = "support/npy.rs"]
+mod support;
+use support::npy;
 
 fn write_npz(path: &Path, entries: &[(String, Vec<u8>)]) {
     let mut zip = npyz::zip::ZipWriter::new(std::fs::File::create(path).unwrap());

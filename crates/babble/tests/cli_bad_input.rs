@@ -35,19 +35,9 @@ fn assert_usage_error(out: &Output, needles: &[&str]) {
     }
 }
 
-/// An npy (format 1.0) entry with the given header fields and raw data bytes.
-fn npy(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
-    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut out = b"\x93NUMPY\x01\x00".to_vec();
-    out.extend((header.len() as u16).to_le_bytes());
-    out.extend(header.as_bytes());
-    out.extend(data);
-    out
-}
+#[path = "../../babble-lab/tests/support/npy.rs"]
+mod support;
+use support::npy;
 
 /// An npz archive of raw npy entries (stored, as `numpy.savez`).
 fn npz(path: &Path, entries: &[(&str, Vec<u8>)]) {

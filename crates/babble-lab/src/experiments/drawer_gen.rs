@@ -30,7 +30,7 @@ use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{
     Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, verdict, weakest,
 };
-use crate::stats::{compare_rates, mean, outcomes_from_rate};
+use crate::stats::{compare_rates, mean};
 use crate::tasks::{DemoParams, DrawerTask, Execution, SensorNoise, Task, execute_offline, pd_replay};
 use crate::training::TrainedModel;
 
@@ -193,13 +193,6 @@ impl Experiment for DrawerGen {
     }
 }
 
-/// The runs of method `m` in situation `s` as outcomes, from the summary (none when absent).
-fn outcomes(summary: &Value, m: &str, s: &str) -> Vec<bool> {
-    let cell = &summary[m][s];
-    let n = cell["seeds"].as_u64().unwrap_or(0) as usize;
-    outcomes_from_rate(cell["success_rate"].as_f64().unwrap_or(0.0), n)
-}
-
 /// The §2.4.3.2 claim: ap1 beats none on 4 cycles and EE-only and beats PD under joint noise,
 /// each by the thesis's 100 points (Fisher); the weakest comparison decides. The thesis's
 /// other situations (EE noise, delay: ap1 100 %) have no baseline to test against and are shown.
@@ -209,7 +202,10 @@ fn claim(summary: &Value, sizes: &fig2_6::Sizes) -> Claim {
     let parts: Vec<Evidence> = pairs
         .iter()
         .map(|(s, base)| {
-            let cmp = compare_rates(&outcomes(summary, "ap1", s), &outcomes(summary, base, s));
+            let cmp = compare_rates(
+                &super::summary_outcomes(summary, "ap1", s),
+                &super::summary_outcomes(summary, base, s),
+            );
             Evidence::new(cmp.difference, 1.0, "Fisher", cmp.fisher.p, QUALITATIVE_ALPHA, cmp.n)
         })
         .collect();

@@ -41,6 +41,15 @@ pub fn registry() -> Vec<&'static dyn Experiment> {
     ]
 }
 
+/// The runs of `method` in `situation` as success outcomes, rebuilt from a summary's
+/// `success_rate` and `seeds` (none when absent): the Fisher tests of pd-compare and
+/// drawer-generalization.
+pub(crate) fn summary_outcomes(summary: &serde_json::Value, method: &str, situation: &str) -> Vec<bool> {
+    let cell = &summary[method][situation];
+    let n = cell["seeds"].as_u64().unwrap_or(0) as usize;
+    crate::stats::outcomes_from_rate(cell["success_rate"].as_f64().unwrap_or(0.0), n)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -27,7 +27,7 @@ use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{
     Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, verdict, weakest,
 };
-use crate::stats::{compare_rates, mean, outcomes_from_rate};
+use crate::stats::{compare_rates, mean};
 use crate::tasks::{CrankTask, Execution, SensorNoise, Task, pd_replay};
 use crate::training::TrainedModel;
 
@@ -175,13 +175,6 @@ impl Experiment for PdCompare {
     }
 }
 
-/// The runs of method `m` under disturbance `d` as outcomes, from the summary.
-fn outcomes(summary: &Value, m: &str, d: &str) -> Vec<bool> {
-    let cell = &summary[m][d];
-    let n = cell["seeds"].as_u64().unwrap_or(0) as usize;
-    outcomes_from_rate(cell["success_rate"].as_f64().unwrap_or(0.0), n)
-}
-
 /// The §2.3.4.3 claim: the MTRNN succeeds under every disturbance, PD under none. Per
 /// disturbance Fisher's test of MTRNN against PD, the thesis's gap being 100 points; the
 /// weakest disturbance decides.
@@ -191,7 +184,10 @@ fn claim(summary: &Value, sizes: &Sizes) -> Claim {
     let parts: Vec<Evidence> = hard
         .iter()
         .map(|d| {
-            let cmp = compare_rates(&outcomes(summary, "mtrnn", d), &outcomes(summary, "pd", d));
+            let cmp = compare_rates(
+                &super::summary_outcomes(summary, "mtrnn", d),
+                &super::summary_outcomes(summary, "pd", d),
+            );
             Evidence::new(cmp.difference, 1.0, "Fisher", cmp.fisher.p, QUALITATIVE_ALPHA, cmp.n)
         })
         .collect();
