@@ -3,7 +3,6 @@
 //! they answer `Ok` or an error naming the file. Bounded (a few hundred cases each, a few
 //! seconds in all) so that CI runs them on every push.
 
-use std::io::Write;
 use std::path::Path;
 
 use babble_lab::configs::KINDS;
@@ -13,18 +12,7 @@ use proptest::prelude::*;
 
 #[path = "support/npy.rs"]
 mod support;
-use support::npy;
-
-fn write_npz(path: &Path, entries: &[(String, Vec<u8>)]) {
-    let mut zip = npyz::zip::ZipWriter::new(std::fs::File::create(path).unwrap());
-    let options =
-        npyz::zip::write::FileOptions::default().compression_method(npyz::zip::CompressionMethod::Stored);
-    for (name, bytes) in entries {
-        zip.start_file(format!("{name}.npy"), options).unwrap();
-        zip.write_all(bytes).unwrap();
-    }
-    zip.finish().unwrap();
-}
+use support::{npy, npz as write_npz};
 
 /// Dimensions that are small, zero, or near the overflow limits.
 fn dim() -> impl Strategy<Value = u64> {

@@ -37,20 +37,7 @@ fn assert_usage_error(out: &Output, needles: &[&str]) {
 
 #[path = "../../babble-lab/tests/support/npy.rs"]
 mod support;
-use support::npy;
-
-/// An npz archive of raw npy entries (stored, as `numpy.savez`).
-fn npz(path: &Path, entries: &[(&str, Vec<u8>)]) {
-    let file = std::fs::File::create(path).unwrap();
-    let mut zip = npyz::zip::ZipWriter::new(file);
-    let options =
-        npyz::zip::write::FileOptions::default().compression_method(npyz::zip::CompressionMethod::Stored);
-    for (name, bytes) in entries {
-        zip.start_file(format!("{name}.npy"), options).unwrap();
-        zip.write_all(bytes).unwrap();
-    }
-    zip.finish().unwrap();
-}
+use support::{npy, npz};
 
 fn f64_bytes(v: &[f64]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()

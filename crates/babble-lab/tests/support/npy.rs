@@ -1,4 +1,4 @@
-//! Raw npy entries for tests that need headers no writer would make (overflowing or lying
+//! Raw npy entries and npz archives for tests that need headers no writer would make (overflowing or lying
 //! shapes): shared by `babble-lab/tests/fuzz_inputs.rs` and `babble/tests/cli_bad_input.rs`.
 
 /// An npy (format 1.0) entry: `descr`, a shape literal and raw data bytes.
@@ -13,4 +13,17 @@ pub fn npy(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
     out.extend(header.as_bytes());
     out.extend(data);
     out
+}
+
+/// An npz archive of raw npy entries `(name, npy bytes)` (stored, as `numpy.savez`).
+pub fn npz<N: AsRef<str>>(path: &std::path::Path, entries: &[(N, Vec<u8>)]) {
+    use std::io::Write;
+    let mut zip = npyz::zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+    let options =
+        npyz::zip::write::FileOptions::default().compression_method(npyz::zip::CompressionMethod::Stored);
+    for (name, bytes) in entries {
+        zip.start_file(format!("{}.npy", name.as_ref()), options).unwrap();
+        zip.write_all(bytes).unwrap();
+    }
+    zip.finish().unwrap();
 }
