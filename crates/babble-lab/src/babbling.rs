@@ -263,7 +263,7 @@ pub const MOVING_SPEED: f64 = 0.05;
 pub fn passive_motion(config: &BabblingConfig) -> Result<PassiveMotion> {
     let ap = generate(&BabblingConfig { mode: BabblingMode::ActivePassive, ..config.clone() })?;
     let active = generate(&BabblingConfig { mode: BabblingMode::Active, ..config.clone() })?;
-    let dof = 7;
+    let dof = robot_model(config)?.dof();
     let speeds = |set: &SequenceSet| -> Vec<f64> {
         let mut sum = vec![0.0; dof];
         let mut n = 0usize;

@@ -438,7 +438,7 @@ pub fn fine_tune_to_model(
 /// cycles (28 at the default 30°, `examples/joint_model_probe.rs`), so a generation that
 /// reproduces the taught motion is not failed for the cycles the teaching itself misses.
 pub fn taught_count(task: &Task, demo: &DemoParams, teaching: &SequenceSet) -> Result<usize> {
-    let targets = super::pd_compare::replay_targets(teaching)?;
+    let targets = crate::tasks::replay_targets(teaching)?;
     Ok(execute_offline(task, demo, &targets)?.score.count)
 }
 

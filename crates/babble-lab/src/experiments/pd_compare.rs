@@ -58,11 +58,7 @@ pub fn disturbed(sizes: &Sizes, disturbance: &str, seed: u64) -> Result<(Task, S
     Ok((Task::Crank(crank), noise))
 }
 
-/// The teaching signal's joint angles, rows 1.. (PD replay set points) \[rad\].
-pub fn replay_targets(teaching: &SequenceSet) -> Result<Vec<Vec<f64>>> {
-    let seq = teaching.sequences.first().ok_or_else(|| Error::data("pd replay", "empty teaching set"))?;
-    Ok((1..seq.steps).map(|t| seq.row(t)[..7].to_vec()).collect())
-}
+pub use crate::tasks::replay_targets;
 
 /// One run of `method` (`mtrnn` with `model`, or `pd`) under `disturbance`.
 fn run(

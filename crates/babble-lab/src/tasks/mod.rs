@@ -267,6 +267,15 @@ pub fn demonstration(task: &Task, params: &DemoParams) -> Result<SequenceSet> {
     })
 }
 
+/// The teaching signal's joint angles, rows 1.. (PD replay set points) \[rad\].
+pub fn replay_targets(teaching: &SequenceSet) -> Result<Vec<Vec<f64>>> {
+    let seq = teaching
+        .sequences
+        .first()
+        .ok_or_else(|| crate::error::Error::data("pd replay", "empty teaching set"))?;
+    Ok((1..seq.steps).map(|t| seq.row(t)[..7].to_vec()).collect())
+}
+
 /// Runs `targets` (joint angles \[rad\], one per interval) as PD set points on the task's
 /// mechanism, starting attached and at rest; the recording has `targets.len() + 1` rows.
 pub fn execute_offline(task: &Task, params: &DemoParams, targets: &[Vec<f64>]) -> Result<Execution> {
