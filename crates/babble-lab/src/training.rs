@@ -45,7 +45,7 @@ pub struct TrainingConfig {
     /// the edge of stability (down to 1.48e-2, oscillating), 1e-3 and above are worse or
     /// diverge. No rate reaches `target_mse` within 2000 iterations, nor, extrapolated, by the
     /// 160,000 cap; 1e-4 is kept as the fastest stable-on-average rate. Fine-tuning on one task
-    /// sequence uses a larger rate (`experiments::fig2_6::FINE_TUNE_ALPHA`). `configs/training.toml`.
+    /// sequence uses a larger rate (`taskbody::FINE_TUNE_ALPHA`). `configs/training.toml`.
     pub optimiser: OptimiserConfig,
     /// Weight and initial-state initialisation (and its seed).
     pub init: InitConfig,
@@ -246,6 +246,89 @@ pub fn fine_tune_start(
     Ok(TrainedModel { model: pretrained.model.clone(), params, scaling: pretrained.scaling.clone() })
 }
 
+/// When the one training loop ([`run_loop`]) stops and how often it reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Schedule {
+    /// Iterations already done (a resumed run continues the count).
+    pub done: usize,
+    /// Stop after this many iterations in all.
+    pub max_iterations: usize,
+    /// Call the loop's callback every this many iterations (counted from 0, not from `done`),
+    /// and once more at `max_iterations`.
+    pub every: usize,
+    /// Stop as soon as an iteration's loss per scored value is below this (before the callback
+    /// of that iteration); `None` never.
+    pub stop_below: Option<f64>,
+}
+
+/// What the loop's callback sees every [`Schedule::every`] iterations.
+#[derive(Debug, Clone, Copy)]
+pub struct Tick<'a> {
+    /// Iterations done.
+    pub iteration: usize,
+    /// Loss per scored value of the last iteration (its forward pass, before its update).
+    pub loss: f64,
+    /// The parameters after `iteration` updates.
+    pub params: &'a MtrnnParams,
+}
+
+/// How the one training loop ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ended {
+    /// Iterations done in all (with [`Schedule::done`]).
+    pub iterations: usize,
+    /// Loss per scored value of the last iteration; `NaN` when none ran.
+    pub loss: f64,
+    /// Whether [`Schedule::stop_below`] was reached.
+    pub reached_target: bool,
+    /// Whether the callback said [`Flow::Stop`].
+    pub stopped: bool,
+}
+
+/// The one training loop of babble: every MTRNN training (pre-training, fine-tuning, the
+/// S-MTRNN of §2.5, chapter 3's body model and its modulation) runs through it.
+///
+/// It iterates `trainer` on `batch` (a forward pass, BPTT and an update, eq. 2.4-2.6) from
+/// `schedule.done` up to `schedule.max_iterations`, divides each loss by `scored` (the number
+/// of scored values: the loss per scored value), stops early below `schedule.stop_below`, and
+/// calls `every` after each `schedule.every`-th iteration and at the cap. The callback checks
+/// (a closed-loop generation run on a task), records, checkpoints, and may stop the loop; an
+/// error from it stops the loop with that error. A diverging iteration is an error naming the
+/// run's iteration (the parameters are the last good ones, [`Trainer::iterate`]).
+pub fn run_loop(
+    trainer: &mut Trainer,
+    batch: &Batch,
+    scored: f64,
+    schedule: &Schedule,
+    mut every: impl FnMut(&Tick<'_>) -> Result<Flow>,
+) -> Result<Ended> {
+    let mut ended =
+        Ended { iterations: schedule.done, loss: f64::NAN, reached_target: false, stopped: false };
+    let interval = schedule.every.max(1);
+    while ended.iterations < schedule.max_iterations {
+        let loss = trainer.iterate(batch).map_err(|e| shift_iteration(e, schedule.done))? / scored;
+        ended.iterations += 1;
+        ended.loss = loss;
+        if schedule.stop_below.is_some_and(|target| loss < target) {
+            ended.reached_target = true;
+            break;
+        }
+        if ended.iterations.is_multiple_of(interval) || ended.iterations == schedule.max_iterations {
+            let tick = Tick { iteration: ended.iterations, loss, params: trainer.params() };
+            if every(&tick)? == Flow::Stop {
+                ended.stopped = true;
+                break;
+            }
+        }
+    }
+    Ok(ended)
+}
+
+/// The scored-value count of `batch` (at least 1), the divisor of [`run_loop`]'s losses.
+pub fn scored_values(batch: &Batch) -> f64 {
+    batch.total_weight().max(1.0)
+}
+
 /// Trains `start` on `set` (every parameter, closed loop), calling `on_log(iteration, mse)`
 /// every `log_every` iterations. With `dir`, checkpoints there and resumes from its checkpoint.
 pub fn train(
@@ -263,7 +346,6 @@ pub fn train(
         ));
     }
     let batch = Batch::new(&start.model, &nn_sequences(set, 0))?;
-    let scored = batch.total_weight().max(1.0);
     let inputs = inputs_key(&start, set, config);
     let (mut current, mut log) =
         match dir.map(|d| d.join("checkpoint")).filter(|c| c.join("log.json").exists()) {
@@ -283,28 +365,40 @@ pub fn train(
         products: config.products,
     };
     let mut trainer = Trainer::new(&current.model, current.params.clone(), tc)?;
-    while log.iterations < config.max_iterations {
-        let mse = trainer.iterate(&batch).map_err(|e| shift_iteration(e, log.iterations))? / scored;
-        log.iterations += 1;
-        log.mse = mse;
-        if mse < config.target_mse {
-            log.reached_target = true;
-            break;
+    let schedule = Schedule {
+        done: log.iterations,
+        max_iterations: config.max_iterations,
+        every: gcd(config.log_every, config.checkpoint_every),
+        stop_below: Some(config.target_mse),
+    };
+    let ended = run_loop(&mut trainer, &batch, scored_values(&batch), &schedule, |tick| {
+        let mut flow = Flow::Continue;
+        if tick.iteration % config.log_every == 0 {
+            log.curve.push((tick.iteration, tick.loss));
+            flow = on_log(tick.iteration, tick.loss);
         }
-        if log.iterations % config.log_every == 0 {
-            log.curve.push((log.iterations, mse));
-            if on_log(log.iterations, mse) == Flow::Stop {
-                break;
-            }
-        }
-        if let Some(d) = dir.filter(|_| log.iterations % config.checkpoint_every == 0) {
-            current.params.clone_from(trainer.params());
+        if let Some(d) =
+            dir.filter(|_| flow == Flow::Continue && tick.iteration % config.checkpoint_every == 0)
+        {
+            current.params.clone_from(tick.params);
+            log.iterations = tick.iteration;
+            log.mse = tick.loss;
             checkpoint(d, &current, &log, &inputs)?;
         }
+        Ok(flow)
+    })?;
+    if ended.iterations > schedule.done {
+        (log.iterations, log.mse) = (ended.iterations, ended.loss);
     }
+    log.reached_target = ended.reached_target;
     log.curve.push((log.iterations, log.mse));
     current.params = trainer.into_params();
     Ok((current, log))
+}
+
+/// Greatest common divisor (the loop's report interval for two schedules).
+fn gcd(a: usize, b: usize) -> usize {
+    if b == 0 { a.max(1) } else { gcd(b, a % b) }
 }
 
 /// The nn error counts iterations from the trainer's start; report the run's iteration.
@@ -476,6 +570,71 @@ mod tests {
         let (direct, direct_log) = train(start, &set, &config, None, |_, _| Flow::Continue).unwrap();
         assert_eq!(log.iterations, direct_log.iterations);
         assert_eq!(resumed.params, direct.params);
+    }
+
+    fn loop_setup() -> (Trainer, Batch, f64) {
+        let set = sine_set();
+        let start = fresh_model(&set, &quick()).unwrap();
+        let batch = Batch::new(&start.model, &nn_sequences(&set, 0)).unwrap();
+        let tc = TrainConfig {
+            optimiser: quick().optimiser,
+            input_mode: InputMode::ClosedLoop,
+            trainable: Trainable::All,
+            products: quick().products,
+        };
+        let trainer = Trainer::new(&start.model, start.params.clone(), tc).unwrap();
+        let scored = scored_values(&batch);
+        (trainer, batch, scored)
+    }
+
+    #[test]
+    fn run_loop_calls_back_every_n_iterations_from_the_resumed_count_and_at_the_cap() {
+        let (mut trainer, batch, scored) = loop_setup();
+        let schedule = Schedule { done: 5, max_iterations: 27, every: 10, stop_below: None };
+        let mut seen = Vec::new();
+        let ended = run_loop(&mut trainer, &batch, scored, &schedule, |t| {
+            assert!(t.loss.is_finite() && t.loss > 0.0);
+            seen.push(t.iteration);
+            Ok(Flow::Continue)
+        })
+        .unwrap();
+        assert_eq!(seen, [10, 20, 27], "multiples of `every` counted from 0, then the cap");
+        assert_eq!(ended, Ended { iterations: 27, loss: ended.loss, reached_target: false, stopped: false });
+    }
+
+    #[test]
+    fn run_loop_stops_when_the_callback_says_so_or_below_the_target() {
+        let (mut trainer, batch, scored) = loop_setup();
+        let schedule = Schedule { done: 0, max_iterations: 100, every: 4, stop_below: None };
+        let ended = run_loop(&mut trainer, &batch, scored, &schedule, |t| {
+            Ok(if t.iteration == 8 { Flow::Stop } else { Flow::Continue })
+        })
+        .unwrap();
+        assert_eq!((ended.iterations, ended.stopped, ended.reached_target), (8, true, false));
+
+        // A target above any loss stops after the first iteration, before its callback.
+        let (mut trainer, batch, scored) = loop_setup();
+        let schedule = Schedule { done: 0, max_iterations: 100, every: 1, stop_below: Some(1e9) };
+        let mut calls = 0;
+        let ended = run_loop(&mut trainer, &batch, scored, &schedule, |_| {
+            calls += 1;
+            Ok(Flow::Continue)
+        })
+        .unwrap();
+        assert_eq!((ended.iterations, ended.reached_target, calls), (1, true, 0));
+    }
+
+    #[test]
+    fn run_loop_passes_a_callback_error_through_and_runs_nothing_past_the_cap() {
+        let (mut trainer, batch, scored) = loop_setup();
+        let schedule = Schedule { done: 0, max_iterations: 10, every: 5, stop_below: None };
+        let err = run_loop(&mut trainer, &batch, scored, &schedule, |_| Err(Error::data("check", "boom")));
+        assert!(err.unwrap_err().to_string().contains("boom"));
+        let schedule = Schedule { done: 10, max_iterations: 10, every: 5, stop_below: None };
+        let ended =
+            run_loop(&mut trainer, &batch, scored, &schedule, |_| panic!("no iteration is left")).unwrap();
+        assert_eq!(ended.iterations, 10);
+        assert!(ended.loss.is_nan());
     }
 
     #[test]

@@ -6,10 +6,10 @@
 //! Numbers measured with `examples/pd_disturbance_sweep.rs` (1-turn crank, 98 samples): PD
 //! replay turns 0.999 at 0 and 2 N m, 0.978 at 40 N m, 0.412 at 80 N m; ±5° joint noise 1.003.
 
-use babble_lab::experiments::fig2_6::Sizes;
 use babble_lab::experiments::fig2_8::crank_with_diameter;
 use babble_lab::experiments::pd_compare::{disturbed, replay_targets};
 use babble_lab::reproduce::{Experiment, Settings};
+use babble_lab::taskbody::Sizes;
 use babble_lab::tasks::{
     CrankTask, DemoParams, SensorNoise, Task, check_reachable, demonstration, pd_replay,
 };
@@ -71,20 +71,20 @@ fn pd_compare_cells_pair_each_method_with_every_seed() {
 #[test]
 fn fine_tuned_after_one_babbling_motion_the_quick_crank_turns_offline_and_online() {
     use babble_lab::babbling;
-    use babble_lab::experiments::fig2_6::{Condition, fine_tune_to_model, pretrain};
     use babble_lab::experiments::fig2_8::{Feedback, mtrnn_online};
+    use babble_lab::taskbody::{Condition, Resume, fine_tune_to_model, pretrain};
     use babble_lab::training::fine_tune_start;
     use babble_nn::mtrnn::InitialState;
 
     let sizes = Sizes::quick();
     let task = sizes.crank();
     let teaching = demonstration(&task, &DemoParams::default()).unwrap();
-    let set = babbling::generate(&sizes.babbling(Condition::Ap1, 0).unwrap()).unwrap();
-    let (model, _) = pretrain(&set, &sizes.pretraining(0), None).unwrap();
-    let mut tune = sizes.pretraining(0);
-    tune.target_mse = 0.0;
-    let start = fine_tune_start(&model, &teaching, &tune).unwrap();
-    let (outcome, tuned) = fine_tune_to_model(start, &teaching, &task, &sizes, |_| {}).unwrap();
+    let config = sizes.babbling(Condition::Ap1, 0).unwrap();
+    let set = babbling::generate(&config).unwrap();
+    let (model, _) = pretrain(&set, &sizes.pretraining(&config), None).unwrap();
+    let start = fine_tune_start(&model, &teaching, &sizes.tuning(0)).unwrap();
+    let resume = Resume::fresh(start);
+    let (outcome, tuned) = fine_tune_to_model(resume, &teaching, &task, &sizes, |_, _| Ok(())).unwrap();
     let at = outcome.success_iteration.expect("the offline crank should turn within the quick cap");
     assert!(at <= sizes.max_iterations);
     let online = mtrnn_online(

@@ -2,15 +2,20 @@
 //! on the crank lowers the task error, and each check's closed-loop joint angles are really
 //! executed on the crank and scored (not the thesis numbers: those need the full run).
 
-use babble_lab::experiments::fig2_6::{
-    Condition, Sizes, execute_generated, fine_tune_until_success, pretrain,
+use babble_lab::taskbody::{
+    Condition, PretrainBudget, Sizes, execute_generated, fine_tune_until_success, pretrain,
 };
 use babble_lab::tasks::{DemoParams, demonstration};
 use babble_lab::training::fine_tune_start;
 
 /// Quick sizes cut further: 1 turn of the crank in 98 samples, 60 iterations checked every 30.
 fn tiny() -> Sizes {
-    Sizes { max_iterations: 60, check_every: 30, babbling_max_iterations: 40, ..Sizes::quick() }
+    Sizes {
+        max_iterations: 60,
+        check_every: 30,
+        pretrain_budget: PretrainBudget::Fixed { iterations: 40 },
+        ..Sizes::quick()
+    }
 }
 
 #[test]
@@ -23,12 +28,12 @@ fn babbling_pretraining_then_crank_fine_tuning_lower_the_error_and_are_scored_on
     let babbling = sizes.babbling(Condition::Ap1, 0).unwrap();
     assert_eq!(babbling.count, 1, "ap1 is one active-passive motion (§2.3.2)");
     let set = babble_lab::babbling::generate(&babbling).unwrap();
-    let config = babble_lab::training::TrainingConfig { log_every: 10, ..sizes.pretraining(0) };
+    let config = babble_lab::training::TrainingConfig { log_every: 10, ..sizes.pretraining(&babbling) };
     let (model, log) = pretrain(&set, &config, None).unwrap();
     assert_eq!(log.iterations, 40);
     assert!(log.mse < log.curve[0].1, "pre-training error did not fall: {:?}", log.curve);
 
-    let start = fine_tune_start(&model, &teaching, &sizes.pretraining(0)).unwrap();
+    let start = fine_tune_start(&model, &teaching, &sizes.tuning(0)).unwrap();
     let before = execute_generated(&task, &DemoParams::default(), &start, &teaching).unwrap();
     assert_eq!(before.recording.steps, 98, "one executed row per generated step");
     assert!(before.score.progress.is_finite());

@@ -68,16 +68,19 @@ fn each_reading_has_its_own_measured_task_windows() {
 
 #[test]
 fn cache_keys_of_babbling_pretraining_and_teaching_differ_between_readings() {
-    use babble_lab::experiments::fig2_6::{Condition, Sizes};
     use babble_lab::reproduce::{Settings, cache_key};
+    use babble_lab::taskbody::{Condition, Sizes};
     let sizes = |joint_model| {
         let settings = Settings { joint_model, ..Settings::new(true, None, vec!["fig2.6".into()]) };
         Sizes::for_settings(&settings)
     };
     let (rich, literal) = (sizes(JointModel::PassiveRich), sizes(JointModel::Literal));
     // The pre-trained model's key is (babbling config, training config); the teaching
-    // signal's is (task, demonstration parameters), as `fig2_6::pretrained` / `teaching_signal`.
-    let pre = |s: &Sizes| cache_key("pretrained", &(s.babbling(Condition::Ap150, 0), s.pretraining(0)));
+    // signal's is (task, demonstration parameters), as `taskbody::pretrained` / `teaching_signal`.
+    let pre = |s: &Sizes| {
+        let b = s.babbling(Condition::Ap150, 0).unwrap();
+        cache_key("pretrained", &(&b, s.pretraining(&b)))
+    };
     assert_ne!(pre(&rich), pre(&literal));
     let teach = |s: &Sizes| cache_key("crank-teaching", &(s.crank(), s.demo()));
     assert_ne!(teach(&rich), teach(&literal));

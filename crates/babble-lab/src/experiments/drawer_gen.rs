@@ -196,7 +196,7 @@ impl Experiment for DrawerGen {
 /// The §2.4.3.2 claim: ap1 beats none on 4 cycles and EE-only and beats PD under joint noise,
 /// each by the thesis's 100 points (Fisher); the weakest comparison decides. The thesis's
 /// other situations (EE noise, delay: ap1 100 %) have no baseline to test against and are shown.
-fn claim(summary: &Value, sizes: &fig2_6::Sizes) -> Claim {
+fn claim(summary: &Value, sizes: &crate::taskbody::Sizes) -> Claim {
     let rate = |m: &str, s: &str| summary[m][s]["success_rate"].as_f64().unwrap_or(0.0);
     let pairs = [("repeat4", "none"), ("ee_only", "none"), ("joint_noise10", "pd")];
     let parts: Vec<Evidence> = pairs

@@ -49,7 +49,9 @@ use crate::reproduce::{
     Cell, Claim, Context, Event, Evidence, Experiment, Reduced, Settings, Verdict, typed_results,
 };
 use crate::stats::{Observation, compare_censored, kaplan_meier, mean, median, std_dev};
-use crate::training::{TrainedModel, TrainingConfig, fine_tune_start};
+use crate::training::{
+    Flow, Schedule, TrainedModel, TrainingConfig, fine_tune_start, run_loop, scored_values,
+};
 
 /// A condition of Figure 2.12.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -371,7 +373,7 @@ pub fn fine_tune_until_success(
 ) -> Result<FineTuneOutcome> {
     let clock = Instant::now();
     let batch = Batch::new(&start.model, &crate::training::nn_sequences(teaching, 0))?;
-    let scored = batch.total_weight().max(1.0);
+    let scored = scored_values(&batch);
     let tc = TrainConfig {
         optimiser: adam(sizes.learning_rate),
         input_mode: teacher_forced_mode(sizes.teacher_ratio, start.model.n_io()),
@@ -380,31 +382,33 @@ pub fn fine_tune_until_success(
     };
     let mut trainer = Trainer::new(&start.model, start.params.clone(), tc)?;
     let mut current = start;
-    let (mut checks, mut iteration, mut last) = (Vec::new(), 0, Vec::new());
-    while iteration < sizes.max_iterations {
-        let mut loss = f64::NAN;
-        for _ in 0..sizes.check_every.min(sizes.max_iterations - iteration) {
-            loss = trainer.iterate(&batch)? / scored;
-            iteration += 1;
-        }
-        current.params.clone_from(trainer.params());
+    let (mut checks, mut last, mut success) = (Vec::new(), Vec::new(), None);
+    let schedule = Schedule {
+        done: 0,
+        max_iterations: sizes.max_iterations,
+        every: sizes.check_every,
+        stop_below: None,
+    };
+    run_loop(&mut trainer, &batch, scored, &schedule, |tick| {
+        current.params.clone_from(tick.params);
         let run = execute_generated(task, &current, teaching)?;
-        let check = Check { iteration, loss, count: run.score.count, progress: run.score.progress };
+        let check = Check {
+            iteration: tick.iteration,
+            loss: tick.loss,
+            count: run.score.count,
+            progress: run.score.progress,
+        };
         on_check(&check);
         checks.push(check);
         last = run.recording.mechanism;
         if task.succeeded(&run.score) {
-            let seconds = clock.elapsed().as_secs_f64();
-            return Ok(FineTuneOutcome {
-                success_iteration: Some(iteration),
-                seconds,
-                checks,
-                last_mechanism: last,
-            });
+            success = Some(tick.iteration);
+            return Ok(Flow::Stop);
         }
-    }
+        Ok(Flow::Continue)
+    })?;
     Ok(FineTuneOutcome {
-        success_iteration: None,
+        success_iteration: success,
         seconds: clock.elapsed().as_secs_f64(),
         checks,
         last_mechanism: last,

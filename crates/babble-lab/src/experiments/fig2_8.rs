@@ -24,16 +24,15 @@ use serde_json::{Value, json};
 
 use crate::babbling::{BabblingConfig, BabblingMode};
 use crate::error::{Error, Result};
-use crate::output::{read_json, write_csv_text, write_json};
+use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
-use crate::reproduce::{
-    Cell, Claim, Context, Event, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings,
-};
+use crate::reproduce::{Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings};
 use crate::stats::{compare_rates, mean};
+use crate::taskbody::{Sizes, TaskKind, fine_tuned};
 use crate::tasks::{CrankTask, DemoParams, Execution, SensorNoise, Task, check_reachable, execute_measured};
-use crate::training::{TrainedModel, fine_tune_start, fresh_model};
+use crate::training::TrainedModel;
 
-use super::fig2_6::{self, Sizes, TaskKind, fine_tune_to_model, pretrained, teaching_signal};
+use super::fig2_6;
 
 /// Joint-angle channels (0..7) of the 24 IO nodes (Table 2.3).
 pub const ANGLE_DIMS: std::ops::Range<usize> = 0..7;
@@ -114,11 +113,13 @@ pub fn mtrnn_online(
     })
 }
 
-/// Figure 2.6's sizes with this experiment's seed count: 10 full (as Figure 2.6; the thesis
-/// gives none for Figure 2.8), 1 quick (to keep `reproduce --quick` short).
+/// Figure 2.6's sizes (joint model included) with this experiment's seed count: 10 full (as
+/// Figure 2.6; the thesis gives none for Figure 2.8), 1 quick (to keep `reproduce --quick`
+/// short). The crank's fine-tunings are Figure 2.6's ([`fine_tuned`]): in one run folder
+/// Figure 2.8 and the PD comparison reuse them.
 pub fn generalization_sizes(settings: &Settings) -> Sizes {
-    let base = if settings.quick { Sizes::quick() } else { Sizes::full() };
-    Sizes { seeds: settings.seeds_or(if settings.quick { 1 } else { 10 }), ..base }
+    let seeds = settings.seeds_or(if settings.quick { 1 } else { 10 });
+    Sizes { seeds, ..Sizes::for_settings(settings) }
 }
 
 /// The crank of `sizes` with diameter `d` \[m\].
@@ -138,56 +139,6 @@ pub fn babbling_of(sizes: &Sizes, name: &str, seed: u64) -> Result<Option<Babbli
         let count = if count == 150 { sizes.large_babbling_count } else { count };
         BabblingConfig { count, mode, seed, joint_model: sizes.joint_model, ..BabblingConfig::default() }
     }))
-}
-
-/// A model fine-tuned on the crank of `sizes` after the babbling of `babbling` (none: direct
-/// learning), with the first successful iteration (`None`: not by the cap). Cached per
-/// (babbling, seed, sizes), so Figure 2.8 and the PD comparison share it within a run.
-pub fn fine_tuned_crank(
-    ctx: &Context<'_>,
-    experiment: &str,
-    cell: &str,
-    sizes: &Sizes,
-    babbling: Option<&BabblingConfig>,
-    seed: u64,
-) -> Result<(TrainedModel, Option<usize>)> {
-    let name = match babbling {
-        Some(b) => format!("crank-finetuned-{:?}-{}", b.mode, b.count).to_lowercase(),
-        None => "crank-finetuned-none".into(),
-    };
-    let key = (babbling, seed, sizes);
-    let (dir, cached) = ctx.cache.get_or_compute(&name, &key, |dir| {
-        let (model, success) = fine_tune_crank(ctx, experiment, cell, sizes, babbling, seed)?;
-        model.save(&dir.join("model"))?;
-        write_json(&dir.join("success.json"), &success)
-    })?;
-    ctx.progress.event(Event::Artefact { name: &name, cached });
-    Ok((TrainedModel::load(&dir.join("model"))?, read_json(&dir.join("success.json"))?))
-}
-
-fn fine_tune_crank(
-    ctx: &Context<'_>,
-    experiment: &str,
-    cell: &str,
-    sizes: &Sizes,
-    babbling: Option<&BabblingConfig>,
-    seed: u64,
-) -> Result<(TrainedModel, Option<usize>)> {
-    let task = sizes.crank();
-    let teaching = teaching_signal(ctx, TaskKind::Crank, &task, &sizes.demo())?;
-    let mut tune = sizes.pretraining(seed);
-    tune.target_mse = 0.0;
-    let start = match babbling {
-        Some(b) => fine_tune_start(&pretrained(ctx, b, &sizes.pretraining(seed))?.0, &teaching, &tune)?,
-        None => fresh_model(&teaching, &tune)?,
-    };
-    let cap = sizes.max_iterations as f64;
-    let (outcome, last) = fine_tune_to_model(start, &teaching, &task, sizes, |c| {
-        let msg = format!("iteration {}, MSE {:.5}, {:.2} turns", c.iteration, c.mse, c.turns);
-        let fraction = c.iteration as f64 / cap;
-        ctx.progress.event(Event::CellProgress { experiment, cell, fraction, message: &msg });
-    })?;
-    Ok((last, outcome.success_iteration))
 }
 
 /// Figure 2.8: online crank turning at three diameters.
@@ -230,7 +181,8 @@ impl Experiment for Fig2_8 {
         let seed =
             cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
         let babbling = babbling_of(&sizes, name, seed)?;
-        let (model, success) = fine_tuned_crank(ctx, "fig2.8", &cell.id, &sizes, babbling.as_ref(), seed)?;
+        let done = fine_tuned(ctx, "fig2.8", &cell.id, TaskKind::Crank, &sizes, babbling.as_ref(), seed)?;
+        let (model, success) = (done.model, done.outcome.success_iteration);
         let demo = sizes.demo();
         let mut online = json!({});
         for d in DIAMETERS {

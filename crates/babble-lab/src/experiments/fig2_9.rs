@@ -3,7 +3,7 @@
 //! after one active-passive babbling motion of the PR2-like arm (`ap1`, §2.4.2: window 4.0–7.0
 //! s, switch at n = 20).
 //!
-//! The pipeline is Figure 2.6's ([`super::fig2_6`]): pre-training on the babbling (eq. 2.4–2.6,
+//! The pipeline is Figure 2.6's ([`crate::taskbody`]): pre-training on the babbling (eq. 2.4–2.6,
 //! cached), fine-tuning on the drawer's teaching signal (§2.4.2.1) from a fresh `Cs(0)`, a
 //! closed-loop check every K iterations executed offline on the drawer (with the arm's
 //! counterbalance, [`crate::tasks::pr2`]); failed runs count at the cap. The fine-tuned model
@@ -26,7 +26,8 @@ use crate::stats::{Observation, compare_censored, mean, std_dev};
 use crate::tasks::{DemoParams, DrawerTask, Task, demonstration};
 use crate::training::{TrainedModel, fine_tune_start, fresh_model};
 
-use super::fig2_6::{self, Sizes, fine_tune_to_model, pretrained};
+use super::fig2_6;
+use crate::taskbody::{PretrainBudget, Resume, Sizes, fine_tune_to_model, pretrained};
 
 /// One cell's result as stored, read back typed by `reduce`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -52,7 +53,16 @@ pub const CONDITIONS: [&str; 2] = ["none", "ap1"];
 pub fn drawer_sizes(settings: &Settings) -> Sizes {
     let base = if settings.quick { Sizes::quick() } else { Sizes::full() };
     let seeds = settings.seeds_or(if settings.quick { 1 } else { 5 });
-    Sizes { seeds, max_iterations: if settings.quick { 4000 } else { base.max_iterations }, ..base }
+    // The PR2 body model: "the average of number of training iterations for motion
+    // active-passive motor babbling itself is 20000" (Fig. 2.9 caption).
+    let pretrain_budget =
+        if settings.quick { base.pretrain_budget } else { PretrainBudget::Fixed { iterations: 20_000 } };
+    Sizes {
+        seeds,
+        max_iterations: if settings.quick { 4000 } else { base.max_iterations },
+        pretrain_budget,
+        ..base
+    }
 }
 
 /// The drawer task (thesis defaults: 2 cycles, 400 samples).
@@ -117,20 +127,20 @@ fn fine_tune_drawer(
 ) -> Result<(TrainedModel, DrawerOutcome)> {
     let task = drawer_task();
     let teaching = drawer_teaching(ctx, &task)?;
-    let mut tune = sizes.pretraining(seed);
-    tune.target_mse = 0.0;
+    let tune = sizes.tuning(seed);
     let (start, babbling_iterations) = match babbling {
         Some(b) => {
-            let (model, log) = pretrained(ctx, b, &sizes.pretraining(seed))?;
+            let (model, log) = pretrained(ctx, b, &sizes.pretraining(b))?;
             (fine_tune_start(&model, &teaching, &tune)?, log.iterations)
         }
         None => (fresh_model(&teaching, &tune)?, 0),
     };
     let cap = sizes.max_iterations as f64;
-    let (outcome, model) = fine_tune_to_model(start, &teaching, &task, sizes, |c| {
+    let (outcome, model) = fine_tune_to_model(Resume::fresh(start), &teaching, &task, sizes, |c, _| {
         let msg = format!("iteration {}, MSE {:.5}, opening {:.3} m", c.iteration, c.mse, c.turns);
         let fraction = c.iteration as f64 / cap;
         ctx.progress.event(Event::CellProgress { experiment: "fig2.9", cell, fraction, message: &msg });
+        Ok(())
     })?;
     Ok((model, DrawerOutcome { success_iteration: outcome.success_iteration, babbling_iterations }))
 }

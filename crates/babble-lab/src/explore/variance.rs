@@ -24,7 +24,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::dataset::{SCALED_MAX, SCALED_MIN, SequenceSet};
 use crate::error::{Error, Result};
-use crate::training::{TrainedModel, TrainingConfig, fresh_model, nn_sequences};
+use crate::training::{
+    Flow, Schedule, TrainedModel, TrainingConfig, fresh_model, nn_sequences, run_loop, scored_values,
+};
 
 /// Number of joint-angle channels (the first 3 IO channels, Table 2.4).
 pub const JOINT_ANGLES: usize = 3;
@@ -92,15 +94,14 @@ pub fn with_more_sequences(model: &TrainedModel, extra: usize, init: &InitConfig
     m
 }
 
-/// Trains `start` on `set` for `config.iterations`; returns the model and the loss per scored
-/// value every 100 iterations.
+/// Trains `start` on `set` for `config.iterations`; returns the model and `(iterations done,
+/// loss per scored value of the last iteration)` every 100 iterations and at the end.
 pub fn train_smtrnn(
     start: TrainedModel,
     set: &SequenceSet,
     config: &SmtrnnTraining,
 ) -> Result<(TrainedModel, Vec<(usize, f64)>)> {
     let batch = Batch::new(&start.model, &nn_sequences(set, 0))?;
-    let scored = batch.total_weight().max(1.0);
     let tc = TrainConfig {
         optimiser: config.optimiser.clone(),
         input_mode: teacher_forced_mode(config.teacher_ratio, start.model.n_io()),
@@ -109,12 +110,11 @@ pub fn train_smtrnn(
     };
     let mut trainer = Trainer::new(&start.model, start.params.clone(), tc)?;
     let mut curve = Vec::new();
-    for i in 0..config.iterations {
-        let loss = trainer.iterate(&batch)? / scored;
-        if i % 100 == 0 || i + 1 == config.iterations {
-            curve.push((i, loss));
-        }
-    }
+    let schedule = Schedule { done: 0, max_iterations: config.iterations, every: 100, stop_below: None };
+    run_loop(&mut trainer, &batch, scored_values(&batch), &schedule, |tick| {
+        curve.push((tick.iteration, tick.loss));
+        Ok(Flow::Continue)
+    })?;
     Ok((TrainedModel { params: trainer.into_params(), ..start }, curve))
 }
 

@@ -30,7 +30,7 @@
 //!   70° open, a hinge damping of 1–3 N m s/rad or a hinge friction of 1–3 N m do no better.
 //!   The default is 30° (28 cycles, 52 % of the samples passive); Figure 2.6 then counts a
 //!   generated door as successful when it covers at least the cycles the teaching signal's own
-//!   joint angles cover when run offline (`fig2_6::taught_count`), and at most 30.
+//!   joint angles cover when run offline (`taskbody::taught_count`), and at most 30.
 
 use babble_sim::ik::ACTOROID_REACH_POSTURE;
 use babble_sim::mechanisms::{DoorParams, MechanismConfig};

@@ -23,6 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use super::data::GRASP_DIM;
 use crate::error::{Error, Result};
+use crate::training::{Flow, Schedule, run_loop, scored_values};
 
 /// What modulates the body model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -140,16 +141,29 @@ fn run_training(
     };
     let mut trainer = Trainer::new(&model, params, config)?;
     let mut records = Vec::new();
-    for it in 0..settings.iterations {
-        let every = settings.record_every;
-        if every > 0 && it % every == 0 {
-            records.push(record(&model, trainer.params(), seqs, it)?);
-            progress(it, records.last().map_or(f64::NAN, |r| r.mse));
-        }
-        trainer.iterate(&batch)?;
+    let every = settings.record_every;
+    if every > 0 && settings.iterations > 0 {
+        records.push(record(&model, trainer.params(), seqs, 0)?);
+        progress(0, records[0].mse);
     }
+    // Records every `record_every` iterations; the loop's call at the cap is the final record.
+    let schedule = Schedule {
+        done: 0,
+        max_iterations: settings.iterations,
+        every: if every > 0 { every } else { settings.iterations.max(1) },
+        stop_below: None,
+    };
+    run_loop(&mut trainer, &batch, scored_values(&batch), &schedule, |tick| {
+        records.push(record(&model, tick.params, seqs, tick.iteration)?);
+        if tick.iteration < settings.iterations {
+            progress(tick.iteration, records.last().map_or(f64::NAN, |r| r.mse));
+        }
+        Ok(Flow::Continue)
+    })?;
     let params = trainer.into_params();
-    records.push(record(&model, &params, seqs, settings.iterations)?);
+    if settings.iterations == 0 {
+        records.push(record(&model, &params, seqs, 0)?);
+    }
     Ok(Trained { model, params, records })
 }
 

@@ -1,0 +1,739 @@
+//! Chapter 2's pipeline (§2.2, §2.3): a body model learned by pre-training the MTRNN on motor
+//! babbling, then fine-tuning on a task's teaching signal until the network's closed-loop
+//! generation, run offline on the arm, does the task. Figure 2.6 (crank and door), Figure 2.8
+//! (online crank on unseen diameters), the PD comparison of §2.3.4.3 and the PR2-like drawer
+//! (Figure 2.9) are experiments on top of it.
+//!
+//! Artefacts, cached per run folder so that the experiments share them as the thesis says
+//! ("commonly used for different target tasks", §2.2.2):
+//! - `<kind>-teaching`: a task's teaching signal ([`teaching_signal`]);
+//! - `fig2.6-pretrained-<mode>-<count>`: **one body model per (babbling condition, seed)**
+//!   ([`pretrained`]), trained for the thesis's average babbling iterations of the condition
+//!   ([`PretrainBudget::Thesis`], the Fig. 2.6 caption) or to an MSE target
+//!   ([`PretrainBudget::TargetMse`]);
+//! - `<kind>-finetuned-<condition>`: the fine-tuning of a (task, condition, seed) until success
+//!   ([`fine_tuned`]): its checks, the model at its last check (Figure 2.8 runs the crank's
+//!   online) and, at full size, the crank model after [`Sizes::snapshot_iteration`] iterations
+//!   (the PD comparison's "90,000 training iterations", §2.3.4.3).
+//!
+//! Every training runs through the one loop, [`crate::training::run_loop`].
+
+use std::path::Path;
+
+use babble_nn::mtrnn::{Batch, InputMode, TrainConfig, Trainable, Trainer};
+use babble_nn::optim::{Method, OptimiserConfig};
+use babble_sim::JointModel;
+use serde::{Deserialize, Serialize};
+
+use crate::babbling::{self, BabblingConfig, BabblingMode};
+use crate::dataset::SequenceSet;
+use crate::error::Result;
+use crate::output::{read_json, write_json};
+use crate::reproduce::{Context, Event, Settings};
+use crate::tasks::{CrankTask, DemoParams, DoorTask, Execution, Task, demonstration, execute_offline};
+use crate::training::{
+    self, Flow, Schedule, TrainedModel, TrainingConfig, TrainingLog, fine_tune_start, fresh_model,
+    nn_sequences, run_loop, scored_values,
+};
+
+/// Number of joint-angle channels (the first 7 IO channels, Table 2.3).
+const JOINT_ANGLES: usize = 7;
+
+/// Quick door: 2 of the 30 cycles at the thesis's speed (1339 samples / 30 cycles = 44.6
+/// samples per cycle, so 2 cycles take 90 samples).
+const DOOR_QUICK_CYCLES: usize = 2;
+/// Samples of the quick door (see [`DOOR_QUICK_CYCLES`]).
+const DOOR_QUICK_STEPS: usize = 90;
+/// Fine-tuning cap of the quick door.
+const DOOR_QUICK_CAP: usize = 20_000;
+
+/// The two tasks of Figure 2.6.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TaskKind {
+    /// Crank turning (§2.3.3).
+    Crank,
+    /// Door opening and closing (§2.3.3).
+    Door,
+}
+
+impl TaskKind {
+    /// Both tasks, in the figure's order.
+    pub const ALL: [TaskKind; 2] = [Self::Crank, Self::Door];
+
+    /// The id used in cells and summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Crank => "crank",
+            Self::Door => "door",
+        }
+    }
+
+    /// Parses [`TaskKind::name`].
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// Thesis reduction of ap150 vs none (§2.3.4.1, Fig. 2.6).
+    pub(crate) fn thesis_reduction(self) -> &'static str {
+        match self {
+            Self::Crank => "60.7 %",
+            Self::Door => "66.0 %",
+        }
+    }
+}
+
+/// A pre-training condition of Figure 2.6.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Condition {
+    /// Direct learning from random weights.
+    None,
+    /// 150 active-only babbling motions.
+    Active150,
+    /// 1 active-passive babbling motion.
+    Ap1,
+    /// 2 active-passive babbling motions.
+    Ap2,
+    /// 150 active-passive babbling motions.
+    Ap150,
+}
+
+impl Condition {
+    /// All conditions in the figure's order.
+    pub const ALL: [Condition; 5] = [Self::None, Self::Active150, Self::Ap1, Self::Ap2, Self::Ap150];
+
+    /// The id used in cells and summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Active150 => "active150",
+            Self::Ap1 => "ap1",
+            Self::Ap2 => "ap2",
+            Self::Ap150 => "ap150",
+        }
+    }
+
+    /// Parses [`Condition::name`].
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// Babbling mode and thesis motion count (`None` for direct learning).
+    pub fn babbling(self) -> Option<(BabblingMode, usize)> {
+        match self {
+            Self::None => None,
+            Self::Active150 => Some((BabblingMode::Active, 150)),
+            Self::Ap1 => Some((BabblingMode::ActivePassive, 1)),
+            Self::Ap2 => Some((BabblingMode::ActivePassive, 2)),
+            Self::Ap150 => Some((BabblingMode::ActivePassive, 150)),
+        }
+    }
+}
+
+/// Sizes of a run. [`Sizes::full`] is the thesis; [`Sizes::quick`] is CI-sized.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sizes {
+    /// Seeds per condition. Full 10 (§2.3.4.1).
+    pub seeds: usize,
+    /// Fine-tuning iteration cap. Full 160,000 (§2.3.4.1).
+    pub max_iterations: usize,
+    /// Closed-loop check every K iterations. Full 1000 (babble's; the thesis does not say).
+    pub check_every: usize,
+    /// Crank turns of the task. Full 10 (§2.3.3).
+    pub crank_turns: usize,
+    /// Samples of the crank teaching signal. Full 979 (§2.3.3).
+    pub crank_steps: usize,
+    /// Open-close cycles of the door task. Full 30 (§2.3.3).
+    pub door_cycles: usize,
+    /// Samples of the door teaching signal. Full 1339 (§2.3.3).
+    pub door_steps: usize,
+    /// Fine-tuning iteration cap of the door. Full 160,000 (§2.3.4.1).
+    pub door_max_iterations: usize,
+    /// Motions of the "150" babbling sets. Full 150 (§2.3.2).
+    pub large_babbling_count: usize,
+    /// How long pre-training runs. Full [`PretrainBudget::Thesis`] (the Fig. 2.6 caption's
+    /// average babbling iterations per condition); quick [`PretrainBudget::TargetMse`].
+    #[serde(default = "target_mse_budget")]
+    pub pretrain_budget: PretrainBudget,
+    /// Pre-training iteration cap of [`PretrainBudget::TargetMse`]. Full 160,000 (the thesis's
+    /// cap; it trains babbling "until the error is minimised").
+    pub babbling_max_iterations: usize,
+    /// [`PretrainBudget::TargetMse`] stops below this MSE per scored value. Full 1e-4 (babble's
+    /// [`TrainingConfig`] default). Measured under `literal` (session 5): ap1 stops after 761
+    /// iterations, ap150 never does by 160,000.
+    pub babbling_target_mse: f64,
+    /// Optimiser of pre-training. Full: plain gradient descent (eq. 2.5, 2.6) with the
+    /// [`TrainingConfig`] default alpha (its docs give the measurements behind it).
+    pub optimiser: OptimiserConfig,
+    /// Optimiser of fine-tuning. Full: plain gradient descent with alpha
+    /// [`FINE_TUNE_ALPHA`]; quick: the pre-training optimiser (Adam).
+    pub fine_tune_optimiser: OptimiserConfig,
+    /// Reading of the §2.3.1 joint friction and damping ([`JointModel`]) of babbling, the
+    /// demonstrations and every check. Default `passive-rich`; the run's
+    /// [`Settings::joint_model`].
+    #[serde(default = "literal_joint_model")]
+    pub joint_model: JointModel,
+    /// Fine-tuning iterations of the crank model of the PD comparison (§2.3.4.3: "with 90,000
+    /// training iterations"): full `Some(90_000)`; quick `None` (the model at its first
+    /// successful check, as Figure 2.8 uses). See [`fine_tuned`].
+    #[serde(default)]
+    pub snapshot_iteration: Option<usize>,
+}
+
+/// How long the body model is pre-trained on babbling (§2.3.4.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "rule")]
+pub enum PretrainBudget {
+    /// The thesis's average babbling iterations (Fig. 2.6 caption): 27,000 for 150 active
+    /// motions, 5,800 / 10,000 / 20,000 for 1 / 2 / 150 active-passive motions; one active
+    /// motion (Figure 2.8 only; the thesis gives no number) gets ap1's 5,800 (choice); other
+    /// motion counts fall back to [`PretrainBudget::TargetMse`]. The thesis reports averages
+    /// over its runs, so babble runs each body model for the average.
+    Thesis,
+    /// A fixed number of iterations (the PR2-like drawer: 20,000, §2.4.3).
+    Fixed {
+        /// Iterations.
+        iterations: usize,
+    },
+    /// Until the MSE per scored value is below [`Sizes::babbling_target_mse`], at most
+    /// [`Sizes::babbling_max_iterations`] (babble's rule before the thesis's budgets).
+    TargetMse,
+}
+
+/// Sizes written before [`Sizes::pretrain_budget`] existed trained to the MSE target.
+fn target_mse_budget() -> PretrainBudget {
+    PretrainBudget::TargetMse
+}
+
+/// The thesis's average babbling iterations of `mode` with `count` motions
+/// ([`PretrainBudget::Thesis`]), `None` for a count the thesis does not report.
+pub fn thesis_babbling_iterations(mode: BabblingMode, count: usize) -> Option<usize> {
+    match (mode, count) {
+        (BabblingMode::Active, 150) => Some(27_000),
+        (BabblingMode::Active, 1) | (BabblingMode::ActivePassive, 1) => Some(5_800),
+        (BabblingMode::ActivePassive, 2) => Some(10_000),
+        (BabblingMode::ActivePassive, 150) => Some(20_000),
+        _ => None,
+    }
+}
+
+/// Summaries written before [`Sizes::joint_model`] existed ran under `literal`.
+fn literal_joint_model() -> JointModel {
+    JointModel::Literal
+}
+
+/// Plain-GD learning rate of fine-tuning on one task sequence (979 / 1339 samples), on the
+/// summed error of eq. 2.4. GD's stable step shrinks with the number of scored values the sum
+/// runs over, so one sequence tolerates a far larger alpha than 150 babbling sequences.
+/// Measured with `examples/lr_probe.rs` on the 979-sample crank, direct learning, 2000
+/// iterations (MSE at 200 -> 2000): 1e-3 1.76e-3 -> 1.75e-3, 3e-3 1.80e-3 -> 1.75e-3, 1e-2
+/// 2.06e-3 -> 1.79e-3 (an initial jump), 3e-2 diverges to the saturated 0.217; 3e-3 over
+/// 20,000 iterations: 1.75e-3 (2000) -> 1.70e-3 (10,000) -> 1.57e-3 (20,000), steady and
+/// accelerating; 1e-2 over 20,000: 1.79e-3 -> 1.64e-3 -> 1.49e-3, a little faster after its
+/// initial jump but within 3x of the diverging 3e-2, so 3e-3 keeps the stability margin.
+/// Whether either reaches a turning crank by the 160,000 cap is what the full run measures.
+pub const FINE_TUNE_ALPHA: f64 = 3e-3;
+
+fn gradient_descent(alpha: f64) -> OptimiserConfig {
+    OptimiserConfig {
+        method: Method::GradientDescent,
+        learning_rate: alpha,
+        init_learning_rate: alpha,
+        clip_norm: None,
+    }
+}
+
+impl Sizes {
+    /// The thesis's sizes.
+    pub fn full() -> Self {
+        Self {
+            seeds: 10,
+            max_iterations: 160_000,
+            check_every: 1000,
+            crank_turns: 10,
+            crank_steps: 979,
+            door_cycles: 30,
+            door_steps: 1339,
+            door_max_iterations: 160_000,
+            large_babbling_count: 150,
+            pretrain_budget: PretrainBudget::Thesis,
+            babbling_max_iterations: 160_000,
+            babbling_target_mse: 1e-4,
+            optimiser: TrainingConfig::default().optimiser,
+            fine_tune_optimiser: gradient_descent(FINE_TUNE_ALPHA),
+            joint_model: JointModel::default(),
+            snapshot_iteration: Some(PD_COMPARISON_ITERATIONS),
+        }
+    }
+
+    /// CI-sized: 3 seeds, 1 crank turn (98 samples, the thesis's speed), "150" babbling sets
+    /// of 10 motions pre-trained for at most 2000 iterations, Adam lr 1e-3 (plain GD at alpha
+    /// 1e-4 hardly moves in a few thousand iterations), a cap of 20,000 fine-tuning iterations
+    /// checked every 250. Measured: direct learning, seed 0, completes the turn at 8000
+    /// iterations (0.45 ms per iteration); with a cap of 3000 no condition succeeded (the
+    /// generated turn stops at 0.93: the last samples are the last to be learned).
+    pub fn quick() -> Self {
+        Self {
+            seeds: 3,
+            max_iterations: 20_000,
+            check_every: 250,
+            crank_turns: 1,
+            crank_steps: 98,
+            door_cycles: DOOR_QUICK_CYCLES,
+            door_steps: DOOR_QUICK_STEPS,
+            door_max_iterations: DOOR_QUICK_CAP,
+            large_babbling_count: 10,
+            pretrain_budget: PretrainBudget::TargetMse,
+            babbling_max_iterations: 2000,
+            babbling_target_mse: 1e-4,
+            optimiser: quick_adam(),
+            fine_tune_optimiser: quick_adam(),
+            joint_model: JointModel::default(),
+            snapshot_iteration: None,
+        }
+    }
+
+    /// Sizes for `settings` (quick or full; `--seeds` overrides the seed count).
+    pub fn for_settings(settings: &Settings) -> Self {
+        let base = if settings.quick { Self::quick() } else { Self::full() };
+        Self { seeds: settings.seeds_or(base.seeds), joint_model: settings.joint_model, ..base }
+    }
+
+    /// The demonstration and check parameters under [`Sizes::joint_model`].
+    pub fn demo(&self) -> DemoParams {
+        DemoParams { joint_model: self.joint_model, ..DemoParams::default() }
+    }
+
+    /// The crank task at these sizes (thesis crank, fewer turns in quick runs).
+    pub fn crank(&self) -> Task {
+        Task::Crank(CrankTask { turns: self.crank_turns, steps: self.crank_steps, ..CrankTask::default() })
+    }
+
+    /// The door task at these sizes (babble's door, fewer cycles in quick runs).
+    pub fn door(&self) -> Task {
+        Task::Door(DoorTask { cycles: self.door_cycles, steps: self.door_steps, ..DoorTask::default() })
+    }
+
+    /// The task of `kind` at these sizes.
+    pub fn task(&self, kind: TaskKind) -> Task {
+        match kind {
+            TaskKind::Crank => self.crank(),
+            TaskKind::Door => self.door(),
+        }
+    }
+
+    /// The fine-tuning sizes of `kind` (the door has its own cap).
+    pub fn for_task(&self, kind: TaskKind) -> Sizes {
+        match kind {
+            TaskKind::Crank => self.clone(),
+            TaskKind::Door => Sizes { max_iterations: self.door_max_iterations, ..self.clone() },
+        }
+    }
+
+    /// The babbling set of `condition` for `seed` (`None` for direct learning); "150" sets have
+    /// [`Sizes::large_babbling_count`] motions.
+    pub fn babbling(&self, condition: Condition, seed: u64) -> Option<BabblingConfig> {
+        let (mode, count) = condition.babbling()?;
+        let count = if count == 150 { self.large_babbling_count } else { count };
+        Some(BabblingConfig { count, mode, seed, joint_model: self.joint_model, ..BabblingConfig::default() })
+    }
+
+    /// Training config of pre-training on `babbling` (the network's initial weights from
+    /// `babbling.seed`), for as long as [`Sizes::pretrain_budget`] says.
+    pub fn pretraining(&self, babbling: &BabblingConfig) -> TrainingConfig {
+        let rule = match self.pretrain_budget {
+            PretrainBudget::Thesis => thesis_babbling_iterations(babbling.mode, babbling.count),
+            PretrainBudget::Fixed { iterations } => Some(iterations),
+            PretrainBudget::TargetMse => None,
+        };
+        let (max_iterations, target_mse) = match rule {
+            Some(n) => (n, 0.0),
+            None => (self.babbling_max_iterations, self.babbling_target_mse),
+        };
+        let mut c = TrainingConfig {
+            max_iterations,
+            target_mse,
+            optimiser: self.optimiser.clone(),
+            ..TrainingConfig::default()
+        };
+        c.init.seed = babbling.seed;
+        c
+    }
+
+    /// The initialisation of fine-tuning and direct learning for `seed`: the initial states
+    /// (and, for direct learning, the weights) drawn as [`TrainingConfig::init`] says.
+    pub fn tuning(&self, seed: u64) -> TrainingConfig {
+        let mut c =
+            TrainingConfig { optimiser: self.fine_tune_optimiser.clone(), ..TrainingConfig::default() };
+        c.init.seed = seed;
+        c.target_mse = 0.0;
+        c
+    }
+
+    /// These sizes as part of an artefact's cache key: the seed count does not change a cell.
+    fn keyed(&self) -> Sizes {
+        Sizes { seeds: 0, ..self.clone() }
+    }
+}
+
+/// Fine-tuning iterations of the PD comparison's model (§2.3.4.3).
+pub const PD_COMPARISON_ITERATIONS: usize = 90_000;
+
+/// Adam with rate 1e-3 (the quick runs' optimiser).
+fn quick_adam() -> OptimiserConfig {
+    OptimiserConfig {
+        method: Method::Adam { beta1: 0.9, beta2: 0.999, epsilon: 1e-8 },
+        learning_rate: 1e-3,
+        init_learning_rate: 1e-3,
+        clip_norm: None,
+    }
+}
+
+/// Pre-trains on the babbling set `set` from random weights (seed in `config.init.seed`);
+/// with `checkpoints`, saves there and resumes from there ([`training::train`]).
+pub fn pretrain(
+    set: &SequenceSet,
+    config: &TrainingConfig,
+    checkpoints: Option<&Path>,
+) -> Result<(TrainedModel, TrainingLog)> {
+    training::train(fresh_model(set, config)?, set, config, checkpoints, |_, _| Flow::Continue)
+}
+
+/// Generates the crank sequence closed loop from initial state 0 of `model` and runs its 7
+/// joint angles (unscaled, rows 1.. of the generation) offline on `task`.
+pub fn execute_generated(
+    task: &Task,
+    demo: &DemoParams,
+    model: &TrainedModel,
+    teaching: &SequenceSet,
+) -> Result<Execution> {
+    let steps = teaching.sequences.first().map_or(0, |s| s.steps);
+    let targets = model.offline_targets(teaching, steps, JOINT_ANGLES, "crank teaching signal")?;
+    execute_offline(task, demo, &targets)
+}
+
+/// One closed-loop check during fine-tuning.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Check {
+    /// Iterations done.
+    pub iteration: usize,
+    /// Training MSE per scored value at that iteration.
+    pub mse: f64,
+    /// Progress of the offline run: crank turns (fractional: max displacement / 2π); door:
+    /// largest angle \[deg\] (the field keeps its crank name so older cell files still read).
+    pub turns: f64,
+    /// Completed turns (door: completed cycles).
+    pub count: usize,
+}
+
+/// How fine-tuning ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FineTuneOutcome {
+    /// Turns or cycles of the teaching signal's own joint angles run offline
+    /// ([`taught_count`]); 0 in cells recorded before it was measured.
+    #[serde(default)]
+    pub taught_count: usize,
+    /// First checked iteration whose generation completes exactly the taught turns or cycles
+    /// ([`crate::tasks::TaskScore::completes`]); `None` = not by the cap.
+    pub success_iteration: Option<usize>,
+    /// Every check, in order.
+    pub checks: Vec<Check>,
+}
+
+/// Fine-tunes `start` on `teaching` (closed loop, every parameter) until the generated motion
+/// completes the task's turns, checking every `sizes.check_every` iterations, up to
+/// `sizes.max_iterations`. `on_check` sees each check (progress).
+pub fn fine_tune_until_success(
+    start: TrainedModel,
+    teaching: &SequenceSet,
+    task: &Task,
+    sizes: &Sizes,
+    mut on_check: impl FnMut(&Check),
+) -> Result<FineTuneOutcome> {
+    let resume = Resume::fresh(start);
+    fine_tune_to_model(resume, teaching, task, sizes, |c, _| {
+        on_check(c);
+        Ok(())
+    })
+    .map(|(outcome, _)| outcome)
+}
+
+/// Where a fine-tuning starts: from `model` with `checks` already done (a resumed run; the
+/// last check's iteration is the iterations done), or fresh.
+#[derive(Debug, Clone)]
+pub struct Resume {
+    /// The model to continue from.
+    pub model: TrainedModel,
+    /// The checks done so far (none for a fresh start).
+    pub checks: Vec<Check>,
+}
+
+impl Resume {
+    /// A fresh start from `model`.
+    pub fn fresh(model: TrainedModel) -> Self {
+        Self { model, checks: Vec::new() }
+    }
+}
+
+/// [`fine_tune_until_success`] from `from`, also returning the model at the last check (the
+/// successful one, or the one at the cap). `on_check` sees each check with the model at it
+/// (progress, checkpoints, snapshots); its error stops the run.
+pub fn fine_tune_to_model(
+    from: Resume,
+    teaching: &SequenceSet,
+    task: &Task,
+    sizes: &Sizes,
+    mut on_check: impl FnMut(&Check, &TrainedModel) -> Result<()>,
+) -> Result<(FineTuneOutcome, TrainedModel)> {
+    let demo = sizes.demo();
+    let Resume { model: mut current, mut checks } = from;
+    let batch = Batch::new(&current.model, &nn_sequences(teaching, 0))?;
+    let tc = fine_tune_config(sizes);
+    let mut trainer = Trainer::new(&current.model, current.params.clone(), tc)?;
+    let required = task_turns(task);
+    let taught = taught_count(task, &demo, teaching)?;
+    let completes = |count: usize| (taught.min(required)..=required).contains(&count);
+    let outcome = |checks: Vec<Check>, success| FineTuneOutcome {
+        taught_count: taught,
+        success_iteration: success,
+        checks,
+    };
+    if let Some(last) = checks.last().filter(|c| completes(c.count)) {
+        let success = Some(last.iteration);
+        return Ok((outcome(checks, success), current));
+    }
+    let schedule = Schedule {
+        done: checks.last().map_or(0, |c| c.iteration),
+        max_iterations: sizes.max_iterations,
+        every: sizes.check_every,
+        stop_below: None,
+    };
+    let mut success = None;
+    run_loop(&mut trainer, &batch, scored_values(&batch), &schedule, |tick| {
+        current.params.clone_from(tick.params);
+        let run = execute_generated(task, &demo, &current, teaching)?;
+        let check = Check {
+            iteration: tick.iteration,
+            mse: tick.loss,
+            turns: run.score.progress,
+            count: run.score.count,
+        };
+        checks.push(check);
+        on_check(&check, &current)?;
+        if completes(run.score.count) {
+            success = Some(tick.iteration);
+            return Ok(Flow::Stop);
+        }
+        Ok(Flow::Continue)
+    })?;
+    Ok((outcome(checks, success), current))
+}
+
+/// Turns or cycles that the teaching signal's own joint angles complete when run offline as
+/// set points ([`execute_offline`], as a generated motion is checked).
+///
+/// A generated motion succeeds when it completes at least this many (capped at the task's
+/// count) and no more than the task's count. Under `literal` and for the crank under
+/// `passive-rich` the teaching completes all of them, so success is the task's exact count;
+/// under `passive-rich` no measured door window gives a teaching signal that covers all 30
+/// cycles (28 at the default 30°, `examples/joint_model_probe.rs`), so a generation that
+/// reproduces the taught motion is not failed for the cycles the teaching itself misses.
+pub fn taught_count(task: &Task, demo: &DemoParams, teaching: &SequenceSet) -> Result<usize> {
+    let targets = crate::tasks::replay_targets(teaching)?;
+    Ok(execute_offline(task, demo, &targets)?.score.count)
+}
+
+/// Count of [`crate::tasks::TaskScore::count`] that is a success: every taught turn or cycle,
+/// no more ([`crate::tasks::TaskScore::completes`]).
+pub fn task_turns(task: &Task) -> usize {
+    match task {
+        Task::Crank(c) => c.turns,
+        Task::Door(d) => d.cycles,
+        Task::Drawer(d) => d.cycles,
+    }
+}
+
+/// The teaching signal of `task` (cached as npz under `<kind>-teaching`).
+pub fn teaching_signal(
+    ctx: &Context<'_>,
+    kind: TaskKind,
+    task: &Task,
+    demo: &DemoParams,
+) -> Result<SequenceSet> {
+    let name = format!("{}-teaching", kind.name());
+    let (dir, cached) = ctx.cache.get_or_compute(&name, &(task, demo), |dir| {
+        demonstration(task, demo)?.write_npz(&dir.join("teaching.npz"))
+    })?;
+    ctx.progress.event(Event::Artefact { name: &name, cached });
+    SequenceSet::read_npz(&dir.join("teaching.npz"))
+}
+
+/// The pre-trained model of (babbling, seed), cached, with its training log.
+pub fn pretrained(
+    ctx: &Context<'_>,
+    babbling: &BabblingConfig,
+    config: &TrainingConfig,
+) -> Result<(TrainedModel, TrainingLog)> {
+    let name = format!("fig2.6-pretrained-{:?}-{}", babbling.mode, babbling.count).to_lowercase();
+    let key = (babbling, config);
+    let (dir, cached) = ctx.cache.get_or_compute(&name, &key, |dir| {
+        let set = babbling::generate(babbling)?;
+        // Checkpoints in the cache's work folder: a killed run resumes the pre-training.
+        let work = ctx.cache.work_folder(&name, &key)?;
+        let (model, log) = pretrain(&set, config, Some(&work))?;
+        model.save(&dir.join("model"))?;
+        write_json(&dir.join("log.json"), &log)
+    })?;
+    ctx.cache.finish_work(&name, &key);
+    ctx.progress.event(Event::Artefact { name: &name, cached });
+    Ok((TrainedModel::load(&dir.join("model"))?, read_json(&dir.join("log.json"))?))
+}
+
+/// A fine-tuning of one (task, condition, seed) as [`fine_tuned`] caches it.
+#[derive(Debug, Clone)]
+pub struct FineTuned {
+    /// Checks and success.
+    pub outcome: FineTuneOutcome,
+    /// The model at the last check (the successful one, or the one at the cap).
+    pub model: TrainedModel,
+    /// Pre-training's log (`None` for direct learning).
+    pub babbling: Option<TrainingLog>,
+    /// The model after [`Sizes::snapshot_iteration`] iterations, when the sizes ask for one
+    /// and the cap allows it.
+    pub snapshot: Option<TrainedModel>,
+}
+
+/// The cached fine-tuning of `kind` after `babbling` (`None`: direct learning from random
+/// weights) for `seed`, at `sizes` (already [`Sizes::for_task`]); `experiment` and `cell` name
+/// the progress events.
+///
+/// The run checkpoints its model and checks every [`CHECKPOINT_CHECKS`] checks in the cache's
+/// work folder and resumes from there (exactly, for plain gradient descent, whose state is the
+/// parameters; Adam's moments are not kept). When a snapshot is asked for and the run succeeds
+/// before it, training goes on from the successful model to the snapshot's iteration without
+/// checks: with plain gradient descent that is the model an uninterrupted run would have.
+pub fn fine_tuned(
+    ctx: &Context<'_>,
+    experiment: &str,
+    cell: &str,
+    kind: TaskKind,
+    sizes: &Sizes,
+    babbling: Option<&BabblingConfig>,
+    seed: u64,
+) -> Result<FineTuned> {
+    let name = match babbling {
+        Some(b) => format!("{}-finetuned-{:?}-{}", kind.name(), b.mode, b.count).to_lowercase(),
+        None => format!("{}-finetuned-none", kind.name()),
+    };
+    let keyed = sizes.keyed();
+    let key = (kind, &keyed, babbling, seed);
+    let (dir, cached) = ctx.cache.get_or_compute(&name, &key, |dir| {
+        let work = ctx.cache.work_folder(&name, &key)?;
+        let done = fine_tune_fresh_or_resumed(ctx, experiment, cell, kind, sizes, babbling, seed, &work)?;
+        done.model.save(&dir.join("model"))?;
+        if let Some(s) = &done.snapshot {
+            s.save(&dir.join("snapshot"))?;
+        }
+        write_json(&dir.join("outcome.json"), &done.outcome)?;
+        write_json(&dir.join("babbling.json"), &done.babbling)
+    })?;
+    ctx.cache.finish_work(&name, &key);
+    ctx.progress.event(Event::Artefact { name: &name, cached });
+    let snapshot = dir.join("snapshot");
+    Ok(FineTuned {
+        outcome: read_json(&dir.join("outcome.json"))?,
+        model: TrainedModel::load(&dir.join("model"))?,
+        babbling: read_json(&dir.join("babbling.json"))?,
+        snapshot: if snapshot.is_dir() { Some(TrainedModel::load(&snapshot)?) } else { None },
+    })
+}
+
+/// Checks between two checkpoints of [`fine_tuned`] (10,000 iterations at full size).
+pub const CHECKPOINT_CHECKS: usize = 10;
+
+#[allow(clippy::too_many_arguments)]
+fn fine_tune_fresh_or_resumed(
+    ctx: &Context<'_>,
+    experiment: &str,
+    cell: &str,
+    kind: TaskKind,
+    sizes: &Sizes,
+    babbling: Option<&BabblingConfig>,
+    seed: u64,
+    work: &Path,
+) -> Result<FineTuned> {
+    let task = sizes.task(kind);
+    let teaching = teaching_signal(ctx, kind, &task, &sizes.demo())?;
+    let tune = sizes.tuning(seed);
+    let (start, babbling_log) = match babbling {
+        Some(b) => {
+            let (model, log) = pretrained(ctx, b, &sizes.pretraining(b))?;
+            (fine_tune_start(&model, &teaching, &tune)?, Some(log))
+        }
+        None => (fresh_model(&teaching, &tune)?, None),
+    };
+    let (ckpt, snap) = (work.join("checkpoint"), work.join("snapshot"));
+    let resume = if ckpt.join("checks.json").exists() {
+        Resume { model: TrainedModel::load(&ckpt)?, checks: read_json(&ckpt.join("checks.json"))? }
+    } else {
+        Resume::fresh(start)
+    };
+    let cap = sizes.max_iterations as f64;
+    let mut all = resume.checks.clone();
+    let wanted = sizes.snapshot_iteration.filter(|&n| n <= sizes.max_iterations);
+    let (outcome, model) = fine_tune_to_model(resume, &teaching, &task, sizes, |c, model| {
+        let msg = format!("iteration {}, MSE {:.5}, progress {:.2}", c.iteration, c.mse, c.turns);
+        let fraction = c.iteration as f64 / cap;
+        ctx.progress.event(Event::CellProgress { experiment, cell, fraction, message: &msg });
+        if wanted == Some(c.iteration) {
+            model.save(&snap)?;
+        }
+        all.push(*c);
+        if c.iteration % (CHECKPOINT_CHECKS * sizes.check_every.max(1)) == 0 {
+            model.save(&ckpt)?;
+            write_json(&ckpt.join("checks.json"), &all)?;
+        }
+        Ok(())
+    })?;
+    let snapshot = match wanted {
+        None => None,
+        Some(_) if snap.is_dir() => Some(TrainedModel::load(&snap)?),
+        Some(n) => Some(train_on(
+            model.clone(),
+            &teaching,
+            sizes,
+            outcome.checks.last().map_or(0, |c| c.iteration),
+            n,
+        )?),
+    };
+    Ok(FineTuned { outcome, model, babbling: babbling_log, snapshot })
+}
+
+/// Fine-tunes `model` (after `done` iterations) on `teaching` to `until` iterations, without
+/// checks.
+fn train_on(
+    model: TrainedModel,
+    teaching: &SequenceSet,
+    sizes: &Sizes,
+    done: usize,
+    until: usize,
+) -> Result<TrainedModel> {
+    let batch = Batch::new(&model.model, &nn_sequences(teaching, 0))?;
+    let tc = fine_tune_config(sizes);
+    let mut trainer = Trainer::new(&model.model, model.params.clone(), tc)?;
+    let schedule = Schedule { done, max_iterations: until, every: until.max(1), stop_below: None };
+    run_loop(&mut trainer, &batch, scored_values(&batch), &schedule, |_| Ok(Flow::Continue))?;
+    Ok(TrainedModel { params: trainer.into_params(), ..model })
+}
+
+/// Fine-tuning's trainer config: every parameter, closed loop (eq. 2.3), the sizes' optimiser.
+fn fine_tune_config(sizes: &Sizes) -> TrainConfig {
+    TrainConfig {
+        optimiser: sizes.fine_tune_optimiser.clone(),
+        input_mode: InputMode::ClosedLoop,
+        trainable: Trainable::All,
+        ..TrainConfig::default()
+    }
+}
