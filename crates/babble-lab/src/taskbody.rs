@@ -13,8 +13,11 @@
 //!   ([`PretrainBudget::TargetMse`]);
 //! - `<kind>-finetuned-<condition>`: the fine-tuning of a (task, condition, seed) until success
 //!   ([`fine_tuned`]): its checks, the model at its last check (Figure 2.8 runs the crank's
-//!   online) and, at full size, the crank model after [`Sizes::snapshot_iteration`] iterations
-//!   (the PD comparison's "90,000 training iterations", §2.3.4.3).
+//!   online) and, when the run gets that far, the crank model after
+//!   [`Sizes::snapshot_iteration`] iterations (the PD comparison's "90,000 training
+//!   iterations", §2.3.4.3);
+//! - `<kind>-finetuned-<condition>-snapshot`: that model for a run that succeeded earlier,
+//!   trained on from its success ([`snapshot_model`]; only the PD comparison asks for it).
 //!
 //! Every training runs through the one loop, [`crate::training::run_loop`].
 
@@ -27,7 +30,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::babbling::{self, BabblingConfig, BabblingMode};
 use crate::dataset::SequenceSet;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::output::{read_json, write_json};
 use crate::reproduce::{Context, Event, Settings};
 use crate::tasks::{CrankTask, DemoParams, DoorTask, Execution, Task, demonstration, execute_offline};
@@ -177,7 +180,7 @@ pub struct Sizes {
     pub joint_model: JointModel,
     /// Fine-tuning iterations of the crank model of the PD comparison (§2.3.4.3: "with 90,000
     /// training iterations"): full `Some(90_000)`; quick `None` (the model at its first
-    /// successful check, as Figure 2.8 uses). See [`fine_tuned`].
+    /// successful check, as Figure 2.8 uses). See [`snapshot_model`].
     #[serde(default)]
     pub snapshot_iteration: Option<usize>,
 }
@@ -328,7 +331,10 @@ impl Sizes {
     pub fn for_task(&self, kind: TaskKind) -> Sizes {
         match kind {
             TaskKind::Crank => self.clone(),
-            TaskKind::Door => Sizes { max_iterations: self.door_max_iterations, ..self.clone() },
+            // The PD comparison's snapshot (§2.3.4.3) is of the crank only.
+            TaskKind::Door => {
+                Sizes { max_iterations: self.door_max_iterations, snapshot_iteration: None, ..self.clone() }
+            }
         }
     }
 
@@ -601,7 +607,7 @@ pub struct FineTuned {
     /// Pre-training's log (`None` for direct learning).
     pub babbling: Option<TrainingLog>,
     /// The model after [`Sizes::snapshot_iteration`] iterations, when the sizes ask for one
-    /// and the cap allows it.
+    /// and the run got that far (it stops at its success); [`snapshot_model`] gives it always.
     pub snapshot: Option<TrainedModel>,
 }
 
@@ -611,9 +617,9 @@ pub struct FineTuned {
 ///
 /// The run checkpoints its model and checks every [`CHECKPOINT_CHECKS`] checks in the cache's
 /// work folder and resumes from there (exactly, for plain gradient descent, whose state is the
-/// parameters; Adam's moments are not kept). When a snapshot is asked for and the run succeeds
-/// before it, training goes on from the successful model to the snapshot's iteration without
-/// checks: with plain gradient descent that is the model an uninterrupted run would have.
+/// parameters; Adam's moments are not kept).
+/// The run saves the model at [`Sizes::snapshot_iteration`] when it gets that far;
+/// [`snapshot_model`] continues a run that succeeded earlier.
 pub fn fine_tuned(
     ctx: &Context<'_>,
     experiment: &str,
@@ -623,10 +629,7 @@ pub fn fine_tuned(
     babbling: Option<&BabblingConfig>,
     seed: u64,
 ) -> Result<FineTuned> {
-    let name = match babbling {
-        Some(b) => format!("{}-finetuned-{:?}-{}", kind.name(), b.mode, b.count).to_lowercase(),
-        None => format!("{}-finetuned-none", kind.name()),
-    };
+    let name = fine_tuned_name(kind, babbling);
     let keyed = sizes.keyed();
     let key = (kind, &keyed, babbling, seed);
     let (dir, cached) = ctx.cache.get_or_compute(&name, &key, |dir| {
@@ -648,6 +651,58 @@ pub fn fine_tuned(
         babbling: read_json(&dir.join("babbling.json"))?,
         snapshot: if snapshot.is_dir() { Some(TrainedModel::load(&snapshot)?) } else { None },
     })
+}
+
+/// The cache name of a [`fine_tuned`] run: `<task>-finetuned-<mode>-<count>` or
+/// `<task>-finetuned-none`.
+fn fine_tuned_name(kind: TaskKind, babbling: Option<&BabblingConfig>) -> String {
+    match babbling {
+        Some(b) => format!("{}-finetuned-{:?}-{}", kind.name(), b.mode, b.count).to_lowercase(),
+        None => format!("{}-finetuned-none", kind.name()),
+    }
+}
+
+/// The model after [`Sizes::snapshot_iteration`] fine-tuning iterations of the cached
+/// [`fine_tuned`] run (the PD comparison's "90,000 training iterations", §2.3.4.3), or its
+/// final model when the sizes ask for no snapshot or the cap comes first.
+///
+/// A run that got past the snapshot's iteration saved it on the way. One that succeeded
+/// earlier stopped there; it is continued from its successful model to the snapshot's
+/// iteration without checks, as a cached artefact of its own (`<run>-snapshot`): with plain
+/// gradient descent, whose state is the parameters, that is the model an uninterrupted run
+/// would have had (Adam's moments are not kept). So only the experiment that needs a snapshot
+/// pays for it, and Figure 2.6's runs stop at their success.
+pub fn snapshot_model(
+    ctx: &Context<'_>,
+    experiment: &str,
+    cell: &str,
+    kind: TaskKind,
+    sizes: &Sizes,
+    babbling: Option<&BabblingConfig>,
+    seed: u64,
+) -> Result<TrainedModel> {
+    let done = fine_tuned(ctx, experiment, cell, kind, sizes, babbling, seed)?;
+    let Some(n) = sizes.snapshot_iteration.filter(|&n| n <= sizes.max_iterations) else {
+        return Ok(done.model);
+    };
+    if let Some(snapshot) = done.snapshot {
+        return Ok(snapshot);
+    }
+    let last = done.outcome.checks.last().map_or(0, |c| c.iteration);
+    if last > n {
+        return Err(Error::data(
+            cell,
+            format!("the fine-tuning ran to {last} iterations but kept no model at {n} (a stale cache?)"),
+        ));
+    }
+    let name = format!("{}-snapshot", fine_tuned_name(kind, babbling));
+    let key = (kind, sizes.keyed(), babbling, seed, n);
+    let (dir, cached) = ctx.cache.get_or_compute(&name, &key, |dir| {
+        let teaching = teaching_signal(ctx, kind, &sizes.task(kind), &sizes.demo())?;
+        train_on(done.model.clone(), &teaching, sizes, last, n)?.save(&dir.join("model"))
+    })?;
+    ctx.progress.event(Event::Artefact { name: &name, cached });
+    TrainedModel::load(&dir.join("model"))
 }
 
 /// Checks between two checkpoints of [`fine_tuned`] (10,000 iterations at full size).
@@ -697,17 +752,7 @@ fn fine_tune_fresh_or_resumed(
         }
         Ok(())
     })?;
-    let snapshot = match wanted {
-        None => None,
-        Some(_) if snap.is_dir() => Some(TrainedModel::load(&snap)?),
-        Some(n) => Some(train_on(
-            model.clone(),
-            &teaching,
-            sizes,
-            outcome.checks.last().map_or(0, |c| c.iteration),
-            n,
-        )?),
-    };
+    let snapshot = if snap.is_dir() { Some(TrainedModel::load(&snap)?) } else { None };
     Ok(FineTuned { outcome, model, babbling: babbling_log, snapshot })
 }
 
@@ -735,5 +780,124 @@ fn fine_tune_config(sizes: &Sizes) -> TrainConfig {
         input_mode: InputMode::ClosedLoop,
         trainable: Trainable::All,
         ..TrainConfig::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reproduce::{ArtefactCache, Progress, Silent};
+
+    /// Direct learning of the 1-turn crank by plain gradient descent, checked every 20
+    /// iterations up to 60, with a snapshot at 40.
+    fn tiny() -> Sizes {
+        Sizes {
+            max_iterations: 60,
+            check_every: 20,
+            fine_tune_optimiser: gradient_descent(FINE_TUNE_ALPHA),
+            snapshot_iteration: Some(40),
+            ..Sizes::quick()
+        }
+    }
+
+    fn in_cache<T>(root: &Path, f: impl FnOnce(&Context<'_>) -> T) -> T {
+        in_cache_with(root, &Silent, f)
+    }
+
+    fn in_cache_with<T>(root: &Path, progress: &dyn Progress, f: impl FnOnce(&Context<'_>) -> T) -> T {
+        let settings = Settings::new(true, Some(1), vec!["fig2.6".into()]);
+        let cache = ArtefactCache::new(root);
+        f(&Context { settings: &settings, cache: &cache, progress })
+    }
+
+    /// Counts the checks a run reports (its `CellProgress` events).
+    #[derive(Default)]
+    struct Checks(std::sync::atomic::AtomicUsize);
+
+    impl Progress for Checks {
+        fn event(&self, event: Event<'_>) {
+            if matches!(event, Event::CellProgress { .. }) {
+                self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+        }
+    }
+
+    fn run(ctx: &Context<'_>, sizes: &Sizes) -> FineTuned {
+        fine_tuned(ctx, "fig2.6", "crank/none/seed0", TaskKind::Crank, sizes, None, 0).unwrap()
+    }
+
+    #[test]
+    fn a_fine_tuning_resumed_from_its_checkpoint_ends_where_an_uninterrupted_one_does() {
+        let sizes = tiny();
+        let whole = tempfile::tempdir().unwrap();
+        let uninterrupted = in_cache(whole.path(), |ctx| run(ctx, &sizes));
+        assert_eq!(uninterrupted.outcome.checks.len(), 3, "{:?}", uninterrupted.outcome);
+
+        // The same run, stopped after its first check: its checkpoint is put where `fine_tuned`
+        // keeps it, then the run is asked for again.
+        let parts = tempfile::tempdir().unwrap();
+        let reported = Checks::default();
+        let resumed = in_cache_with(parts.path(), &reported, |ctx| {
+            let name = fine_tuned_name(TaskKind::Crank, None);
+            let key = (TaskKind::Crank, &sizes.keyed(), None::<&BabblingConfig>, 0_u64);
+            let work = ctx.cache.work_folder(&name, &key).unwrap();
+            let task = sizes.task(TaskKind::Crank);
+            let teaching = teaching_signal(ctx, TaskKind::Crank, &task, &sizes.demo()).unwrap();
+            let start = fresh_model(&teaching, &sizes.tuning(0)).unwrap();
+            let first = Sizes { max_iterations: 20, ..sizes.clone() };
+            let (outcome, model) =
+                fine_tune_to_model(Resume::fresh(start), &teaching, &task, &first, |_, _| Ok(())).unwrap();
+            model.save(&work.join("checkpoint")).unwrap();
+            write_json(&work.join("checkpoint").join("checks.json"), &outcome.checks).unwrap();
+            run(ctx, &sizes)
+        });
+        assert_eq!(reported.0.into_inner(), 2, "only the checks after the checkpoint ran again");
+        assert_eq!(resumed.outcome, uninterrupted.outcome);
+        assert_eq!(resumed.model.params, uninterrupted.model.params);
+    }
+
+    #[test]
+    fn the_snapshot_is_the_model_after_its_iterations_however_it_is_reached() {
+        let sizes = tiny();
+        let dir = tempfile::tempdir().unwrap();
+        in_cache(dir.path(), |ctx| {
+            let done = run(ctx, &sizes);
+            // The run went past iteration 40 and kept the model there.
+            let kept = done.snapshot.clone().expect("the run passed the snapshot's iteration");
+            let task = sizes.task(TaskKind::Crank);
+            let teaching = teaching_signal(ctx, TaskKind::Crank, &task, &sizes.demo()).unwrap();
+            let start = fresh_model(&teaching, &sizes.tuning(0)).unwrap();
+            // Training on without checks, in two legs, as `snapshot_model` continues an early
+            // success, gives the same bits.
+            let half = train_on(start, &teaching, &sizes, 0, 20).unwrap();
+            let legs = train_on(half, &teaching, &sizes, 20, 40).unwrap();
+            assert_eq!(legs.params, kept.params);
+            let via =
+                snapshot_model(ctx, "pd-compare", "mtrnn/seed0", TaskKind::Crank, &sizes, None, 0).unwrap();
+            assert_eq!(via.params, kept.params);
+            // No snapshot asked for: the final model.
+            let plain = Sizes { snapshot_iteration: None, ..sizes.clone() };
+            let model =
+                snapshot_model(ctx, "fig2.8", "none/seed0", TaskKind::Crank, &plain, None, 0).unwrap();
+            assert_eq!(model.params, run(ctx, &plain).model.params);
+        });
+    }
+
+    #[test]
+    fn thesis_budgets_are_the_fig_2_6_caption_averages() {
+        use BabblingMode::{Active, ActivePassive};
+        let budget = |mode, count| thesis_babbling_iterations(mode, count);
+        assert_eq!(budget(Active, 150), Some(27_000));
+        assert_eq!(budget(ActivePassive, 1), Some(5_800));
+        assert_eq!(budget(ActivePassive, 2), Some(10_000));
+        assert_eq!(budget(ActivePassive, 150), Some(20_000));
+        let full = Sizes::full();
+        for condition in [Condition::Active150, Condition::Ap1, Condition::Ap2, Condition::Ap150] {
+            let b = full.babbling(condition, 3).unwrap();
+            let config = full.pretraining(&b);
+            assert_eq!(Some(config.max_iterations), budget(b.mode, b.count), "{condition:?}");
+            assert_eq!(config.target_mse, 0.0, "{condition:?}: a fixed budget, no early stop");
+            assert_eq!(config.init.seed, 3, "{condition:?}: the weights' seed is the babbling's");
+        }
     }
 }

@@ -1,7 +1,7 @@
 //! The PD comparison of §2.3.4.3: the MTRNN fine-tuned on the crank after one active-passive
 //! babbling motion for 90,000 iterations ("with 90,000 training iterations"; at quick size, the
-//! model at its first successful check; [`crate::taskbody::fine_tuned`], shared with Figure 2.6
-//! and 2.8 in one run folder), run online (measured joint angles and end effector fed back, see
+//! model at its first successful check; [`crate::taskbody::snapshot_model`] of the fine-tuning
+//! shared with Figure 2.6 and 2.8 in one run folder), run online (measured joint angles and end effector fed back, see
 //! [`super::fig2_8`]), against PD control replaying the teaching signal's joint angles, on the
 //! nominal 0.30 m crank under three disturbances the teaching never had:
 //!
@@ -35,7 +35,7 @@ use crate::training::TrainedModel;
 
 use super::fig2_6;
 use super::fig2_8::{Feedback, babbling_of, generalization_sizes, mtrnn_online};
-use crate::taskbody::{Sizes, TaskKind, fine_tuned, teaching_signal};
+use crate::taskbody::{Sizes, TaskKind, snapshot_model, teaching_signal};
 
 /// Joint-angle noise amplitude of `noise5` \[deg\] (§2.3.4.3).
 pub const NOISE_DEG: f64 = 5.0;
@@ -125,7 +125,7 @@ impl Experiment for PdCompare {
             "mtrnn" => {
                 let babbling = babbling_of(&sizes, "ap1", seed)?;
                 debug_assert_eq!(babbling.as_ref().map(|b| b.mode), Some(BabblingMode::ActivePassive));
-                let done = fine_tuned(
+                let model = snapshot_model(
                     ctx,
                     "pd-compare",
                     &cell.id,
@@ -134,7 +134,7 @@ impl Experiment for PdCompare {
                     babbling.as_ref(),
                     seed,
                 )?;
-                Some(done.snapshot.unwrap_or(done.model))
+                Some(model)
             }
             "pd" => None,
             other => return Err(Error::data(&cell.id, format!("unknown method `{other}`"))),
