@@ -384,6 +384,68 @@ impl Sizes {
     }
 }
 
+/// Seconds per fine-tuning iteration of the 979-step crank sequence at full size, its
+/// closed-loop check every 1000 iterations included: measured in `crank/none/seed0` of
+/// `docs/runs/ch2-passive-rich` (12,000 iterations in 85 s, binary e11d22c, AMD EPYC, the two
+/// cores each running a cell). The estimates babble prints before a run
+/// ([`Experiment::expected_seconds`](crate::reproduce::Experiment::expected_seconds)) scale
+/// it by the sequence's length for the door and by the batch for babbling.
+pub const CRANK_ITERATION_SECONDS: f64 = 7.0e-3;
+
+/// Seconds per pre-training iteration on 150 babbling motions of 30 samples (`f32` products,
+/// `babble bench mtrnn`, session 9: 7.4 ms median).
+pub const BABBLING_150_ITERATION_SECONDS: f64 = 7.4e-3;
+
+/// The share of the fine-tuning cap an estimate assumes a run uses on average (choice, until
+/// measured per condition: failures use all of it, successes some of it).
+pub const EXPECTED_CAP_SHARE: f64 = 0.6;
+
+impl Sizes {
+    /// Expected seconds of pre-training on `babbling` (the iterations of
+    /// [`Sizes::pretraining`], at a per-iteration cost proportional to the motions, with a floor
+    /// of a 30-step single-sequence pass).
+    pub fn expected_pretrain_seconds(&self, babbling: &BabblingConfig) -> f64 {
+        let iterations = self.pretraining(babbling).max_iterations as f64;
+        let per = (BABBLING_150_ITERATION_SECONDS * babbling.count as f64 / 150.0)
+            .max(CRANK_ITERATION_SECONDS * 30.0 / 979.0);
+        iterations * per
+    }
+
+    /// Expected seconds of one fine-tuning of `kind` (already [`Sizes::for_task`] or not):
+    /// [`EXPECTED_CAP_SHARE`] of its cap at [`CRANK_ITERATION_SECONDS`] per 979 samples.
+    pub fn expected_fine_tune_seconds(&self, kind: TaskKind) -> f64 {
+        let sizes = self.for_task(kind);
+        let steps = match kind {
+            TaskKind::Crank => sizes.crank_steps,
+            TaskKind::Door => sizes.door_steps,
+        };
+        sizes.max_iterations as f64 * EXPECTED_CAP_SHARE * CRANK_ITERATION_SECONDS * steps as f64 / 979.0
+    }
+
+    /// Expected seconds of the crank body of `condition` for every seed: its pre-trainings
+    /// and crank fine-tunings (shared by Figures 2.6 and 2.8 and the PD comparison in one run).
+    pub fn expected_crank_seconds(&self, condition: Condition) -> f64 {
+        (0..self.seeds as u64)
+            .map(|seed| {
+                let pre = self.babbling(condition, seed).map_or(0.0, |b| self.expected_pretrain_seconds(&b));
+                pre + self.expected_fine_tune_seconds(TaskKind::Crank)
+            })
+            .sum()
+    }
+}
+
+/// The name, in the estimates, of the crank fine-tunings of `condition` that Figures 2.6, 2.8
+/// and the PD comparison share.
+pub fn shared_crank_name(condition: Condition) -> &'static str {
+    match condition {
+        Condition::None => "chapter-2 crank, no babbling",
+        Condition::Active150 => "chapter-2 crank after active150",
+        Condition::Ap1 => "chapter-2 crank after ap1",
+        Condition::Ap2 => "chapter-2 crank after ap2",
+        Condition::Ap150 => "chapter-2 crank after ap150",
+    }
+}
+
 /// Fine-tuning iterations of the PD comparison's model (§2.3.4.3).
 pub const PD_COMPARISON_ITERATIONS: usize = 90_000;
 

@@ -235,6 +235,9 @@ pub fn relative(dir: &Path, path: &Path) -> PathBuf {
 /// machine, 158015d: 750 s (autoencoder 456 s, body 153 s, modulation 137 s;
 /// `babble reproduce fig3.5 ... fig3.17 --jobs 2`, `docs/results.md`). Quick runs count it in
 /// each experiment's own estimate.
-pub fn pipeline_seconds(settings: &Settings) -> Option<(&'static str, f64)> {
-    (!settings.quick).then_some(("chapter-3 pipeline", 750.0))
+/// The name of chapter 3's shared pipeline in the estimates.
+pub const PIPELINE: &str = "chapter-3 pipeline";
+
+pub fn pipeline_seconds(settings: &Settings) -> Vec<(&'static str, f64)> {
+    if settings.quick { Vec::new() } else { vec![(PIPELINE, 750.0)] }
 }

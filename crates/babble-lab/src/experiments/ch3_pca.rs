@@ -196,7 +196,7 @@ impl Experiment for Fig3_5 {
     fn expected_seconds(&self, settings: &Settings) -> f64 {
         if settings.quick { 30.0 } else { 60.0 }
     }
-    fn shared_seconds(&self, settings: &Settings) -> Option<(&'static str, f64)> {
+    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
         super::ch3_common::pipeline_seconds(settings)
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
@@ -224,7 +224,7 @@ impl Experiment for Fig3_7 {
     fn expected_seconds(&self, settings: &Settings) -> f64 {
         if settings.quick { 40.0 } else { 120.0 }
     }
-    fn shared_seconds(&self, settings: &Settings) -> Option<(&'static str, f64)> {
+    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
         super::ch3_common::pipeline_seconds(settings)
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {

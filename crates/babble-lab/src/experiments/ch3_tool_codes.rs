@@ -237,7 +237,7 @@ impl Experiment for Fig3_9 {
         // The trials are shared with fig3.7 / fig3.12; alone it pays for them.
         if settings.quick { 30.0 } else { 120.0 }
     }
-    fn shared_seconds(&self, settings: &Settings) -> Option<(&'static str, f64)> {
+    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
         super::ch3_common::pipeline_seconds(settings)
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
@@ -336,7 +336,7 @@ impl Experiment for Fig3_11 {
     fn expected_seconds(&self, settings: &Settings) -> f64 {
         if settings.quick { 30.0 } else { 120.0 }
     }
-    fn shared_seconds(&self, settings: &Settings) -> Option<(&'static str, f64)> {
+    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
         super::ch3_common::pipeline_seconds(settings)
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {

@@ -33,7 +33,7 @@ use crate::reproduce::{
     verdict, weakest,
 };
 use crate::stats::{Observation, compare_censored, compare_rates, kaplan_meier, mean, std_dev};
-use crate::taskbody::{Condition, Sizes, TaskKind, fine_tuned};
+use crate::taskbody::{Condition, Sizes, TaskKind, fine_tuned, shared_crank_name};
 
 /// Figure 2.6: iterations to a successful crank turn after each kind of babbling.
 #[derive(Debug, Clone, Copy, Default)]
@@ -64,13 +64,19 @@ impl Experiment for Fig2_6 {
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
         if settings.quick {
-            150.0
-        } else {
-            // Per seed, unloaded 2 cores, plain GD (measured per-iteration costs: 150 x 30
-            // babbling ~20 ms, crank 979 steps ~8 ms): two 150-motion pre-trainings to the
-            // 160,000 cap (~50 min each) plus ten fine-tunings of up to 160,000 iterations.
-            Sizes::for_settings(settings).seeds as f64 * 5.0 * 3600.0
+            return 150.0;
         }
+        // Its own part: the door cells (on the crank's pre-trained models); the crank cells
+        // are shared with Figure 2.8 and the PD comparison (`shared_seconds`).
+        let sizes = Sizes::for_settings(settings);
+        sizes.seeds as f64 * Condition::ALL.len() as f64 * sizes.expected_fine_tune_seconds(TaskKind::Door)
+    }
+    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
+        if settings.quick {
+            return Vec::new();
+        }
+        let sizes = Sizes::for_settings(settings);
+        Condition::ALL.iter().map(|&c| (shared_crank_name(c), sizes.expected_crank_seconds(c))).collect()
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let sizes = Sizes::for_settings(settings);

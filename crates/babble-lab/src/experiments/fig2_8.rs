@@ -28,7 +28,7 @@ use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings};
 use crate::stats::{compare_rates, mean};
-use crate::taskbody::{Sizes, TaskKind, fine_tuned};
+use crate::taskbody::{Condition, Sizes, TaskKind, fine_tuned, shared_crank_name};
 use crate::tasks::{CrankTask, DemoParams, Execution, SensorNoise, Task, check_reachable, execute_measured};
 use crate::training::TrainedModel;
 
@@ -157,7 +157,31 @@ impl Experiment for Fig2_8 {
         "crank: online generation on unseen diameters (0.18, 0.14 m) after babbling"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 80.0 } else { 30.0 * 3600.0 }
+        if settings.quick {
+            return 80.0;
+        }
+        // Its own part: the one active motion (not in Figure 2.6) and ~2 s of online runs a
+        // cell; the other conditions' crank fine-tunings are shared (`shared_seconds`).
+        let sizes = generalization_sizes(settings);
+        let own: f64 = (0..sizes.seeds as u64)
+            .map(|seed| {
+                let b = babbling_of(&sizes, "active1", seed).ok().flatten();
+                b.map_or(0.0, |b| sizes.expected_pretrain_seconds(&b))
+                    + sizes.expected_fine_tune_seconds(TaskKind::Crank)
+            })
+            .sum();
+        own + 2.0 * (CONDITIONS.len() * sizes.seeds) as f64
+    }
+    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
+        if settings.quick {
+            return Vec::new();
+        }
+        let sizes = generalization_sizes(settings);
+        CONDITIONS
+            .iter()
+            .filter_map(|(name, _)| Condition::parse(name))
+            .map(|c| (shared_crank_name(c), sizes.expected_crank_seconds(c)))
+            .collect()
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let sizes = generalization_sizes(settings);

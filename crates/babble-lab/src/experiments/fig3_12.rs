@@ -162,7 +162,7 @@ impl Experiment for Fig3_12 {
         // trials (448 inferences and episodes), measured about 60 s with 2 jobs, idle.
         if settings.quick { 60.0 } else { 120.0 }
     }
-    fn shared_seconds(&self, settings: &Settings) -> Option<(&'static str, f64)> {
+    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
         super::ch3_common::pipeline_seconds(settings)
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {

@@ -60,7 +60,7 @@ impl Experiment for Fig3_17 {
         // two at a time on an idle machine (Ce seed 0 is the pipeline's).
         if settings.quick { 160.0 } else { 480.0 }
     }
-    fn shared_seconds(&self, settings: &Settings) -> Option<(&'static str, f64)> {
+    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
         super::ch3_common::pipeline_seconds(settings)
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {

@@ -270,7 +270,7 @@ impl Experiment for Fig3_6 {
         // Its own trials (target without the tool): about 0.3 s per motion quick, 2 s full.
         if settings.quick { 30.0 } else { 60.0 }
     }
-    fn shared_seconds(&self, settings: &Settings) -> Option<(&'static str, f64)> {
+    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
         super::ch3_common::pipeline_seconds(settings)
     }
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {

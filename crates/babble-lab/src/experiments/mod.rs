@@ -58,15 +58,31 @@ mod tests {
     #[test]
     fn estimates_count_the_shared_chapter3_pipeline_once() {
         let full = Settings::new(false, None, Vec::new());
-        let sharing: Vec<&dyn Experiment> =
-            registry().into_iter().filter(|e| e.shared_seconds(&full).is_some()).collect();
+        let pipeline =
+            |e: &&dyn Experiment| e.shared_seconds(&full).iter().any(|(n, _)| *n == ch3_common::PIPELINE);
+        let sharing: Vec<&dyn Experiment> = registry().into_iter().filter(pipeline).collect();
         assert!(sharing.len() >= 8, "chapter-3 experiments sharing the pipeline: {}", sharing.len());
         let own: f64 = sharing.iter().map(|e| e.expected_seconds(&full)).sum();
-        let (_, shared) = sharing[0].shared_seconds(&full).unwrap();
+        let (_, shared) = sharing[0].shared_seconds(&full)[0];
         assert_eq!(reproduce::expected_seconds(&sharing, &full), own + shared);
         let alone = sharing[0].expected_seconds(&full) + shared;
         assert_eq!(reproduce::expected_seconds(&sharing[..1], &full), alone);
         let quick = Settings::new(true, None, Vec::new());
-        assert!(sharing.iter().all(|e| e.shared_seconds(&quick).is_none()));
+        assert!(sharing.iter().all(|e| e.shared_seconds(&quick).is_empty()));
+    }
+
+    #[test]
+    fn chapter2_estimates_count_the_shared_crank_fine_tunings_once() {
+        let full = Settings::new(false, None, Vec::new());
+        let find = |id: &str| registry().into_iter().find(|e| e.id() == id).unwrap();
+        let (f26, f28, pd) = (find("fig2.6"), find("fig2.8"), find("pd-compare"));
+        let alone: f64 = [f26, f28, pd].iter().map(|e| reproduce::expected_seconds(&[*e], &full)).sum();
+        let together = reproduce::expected_seconds(&[f26, f28, pd], &full);
+        // Figure 2.8's none/active150/ap1/ap150 and the PD comparison's ap1 are Figure 2.6's.
+        let shared: f64 = f28.shared_seconds(&full).iter().map(|(_, s)| s).sum::<f64>()
+            + pd.shared_seconds(&full).iter().map(|(_, s)| s).sum::<f64>();
+        assert!((alone - together - shared).abs() < 1e-6 * alone, "{alone} {together} {shared}");
+        assert!(together < alone);
+        println!("chapter 2 at full size: {:.1} core-hours expected", together / 3600.0);
     }
 }

@@ -35,7 +35,9 @@ use crate::training::TrainedModel;
 
 use super::fig2_6;
 use super::fig2_8::{Feedback, babbling_of, generalization_sizes, mtrnn_online};
-use crate::taskbody::{Sizes, TaskKind, snapshot_model, teaching_signal};
+use crate::taskbody::{
+    CRANK_ITERATION_SECONDS, Condition, Sizes, TaskKind, shared_crank_name, snapshot_model, teaching_signal,
+};
 
 /// Joint-angle noise amplitude of `noise5` \[deg\] (§2.3.4.3).
 pub const NOISE_DEG: f64 = 5.0;
@@ -101,7 +103,23 @@ impl Experiment for PdCompare {
         "crank under joint noise, crank friction and a resisting torque: MTRNN (ap1) vs PD replay"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 40.0 } else { 10.0 * 3600.0 }
+        if settings.quick {
+            return 40.0;
+        }
+        // Its own part: training ap1's crank model on from its success to the snapshot, when the
+        // run succeeds earlier, and ~2 s of disturbed runs a cell; the fine-tuning itself is
+        // shared (`shared_seconds`).
+        let sizes = generalization_sizes(settings);
+        let expected = sizes.expected_fine_tune_seconds(TaskKind::Crank);
+        let snapshot = sizes.snapshot_iteration.map_or(0.0, |n| n as f64 * CRANK_ITERATION_SECONDS);
+        sizes.seeds as f64 * ((snapshot - expected).max(0.0) + 2.0 * 2.0)
+    }
+    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
+        if settings.quick {
+            return Vec::new();
+        }
+        let sizes = generalization_sizes(settings);
+        vec![(shared_crank_name(Condition::Ap1), sizes.expected_crank_seconds(Condition::Ap1))]
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let sizes = generalization_sizes(settings);

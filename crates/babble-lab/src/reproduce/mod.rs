@@ -27,8 +27,8 @@ mod verdict;
 pub use cache::{ArtefactCache, cache_key};
 pub use report::{Claim, Verdict, write_report};
 pub use runner::{
-    ExperimentOutcome, PlanFormat, Settings, TaskLimits, load_settings, plan, reduce_all, resolve, run_cell,
-    run_experiments, selected_cells,
+    ExperimentOutcome, PlanFormat, Settings, TaskLimits, expected_remaining_seconds, load_settings, plan,
+    reduce_all, resolve, run_cell, run_experiments, selected_cells,
 };
 pub use verdict::{Evidence, MIN_PER_GROUP, PARTLY_P, QUALITATIVE_ALPHA, p_text, verdict, weakest};
 
@@ -160,10 +160,11 @@ pub trait Experiment: Sync {
     /// its own part, without [`Experiment::shared_seconds`].
     fn expected_seconds(&self, settings: &Settings) -> f64;
     /// Work this experiment shares with others through the artefact cache (e.g. chapter 3's
-    /// autoencoder, body model and modulation): a name and its wall time \[s\]. Estimates count
-    /// each name once, however many selected experiments share it ([`expected_seconds`]).
-    fn shared_seconds(&self, _settings: &Settings) -> Option<(&'static str, f64)> {
-        None
+    /// autoencoder, body model and modulation; chapter 2's crank fine-tunings): names and their
+    /// wall times \[s\]. Estimates count each name once, however many selected experiments
+    /// share it ([`expected_seconds`]).
+    fn shared_seconds(&self, _settings: &Settings) -> Vec<(&'static str, f64)> {
+        Vec::new()
     }
     /// Peak memory of one cell \[MB\], for the `--mem` of a planned Slurm job. The default,
     /// 2048 MB, is a ceiling with room to spare, not a measurement: babble's cells hold a few
@@ -214,11 +215,11 @@ pub fn expected_seconds(experiments: &[&dyn Experiment], settings: &Settings) ->
     let mut total = 0.0;
     for e in experiments {
         total += e.expected_seconds(settings);
-        if let Some((name, secs)) = e.shared_seconds(settings)
-            && !shared.iter().any(|(n, _)| *n == name)
-        {
-            shared.push((name, secs));
-            total += secs;
+        for (name, secs) in e.shared_seconds(settings) {
+            if !shared.iter().any(|(n, _)| *n == name) {
+                shared.push((name, secs));
+                total += secs;
+            }
         }
     }
     total

@@ -187,6 +187,35 @@ fn cell_path(out: &Path, experiment: &str, cell: &Cell) -> PathBuf {
     out.join(experiment).join("cells").join(cell_file_name(&cell.id))
 }
 
+/// Expected compute \[s\] still to do for `experiments` in the run folder `out`: each
+/// experiment's own part ([`Experiment::expected_seconds`]) in proportion to its cells that
+/// have no record yet, and each shared piece of work ([`Experiment::shared_seconds`]) once if
+/// any experiment sharing it has a cell left (an upper bound: a shared artefact that is
+/// already cached costs nothing). For a new folder this is [`super::expected_seconds`].
+pub fn expected_remaining_seconds(
+    experiments: &[&dyn Experiment],
+    settings: &Settings,
+    out: &Path,
+) -> Result<f64> {
+    let mut shared: Vec<&'static str> = Vec::new();
+    let mut total = 0.0;
+    for e in experiments {
+        let cells = selected_cells(*e, settings)?;
+        let left = cells.iter().filter(|c| !cell_path(out, e.id(), c).exists()).count();
+        if left == 0 {
+            continue;
+        }
+        total += e.expected_seconds(settings) * left as f64 / cells.len() as f64;
+        for (name, secs) in e.shared_seconds(settings) {
+            if !shared.contains(&name) {
+                shared.push(name);
+                total += secs;
+            }
+        }
+    }
+    Ok(total)
+}
+
 /// Runs `cell` unless its record exists; returns the record.
 fn ensure_cell(exp: &dyn Experiment, ctx: &Context<'_>, out: &Path, cell: &Cell) -> Result<CellRecord> {
     let path = cell_path(out, exp.id(), cell);
@@ -297,7 +326,7 @@ impl TaskLimits {
         let mut memory_mb = 0;
         for &(e, cells) in experiments {
             let own = e.expected_seconds(settings) / cells.max(1) as f64;
-            let shared = e.shared_seconds(settings).map_or(0.0, |(_, s)| s);
+            let shared: f64 = e.shared_seconds(settings).iter().map(|(_, s)| s).sum();
             seconds = seconds.max(own + shared);
             memory_mb = memory_mb.max(e.cell_memory_mb(settings));
         }

@@ -101,12 +101,14 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         _ => RunDir::default_path("reproduce"),
     };
     let _lock = RunDir::create(&out)?.lock()?;
-    let expected = reproduce::expected_seconds(&selected, &settings);
+    let expected = reproduce::expected_remaining_seconds(&selected, &settings, &out)?;
     eprintln!(
-        "babble reproduce: {} ({}), expected about {:.0} min of compute on this machine, {} jobs, into {}",
+        "babble reproduce: {} ({}), expected about {:.1} core-hours of compute for the cells left \
+         (about {:.1} h on {} jobs), into {}",
         ids.join(", "),
         if run.quick { "quick" } else { "full size" },
-        expected / 60.0,
+        expected / 3600.0,
+        expected / 3600.0 / args.jobs.max(1) as f64,
         args.jobs,
         out.display()
     );
