@@ -4,9 +4,12 @@
 //!
 //! Conditions: `none` (direct learning from random weights), `active150` (pre-trained on 150
 //! active-only babbling motions), `ap1`, `ap2`, `ap150` (active-passive babbling, 1, 2, 150
-//! motions). Pre-training minimises eq. 2.4 on the babbling set (eq. 2.5, 2.6) and is a cached
-//! artefact per (condition, seed); fine-tuning starts from its weights with a fresh `Cs(0)` for
-//! the crank sequence (§2.2.2). Every `check_every` iterations the network generates closed
+//! motions). Pre-training minimises eq. 2.4 on the babbling set (eq. 2.5, 2.6) for the thesis's
+//! average babbling iterations (27,000 / 5,800 / 10,000 / 20,000, Fig. 2.6 caption;
+//! [`crate::taskbody::PretrainBudget`]) and is a cached artefact per (condition, seed);
+//! fine-tuning starts from its weights with a fresh `Cs(0)` for the crank sequence (§2.2.2).
+//! The pipeline lives in [`crate::taskbody`]; the crank fine-tunings are cached artefacts
+//! that Figure 2.8 and the PD comparison reuse in the same run folder. Every `check_every` iterations the network generates closed
 //! loop (eq. 2.3, `x(t+1) = y(t)`) from the crank's learned `Cs(0)` and the first teaching row;
 //! the 7 joint-angle outputs, unscaled to radians, are the PD set points of an offline run
 //! ([`execute_offline`]). The cell's result is the first checked iteration at which the crank

@@ -83,6 +83,5 @@ mod tests {
             + pd.shared_seconds(&full).iter().map(|(_, s)| s).sum::<f64>();
         assert!((alone - together - shared).abs() < 1e-6 * alone, "{alone} {together} {shared}");
         assert!(together < alone);
-        println!("chapter 2 at full size: {:.1} core-hours expected", together / 3600.0);
     }
 }
