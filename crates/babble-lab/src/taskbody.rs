@@ -379,7 +379,7 @@ impl Sizes {
     }
 
     /// These sizes as part of an artefact's cache key: the seed count does not change a cell.
-    fn keyed(&self) -> Sizes {
+    pub(crate) fn keyed(&self) -> Sizes {
         Sizes { seeds: 0, ..self.clone() }
     }
 }

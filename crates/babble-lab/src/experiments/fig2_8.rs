@@ -325,3 +325,32 @@ fn claim(summary: &Value, sizes: &Sizes) -> Claim {
         "the babbling conditions succeed more often than none on the smaller cranks (runs at 0.18 and 0.14 m pooled)",
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The crank fine-tunings are cached under (task, sizes with the seed count zeroed,
+    /// babbling, seed): Figure 2.8 and the PD comparison find Figure 2.6's in the same run
+    /// folder only if these are equal, at full size and quick, under both joint readings.
+    #[test]
+    fn figure_2_8_and_the_pd_comparison_reuse_figure_2_6s_crank_fine_tunings() {
+        for (quick, joint_model) in
+            [(false, babble_sim::JointModel::PassiveRich), (true, babble_sim::JointModel::Literal)]
+        {
+            let settings = Settings { joint_model, ..Settings::new(quick, None, Vec::new()) };
+            let fig2_6 = Sizes::for_settings(&settings).for_task(TaskKind::Crank);
+            let here = generalization_sizes(&settings);
+            assert_eq!(fig2_6.keyed(), here.keyed());
+            for c in [Condition::None, Condition::Active150, Condition::Ap1, Condition::Ap150] {
+                for seed in [0, 7] {
+                    assert_eq!(
+                        fig2_6.babbling(c, seed),
+                        babbling_of(&here, c.name(), seed).unwrap(),
+                        "{c:?}"
+                    );
+                }
+            }
+        }
+    }
+}
