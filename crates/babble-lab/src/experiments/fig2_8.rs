@@ -17,16 +17,20 @@
 //! crank; babble feeds the measured attached state at rest (all 24 channels) as `x(0)` and
 //! uses the trained sequence's `Cs(0)`.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use babble_nn::mtrnn::{Generator, InitialState};
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::babbling::{BabblingConfig, BabblingMode};
 use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
-use crate::reproduce::{Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings};
+use crate::reproduce::{
+    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, typed_results,
+};
 use crate::stats::{compare_rates, mean};
 use crate::taskbody::{Condition, Sizes, TaskKind, fine_tuned, shared_crank_name};
 use crate::tasks::{CrankTask, DemoParams, Execution, SensorNoise, Task, check_reachable, execute_measured};
@@ -208,7 +212,7 @@ impl Experiment for Fig2_8 {
         let done = fine_tuned(ctx, "fig2.8", &cell.id, TaskKind::Crank, &sizes, babbling.as_ref(), seed)?;
         let (model, success) = (done.model, done.outcome.success_iteration);
         let demo = sizes.demo();
-        let mut online = json!({});
+        let mut online = BTreeMap::new();
         for d in DIAMETERS {
             let task = crank_with_diameter(&sizes, d);
             let run = mtrnn_online(
@@ -220,33 +224,32 @@ impl Experiment for Fig2_8 {
                 sizes.crank_steps,
                 Feedback::FULL,
             )?;
-            online[diameter_key(d)] = json!({
-                "success": run.score.completes(sizes.crank_turns),
-                "turns": run.score.progress,
-            });
+            let r = OnlineRun { success: run.score.completes(sizes.crank_turns), turns: run.score.progress };
+            online.insert(diameter_key(d), r);
         }
-        Ok(json!({
-            "condition": name,
-            "seed": seed,
-            "offline_success": success.is_some(),
-            "iterations": success.unwrap_or(sizes.max_iterations),
-            "online": online,
-        }))
+        let result = CellResult {
+            condition: name.to_string(),
+            seed,
+            offline_success: success.is_some(),
+            iterations: success.unwrap_or(sizes.max_iterations),
+            online,
+        };
+        serde_json::to_value(result).map_err(|e| Error::data(&cell.id, e.to_string()))
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
         let sizes = generalization_sizes(ctx.settings);
         let mut summary = json!({"sizes": sizes, "diameters": DIAMETERS});
         let mut bars = Vec::new();
         let mut rows = Vec::new();
+        let typed: Vec<(&Cell, CellResult)> = typed_results(results)?;
         for (name, _) in CONDITIONS {
-            let mine: Vec<&Value> =
-                results.iter().map(|(_, r)| r).filter(|r| r["condition"] == name).collect();
+            let mine: Vec<(&Cell, &CellResult)> =
+                typed.iter().filter(|(_, r)| r.condition == name).map(|(c, r)| (*c, r)).collect();
             for d in DIAMETERS {
                 let key = diameter_key(d);
-                let wins: Vec<f64> =
-                    mine.iter().map(|r| f64::from(u8::from(r["online"][&key]["success"] == true))).collect();
-                let turns: Vec<f64> =
-                    mine.iter().filter_map(|r| r["online"][&key]["turns"].as_f64()).collect();
+                let runs = mine.iter().map(|(c, r)| r.online_at(c, &key)).collect::<Result<Vec<_>>>()?;
+                let wins: Vec<f64> = runs.iter().map(|r| f64::from(u8::from(r.success))).collect();
+                let turns: Vec<f64> = runs.iter().map(|r| r.turns).filter(|t| t.is_finite()).collect();
                 let rate = mean(&wins);
                 summary[name][&key] =
                     json!({"success_rate": rate, "turns_mean": mean(&turns), "seeds": wins.len()});
@@ -270,6 +273,44 @@ impl Experiment for Fig2_8 {
             claims: vec![claim(&summary, &sizes)],
             figures: vec![fig2_6::relative(dir, &png)],
             ..Reduced::default()
+        })
+    }
+}
+
+/// One online run of a Figure 2.8 cell.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OnlineRun {
+    /// Whether the crank completed every turn.
+    pub success: bool,
+    /// Turns (max displacement / 2π).
+    pub turns: f64,
+}
+
+/// A Figure 2.8 cell's result (`cells/<cell>.json`), read back typed by `reduce`
+/// ([`typed_results`]): a missing or mistyped field is an error naming the cell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    /// Babbling condition ([`CONDITIONS`]).
+    pub condition: String,
+    /// Seed.
+    pub seed: u64,
+    /// Whether the offline generation turned the 0.30 m crank by the cap.
+    pub offline_success: bool,
+    /// The fine-tuning's first successful check, or the cap.
+    pub iterations: usize,
+    /// The online run per diameter (`"0.30"`, `"0.18"`, `"0.14"`).
+    pub online: BTreeMap<String, OnlineRun>,
+}
+
+impl CellResult {
+    /// The online run at diameter `key`; an error naming `cell` when the file has none.
+    fn online_at(&self, cell: &Cell, key: &str) -> Result<&OnlineRun> {
+        self.online.get(key).ok_or_else(|| {
+            let file = std::path::Path::new("cells").join(crate::reproduce::cell_file_name(&cell.id));
+            Error::data(
+                file,
+                format!("cell `{}`: no online run at diameter {key} m (field `online.{key}`)", cell.id),
+            )
         })
     }
 }
@@ -352,5 +393,42 @@ mod tests {
                 }
             }
         }
+    }
+
+    fn cell(id: &str) -> Cell {
+        Cell { id: id.into(), params: json!({}) }
+    }
+
+    #[test]
+    fn a_cell_result_with_a_missing_or_misspelt_field_is_an_error_naming_the_cell_and_field() {
+        let good = json!({
+            "condition": "ap1", "seed": 0, "offline_success": true, "iterations": 5000,
+            "online": {"0.30": {"success": true, "turns": 10.0}, "0.18": {"success": false, "turns": 2.5}},
+        });
+        let results = [(cell("ap1/seed0"), good.clone())];
+        let typed: Vec<(&Cell, CellResult)> = typed_results(&results).unwrap();
+        assert_eq!(typed[0].1.online["0.18"], OnlineRun { success: false, turns: 2.5 });
+        // A diameter the file lacks: named with its cell file.
+        let err = typed[0].1.online_at(typed[0].0, "0.14").unwrap_err().to_string();
+        assert!(err.contains("ap1__seed0.json") && err.contains("online.0.14"), "{err}");
+        // A misspelt field.
+        let mut bad = good.clone();
+        bad["ofline_success"] = bad["offline_success"].take();
+        bad.as_object_mut().unwrap().remove("offline_success");
+        let err = typed_results::<CellResult>(&[(cell("ap1/seed0"), bad)]).unwrap_err().to_string();
+        assert!(err.contains("ap1__seed0.json") && err.contains("offline_success"), "{err}");
+    }
+
+    #[test]
+    fn a_pd_comparison_cell_without_a_disturbance_is_an_error_naming_it() {
+        use crate::experiments::pd_compare::CellResult as PdResult;
+        let r = json!({"method": "pd", "seed": 1, "nominal": {"success": true, "turns": 10.0}});
+        let results = [(cell("pd/seed1"), r)];
+        let typed: Vec<(&Cell, PdResult)> = typed_results(&results).unwrap();
+        assert_eq!(typed[0].1.runs["nominal"].turns, 10.0);
+        let err = typed_results::<PdResult>(&[(cell("pd/seed1"), json!({"method": "pd", "nominal": {}}))])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("pd__seed1.json"), "{err}");
     }
 }

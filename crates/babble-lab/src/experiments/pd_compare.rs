@@ -16,9 +16,11 @@
 //! 2, active throughout). Success: every turn of the task. The thesis: the MTRNN succeeds in 100 %
 //! of 10 seeds in every situation, PD fails.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use babble_nn::mtrnn::InitialState;
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::babbling::BabblingMode;
@@ -27,14 +29,15 @@ use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{
-    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, verdict, weakest,
+    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, typed_results, verdict,
+    weakest,
 };
 use crate::stats::{compare_rates, mean};
 use crate::tasks::{CrankTask, Execution, SensorNoise, Task, pd_replay};
 use crate::training::TrainedModel;
 
 use super::fig2_6;
-use super::fig2_8::{Feedback, babbling_of, generalization_sizes, mtrnn_online};
+use super::fig2_8::{Feedback, OnlineRun, babbling_of, generalization_sizes, mtrnn_online};
 use crate::taskbody::{
     CRANK_ITERATION_SECONDS, Condition, Sizes, TaskKind, shared_crank_name, snapshot_model, teaching_signal,
 };
@@ -157,23 +160,29 @@ impl Experiment for PdCompare {
             "pd" => None,
             other => return Err(Error::data(&cell.id, format!("unknown method `{other}`"))),
         };
-        let mut out = json!({"method": method, "seed": seed});
+        let mut runs = BTreeMap::new();
         for d in DISTURBANCES {
             let r = run(method, model.as_ref(), &teaching, &sizes, d, seed)?;
-            out[d] = json!({"success": r.score.completes(sizes.crank_turns), "turns": r.score.progress});
+            runs.insert(
+                d.to_string(),
+                OnlineRun { success: r.score.completes(sizes.crank_turns), turns: r.score.progress },
+            );
         }
-        Ok(out)
+        let result = CellResult { method: method.to_string(), seed, runs };
+        serde_json::to_value(result).map_err(|e| Error::data(&cell.id, e.to_string()))
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
         let sizes = generalization_sizes(ctx.settings);
         let mut summary = json!({"sizes": sizes});
         let (mut bars, mut rows) = (Vec::new(), Vec::new());
+        let typed: Vec<(&Cell, CellResult)> = typed_results(results)?;
         for m in ["mtrnn", "pd"] {
-            let mine: Vec<&Value> = results.iter().map(|(_, r)| r).filter(|r| r["method"] == m).collect();
+            let mine: Vec<(&Cell, &CellResult)> =
+                typed.iter().filter(|(_, r)| r.method == m).map(|(c, r)| (*c, r)).collect();
             for d in DISTURBANCES {
-                let wins: Vec<f64> =
-                    mine.iter().map(|r| f64::from(u8::from(r[d]["success"] == true))).collect();
-                let turns: Vec<f64> = mine.iter().filter_map(|r| r[d]["turns"].as_f64()).collect();
+                let runs = mine.iter().map(|(c, r)| r.run_under(c, d)).collect::<Result<Vec<_>>>()?;
+                let wins: Vec<f64> = runs.iter().map(|r| f64::from(u8::from(r.success))).collect();
+                let turns: Vec<f64> = runs.iter().map(|r| r.turns).filter(|t| t.is_finite()).collect();
                 let rate = mean(&wins);
                 summary[m][d] =
                     json!({"success_rate": rate, "turns_mean": mean(&turns), "seeds": wins.len()});
@@ -203,6 +212,30 @@ impl Experiment for PdCompare {
 
 /// The §2.3.4.3 claim: the MTRNN succeeds under every disturbance, PD under none. Per
 /// disturbance Fisher's test of MTRNN against PD, the thesis's gap being 100 points; the
+/// A PD-comparison cell's result (`cells/<cell>.json`), read back typed by `reduce`
+/// ([`typed_results`]): the method, the seed and one run per disturbance
+/// ([`DISTURBANCES`], stored as top-level keys).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    /// `mtrnn` or `pd`.
+    pub method: String,
+    /// Seed.
+    pub seed: u64,
+    /// The run under each disturbance.
+    #[serde(flatten)]
+    pub runs: BTreeMap<String, OnlineRun>,
+}
+
+impl CellResult {
+    /// The run under disturbance `d`; an error naming `cell` when the file has none.
+    fn run_under(&self, cell: &Cell, d: &str) -> Result<&OnlineRun> {
+        self.runs.get(d).ok_or_else(|| {
+            let file = std::path::Path::new("cells").join(crate::reproduce::cell_file_name(&cell.id));
+            Error::data(file, format!("cell `{}`: no run under `{d}` (field `{d}`)", cell.id))
+        })
+    }
+}
+
 /// weakest disturbance decides.
 fn claim(summary: &Value, sizes: &Sizes) -> Claim {
     let rate = |m: &str, d: &str| summary[m][d]["success_rate"].as_f64().unwrap_or(0.0);
