@@ -6,6 +6,7 @@
 
 pub mod autoencoder;
 pub mod error;
+pub mod math;
 pub mod matrix;
 pub mod mtrnn;
 pub mod optim;

@@ -18,11 +18,11 @@
 //! assert_eq!(net.reconstruct(&images).unwrap().shape(), (2, 12));
 //! ```
 
-mod fast_exp;
 pub mod first_order;
 pub mod hessian_free;
 mod io;
 pub mod network;
+mod scalar;
 pub mod synthetic;
 pub mod training;
 

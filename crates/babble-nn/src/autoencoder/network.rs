@@ -24,7 +24,7 @@
 //! the [`Scalar`] it computes in: `f64` (the model's own parameters, the gradient checks) or `f32`
 //! (the optimisers' large products, [`super::Precision`]).
 
-pub use super::fast_exp::Scalar;
+pub use super::scalar::Scalar;
 use super::training::lane_sum;
 use crate::matrix::{Op, Parallelism, gemm, simd};
 
@@ -98,7 +98,7 @@ impl Layout {
     }
 }
 
-pub use super::fast_exp::{sigmoid, softplus};
+pub use crate::math::{sigmoid, softplus};
 
 /// The training loss on the output layer, as a function of its pre-activation `z_L`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]

@@ -18,10 +18,10 @@
 use serde::{Deserialize, Serialize};
 
 use super::data::{Batch, InputMode};
-use super::math;
 use super::params::MtrnnParams;
 use super::spec::{Activation, MtrnnModel};
 use crate::error::{Error, Result};
+use crate::math;
 use crate::matrix::{
     Op, Parallelism, Real, gemm, gemm_strided, pad_rows, padded_len, round_into, round_slice, vecmat_padded,
 };

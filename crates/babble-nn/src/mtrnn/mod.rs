@@ -24,7 +24,6 @@ mod forward;
 mod generate;
 mod inference;
 pub mod io;
-pub mod math;
 mod params;
 mod spec;
 #[cfg(test)]

@@ -28,8 +28,8 @@ use std::ops::Range;
 
 use serde::{Deserialize, Serialize};
 
-use super::math;
 use crate::error::{Error, Result};
+use crate::math;
 use crate::matrix::Matrix;
 
 /// An activation function of a node group.
