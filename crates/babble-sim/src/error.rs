@@ -24,6 +24,34 @@ pub enum SimError {
         /// What is wrong there.
         problem: String,
     },
+    /// A link is the child of two joints: the URDF closes a kinematic loop.
+    #[error(
+        "URDF has a closed loop: link `{link}` is the child of joints {joints} (only trees are supported)"
+    )]
+    ClosedLoop {
+        /// The link with two parents.
+        link: String,
+        /// The joints that close the loop.
+        joints: String,
+    },
+    /// A floating joint: the arm's base is not fixed to the root link.
+    #[error(
+        "joint `{joint}` (to link `{link}`) is floating: a floating base is not supported (babble's arms are fixed at the root link; make the joint fixed or load from link `{link}` on)"
+    )]
+    FloatingBase {
+        /// The floating joint.
+        joint: String,
+        /// Its child link.
+        link: String,
+    },
+    /// The end-effector link is unknown or cannot be chosen by default.
+    #[error("end-effector link {link}: {problem}")]
+    EndEffector {
+        /// The link asked for, or `(default)`.
+        link: String,
+        /// What is wrong (with the tree's leaves).
+        problem: String,
+    },
     /// A joint type that the serial-arm model does not support.
     #[error(
         "joint `{joint}` has unsupported type {kind} (supported: revolute, continuous, prismatic, fixed)"

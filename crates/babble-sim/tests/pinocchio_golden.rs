@@ -3,7 +3,14 @@
 //! error below 1e-9, for 60 random states of the shipped ACTOROID arm and of a mixed test arm
 //! (prismatic joint, merged fixed link, offset/rotated inertias). Expected values:
 //! `tools/pinocchio_golden.py` (Pinocchio 4.1.0), stored in `tests/golden/*.csv`.
+//!
+//! The same for the public arms of example-robot-data 6.0.0 as a new user would load them
+//! (`tools/example_robot_data.py` copies them without meshes to `assets/example-robot-data/` and
+//! makes their golden files, with Pinocchio's `buildReducedModel` for the locked joints): UR5
+//! (fixed base and tool frames), Panda to `panda_hand` (the fingers held at 0), Z1, and the
+//! double pendulum with joints without a range and with continuous joints.
 
+use babble_sim::urdf::UrdfOptions;
 use babble_sim::{ArmData, ArmModel, dynamics, kinematics};
 
 const TOL: f64 = 1e-9;
@@ -50,7 +57,7 @@ fn rel_err(got: &[f64], want: &[f64]) -> f64 {
     diff / scale
 }
 
-fn check_against_golden(model: &ArmModel, csv: &str) {
+fn check_against_golden(model: &ArmModel, csv: &str) -> [f64; 5] {
     let n = model.dof();
     let rows = read_golden(csv, n);
     assert!(rows.len() >= 50, "need >= 50 golden states, found {}", rows.len());
@@ -77,6 +84,54 @@ fn check_against_golden(model: &ArmModel, csv: &str) {
         assert!(errs.iter().all(|e| *e < TOL), "state {k}: relative errors [M, bias, qdd, ee, J] = {errs:?}");
     }
     assert!(worst.iter().all(|e| *e < TOL), "{worst:?}");
+    eprintln!(
+        "{}: worst relative errors [M, bias, qdd, ee, J] = {:?}",
+        model.name,
+        worst.map(|e| format!("{e:.1e}"))
+    );
+    worst
+}
+
+/// An example-robot-data arm from `assets/example-robot-data/`.
+fn erd(name: &str, ee: Option<&str>) -> ArmModel {
+    let path = format!("{}/../../assets/example-robot-data/{name}.urdf", env!("CARGO_MANIFEST_DIR"));
+    ArmModel::from_urdf_file_with(&path, &UrdfOptions::with_ee(ee)).unwrap().without_passive()
+}
+
+#[test]
+fn ur5_with_fixed_base_and_tool_frames_matches_pinocchio() {
+    let model = erd("ur5", None);
+    assert_eq!((model.dof(), model.ee_frame().name.as_str()), (6, "ee_link"));
+    check_against_golden(&model, include_str!("golden/ur5_pinocchio.csv"));
+}
+
+#[test]
+fn panda_to_its_hand_with_the_fingers_held_matches_pinocchio() {
+    let model = erd("panda", Some("panda_hand"));
+    assert_eq!(model.dof(), 7);
+    assert!(model.frame_index("panda_leftfinger").is_some(), "held links stay frames");
+    check_against_golden(&model, include_str!("golden/panda_pinocchio.csv"));
+}
+
+#[test]
+fn z1_matches_pinocchio() {
+    let model = erd("z1", None);
+    assert_eq!((model.dof(), model.ee_frame().name.as_str()), (7, "gripperMover"));
+    check_against_golden(&model, include_str!("golden/z1_pinocchio.csv"));
+}
+
+#[test]
+fn double_pendulum_without_joint_ranges_matches_pinocchio() {
+    let model = erd("double_pendulum", None);
+    assert_eq!(model.limits().0, vec![f64::NEG_INFINITY; 2]);
+    check_against_golden(&model, include_str!("golden/double_pendulum_pinocchio.csv"));
+}
+
+#[test]
+fn double_pendulum_with_continuous_joints_matches_pinocchio() {
+    let model = erd("double_pendulum_continuous", None);
+    assert_eq!(model.limits().1, vec![f64::INFINITY; 2]);
+    check_against_golden(&model, include_str!("golden/double_pendulum_continuous_pinocchio.csv"));
 }
 
 #[test]

@@ -44,12 +44,12 @@ fn malformed_xml_is_a_urdf_error() {
 }
 
 #[test]
-fn a_branching_tree_names_the_branching_link() {
+fn a_branching_tree_without_an_end_effector_lists_its_leaves() {
     let extra = r#"<joint name="j3" type="fixed"><parent link="a"/><child link="c"/></joint>"#;
     let err = ArmModel::from_urdf_str(&arm(GOOD, extra, "")).unwrap_err();
     let msg = err.to_string();
-    assert!(matches!(err, SimError::NotSerialChain { ref link, .. } if link == "a"), "{msg}");
-    assert!(msg.contains("j2") && msg.contains("j3"), "{msg}");
+    assert!(matches!(err, SimError::EndEffector { .. }), "{msg}");
+    assert!(msg.contains("`b`") && msg.contains("`c`") && msg.contains("--ee"), "{msg}");
 }
 
 #[test]
