@@ -9,6 +9,10 @@
 //! The PR2-like arm (`robot = "pr2-like"`, §2.4.2, [`BabblingConfig::pr2_like`]) keeps 4.0–7.0 s
 //! and switches at `n = 20` (2.0 s into the window); its passive counterbalance
 //! ([`crate::tasks::pr2`]) acts at every simulator step, as on the robot.
+//!
+//! Any other arm babbles from its URDF (`urdf = "FILE"`, `ee = "LINK"`; [`crate::urdf_arm`]):
+//! poses drawn in its joint limits (±π where it has none), its own channels and scaling, and PD
+//! gains derived from its inertias unless `gains` are given.
 
 use babble_sim::{ArmModel, Control, JointModel, PdGains, SimParams, Simulator};
 use rand::{RngExt, SeedableRng};
@@ -39,6 +43,10 @@ pub struct BabblingConfig {
     /// Robot model: `actoroid` (the shipped 7-DOF arm, §2.3.1) or `pr2-like` (the PR2-like
     /// arm of §2.4.1 with its counterbalance). Default `actoroid`.
     pub robot: String,
+    /// URDF of the arm to babble instead of `robot` ([`crate::urdf_arm`]). Default: none.
+    pub urdf: Option<std::path::PathBuf>,
+    /// End-effector link of `urdf` (default: `ee_link`, else the single leaf of its tree).
+    pub ee: Option<String>,
     /// Reading of the §2.3.1 joint friction and damping of the ACTOROID arm. Default
     /// `passive-rich` ([`babble_sim::JointModel`]: c and d read in N cm); `literal` reads them in
     /// N m as printed. The PR2-like arm keeps its own pr2_description terms.
@@ -62,7 +70,8 @@ pub struct BabblingConfig {
     /// Seed of the random poses and targets. Motion `i` draws from stream `i` of this seed,
     /// so a motion does not depend on how many others are made or on thread count.
     pub seed: u64,
-    /// PD gains and torque limits (eq. 2.7; the thesis gives no values).
+    /// PD gains and torque limits (eq. 2.7; the thesis gives no values). With `urdf` and these
+    /// defaults, gains derived from the URDF ([`crate::urdf_arm::pd_gains`]) are used instead.
     pub gains: PdGains,
     /// Simulator step and solver settings.
     pub sim: SimParams,
@@ -74,6 +83,8 @@ impl Default for BabblingConfig {
     fn default() -> Self {
         Self {
             robot: "actoroid".into(),
+            urdf: None,
+            ee: None,
             joint_model: JointModel::default(),
             count: 150,
             mode: BabblingMode::ActivePassive,
@@ -120,6 +131,12 @@ impl BabblingConfig {
 impl Validate for BabblingConfig {
     fn validate(&self, origin: &str) -> std::result::Result<(), ConfigError> {
         let bad = |field: &str, msg: String| Err(ConfigError::field(origin, field, msg));
+        if self.ee.is_some() && self.urdf.is_none() {
+            return bad("ee", "an end-effector link needs a `urdf`".into());
+        }
+        if self.urdf.is_some() && self.robot != "actoroid" {
+            return bad("urdf", format!("give either `robot` ({}) or `urdf`, not both", self.robot));
+        }
         if self.robot != "actoroid" && !self.is_pr2_like() {
             return bad("robot", format!("unknown robot `{}` (known: actoroid, pr2-like)", self.robot));
         }
@@ -165,7 +182,9 @@ impl Validate for BabblingConfig {
 
 /// The arm a babbling config names.
 pub fn robot_model(config: &BabblingConfig) -> Result<ArmModel> {
-    if config.is_pr2_like() {
+    if let Some(path) = &config.urdf {
+        crate::urdf_arm::load(path, config.ee.as_deref())
+    } else if config.is_pr2_like() {
         crate::tasks::pr2::pr2_like_arm()
     } else {
         Ok(config.joint_model.actoroid()?)
@@ -176,18 +195,38 @@ pub fn robot_model(config: &BabblingConfig) -> Result<ArmModel> {
 pub fn generate(config: &BabblingConfig) -> Result<SequenceSet> {
     config.validate("babbling config")?;
     let model = robot_model(config)?;
+    let config = &BabblingConfig { gains: gains(config, &model)?, ..config.clone() };
     let sequences = (0..config.count)
         .into_par_iter()
         .map(|i| babble_once(config, &model, i as u64))
         .collect::<Result<Vec<_>>>()?;
-    Ok(SequenceSet { scaling: config.scaling.scaling(&model, config.joint_model), sequences })
+    let scaling = match config.urdf {
+        Some(_) => {
+            let mut s = crate::urdf_arm::scaling(&model, &config.scaling, config.joint_model);
+            crate::urdf_arm::widen_to(&mut s, &sequences);
+            s
+        }
+        None => config.scaling.scaling(&model, config.joint_model),
+    };
+    Ok(SequenceSet { scaling, sequences })
 }
 
-/// The random initial pose and desired angles of motion `index`: uniform inside the limits.
+/// The PD gains babbling uses: the config's, or for a URDF arm with the default gains those
+/// derived from its inertias.
+pub fn gains(config: &BabblingConfig, model: &ArmModel) -> Result<PdGains> {
+    if config.urdf.is_some() && config.gains == PdGains::default() {
+        crate::urdf_arm::pd_gains(model)
+    } else {
+        Ok(config.gains.clone())
+    }
+}
+
+/// The random initial pose and desired angles of motion `index`: uniform inside the limits
+/// (±π for a joint without limits).
 pub fn draw_motion(config: &BabblingConfig, model: &ArmModel, index: u64) -> (Vec<f64>, Vec<Vec<f64>>) {
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     rng.set_stream(index);
-    let (lo, hi) = model.limits();
+    let (lo, hi) = crate::urdf_arm::babbling_ranges(model);
     let mut pose = || lo.iter().zip(&hi).map(|(l, h)| rng.random_range(*l..=*h)).collect::<Vec<f64>>();
     let start = pose();
     let targets = (0..config.targets_per_joint).map(|_| pose()).collect();

@@ -206,20 +206,49 @@ impl SequenceSet {
             .collect();
         let scaling = Scaling::new(channels, path)?;
         let lengths = &npz.get_rank("lengths", 1)?.data;
+        Self::from_array(path, &data.data, [n, t, d], lengths, scaling)
+    }
+
+    /// A set from an `N x T x D` row-major array (`data`, padded past each length) and the
+    /// `N` sequence lengths, with the checks of [`SequenceSet::read_npz`]; `origin` names the
+    /// source in errors (the npz file, or `data` from Python).
+    pub fn from_array(
+        origin: &Path,
+        data: &[f64],
+        shape: [usize; 3],
+        lengths: &[f64],
+        scaling: Scaling,
+    ) -> Result<Self> {
+        let [n, t, d] = shape;
+        if n == 0 || t == 0 || d == 0 {
+            return Err(Error::data(
+                origin,
+                format!("`data` has shape {shape:?}: it holds no sequences, steps or channels"),
+            ));
+        }
+        if data.len() != n * t * d {
+            return Err(Error::data(
+                origin,
+                format!("`data` holds {} values, not {n} x {t} x {d}", data.len()),
+            ));
+        }
+        if scaling.dims() != d {
+            return Err(Error::data(
+                origin,
+                format!("the scaling has {} channels but `data` has {d}", scaling.dims()),
+            ));
+        }
         if lengths.len() != n {
             return Err(Error::data(
-                path,
+                origin,
                 format!("`lengths` has {} entries but `data` holds {n} sequences", lengths.len()),
             ));
         }
-        // `Npz::read` checked that the shape's product is the number of values, so each of the
-        // n blocks of t x d values is whole.
         let sequences = data
-            .data
             .chunks_exact(t * d)
             .zip(lengths)
             .enumerate()
-            .map(|(i, (block, &length))| read_sequence(path, block, length, t, d, i))
+            .map(|(i, (block, &length))| read_sequence(origin, block, length, t, d, i))
             .collect::<Result<Vec<_>>>()?;
         Ok(Self { scaling, sequences })
     }

@@ -24,5 +24,6 @@ pub mod taskbody;
 pub mod tasks;
 pub mod toolbody;
 pub mod training;
+pub mod urdf_arm;
 
 pub use error::{Error, Result};

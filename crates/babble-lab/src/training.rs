@@ -209,20 +209,12 @@ pub fn nn_sequences(set: &SequenceSet, first_init: usize) -> Vec<mtrnn::Sequence
         .collect()
 }
 
-/// Random weights for `set` (direct learning, or the start of pre-training).
+/// Random weights for `set` (direct learning, or the start of pre-training). The preset gives
+/// the context groups and time constants; the IO group (and an S-MTRNN's variance group) has one
+/// node per data channel, so that the Table 2.3 network (24 IO nodes for the ACTOROID arm's
+/// channels) also learns an n-joint URDF arm's 3n + 3 channels.
 pub fn fresh_model(set: &SequenceSet, config: &TrainingConfig) -> Result<TrainedModel> {
-    let model = MtrnnSpec::preset(&config.preset)?.validate()?;
-    if model.n_io() != set.scaling.dims() {
-        return Err(Error::data(
-            "training data",
-            format!(
-                "preset `{}` has {} IO nodes but the data has {} channels",
-                config.preset,
-                model.n_io(),
-                set.scaling.dims()
-            ),
-        ));
-    }
+    let model = MtrnnSpec::preset(&config.preset)?.with_io(set.scaling.dims()).validate()?;
     let params = MtrnnParams::random(&model, set.sequences.len(), &config.init);
     Ok(TrainedModel { model, params, scaling: set.scaling.clone() })
 }

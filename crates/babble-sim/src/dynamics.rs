@@ -191,3 +191,53 @@ pub fn rk4_step(
     }
     Ok(())
 }
+
+/// What `babble dynamics` answers for one state: forward dynamics, end-effector origin in the
+/// root frame, the mass matrix (rows) and the bias forces RNEA(q, q̇, 0).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RigidBodySummary {
+    /// Joint accelerations q̈ = M⁻¹(τ − b) (rad/s² or m/s²).
+    pub qdd: Vec<f64>,
+    /// End-effector origin in the root frame (m).
+    pub ee: [f64; 3],
+    /// Mass matrix M(q), row by row.
+    pub mass: Vec<Vec<f64>>,
+    /// Bias forces b(q, q̇) = RNEA(q, q̇, 0) (N m or N).
+    pub bias: Vec<f64>,
+}
+
+/// The [`RigidBodySummary`] of state (q, q̇, τ); refuses non-finite inputs and states whose
+/// dynamics are not finite, naming the input.
+pub fn summary(
+    model: &ArmModel,
+    data: &mut ArmData,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<RigidBodySummary> {
+    for (field, values) in [("q", q), ("qd", qd), ("tau", tau)] {
+        if let Some(&value) = values.iter().find(|v| !v.is_finite()) {
+            return Err(crate::SimError::Param {
+                field: field.into(),
+                value,
+                reason: "must be finite".into(),
+            });
+        }
+    }
+    let mass = crba(model, data, q)?;
+    let mass = (0..model.dof()).map(|r| mass.row(r).iter().copied().collect()).collect();
+    let bias = bias_forces(model, data, q, qd)?.as_slice().to_vec();
+    let qdd = forward_dynamics(model, data, q, qd, tau)?.as_slice().to_vec();
+    let ee = crate::kinematics::ee_position_at(model, data, q)?;
+    let out = RigidBodySummary { qdd, ee: [ee.x, ee.y, ee.z], mass, bias };
+    let values = out.qdd.iter().chain(&out.ee).chain(out.mass.iter().flatten()).chain(&out.bias);
+    if values.into_iter().all(|v| v.is_finite()) {
+        return Ok(out);
+    }
+    let value = q.iter().chain(qd).chain(tau).fold(0.0_f64, |m, v| m.max(v.abs()));
+    Err(crate::SimError::Param {
+        field: "q, qd, tau".into(),
+        value,
+        reason: "are too large: the dynamics are not finite (NaN or infinity) for this state".into(),
+    })
+}

@@ -90,6 +90,9 @@ pub struct Joint {
     pub upper: f64,
     /// Actuator effort limit (N m or N), +∞ if the URDF gives none (or 0).
     pub effort: f64,
+    /// Velocity limit (rad/s or m/s), +∞ if the URDF gives none (or 0). Not enforced by the
+    /// simulator; babbling scales the velocity channels by it.
+    pub velocity: f64,
     /// Passive spring, damping and friction.
     pub passive: JointPassive,
 }

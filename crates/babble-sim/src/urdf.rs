@@ -228,7 +228,7 @@ impl<'a> Tree<'a> {
         let find = |name: &str| robot.links.iter().find(|l| l.name == name).map(|l| l.name.as_str());
         match &options.ee {
             Some(name) => find(name).ok_or_else(|| SimError::EndEffector {
-                link: name.clone(),
+                link: format!("`{name}`"),
                 problem: format!("is not a link of this URDF (its leaves: {})", list()),
             }),
             None => match (find(EE_LINK), leaves.as_slice()) {
@@ -467,6 +467,7 @@ fn build_model(
                     lower,
                     upper,
                     effort,
+                    velocity: if j.limit.velocity > 0.0 { j.limit.velocity } else { f64::INFINITY },
                     passive: joint_passive(j, stiffness),
                 });
                 b.inertias.push(Inertia::zero());

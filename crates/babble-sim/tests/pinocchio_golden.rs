@@ -4,11 +4,12 @@
 //! (prismatic joint, merged fixed link, offset/rotated inertias). Expected values:
 //! `tools/pinocchio_golden.py` (Pinocchio 4.1.0), stored in `tests/golden/*.csv`.
 //!
-//! The same for the public arms of example-robot-data 6.0.0 as a new user would load them
-//! (`tools/example_robot_data.py` copies them without meshes to `assets/example-robot-data/` and
-//! makes their golden files, with Pinocchio's `buildReducedModel` for the locked joints): UR5
-//! (fixed base and tool frames), Panda to `panda_hand` (the fingers held at 0), Z1, and the
-//! double pendulum with joints without a range and with continuous joints.
+//! The same for babble's own test arms shaped like the URDFs people have
+//! (`tests/urdf/`, golden files by the same script, Pinocchio's `buildReducedModel` for the held
+//! joints): a six-axis arm with fixed base, sensor and tool frames (UR5-like), a four-joint arm to
+//! its `hand` with two prismatic fingers held at 0 (Panda-like), and a double pendulum whose
+//! joints have no range (one continuous). The real example-robot-data arms (UR5, Panda, Z1, the
+//! double pendulum) are checked against Pinocchio from Python (`python/tests/test_urdf.py`).
 
 use babble_sim::urdf::UrdfOptions;
 use babble_sim::{ArmData, ArmModel, dynamics, kinematics};
@@ -92,46 +93,33 @@ fn check_against_golden(model: &ArmModel, csv: &str) -> [f64; 5] {
     worst
 }
 
-/// An example-robot-data arm from `assets/example-robot-data/`.
-fn erd(name: &str, ee: Option<&str>) -> ArmModel {
-    let path = format!("{}/../../assets/example-robot-data/{name}.urdf", env!("CARGO_MANIFEST_DIR"));
+/// A test arm from `tests/urdf/`.
+fn test_arm(name: &str, ee: Option<&str>) -> ArmModel {
+    let path = format!("{}/tests/urdf/{name}.urdf", env!("CARGO_MANIFEST_DIR"));
     ArmModel::from_urdf_file_with(&path, &UrdfOptions::with_ee(ee)).unwrap().without_passive()
 }
 
 #[test]
-fn ur5_with_fixed_base_and_tool_frames_matches_pinocchio() {
-    let model = erd("ur5", None);
+fn six_axis_arm_with_fixed_base_sensor_and_tool_frames_matches_pinocchio() {
+    let model = test_arm("six_axis_tool", None);
     assert_eq!((model.dof(), model.ee_frame().name.as_str()), (6, "ee_link"));
-    check_against_golden(&model, include_str!("golden/ur5_pinocchio.csv"));
+    assert!(model.frame_index("tool0").is_some() && model.frame_index("base_sensor").is_some());
+    check_against_golden(&model, include_str!("golden/six_axis_tool_pinocchio.csv"));
 }
 
 #[test]
-fn panda_to_its_hand_with_the_fingers_held_matches_pinocchio() {
-    let model = erd("panda", Some("panda_hand"));
-    assert_eq!(model.dof(), 7);
-    assert!(model.frame_index("panda_leftfinger").is_some(), "held links stay frames");
-    check_against_golden(&model, include_str!("golden/panda_pinocchio.csv"));
+fn gripper_arm_to_its_hand_with_the_fingers_held_matches_pinocchio() {
+    let model = test_arm("gripper_arm", Some("hand"));
+    assert_eq!(model.dof(), 4);
+    assert!(model.frame_index("leftfinger").is_some(), "held links stay frames");
+    check_against_golden(&model, include_str!("golden/gripper_arm_pinocchio.csv"));
 }
 
 #[test]
-fn z1_matches_pinocchio() {
-    let model = erd("z1", None);
-    assert_eq!((model.dof(), model.ee_frame().name.as_str()), (7, "gripperMover"));
-    check_against_golden(&model, include_str!("golden/z1_pinocchio.csv"));
-}
-
-#[test]
-fn double_pendulum_without_joint_ranges_matches_pinocchio() {
-    let model = erd("double_pendulum", None);
-    assert_eq!(model.limits().0, vec![f64::NEG_INFINITY; 2]);
-    check_against_golden(&model, include_str!("golden/double_pendulum_pinocchio.csv"));
-}
-
-#[test]
-fn double_pendulum_with_continuous_joints_matches_pinocchio() {
-    let model = erd("double_pendulum_continuous", None);
-    assert_eq!(model.limits().1, vec![f64::INFINITY; 2]);
-    check_against_golden(&model, include_str!("golden/double_pendulum_continuous_pinocchio.csv"));
+fn double_pendulum_with_continuous_and_rangeless_joints_matches_pinocchio() {
+    let model = test_arm("double_pendulum_free", None);
+    assert_eq!(model.limits(), (vec![f64::NEG_INFINITY; 2], vec![f64::INFINITY; 2]));
+    check_against_golden(&model, include_str!("golden/double_pendulum_free_pinocchio.csv"));
 }
 
 #[test]

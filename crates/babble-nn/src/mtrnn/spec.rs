@@ -298,6 +298,17 @@ impl MtrnnSpec {
         }
     }
 
+    /// The same network with `n` IO nodes (and, in an S-MTRNN, `n` variance nodes): one per
+    /// data channel of an arm other than the thesis's (e.g. 3n + 3 for an n-joint URDF arm).
+    pub fn with_io(mut self, n: usize) -> Self {
+        for g in &mut self.groups {
+            if matches!(g.kind, GroupKind::Io | GroupKind::Variance) {
+                g.size = n;
+            }
+        }
+        self
+    }
+
     /// Adds an extra-context group `ce` (§3.2.2) feeding itself and every body group.
     pub fn with_extra_context(mut self, size: usize, tau: f64) -> Self {
         let act = self.context_activation();

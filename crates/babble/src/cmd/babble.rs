@@ -25,9 +25,16 @@ pub struct BabbleArgs {
     /// Config file (see `babble config show babbling`).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Robot (`actoroid`).
+    /// Robot (`actoroid` or `pr2-like`).
     #[arg(long)]
     pub robot: Option<String>,
+    /// Babble the arm of this URDF instead of `--robot` (channels, scaling and PD gains from its
+    /// joints; see `babble_lab::urdf_arm`).
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+    /// End-effector link of `--urdf` (default: `ee_link`, else the single leaf of its link tree).
+    #[arg(long)]
+    pub ee: Option<String>,
     /// Reading of the §2.3.1 joint friction and damping: `passive-rich` (default: c and d in
     /// N cm) or `literal` (N m as printed).
     #[arg(long, value_enum)]
@@ -59,6 +66,12 @@ impl BabbleArgs {
         if let Some(r) = &self.robot {
             c.robot = r.clone();
         }
+        if let Some(u) = &self.urdf {
+            c.urdf = Some(u.clone());
+        }
+        if let Some(e) = &self.ee {
+            c.ee = Some(e.clone());
+        }
         if let Some(j) = self.joint_model {
             c.joint_model = j.into();
         }
@@ -79,6 +92,9 @@ impl BabbleArgs {
         }
         let origin = self.config.as_ref().map_or("command line".to_string(), |p| p.display().to_string());
         babble_lab::configs::check_config(&c, &origin)?;
+        if let Some(path) = &c.urdf {
+            babble_lab::babbling::robot_model(&c).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        }
         Ok(c)
     }
 }
@@ -98,7 +114,7 @@ pub fn run(args: BabbleArgs) -> anyhow::Result<()> {
         title: "babbling: joint angles of the first motion".into(),
         x_label: "step (0.1 s)".into(),
         y_label: "angle [rad]".into(),
-        series: (0..7)
+        series: (0..set.scaling.channels.len().saturating_sub(3) / 3)
             .map(|j| Series {
                 label: format!("q{}", j + 1),
                 points: (0..set.sequences[0].steps).map(|t| (t as f64, set.sequences[0].row(t)[j])).collect(),
