@@ -51,6 +51,12 @@ impl Arm {
         Ok(Self::new(ArmModel::actoroid().map_err(value_error)?, None))
     }
 
+    /// The robot's name (the URDF's `<robot name>`).
+    #[getter]
+    fn name(&self) -> String {
+        self.model.name.clone()
+    }
+
     /// Number of moving joints.
     #[getter]
     fn dof(&self) -> usize {
