@@ -96,3 +96,35 @@ fn an_ambiguous_end_effector_is_refused_listing_the_leaves() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("an end-effector link needs a `urdf`"), "{}", stderr(&out));
 }
+
+#[test]
+fn sim_runs_a_urdf_arm_with_a_config_sized_to_its_joints() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = gripper_arm();
+    let config = dir.path().join("sim_gripper.toml");
+    std::fs::write(
+        &config,
+        "initial_q = [0.0, 0.3, 0.0, -1.5]\nduration = 1.0\n\n[[schedule]]\nat = 0.0\n[schedule.control]\n\
+         mode = \"pd\"\ntarget = [0.5, 0.0, 0.2, -1.0]\n\n[gains]\np = [200.0, 200.0, 100.0, 50.0]\nd = [20.0, 20.0, 10.0, 5.0]\n",
+    )
+    .unwrap();
+    let run = dir.path().join("run");
+    let args =
+        ["sim", "--config", config.to_str().unwrap(), "--urdf", urdf.to_str().unwrap(), "--ee", "hand"];
+    let out = babble(&[&args[..], &["--out", run.to_str().unwrap()]].concat());
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let npz = babble_lab::output::Npz::read(&run.join("episode.npz")).unwrap();
+    let q = npz.get("q").unwrap();
+    assert_eq!(q.shape, vec![11, 4], "1 s every 0.1 s of 4 joints");
+    let last = &q.data[40..44];
+    assert!((last[0] - 0.5).abs() < 0.1, "joint 1 is driven towards its 0.5 rad target: {last:?}");
+
+    // The shipped arm's 7-joint default pose does not fit this arm: a usage error naming both.
+    let seven = dir.path().join("sim.toml");
+    std::fs::write(&seven, "duration = 0.2\n").unwrap();
+    let args = ["sim", "--config", seven.to_str().unwrap(), "--urdf", urdf.to_str().unwrap(), "--ee", "hand"];
+    let out = babble(&[&args[..], &["--out", dir.path().join("r2").to_str().unwrap()]].concat());
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(err.contains("sim.toml") && err.contains("has 4 joints") && err.contains("expected 4"), "{err}");
+}

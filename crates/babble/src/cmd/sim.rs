@@ -32,6 +32,13 @@ pub struct SimArgs {
     /// Episode config (see `babble config show sim`, `configs/sim_crank.toml`).
     #[arg(long)]
     pub config: PathBuf,
+    /// Simulate the arm of this URDF instead of the shipped ACTOROID arm (no mechanism; the
+    /// config's `initial_q` and `gains` then have one entry per moving joint).
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+    /// End-effector link of `--urdf` (default: `ee_link`, else the single leaf of its link tree).
+    #[arg(long, requires = "urdf")]
+    pub ee: Option<String>,
     /// Output folder (default results/sim-<UTC timestamp>).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -70,10 +77,40 @@ fn load_config(path: &Path) -> anyhow::Result<EpisodeConfig> {
     Ok(config)
 }
 
+/// The arm of `--urdf` and the config checked against its joints, or the shipped arm and the
+/// config checked as above.
+fn load_arm(args: &SimArgs) -> anyhow::Result<(ArmModel, EpisodeConfig)> {
+    let Some(urdf) = &args.urdf else {
+        let model = ArmModel::actoroid().context("loading the shipped ACTOROID arm")?;
+        return Ok((model, load_config(&args.config)?));
+    };
+    let options = babble_sim::urdf::UrdfOptions::with_ee(args.ee.as_deref());
+    let model = ArmModel::from_urdf_file_with(urdf, &options)
+        .map_err(|e| UsageError(format!("{}: {e}", urdf.display())))?;
+    let config: EpisodeConfig =
+        babble_lab::config::load(&args.config).map_err(|e| UsageError(e.to_string()))?;
+    if config.mechanism.is_some() {
+        return Err(UsageError(format!(
+            "{}: a mechanism needs the shipped arm (its grasp is set for the ACTOROID hand); drop it to simulate {}",
+            args.config.display(),
+            urdf.display()
+        ))
+        .into());
+    }
+    config.check(model.dof()).map_err(|e| {
+        UsageError(format!(
+            "{}: {e} (the arm of {} has {} joints)",
+            args.config.display(),
+            urdf.display(),
+            model.dof()
+        ))
+    })?;
+    Ok((model, config))
+}
+
 /// Runs `babble sim`.
 pub fn run(args: SimArgs) -> anyhow::Result<()> {
-    let config = load_config(&args.config)?;
-    let model = ArmModel::actoroid().context("loading the shipped ACTOROID arm")?;
+    let (model, config) = load_arm(&args)?;
     let run = RunDir::create(args.out.clone().unwrap_or_else(|| RunDir::default_path("sim")))?;
     let _lock = run.lock()?;
     run.write_config(&config)?;
