@@ -3,7 +3,15 @@
 //! error below 1e-9, for 60 random states of the shipped ACTOROID arm and of a mixed test arm
 //! (prismatic joint, merged fixed link, offset/rotated inertias). Expected values:
 //! `tools/pinocchio_golden.py` (Pinocchio 4.1.0), stored in `tests/golden/*.csv`.
+//!
+//! The same for babble's own test arms shaped like the URDFs people have
+//! (`tests/urdf/`, golden files by the same script, Pinocchio's `buildReducedModel` for the held
+//! joints): a six-axis arm with fixed base, sensor and tool frames (UR5-like), a four-joint arm to
+//! its `hand` with two prismatic fingers held at 0 (Panda-like), and a double pendulum whose
+//! joints have no range (one continuous). The real example-robot-data arms (UR5, Panda, Z1, the
+//! double pendulum) are checked against Pinocchio from Python (`python/tests/test_urdf.py`).
 
+use babble_sim::urdf::UrdfOptions;
 use babble_sim::{ArmData, ArmModel, dynamics, kinematics};
 
 const TOL: f64 = 1e-9;
@@ -50,7 +58,7 @@ fn rel_err(got: &[f64], want: &[f64]) -> f64 {
     diff / scale
 }
 
-fn check_against_golden(model: &ArmModel, csv: &str) {
+fn check_against_golden(model: &ArmModel, csv: &str) -> [f64; 5] {
     let n = model.dof();
     let rows = read_golden(csv, n);
     assert!(rows.len() >= 50, "need >= 50 golden states, found {}", rows.len());
@@ -77,6 +85,41 @@ fn check_against_golden(model: &ArmModel, csv: &str) {
         assert!(errs.iter().all(|e| *e < TOL), "state {k}: relative errors [M, bias, qdd, ee, J] = {errs:?}");
     }
     assert!(worst.iter().all(|e| *e < TOL), "{worst:?}");
+    eprintln!(
+        "{}: worst relative errors [M, bias, qdd, ee, J] = {:?}",
+        model.name,
+        worst.map(|e| format!("{e:.1e}"))
+    );
+    worst
+}
+
+/// A test arm from `tests/urdf/`.
+fn test_arm(name: &str, ee: Option<&str>) -> ArmModel {
+    let path = format!("{}/tests/urdf/{name}.urdf", env!("CARGO_MANIFEST_DIR"));
+    ArmModel::from_urdf_file_with(&path, &UrdfOptions::with_ee(ee)).unwrap().without_passive()
+}
+
+#[test]
+fn six_axis_arm_with_fixed_base_sensor_and_tool_frames_matches_pinocchio() {
+    let model = test_arm("six_axis_tool", None);
+    assert_eq!((model.dof(), model.ee_frame().name.as_str()), (6, "ee_link"));
+    assert!(model.frame_index("tool0").is_some() && model.frame_index("base_sensor").is_some());
+    check_against_golden(&model, include_str!("golden/six_axis_tool_pinocchio.csv"));
+}
+
+#[test]
+fn gripper_arm_to_its_hand_with_the_fingers_held_matches_pinocchio() {
+    let model = test_arm("gripper_arm", Some("hand"));
+    assert_eq!(model.dof(), 4);
+    assert!(model.frame_index("leftfinger").is_some(), "held links stay frames");
+    check_against_golden(&model, include_str!("golden/gripper_arm_pinocchio.csv"));
+}
+
+#[test]
+fn double_pendulum_with_continuous_and_rangeless_joints_matches_pinocchio() {
+    let model = test_arm("double_pendulum_free", None);
+    assert_eq!(model.limits(), (vec![f64::NEG_INFINITY; 2], vec![f64::INFINITY; 2]));
+    check_against_golden(&model, include_str!("golden/double_pendulum_free_pinocchio.csv"));
 }
 
 #[test]
