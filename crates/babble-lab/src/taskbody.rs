@@ -291,8 +291,8 @@ impl Sizes {
             pretrain_budget: PretrainBudget::TargetMse,
             babbling_max_iterations: 2000,
             babbling_target_mse: 1e-4,
-            optimiser: quick_adam(),
-            fine_tune_optimiser: quick_adam(),
+            optimiser: OptimiserConfig::default(),
+            fine_tune_optimiser: OptimiserConfig::default(),
             joint_model: JointModel::default(),
             snapshot_iteration: None,
         }
@@ -448,16 +448,6 @@ pub fn shared_crank_name(condition: Condition) -> &'static str {
 
 /// Fine-tuning iterations of the PD comparison's model (§2.3.4.3).
 pub const PD_COMPARISON_ITERATIONS: usize = 90_000;
-
-/// Adam with rate 1e-3 (the quick runs' optimiser).
-fn quick_adam() -> OptimiserConfig {
-    OptimiserConfig {
-        method: Method::Adam { beta1: 0.9, beta2: 0.999, epsilon: 1e-8 },
-        learning_rate: 1e-3,
-        init_learning_rate: 1e-3,
-        clip_norm: None,
-    }
-}
 
 /// Pre-trains on the babbling set `set` from random weights (seed in `config.init.seed`);
 /// with `checkpoints`, saves there and resumes from there ([`training::train`]).
