@@ -20,6 +20,7 @@ pub mod output;
 pub mod plot;
 pub mod reproduce;
 pub mod stats;
+pub mod tabletop;
 pub mod taskbody;
 pub mod tasks;
 pub mod toolbody;

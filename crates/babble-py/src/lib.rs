@@ -6,7 +6,12 @@
 //!   CLI's model files (`save` / `load`: `model.safetensors`, `model.json`, `scaling.json`);
 //! - [`Arm`]: a serial arm from a URDF (`from_urdf(path, ee=None)`) or the shipped ACTOROID arm,
 //!   with the rigid-body answers of `babble dynamics`, a simulator `step` and motor babbling
-//!   (`babble`, the arrays of `babble babble`'s npz).
+//!   (`babble`, the arrays of `babble babble`'s npz);
+//! - [`tabletop`]: `babble.tabletop.dataset`, the babbling dataset of chapter 3 (§3.3.3), as
+//!   `babble table dataset`;
+//! - [`Autoencoder`]: the image autoencoder of chapter 3 (Table 3.1): `fit` by Hessian-free or
+//!   Adam, `encode` to 15 features in [0.1, 0.9], `decode`, `reconstruct`, `save` / `load` of
+//!   `babble features train`'s model folder.
 //!
 //! Every call goes through the same library functions as the CLI, so the same arguments and
 //! seeds give the same numbers. Bad input raises `ValueError` with the CLI's message; a file
@@ -23,7 +28,9 @@
 //! ```
 
 mod arm;
+mod autoencoder;
 mod mtrnn;
+mod tabletop;
 
 use pyo3::prelude::*;
 
@@ -50,5 +57,7 @@ fn babble_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<mtrnn::Mtrnn>()?;
     m.add_class::<arm::Arm>()?;
+    m.add_class::<autoencoder::Autoencoder>()?;
+    tabletop::module(m)?;
     Ok(())
 }

@@ -26,6 +26,6 @@ pub use error::{Result, TableError};
 pub use geometry::{PlanarPose, Rect};
 pub use outcome::Outcome;
 pub use params::{ArmParams, CameraParams, ProtocolParams, TableParams, WorldParams};
-pub use protocol::{Dataset, Motion, generate_dataset};
+pub use protocol::{ArrayValues, Dataset, DatasetArray, Motion, generate_dataset};
 pub use tools::ToolKind;
 pub use world::{Episode, GraspCommand, Recording, Scene, TableModel};

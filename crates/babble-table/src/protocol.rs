@@ -214,6 +214,26 @@ pub struct Dataset {
     pub image_shape: (usize, usize),
 }
 
+/// One named array of a [`Dataset`] ([`Dataset::arrays`]), values flattened row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DatasetArray {
+    /// The array's name in the npz.
+    pub name: &'static str,
+    /// Its shape.
+    pub shape: Vec<usize>,
+    /// Its values.
+    pub values: ArrayValues,
+}
+
+/// The values of a [`DatasetArray`]: recordings as `f64`, labels as `i64`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ArrayValues {
+    /// Recorded values.
+    F64(Vec<f64>),
+    /// Labels.
+    I64(Vec<i64>),
+}
+
 /// Per-motion seed: the dataset seed mixed with the motion's index (SplitMix64 increment),
 /// so that each motion's draws do not depend on thread scheduling.
 fn motion_seed(seed: u64, index: usize) -> u64 {
@@ -308,6 +328,30 @@ impl Dataset {
     /// `label_object_location` (0..4), `N`.
     pub fn label_object_location(&self) -> Vec<i64> {
         self.motions.iter().map(|m| m.object_location as i64).collect()
+    }
+
+    /// Every array of the dataset with its shape, in the order and under the names of `babble
+    /// table dataset`'s npz (and of the Python `babble.tabletop.dataset`): `joints`, `images`,
+    /// `grasp`, `object_pose`, `tool_pose` (`f64`), then the `label_*` arrays (`i64`).
+    pub fn arrays(&self) -> Vec<DatasetArray> {
+        let (n, s) = (self.len(), self.steps);
+        let (h, w) = self.image_shape;
+        let f =
+            |name, shape: Vec<usize>, values| DatasetArray { name, shape, values: ArrayValues::F64(values) };
+        let i =
+            |name, shape: Vec<usize>, values| DatasetArray { name, shape, values: ArrayValues::I64(values) };
+        vec![
+            f("joints", vec![n, s, 3], self.joints_flat()),
+            f("images", vec![n, s, h, w], self.images_flat()),
+            f("grasp", vec![n, s], self.grasp_flat()),
+            f("object_pose", vec![n, s, 3], self.object_pose_flat()),
+            f("tool_pose", vec![n, s, 3], self.tool_pose_flat()),
+            i("label_tool", vec![n], self.label_tool()),
+            i("label_grasp_position", vec![n], self.label_grasp_position()),
+            i("label_key_poses", vec![n, 3], self.label_key_poses()),
+            i("label_grasp", vec![n], self.label_grasp()),
+            i("label_object_location", vec![n], self.label_object_location()),
+        ]
     }
 
     /// Fraction of motions of `tool` that moved the object toward the robot.

@@ -13,7 +13,7 @@ use std::path::Path;
 
 use babble_nn::autoencoder::first_order::{AdamParams, train_adam};
 use babble_nn::autoencoder::hessian_free::{self, HfParams};
-use babble_nn::autoencoder::{Autoencoder, AutoencoderConfig, Control};
+use babble_nn::autoencoder::{self as ae, Autoencoder, AutoencoderConfig, Control, TrainReport};
 use babble_nn::matrix::Matrix;
 use babble_nn::mtrnn::{self, MtrnnModel, MtrnnParams};
 use babble_nn::optim::OptimiserConfig;
@@ -38,6 +38,23 @@ pub enum AeTrainer {
     HessianFree(HfParams),
     /// Adam (a faster stand-in for quick runs).
     Adam(AdamParams),
+}
+
+impl AeTrainer {
+    /// Trains `net` on `images` (rows of pixels) by this method, `callback` seeing each
+    /// progress report (and stopping the run with [`Control::Stop`]): the one way chapter 3,
+    /// `babble features train` and the Python `babble.Autoencoder.fit` train an autoencoder.
+    pub fn fit(
+        &self,
+        net: &mut Autoencoder,
+        images: &Matrix,
+        callback: impl FnMut(&ae::Progress, &Autoencoder) -> Control,
+    ) -> Result<TrainReport> {
+        Ok(match self {
+            AeTrainer::HessianFree(p) => hessian_free::train(net, images, p, callback)?,
+            AeTrainer::Adam(p) => train_adam(net, images, p, callback)?,
+        })
+    }
 }
 
 /// The autoencoder artefact's settings.
@@ -237,23 +254,17 @@ impl<'a> Pipeline<'a> {
     }
 
     fn train_autoencoder(&self, net: &mut Autoencoder, images: &Matrix) -> Result<usize> {
-        let report = match &self.config.autoencoder.trainer {
-            AeTrainer::HessianFree(p) => {
-                let total = p.max_iterations.max(1) as f64;
-                hessian_free::train(net, images, p, |pr, _| {
-                    self.report(
-                        "autoencoder",
-                        pr.iteration as f64 / total,
-                        &format!("HF loss {:.3}", pr.loss),
-                    );
-                    Control::Continue
-                })?
-            }
-            AeTrainer::Adam(p) => train_adam(net, images, p, |pr, _| {
-                self.report("autoencoder", 0.0, &format!("Adam step {}, loss {:.3}", pr.iteration, pr.loss));
-                Control::Continue
-            })?,
-        };
+        let trainer = &self.config.autoencoder.trainer;
+        let report = trainer.fit(net, images, |pr, _| {
+            let (fraction, message) = match trainer {
+                AeTrainer::HessianFree(p) => {
+                    (pr.iteration as f64 / p.max_iterations.max(1) as f64, format!("HF loss {:.3}", pr.loss))
+                }
+                AeTrainer::Adam(_) => (0.0, format!("Adam step {}, loss {:.3}", pr.iteration, pr.loss)),
+            };
+            self.report("autoencoder", fraction, &message);
+            Control::Continue
+        })?;
         Ok(report.iterations)
     }
 

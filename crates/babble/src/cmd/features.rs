@@ -9,8 +9,9 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use babble_lab::output::{Npz, NpzArray, RunDir, write_csv, write_json, write_npz};
 use babble_lab::plot::{LinePlot, Series, line_plot};
-use babble_nn::autoencoder::first_order::{AdamParams, train_adam};
-use babble_nn::autoencoder::hessian_free::{HfParams, train};
+use babble_lab::toolbody::artefacts::AeTrainer;
+use babble_nn::autoencoder::first_order::AdamParams;
+use babble_nn::autoencoder::hessian_free::HfParams;
 use babble_nn::autoencoder::{Autoencoder, AutoencoderConfig, Control, Progress, TrainReport};
 use babble_nn::matrix::{Matrix, Parallelism};
 use clap::{Args, Subcommand, ValueEnum};
@@ -138,6 +139,21 @@ impl Default for FeaturesTrainConfig {
     }
 }
 
+impl FeaturesTrainConfig {
+    /// The trainer this config selects, with its settings.
+    fn trainer(&self) -> AeTrainer {
+        self.trainer_for(self.optimizer)
+    }
+
+    /// The trainer of `optimizer` with this config's settings for it.
+    fn trainer_for(&self, optimizer: Optimizer) -> AeTrainer {
+        match optimizer {
+            Optimizer::Hf => AeTrainer::HessianFree(self.hf.clone()),
+            Optimizer::Adam => AeTrainer::Adam(self.adam.clone()),
+        }
+    }
+}
+
 /// Runs a `features` subcommand.
 pub fn run(command: FeaturesCommand) -> anyhow::Result<()> {
     match command {
@@ -156,30 +172,8 @@ fn read_images(
 ) -> anyhow::Result<(Matrix, Vec<usize>)> {
     let npz = Npz::read(path).map_err(|e| UsageError(e.to_string()))?;
     let a = npz.get(array).map_err(|e| UsageError(e.to_string()))?;
-    let rank = a.shape.len();
-    if !(rank == 3 || rank == 4) {
-        let msg = format!(
-            "{}: array `{array}` must be N x T x {height} x {width} or M x {height} x {width}, has shape {:?}",
-            path.display(),
-            a.shape
-        );
-        return Err(UsageError(msg).into());
-    }
-    let (h, w) = (a.shape[rank - 2], a.shape[rank - 1]);
-    if (h, w) != (height, width) {
-        let msg = format!(
-            "{}: images are {w} x {h} pixels (W x H), the autoencoder expects {width} x {height}",
-            path.display()
-        );
-        return Err(UsageError(msg).into());
-    }
-    let lead = a.shape[..rank - 2].to_vec();
-    let n: usize = lead.iter().product();
-    let images =
-        Matrix::from_vec(n, h * w, a.data.clone()).context("image array length does not match its shape")?;
-    babble_nn::autoencoder::check_images(&images, h * w, &format!("{} `{array}`", path.display()))
-        .map_err(|e| UsageError(e.to_string()))?;
-    Ok((images, lead))
+    let origin = format!("{} `{array}`", path.display());
+    Ok(babble_lab::tabletop::image_rows(a.data.clone(), &a.shape, width, height, &origin)?)
 }
 
 fn resolve_config(args: &TrainArgs) -> anyhow::Result<FeaturesTrainConfig> {
@@ -235,10 +229,7 @@ fn train_command(args: TrainArgs) -> anyhow::Result<()> {
             Control::Continue
         }
     };
-    let result = match config.optimizer {
-        Optimizer::Hf => train(&mut net, &images, &config.hf, callback),
-        Optimizer::Adam => train_adam(&mut net, &images, &config.adam, callback),
-    };
+    let result = config.trainer().fit(&mut net, &images, callback);
     bar.finish_and_clear();
     if let Some(e) = save_error {
         return Err(e.context("writing progress or checkpoint"));
@@ -365,14 +356,12 @@ fn timed_curve(
         bar.tick();
         if train_s >= seconds { Control::Stop } else { Control::Continue }
     };
-    let mut hf = config.hf.clone();
-    hf.max_iterations = usize::MAX;
-    let mut adam = config.adam.clone();
-    adam.epochs = usize::MAX / 2;
-    let report = match optimizer {
-        Optimizer::Hf => train(net, images, &hf, callback),
-        Optimizer::Adam => train_adam(net, images, &adam, callback),
-    }?;
+    let mut trainer = config.trainer_for(optimizer);
+    match &mut trainer {
+        AeTrainer::HessianFree(hf) => hf.max_iterations = usize::MAX,
+        AeTrainer::Adam(adam) => adam.epochs = usize::MAX / 2,
+    }
+    let report = trainer.fit(net, images, callback)?;
     bar.finish_and_clear();
     Ok((curve, report))
 }

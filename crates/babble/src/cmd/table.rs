@@ -8,7 +8,7 @@ use babble_lab::output::{NpzArray, write_json, write_npz};
 use babble_table::outcome::success_rates;
 use babble_table::protocol::{Finish, KeyPoses, Motion, Side, run_motion};
 use babble_table::render::{encode_gif, encode_png, strip};
-use babble_table::{Outcome, TableModel, ToolKind, WorldParams, generate_dataset};
+use babble_table::{ArrayValues, Outcome, TableModel, ToolKind, WorldParams};
 use clap::{Args, Subcommand, ValueEnum};
 use serde::Serialize;
 
@@ -101,23 +101,6 @@ pub fn run(cmd: TableCommand) -> anyhow::Result<()> {
     }
 }
 
-/// The world parameters of `config` (or the defaults), checked for a run of `motions` motions:
-/// values, then the memory the run would need.
-fn load_params(config: Option<&Path>, motions: usize) -> anyhow::Result<WorldParams> {
-    let params: WorldParams = match config {
-        None => WorldParams::default(),
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| UsageError(format!("{}: cannot read: {e}", path.display())))?;
-            toml::from_str(&text).map_err(|e| UsageError(format!("{}: {e}", path.display())))?
-        }
-    };
-    params.check().map_err(|e| UsageError(format!("world parameters: {e}")))?;
-    let origin = config.map_or_else(|| "world parameters".to_string(), |p| p.display().to_string());
-    babble_lab::memory::check(&babble_lab::memory::TableRun { params: &params, motions }, &origin)?;
-    Ok(params)
-}
-
 fn usage<E: std::fmt::Display>(e: E) -> UsageError {
     UsageError(e.to_string())
 }
@@ -137,29 +120,18 @@ fn sidecar(out: &Path) -> PathBuf {
 }
 
 fn dataset(a: DatasetArgs) -> anyhow::Result<()> {
-    let tools = ToolKind::parse_list(&a.tools).map_err(usage)?;
-    let params = load_params(a.config.as_deref(), 128 * tools.len())?;
     let t0 = Instant::now();
-    let data = generate_dataset(&tools, &params, a.seed).context("running the babbling protocol")?;
+    let (tools, params, data) = babble_lab::tabletop::dataset(&a.tools, a.config.as_deref(), a.seed)?;
     let secs = t0.elapsed().as_secs_f64();
     let (n, s) = (data.len(), data.steps);
-    let (h, w) = data.image_shape;
-    let arrays = [
-        (data.joints_flat(), vec![n, s, 3], "joints"),
-        (data.images_flat(), vec![n, s, h, w], "images"),
-        (data.grasp_flat(), vec![n, s], "grasp"),
-        (data.object_pose_flat(), vec![n, s, 3], "object_pose"),
-        (data.tool_pose_flat(), vec![n, s, 3], "tool_pose"),
-    ];
-    let labels = [
-        (data.label_tool(), vec![n], "label_tool"),
-        (data.label_grasp_position(), vec![n], "label_grasp_position"),
-        (data.label_key_poses(), vec![n, 3], "label_key_poses"),
-        (data.label_grasp(), vec![n], "label_grasp"),
-        (data.label_object_location(), vec![n], "label_object_location"),
-    ];
-    let mut npz: Vec<NpzArray<'_>> = arrays.iter().map(|(d, sh, name)| NpzArray::f64(name, sh, d)).collect();
-    npz.extend(labels.iter().map(|(d, sh, name)| NpzArray::i64(name, sh, d)));
+    let arrays = data.arrays();
+    let npz: Vec<NpzArray<'_>> = arrays
+        .iter()
+        .map(|x| match &x.values {
+            ArrayValues::F64(v) => NpzArray::f64(x.name, &x.shape, v),
+            ArrayValues::I64(v) => NpzArray::i64(x.name, &x.shape, v),
+        })
+        .collect();
     write_npz(&a.out, &npz)?;
     let resolved =
         ResolvedDataset { tools: tools.iter().map(|t| t.name()).collect(), seed: a.seed, params: &params };
@@ -198,7 +170,7 @@ fn render(a: RenderArgs) -> anyhow::Result<()> {
     if !matches!(ext.as_deref(), Some("png" | "gif")) {
         return Err(UsageError(format!("--out {}: must end in .png or .gif", a.out.display())).into());
     }
-    let params = load_params(a.config.as_deref(), 1)?;
+    let params = babble_lab::tabletop::world_params(a.config.as_deref(), 1)?;
     let model = TableModel::new(params).map_err(usage)?;
     let keys = KeyPoses::new(&model).map_err(usage)?;
     let motion = Motion {
