@@ -78,6 +78,8 @@ pub struct ExperimentOutcome {
 struct CellRecord {
     cell: Cell,
     result: serde_json::Value,
+    /// Compute seconds of the cell, summed over every leg it ran in ([`LegClock`]); records
+    /// written before legs were counted hold the last leg's only.
     seconds: f64,
 }
 
@@ -216,20 +218,74 @@ pub fn expected_remaining_seconds(
     Ok(total)
 }
 
-/// Runs `cell` unless its record exists; returns the record.
+/// Runs `cell` unless its record exists; returns the record. The record's `seconds` are the
+/// cell's compute over every leg it ran in ([`LegClock`]): a full-size cell killed at the end
+/// of one session and resumed from its checkpoints in the next counts both.
 fn ensure_cell(exp: &dyn Experiment, ctx: &Context<'_>, out: &Path, cell: &Cell) -> Result<CellRecord> {
     let path = cell_path(out, exp.id(), cell);
     if path.exists() {
         return read_json(&path);
     }
     ctx.progress.event(Event::CellStarted { experiment: exp.id(), cell: &cell.id });
-    let start = Instant::now();
-    let result = exp.run_cell(ctx, cell)?;
-    let seconds = start.elapsed().as_secs_f64();
+    let clock = LegClock::start(ctx.progress, leg_seconds_path(&path));
+    let result = exp.run_cell(&Context { progress: &clock, ..*ctx }, cell)?;
+    let seconds = clock.total();
     let record = CellRecord { cell: cell.clone(), result, seconds };
     write_json(&path, &record)?;
+    // The record holds the total now; a stale leg file would only be read by a rerun.
+    let _ = std::fs::remove_file(&clock.path);
     ctx.progress.event(Event::CellFinished { experiment: exp.id(), cell: &cell.id, seconds });
     Ok(record)
+}
+
+/// Seconds between two saves of a running cell's [`LegClock`].
+const LEG_SAVE_SECONDS: f64 = 10.0;
+
+/// `cells/.<cell>.seconds`: the compute seconds an unfinished cell has spent in earlier legs
+/// (kept with the run folder, like the cache's `.work` checkpoints).
+fn leg_seconds_path(record: &Path) -> PathBuf {
+    let name = record.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    record.with_file_name(format!(".{name}.seconds"))
+}
+
+/// The compute clock of one cell across legs: the seconds of earlier legs (read from its leg
+/// file) plus this leg's, saved to the leg file at most every [`LEG_SAVE_SECONDS`] as the
+/// cell's progress events pass through (which it forwards unchanged). A leg killed between two
+/// saves loses at most those seconds from the count.
+struct LegClock<'a> {
+    inner: &'a dyn Progress,
+    path: PathBuf,
+    earlier: f64,
+    start: Instant,
+    saved: std::sync::Mutex<Instant>,
+}
+
+impl<'a> LegClock<'a> {
+    fn start(inner: &'a dyn Progress, path: PathBuf) -> Self {
+        let earlier = std::fs::read_to_string(&path)
+            .ok()
+            .and_then(|t| t.trim().parse::<f64>().ok())
+            .filter(|s| s.is_finite() && *s >= 0.0)
+            .unwrap_or(0.0);
+        let now = Instant::now();
+        Self { inner, path, earlier, start: now, saved: std::sync::Mutex::new(now) }
+    }
+
+    fn total(&self) -> f64 {
+        self.earlier + self.start.elapsed().as_secs_f64()
+    }
+}
+
+impl Progress for LegClock<'_> {
+    fn event(&self, event: Event<'_>) {
+        self.inner.event(event);
+        let mut saved = self.saved.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if saved.elapsed().as_secs_f64() >= LEG_SAVE_SECONDS {
+            *saved = Instant::now();
+            // Best effort: a failed save only undercounts a later leg's total.
+            let _ = write_atomic(&self.path, format!("{:.3}\n", self.total()).as_bytes());
+        }
+    }
 }
 
 /// Runs (or resumes) the experiments `ids` with all their dependencies in `out`, `jobs` cells
@@ -520,4 +576,82 @@ pub fn reduce_all(
     }
     super::write_report(out, &settings, &outcomes)?;
     Ok(outcomes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reproduce::{Reduced, Silent};
+
+    /// One cell that reports progress for `seconds` of wall time, then returns `{}`.
+    struct Sleeper {
+        seconds: f64,
+    }
+
+    impl Experiment for Sleeper {
+        fn id(&self) -> &'static str {
+            "sleeper"
+        }
+        fn title(&self) -> &'static str {
+            "a cell that takes a while"
+        }
+        fn expected_seconds(&self, _: &Settings) -> f64 {
+            self.seconds
+        }
+        fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
+            Ok(vec![Cell { id: "only".into(), params: serde_json::Value::Null }])
+        }
+        fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<serde_json::Value> {
+            let start = Instant::now();
+            while start.elapsed().as_secs_f64() < self.seconds {
+                let fraction = start.elapsed().as_secs_f64() / self.seconds;
+                ctx.progress.event(Event::CellProgress {
+                    experiment: "sleeper",
+                    cell: &cell.id,
+                    fraction,
+                    message: "",
+                });
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+            Ok(serde_json::json!({}))
+        }
+        fn reduce(&self, _: &Context<'_>, _: &[(Cell, serde_json::Value)], _: &Path) -> Result<Reduced> {
+            unreachable!("not reduced here")
+        }
+    }
+
+    #[test]
+    fn a_cell_resumed_in_a_later_leg_records_the_seconds_of_both_legs() {
+        let dir = tempfile::tempdir().unwrap();
+        let settings = Settings::new(true, None, vec!["sleeper".into()]);
+        let cache = ArtefactCache::new(dir.path().join("cache"));
+        let ctx = Context { settings: &settings, cache: &cache, progress: &Silent };
+        let exp = Sleeper { seconds: 0.05 };
+        let cell = &exp.cells(&settings).unwrap()[0];
+        let record_path = cell_path(dir.path(), "sleeper", cell);
+        std::fs::create_dir_all(record_path.parent().unwrap()).unwrap();
+        // An earlier leg, killed after 100 s of compute, left its clock beside the record.
+        let leg = leg_seconds_path(&record_path);
+        assert_eq!(leg.file_name().unwrap(), ".only.seconds");
+        std::fs::write(&leg, "100.000\n").unwrap();
+        let record = ensure_cell(&exp, &ctx, dir.path(), cell).unwrap();
+        assert!((100.05..101.0).contains(&record.seconds), "{}", record.seconds);
+        assert!(!leg.exists(), "the finished record holds the total");
+        // Without an earlier leg the record is this leg's time alone.
+        std::fs::remove_file(&record_path).unwrap();
+        let record = ensure_cell(&exp, &ctx, dir.path(), cell).unwrap();
+        assert!((0.05..1.0).contains(&record.seconds), "{}", record.seconds);
+    }
+
+    #[test]
+    fn a_running_cell_saves_its_clock_for_a_later_leg() {
+        let dir = tempfile::tempdir().unwrap();
+        let leg = dir.path().join(".c.seconds");
+        std::fs::write(&leg, "7.5\n").unwrap();
+        let clock = LegClock::start(&Silent, leg.clone());
+        *clock.saved.lock().unwrap() -= std::time::Duration::from_secs_f64(LEG_SAVE_SECONDS + 1.0);
+        clock.event(Event::CellProgress { experiment: "e", cell: "c", fraction: 0.5, message: "" });
+        let saved: f64 = std::fs::read_to_string(&leg).unwrap().trim().parse().unwrap();
+        assert!((7.5..8.5).contains(&saved), "{saved}");
+    }
 }
