@@ -12,7 +12,7 @@ fn main() {
     let iters: usize = a.get(1).and_then(|s| s.parse().ok()).unwrap_or(2000);
     let method = match a.get(2).map(String::as_str) {
         Some("gd") => Method::GradientDescent,
-        _ => Method::Adam { beta1: 0.9, beta2: 0.999, epsilon: 1e-8 },
+        _ => Method::ADAM,
     };
     let lr: f64 = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(1e-3);
     let set = generate(&BabblingConfig { count, ..Default::default() }).unwrap();

@@ -47,6 +47,11 @@ pub enum Method {
     },
 }
 
+impl Method {
+    /// Adam with Kingma & Ba's defaults `b1 = 0.9`, `b2 = 0.999`, `eps = 1e-8` (written once).
+    pub const ADAM: Method = Method::Adam { beta1: 0.9, beta2: 0.999, epsilon: 1e-8 };
+}
+
 /// Optimiser settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -65,12 +70,7 @@ pub struct OptimiserConfig {
 
 impl Default for OptimiserConfig {
     fn default() -> Self {
-        Self {
-            method: Method::Adam { beta1: 0.9, beta2: 0.999, epsilon: 1e-8 },
-            learning_rate: 1e-3,
-            init_learning_rate: 1e-3,
-            clip_norm: None,
-        }
+        Self { method: Method::ADAM, learning_rate: 1e-3, init_learning_rate: 1e-3, clip_norm: None }
     }
 }
 
@@ -225,7 +225,7 @@ mod tests {
     fn every_method_converges_on_a_quadratic() {
         assert!(quadratic_run(Method::GradientDescent, 0.1, 300) < 1e-6);
         assert!(quadratic_run(Method::Momentum { momentum: 0.9 }, 0.01, 600) < 1e-6);
-        assert!(quadratic_run(Method::Adam { beta1: 0.9, beta2: 0.999, epsilon: 1e-8 }, 0.05, 2000) < 1e-3);
+        assert!(quadratic_run(Method::ADAM, 0.05, 2000) < 1e-3);
     }
 
     #[test]

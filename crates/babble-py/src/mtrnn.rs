@@ -402,7 +402,7 @@ impl Mtrnn {
         let mut c = TrainingConfig { max_iterations: iterations, ..TrainingConfig::default() };
         c.optimiser.method = match optimizer {
             "gd" => Method::GradientDescent,
-            "adam" => Method::Adam { beta1: 0.9, beta2: 0.999, epsilon: 1e-8 },
+            "adam" => Method::ADAM,
             other => return Err(value_error(format!("optimizer: unknown optimizer `{other}` (gd, adam)"))),
         };
         if let Some(lr) = lr {

@@ -46,7 +46,7 @@ impl Default for InferenceConfig {
         Self {
             iterations: 300,
             optimiser: OptimiserConfig {
-                method: Method::Adam { beta1: 0.9, beta2: 0.999, epsilon: 1e-8 },
+                method: Method::ADAM,
                 learning_rate: 0.0,
                 init_learning_rate: 0.05,
                 clip_norm: None,

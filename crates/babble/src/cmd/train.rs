@@ -76,7 +76,7 @@ impl TrainArgs {
         if let Some(o) = self.optimizer {
             c.optimiser.method = match o {
                 Optimizer::Gd => Method::GradientDescent,
-                Optimizer::Adam => Method::Adam { beta1: 0.9, beta2: 0.999, epsilon: 1e-8 },
+                Optimizer::Adam => Method::ADAM,
             };
         }
         if let Some(lr) = self.lr {
