@@ -36,6 +36,7 @@ use babble_sim::episode::Recording;
 use babble_sim::kinematics::{ee_position, forward_kinematics};
 use babble_sim::mechanisms::HandlePath;
 use babble_sim::{ArmData, ArmModel, Mechanism, SimError};
+use babble_table::picture::{self, Picture};
 use nalgebra::Vector3;
 
 use crate::error::{Error, Result};
@@ -109,49 +110,17 @@ impl Default for RenderParams {
     }
 }
 
-/// An indexed 8-bit picture, row-major; pixels index [`PALETTE`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct Image {
-    /// Width (px).
-    pub width: usize,
-    /// Height (px).
-    pub height: usize,
-    /// `height * width` palette indices.
-    pub pixels: Vec<u8>,
+/// The arm's drawing strokes on a [`Picture`] whose pixels index [`PALETTE`].
+trait Draw {
+    /// Paints every pixel whose centre lies within `radius` px of the segment a–b (px coords).
+    fn segment(&mut self, a: (f64, f64), b: (f64, f64), radius: f64, ink: Ink);
+    /// A filled disk.
+    fn disk(&mut self, c: (f64, f64), radius: f64, ink: Ink);
+    /// A ring of outer radius `radius` and width `width` (px).
+    fn ring(&mut self, c: (f64, f64), radius: f64, width: f64, ink: Ink);
 }
 
-impl Image {
-    /// A picture filled with `ink`.
-    pub fn filled(width: usize, height: usize, ink: Ink) -> Self {
-        Self { width, height, pixels: vec![ink as u8; width * height] }
-    }
-
-    /// The palette index at column `x`, row `y` (`None` outside the picture).
-    pub fn ink_at(&self, x: usize, y: usize) -> Option<u8> {
-        (x < self.width && y < self.height).then(|| self.pixels[y * self.width + x])
-    }
-
-    /// The pixels as 8-bit RGB triples (for PNG).
-    pub fn rgb(&self) -> Vec<u8> {
-        self.pixels.iter().flat_map(|&i| PALETTE[usize::from(i) % PALETTE.len()]).collect()
-    }
-
-    fn fill_rect(&mut self, x0: usize, y0: usize, w: usize, h: usize, ink: Ink) {
-        for y in y0..(y0 + h).min(self.height) {
-            let row = y * self.width;
-            self.pixels[row + x0.min(self.width)..row + (x0 + w).min(self.width)].fill(ink as u8);
-        }
-    }
-
-    fn blit(&mut self, src: &Image, x0: usize, y0: usize) {
-        for r in 0..src.height {
-            let dst = (y0 + r) * self.width + x0;
-            self.pixels[dst..dst + src.width]
-                .copy_from_slice(&src.pixels[r * src.width..(r + 1) * src.width]);
-        }
-    }
-
-    /// Paints every pixel whose centre lies within `radius` px of the segment a–b (px coords).
+impl Draw for Picture {
     fn segment(&mut self, a: (f64, f64), b: (f64, f64), radius: f64, ink: Ink) {
         let (lo_x, hi_x) = (a.0.min(b.0) - radius, a.0.max(b.0) + radius);
         let (lo_y, hi_y) = (a.1.min(b.1) - radius, a.1.max(b.1) + radius);
@@ -171,7 +140,6 @@ impl Image {
         self.segment(c, c, radius, ink);
     }
 
-    /// A ring of outer radius `radius` and width `width` (px).
     fn ring(&mut self, c: (f64, f64), radius: f64, width: f64, ink: Ink) {
         let n = 48;
         let at = |k: usize| {
@@ -420,28 +388,28 @@ impl ArmRenderer {
     }
 
     /// Frame of sample `k` (panics if `k >= len()`).
-    pub fn frame(&self, k: usize) -> Image {
+    pub fn frame(&self, k: usize) -> Picture {
         let (w, h) = self.frame_size();
         let p = &self.params;
-        let mut out = Image::filled(w, h, Ink::Separator);
+        let mut out = Picture::filled(w, h, Ink::Separator as u8);
         for view in [View::Top, View::Front] {
             out.blit(&self.panel(view, k), self.panel_x(view), 0);
         }
-        out.fill_rect(0, p.panel + p.gap, w, p.bar, Ink::Background);
+        out.fill_rect(0, p.panel + p.gap, w, p.bar, Ink::Background as u8);
         let filled = (self.progress[k] * w as f64).round() as usize;
-        out.fill_rect(0, p.panel + p.gap, filled, p.bar, Ink::Progress);
+        out.fill_rect(0, p.panel + p.gap, filled, p.bar, Ink::Progress as u8);
         out
     }
 
     /// The frames of samples `0, every, …` and the last.
-    pub fn frames(&self, every: usize) -> Vec<Image> {
+    pub fn frames(&self, every: usize) -> Vec<Picture> {
         sample_indices(self.len(), every).into_iter().map(|k| self.frame(k)).collect()
     }
 
     /// One view of sample `k`.
-    fn panel(&self, view: View, k: usize) -> Image {
+    fn panel(&self, view: View, k: usize) -> Picture {
         let side = self.params.panel;
-        let mut img = Image::filled(side, side, Ink::Background);
+        let mut img = Picture::filled(side, side, Ink::Background as u8);
         self.draw_axes(&mut img, view);
         if let Some(m) = &self.mechanism {
             self.draw_mechanism(&mut img, view, m, self.s[k]);
@@ -455,7 +423,7 @@ impl ArmRenderer {
     }
 
     /// Light lines through the root along the view's two axes, and the torso marker.
-    fn draw_axes(&self, img: &mut Image, view: View) {
+    fn draw_axes(&self, img: &mut Picture, view: View) {
         let (ox, oy) = self.pixel(view, &Vector3::zeros());
         let side = self.params.panel as f64;
         img.segment((ox, 0.0), (ox, side), 0.5, Ink::Axis);
@@ -464,7 +432,7 @@ impl ArmRenderer {
         img.segment((ox - half, oy), (ox + half, oy), half, Ink::Torso);
     }
 
-    fn draw_mechanism(&self, img: &mut Image, view: View, m: &Mechanism, s: f64) {
+    fn draw_mechanism(&self, img: &mut Picture, view: View, m: &Mechanism, s: f64) {
         let (path, hub) = mechanism_path(m, min_max(&self.s));
         let px: Vec<(f64, f64)> = path.iter().map(|p| self.pixel(view, p)).collect();
         for pair in px.windows(2) {
@@ -487,7 +455,7 @@ impl ArmRenderer {
         }
     }
 
-    fn draw_arm(&self, img: &mut Image, view: View, chain: &[Vector3<f64>]) {
+    fn draw_arm(&self, img: &mut Picture, view: View, chain: &[Vector3<f64>]) {
         let r = self.params.link_radius;
         let px: Vec<(f64, f64)> = chain.iter().map(|p| self.pixel(view, p)).collect();
         for pair in px.windows(2) {
@@ -525,56 +493,27 @@ fn min_max(v: &[f64]) -> (f64, f64) {
     v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)))
 }
 
-/// The frames stacked top to bottom, `gap` px of separator under each.
-pub fn strip(frames: &[Image], gap: usize) -> Image {
-    let (w, h) = frames.first().map_or((1, 1), |f| (f.width, f.height));
-    let mut out = Image::filled(w, frames.len().max(1) * (h + gap), Ink::Separator);
-    for (i, f) in frames.iter().enumerate() {
-        out.blit(f, 0, i * (h + gap));
-    }
-    out
+/// The frames stacked top to bottom, `gap` px of separator between two
+/// ([`picture::stacked`]).
+pub fn strip(frames: &[Picture], gap: usize) -> Picture {
+    picture::stacked(frames, gap, Ink::Separator as u8)
 }
 
-/// Writes `image` as an 8-bit RGB PNG at `path` (atomically).
-pub fn write_png(path: &Path, image: &Image) -> Result<()> {
-    let bytes =
-        crate::plot::encode_png(&image.rgb(), image.width as u32, image.height as u32, png::ColorType::Rgb)
-            .map_err(|reason| Error::Plot { path: path.to_path_buf(), reason })?;
+/// Writes `image` as an indexed PNG with [`PALETTE`] at `path` (atomically).
+pub fn write_png(path: &Path, image: &Picture) -> Result<()> {
+    let bytes = picture::encode_png(image, &PALETTE).map_err(|e| plot_error(path, e))?;
     write_atomic(path, &bytes)
 }
 
-/// Writes `frames` (all the same size) as an endlessly looping GIF at `path`, each shown for
-/// `delay` seconds (rounded to the GIF's 1/100 s, at least 1/100 s).
-pub fn write_gif(path: &Path, frames: &[Image], delay: f64) -> Result<()> {
-    let err = |reason: String| Error::Plot { path: path.to_path_buf(), reason };
-    let Some(first) = frames.first() else { return Err(err("no frames to encode".into())) };
-    let (w, h) = (u16::try_from(first.width), u16::try_from(first.height));
-    let (Ok(w), Ok(h)) = (w, h) else {
-        return Err(err(format!(
-            "frame {} x {} px exceeds the GIF limit of 65535",
-            first.width, first.height
-        )));
-    };
-    let palette: Vec<u8> = PALETTE.iter().flatten().copied().collect();
-    let centis = (delay * 100.0).round().clamp(1.0, f64::from(u16::MAX)) as u16;
-    let mut bytes = Vec::new();
-    {
-        let gif_err = |e: gif::EncodingError| err(e.to_string());
-        let mut enc = gif::Encoder::new(&mut bytes, w, h, &palette).map_err(gif_err)?;
-        enc.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
-        for (i, f) in frames.iter().enumerate() {
-            if (f.width, f.height) != (first.width, first.height) {
-                return Err(err(format!(
-                    "frame {i} is {} x {} px, frame 0 is {} x {}",
-                    f.width, f.height, first.width, first.height
-                )));
-            }
-            let mut frame = gif::Frame::from_indexed_pixels(w, h, f.pixels.as_slice(), None);
-            frame.delay = centis;
-            enc.write_frame(&frame).map_err(gif_err)?;
-        }
-    }
+/// Writes `frames` (all the same size) as an endlessly looping GIF with [`PALETTE`] at `path`,
+/// each shown for `delay` seconds ([`picture::encode_gif`]).
+pub fn write_gif(path: &Path, frames: &[Picture], delay: f64) -> Result<()> {
+    let bytes = picture::encode_gif(frames, &PALETTE, delay).map_err(|e| plot_error(path, e))?;
     write_atomic(path, &bytes)
+}
+
+fn plot_error(path: &Path, e: babble_table::TableError) -> Error {
+    Error::Plot { path: path.to_path_buf(), reason: e.to_string() }
 }
 
 #[cfg(test)]
@@ -612,8 +551,8 @@ mod tests {
         (params.build().unwrap(), run_episode(&model(), &cfg).unwrap())
     }
 
-    fn ink(img: &Image, view_x: usize, p: (f64, f64)) -> u8 {
-        img.ink_at(view_x + p.0 as usize, p.1 as usize).unwrap_or(u8::MAX)
+    fn ink(img: &Picture, view_x: usize, p: (f64, f64)) -> u8 {
+        img.at(view_x + p.0 as usize, p.1 as usize).unwrap_or(u8::MAX)
     }
 
     #[test]
@@ -716,7 +655,7 @@ mod tests {
         let frames = r.frames(4);
         assert_eq!(frames.len(), 4);
         let s = strip(&frames, 4);
-        assert_eq!((s.width, s.height), (frames[0].width, 4 * (frames[0].height + 4)));
+        assert_eq!((s.width, s.height), (frames[0].width, 4 * frames[0].height + 3 * 4));
     }
 
     #[test]
@@ -724,7 +663,7 @@ mod tests {
         let r = ArmRenderer::new(&model(), None, &still_episode(5), RenderParams::default()).unwrap();
         let (w, h) = r.frame_size();
         let bar_row =
-            |img: &Image| img.pixels[(h - 1) * w..].iter().filter(|&&i| i == Ink::Progress as u8).count();
+            |img: &Picture| img.pixels[(h - 1) * w..].iter().filter(|&&i| i == Ink::Progress as u8).count();
         assert_eq!(bar_row(&r.frame(0)), 0);
         assert_eq!(bar_row(&r.frame(2)), w / 2);
         assert_eq!(bar_row(&r.frame(4)), w);
@@ -757,12 +696,13 @@ mod tests {
         let r = ArmRenderer::new(&model(), None, &still_episode(2), RenderParams::default()).unwrap();
         let img = strip(&r.frames(1), 4);
         write_png(&path, &img).unwrap();
-        let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
+        let mut dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
+        dec.set_transformations(png::Transformations::EXPAND);
         let mut reader = dec.read_info().unwrap();
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         let info = reader.next_frame(&mut buf).unwrap();
         assert_eq!((info.width as usize, info.height as usize), (img.width, img.height));
-        assert_eq!(&buf[..info.buffer_size()], &img.rgb()[..]);
+        assert_eq!(&buf[..info.buffer_size()], &img.rgb(&PALETTE)[..]);
         assert_eq!(&buf[..3], &PALETTE[usize::from(img.pixels[0])]);
     }
 

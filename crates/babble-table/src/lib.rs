@@ -15,6 +15,7 @@ pub mod error;
 pub mod geometry;
 pub mod outcome;
 pub mod params;
+pub mod picture;
 pub mod protocol;
 pub mod render;
 pub mod tools;

@@ -242,8 +242,8 @@ fn render_draws_one_gif_frame_per_sample_and_a_png_strip() {
     let png = std::fs::read(&png_path).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     let be = |k: usize| u32::from_be_bytes([png[k], png[k + 1], png[k + 2], png[k + 3]]) as usize;
-    // Samples 0, 5 and 10, each frame followed by a gap.
-    assert_eq!((be(16), be(20)), (w, 3 * (h + p.gap)));
+    // Samples 0, 5 and 10, a gap between two frames.
+    assert_eq!((be(16), be(20)), (w, 3 * h + 2 * p.gap));
 }
 
 #[test]

@@ -8,7 +8,8 @@
 
 use std::path::{Path, PathBuf};
 
-use babble_table::render::{Picture, frame};
+use babble_table::picture::{self, Picture};
+use babble_table::render::frame;
 use babble_table::{GreyImage, Recording, SceneState, TableModel};
 
 use super::artefacts::tool_slug;
@@ -40,37 +41,14 @@ pub fn enlarge(table: &TableModel, image: &[f64]) -> Picture {
     Picture { width: w, height: h, pixels: pixels.collect() }
 }
 
-/// Pictures side by side, separated by grey bars (all as high as the first).
+/// Pictures side by side, separated by grey bars ([`picture::side_by_side`]).
 pub fn side_by_side(panels: &[Picture]) -> Picture {
-    let h = panels.first().map_or(1, |p| p.height);
-    let w = panels.iter().map(|p| p.width).sum::<usize>() + GAP * panels.len().saturating_sub(1);
-    let mut out = Picture { width: w, height: h, pixels: vec![GAP_GREY; w * h] };
-    let mut x0 = 0;
-    for p in panels {
-        for r in 0..p.height.min(h) {
-            out.pixels[r * w + x0..r * w + x0 + p.width]
-                .copy_from_slice(&p.pixels[r * p.width..(r + 1) * p.width]);
-        }
-        x0 += p.width + GAP;
-    }
-    out
+    picture::side_by_side(panels, GAP, GAP_GREY)
 }
 
-/// Pictures stacked top to bottom, separated by grey bars (all as wide as the first).
+/// Pictures stacked top to bottom, separated by grey bars ([`picture::stacked`]).
 pub fn stacked(panels: &[Picture]) -> Picture {
-    let w = panels.first().map_or(1, |p| p.width);
-    let h = panels.iter().map(|p| p.height).sum::<usize>() + GAP * panels.len().saturating_sub(1);
-    let mut out = Picture { width: w, height: h, pixels: vec![GAP_GREY; w * h] };
-    let mut y0 = 0;
-    for p in panels {
-        for r in 0..p.height {
-            let n = p.width.min(w);
-            out.pixels[(y0 + r) * w..(y0 + r) * w + n]
-                .copy_from_slice(&p.pixels[r * p.width..r * p.width + n]);
-        }
-        y0 += p.height + GAP;
-    }
-    out
+    picture::stacked(panels, GAP, GAP_GREY)
 }
 
 /// The rendered (320 x 240) scene `state`.
@@ -98,28 +76,11 @@ pub fn setup_picture(table: &TableModel, initial: &GreyImage, target: &GreyImage
 
 /// The episode GIF: every sample of `rec` as `initial image | target image | scene | camera`.
 pub fn episode_gif(table: &TableModel, rec: &Recording, initial: &[f64], target: &[f64]) -> Result<Vec<u8>> {
-    let err = |e: gif::EncodingError| Error::Plot { path: "episode.gif".into(), reason: e.to_string() };
-    let palette: Vec<u8> = (0..=255u8).flat_map(|g| [g, g, g]).collect();
-    let delay = (table.params().protocol.sample_dt * 100.0).round() as u16;
     let (a, b) = (enlarge(table, initial), enlarge(table, target));
     let frames: Vec<Picture> =
         (0..rec.len()).map(|k| side_by_side(&[a.clone(), b.clone(), frame(table, rec, k)])).collect();
-    let (w, h) = frames.first().map_or((1, 1), |f| (f.width, f.height));
-    let size = |v: usize| {
-        u16::try_from(v)
-            .map_err(|_| Error::Plot { path: "episode.gif".into(), reason: format!("{v} px is too large") })
-    };
-    let mut bytes = Vec::new();
-    {
-        let mut enc = gif::Encoder::new(&mut bytes, size(w)?, size(h)?, &palette).map_err(err)?;
-        enc.set_repeat(gif::Repeat::Infinite).map_err(err)?;
-        for f in frames {
-            let mut gf = gif::Frame::from_indexed_pixels(size(f.width)?, size(f.height)?, f.pixels, None);
-            gf.delay = delay;
-            enc.write_frame(&gf).map_err(err)?;
-        }
-    }
-    Ok(bytes)
+    picture::encode_gif(&frames, &picture::grey_palette(), table.params().protocol.sample_dt)
+        .map_err(|e| Error::Plot { path: "episode.gif".into(), reason: e.to_string() })
 }
 
 /// The image the robot was shown as target for motion `k` of `data` (sample `st`, counted
