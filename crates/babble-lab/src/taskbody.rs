@@ -663,30 +663,41 @@ pub struct FineTuned {
     pub snapshot: Option<TrainedModel>,
 }
 
-/// The cached fine-tuning of `kind` after `babbling` (`None`: direct learning from random
-/// weights) for `seed`, at `sizes` (already [`Sizes::for_task`]); `experiment` and `cell` name
-/// the progress events.
+/// One cached fine-tuning a cell asks for: task `kind` after `babbling` (`None`: direct
+/// learning from random weights) for `seed`, at `sizes` (already [`Sizes::for_task`]);
+/// `experiment` and `cell` name its progress events. Figures 2.6 and 2.8 and the PD comparison
+/// ask for the same ones ([`FineTuning::run`], [`FineTuning::snapshot`]).
+#[derive(Debug, Clone, Copy)]
+pub struct FineTuning<'a> {
+    /// Experiment id of the progress events.
+    pub experiment: &'a str,
+    /// Cell id of the progress events.
+    pub cell: &'a str,
+    /// The task.
+    pub kind: TaskKind,
+    /// Sizes (already [`Sizes::for_task`]).
+    pub sizes: &'a Sizes,
+    /// The pre-training's babbling; `None` for direct learning.
+    pub babbling: Option<&'a BabblingConfig>,
+    /// Seed of the fine-tuning's initial states (and of the babbling's model).
+    pub seed: u64,
+}
+
+/// The cached fine-tuning `request` asks for ([`FineTuning`]).
 ///
 /// The run checkpoints its model and checks every [`CHECKPOINT_CHECKS`] checks in the cache's
 /// work folder and resumes from there (exactly, for plain gradient descent, whose state is the
 /// parameters; Adam's moments are not kept).
 /// The run saves the model at [`Sizes::snapshot_iteration`] when it gets that far;
 /// [`snapshot_model`] continues a run that succeeded earlier.
-pub fn fine_tuned(
-    ctx: &Context<'_>,
-    experiment: &str,
-    cell: &str,
-    kind: TaskKind,
-    sizes: &Sizes,
-    babbling: Option<&BabblingConfig>,
-    seed: u64,
-) -> Result<FineTuned> {
+pub fn fine_tuned(ctx: &Context<'_>, request: &FineTuning<'_>) -> Result<FineTuned> {
+    let FineTuning { kind, sizes, babbling, seed, .. } = *request;
     let name = fine_tuned_name(kind, babbling);
     let keyed = sizes.keyed();
     let key = (kind, &keyed, babbling, seed);
     let (dir, cached) = ctx.cache.get_or_compute(&name, &key, |dir| {
         let work = ctx.cache.work_folder(&name, &key)?;
-        let done = fine_tune_fresh_or_resumed(ctx, experiment, cell, kind, sizes, babbling, seed, &work)?;
+        let done = fine_tune_fresh_or_resumed(ctx, request, &work)?;
         done.model.save(&dir.join("model"))?;
         if let Some(s) = &done.snapshot {
             s.save(&dir.join("snapshot"))?;
@@ -715,7 +726,7 @@ fn fine_tuned_name(kind: TaskKind, babbling: Option<&BabblingConfig>) -> String 
 }
 
 /// The model after [`Sizes::snapshot_iteration`] fine-tuning iterations of the cached
-/// [`fine_tuned`] run (the PD comparison's "90,000 training iterations", §2.3.4.3), or its
+/// [`fine_tuned`] run of `request` (the PD comparison's "90,000 training iterations", §2.3.4.3), or its
 /// final model when the sizes ask for no snapshot or the cap comes first.
 ///
 /// A run that got past the snapshot's iteration saved it on the way. One that succeeded
@@ -724,16 +735,9 @@ fn fine_tuned_name(kind: TaskKind, babbling: Option<&BabblingConfig>) -> String 
 /// gradient descent, whose state is the parameters, that is the model an uninterrupted run
 /// would have had (Adam's moments are not kept). So only the experiment that needs a snapshot
 /// pays for it, and Figure 2.6's runs stop at their success.
-pub fn snapshot_model(
-    ctx: &Context<'_>,
-    experiment: &str,
-    cell: &str,
-    kind: TaskKind,
-    sizes: &Sizes,
-    babbling: Option<&BabblingConfig>,
-    seed: u64,
-) -> Result<TrainedModel> {
-    let done = fine_tuned(ctx, experiment, cell, kind, sizes, babbling, seed)?;
+pub fn snapshot_model(ctx: &Context<'_>, request: &FineTuning<'_>) -> Result<TrainedModel> {
+    let FineTuning { cell, kind, sizes, babbling, seed, .. } = *request;
+    let done = fine_tuned(ctx, request)?;
     let Some(n) = sizes.snapshot_iteration.filter(|&n| n <= sizes.max_iterations) else {
         return Ok(done.model);
     };
@@ -761,16 +765,8 @@ pub fn snapshot_model(
 pub const CHECKPOINT_CHECKS: usize = 10;
 
 #[allow(clippy::too_many_arguments)]
-fn fine_tune_fresh_or_resumed(
-    ctx: &Context<'_>,
-    experiment: &str,
-    cell: &str,
-    kind: TaskKind,
-    sizes: &Sizes,
-    babbling: Option<&BabblingConfig>,
-    seed: u64,
-    work: &Path,
-) -> Result<FineTuned> {
+fn fine_tune_fresh_or_resumed(ctx: &Context<'_>, request: &FineTuning<'_>, work: &Path) -> Result<FineTuned> {
+    let FineTuning { experiment, cell, kind, sizes, babbling, seed } = *request;
     let task = sizes.task(kind);
     let teaching = teaching_signal(ctx, kind, &task, &sizes.demo())?;
     let tune = sizes.tuning(seed);
@@ -875,7 +871,15 @@ mod tests {
     }
 
     fn run(ctx: &Context<'_>, sizes: &Sizes) -> FineTuned {
-        fine_tuned(ctx, "fig2.6", "crank/none/seed0", TaskKind::Crank, sizes, None, 0).unwrap()
+        let request = FineTuning {
+            experiment: "fig2.6",
+            cell: "crank/none/seed0",
+            kind: TaskKind::Crank,
+            sizes,
+            babbling: None,
+            seed: 0,
+        };
+        fine_tuned(ctx, &request).unwrap()
     }
 
     #[test]
@@ -924,13 +928,19 @@ mod tests {
             let half = train_on(start, &teaching, &sizes, 0, 20).unwrap();
             let legs = train_on(half, &teaching, &sizes, 20, 40).unwrap();
             assert_eq!(legs.params, kept.params);
-            let via =
-                snapshot_model(ctx, "pd-compare", "mtrnn/seed0", TaskKind::Crank, &sizes, None, 0).unwrap();
+            let request = |experiment, cell, sizes| FineTuning {
+                experiment,
+                cell,
+                kind: TaskKind::Crank,
+                sizes,
+                babbling: None,
+                seed: 0,
+            };
+            let via = snapshot_model(ctx, &request("pd-compare", "mtrnn/seed0", &sizes)).unwrap();
             assert_eq!(via.params, kept.params);
             // No snapshot asked for: the final model.
             let plain = Sizes { snapshot_iteration: None, ..sizes.clone() };
-            let model =
-                snapshot_model(ctx, "fig2.8", "none/seed0", TaskKind::Crank, &plain, None, 0).unwrap();
+            let model = snapshot_model(ctx, &request("fig2.8", "none/seed0", &plain)).unwrap();
             assert_eq!(model.params, run(ctx, &plain).model.params);
         });
     }

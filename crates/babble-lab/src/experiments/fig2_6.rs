@@ -36,7 +36,7 @@ use crate::reproduce::{
     verdict, weakest,
 };
 use crate::stats::{Observation, compare_censored, compare_rates, kaplan_meier, mean, std_dev};
-use crate::taskbody::{Condition, Sizes, TaskKind, fine_tuned, shared_crank_name};
+use crate::taskbody::{Condition, FineTuning, Sizes, TaskKind, fine_tuned, shared_crank_name};
 
 /// Figure 2.6: iterations to a successful crank turn after each kind of babbling.
 #[derive(Debug, Clone, Copy, Default)]
@@ -103,7 +103,15 @@ impl Experiment for Fig2_6 {
         let sizes = Sizes::for_settings(ctx.settings).for_task(kind);
         let (condition, seed) = cell_condition(cell)?;
         let babbling = sizes.babbling(condition, seed);
-        let done = fine_tuned(ctx, "fig2.6", &cell.id, kind, &sizes, babbling.as_ref(), seed)?;
+        let request = FineTuning {
+            experiment: "fig2.6",
+            cell: &cell.id,
+            kind,
+            sizes: &sizes,
+            babbling: babbling.as_ref(),
+            seed,
+        };
+        let done = fine_tuned(ctx, &request)?;
         let (outcome, babbling_log) = (done.outcome, done.babbling);
         let mut result = json!({
             "condition": condition.name(),

@@ -32,7 +32,7 @@ use crate::reproduce::{
     Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, typed_results,
 };
 use crate::stats::{compare_rates, mean};
-use crate::taskbody::{Condition, Sizes, TaskKind, fine_tuned, shared_crank_name};
+use crate::taskbody::{Condition, FineTuning, Sizes, TaskKind, fine_tuned, shared_crank_name};
 use crate::tasks::{CrankTask, DemoParams, Execution, SensorNoise, Task, check_reachable, execute_measured};
 use crate::training::TrainedModel;
 
@@ -209,7 +209,15 @@ impl Experiment for Fig2_8 {
         let seed =
             cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
         let babbling = babbling_of(&sizes, name, seed)?;
-        let done = fine_tuned(ctx, "fig2.8", &cell.id, TaskKind::Crank, &sizes, babbling.as_ref(), seed)?;
+        let request = FineTuning {
+            experiment: "fig2.8",
+            cell: &cell.id,
+            kind: TaskKind::Crank,
+            sizes: &sizes,
+            babbling: babbling.as_ref(),
+            seed,
+        };
+        let done = fine_tuned(ctx, &request)?;
         let (model, success) = (done.model, done.outcome.success_iteration);
         let demo = sizes.demo();
         let mut online = BTreeMap::new();

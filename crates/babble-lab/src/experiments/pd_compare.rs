@@ -39,7 +39,8 @@ use crate::training::TrainedModel;
 use super::fig2_6;
 use super::fig2_8::{Feedback, OnlineRun, babbling_of, generalization_sizes, mtrnn_online};
 use crate::taskbody::{
-    CRANK_ITERATION_SECONDS, Condition, Sizes, TaskKind, shared_crank_name, snapshot_model, teaching_signal,
+    CRANK_ITERATION_SECONDS, Condition, FineTuning, Sizes, TaskKind, shared_crank_name, snapshot_model,
+    teaching_signal,
 };
 
 /// Joint-angle noise amplitude of `noise5` \[deg\] (§2.3.4.3).
@@ -146,15 +147,15 @@ impl Experiment for PdCompare {
             "mtrnn" => {
                 let babbling = babbling_of(&sizes, "ap1", seed)?;
                 debug_assert_eq!(babbling.as_ref().map(|b| b.mode), Some(BabblingMode::ActivePassive));
-                let model = snapshot_model(
-                    ctx,
-                    "pd-compare",
-                    &cell.id,
-                    TaskKind::Crank,
-                    &sizes,
-                    babbling.as_ref(),
+                let request = FineTuning {
+                    experiment: "pd-compare",
+                    cell: &cell.id,
+                    kind: TaskKind::Crank,
+                    sizes: &sizes,
+                    babbling: babbling.as_ref(),
                     seed,
-                )?;
+                };
+                let model = snapshot_model(ctx, &request)?;
                 Some(model)
             }
             "pd" => None,
