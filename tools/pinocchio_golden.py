@@ -12,10 +12,9 @@ Jacobian (LOCAL_WORLD_ALIGNED: linear rows first, row-major). Gravity is Pinocch
     python3 tools/pinocchio_golden.py --n 60 --seed 20240611 \
         --urdf assets/actoroid_right_arm.urdf --out crates/babble-sim/tests/golden/actoroid_pinocchio.csv
 
-Joints off that chain (fingers, a gripper) are locked with Pinocchio's buildReducedModel at 0
-clamped into their limits (babble's default held position). q is drawn uniformly inside the
-joint limits, or in [-pi, pi] for a continuous joint or one without a range (lower = upper = 0;
-the CSV holds the angle, Pinocchio gets (cos, sin) for a continuous joint), qd uniformly in
+The reduced model and the random angles are tools/pinocchio_chain.py's (the pytest suite uses the
+same): joints off the chain locked at 0 clamped into their limits, q uniform inside the joint
+limits or in [-pi, pi] without a range (the CSV holds the angle), qd uniformly in
 [-2, 2] rad/s and tau uniformly in [-20, 20] N m, from numpy's default_rng(seed).
 """
 import argparse
@@ -25,39 +24,9 @@ import os
 import numpy as np
 import pinocchio as pin
 
+from pinocchio_chain import draw_q, reduced_model
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
-
-def reduced_model(urdf, ee):
-    """The model of the chain from the root to frame `ee`, other joints locked at 0 clamped."""
-    full = pin.buildModelFromUrdf(urdf)
-    chain = set(full.supports[full.frames[full.getFrameId(ee)].parentJoint])
-    q_ref = pin.neutral(full)
-    locked = []
-    for jid in range(1, full.njoints):
-        if jid in chain:
-            continue
-        j = full.joints[jid]
-        if j.nq == 1:
-            lo, hi = full.lowerPositionLimit[j.idx_q], full.upperPositionLimit[j.idx_q]
-            q_ref[j.idx_q] = min(max(0.0, lo), hi)
-        locked.append(jid)
-    return pin.buildReducedModel(full, locked, q_ref) if locked else full
-
-
-def draw_q(model, rng):
-    """Random joint angles (one per dof) and Pinocchio's configuration vector for them."""
-    angles, q = [], np.zeros(model.nq)
-    for j in model.joints[1:]:
-        lo, hi = model.lowerPositionLimit[j.idx_q], model.upperPositionLimit[j.idx_q]
-        unbounded = j.nq == 2 or (lo == 0.0 and hi == 0.0) or not (np.isfinite(lo) and np.isfinite(hi))
-        x = rng.uniform(-np.pi, np.pi) if unbounded else rng.uniform(lo, hi)
-        angles.append(x)
-        if j.nq == 2:
-            q[j.idx_q : j.idx_q + 2] = (np.cos(x), np.sin(x))
-        else:
-            q[j.idx_q] = x
-    return angles, q
 
 
 def main():

@@ -7,12 +7,16 @@ repository. Off-chain joints are locked at 0 clamped into their limits with Pino
 buildReducedModel (babble's default held position)."""
 import importlib.metadata
 import pathlib
+import sys
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import babble
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[3] / "tools"))
+from pinocchio_chain import draw_q as draw, reduced_model  # noqa: E402  (the golden script's own)
 
 TOL = 1e-9
 
@@ -31,38 +35,6 @@ ROBOTS = [
     ("double_pendulum_description/urdf/double_pendulum.urdf", None, "link2", 2),
     ("double_pendulum_description/urdf/double_pendulum_continuous.urdf", None, "link2", 2),
 ]
-
-
-def reduced_model(path, ee):
-    """Pinocchio's model of the chain to frame `ee`, other joints locked at 0 clamped."""
-    full = pin.buildModelFromUrdf(str(path))
-    chain = set(full.supports[full.frames[full.getFrameId(ee)].parentJoint])
-    q_ref = pin.neutral(full)
-    locked = []
-    for jid in range(1, full.njoints):
-        if jid in chain:
-            continue
-        j = full.joints[jid]
-        if j.nq == 1:
-            lo, hi = full.lowerPositionLimit[j.idx_q], full.upperPositionLimit[j.idx_q]
-            q_ref[j.idx_q] = min(max(0.0, lo), hi)
-        locked.append(jid)
-    return pin.buildReducedModel(full, locked, q_ref) if locked else full
-
-
-def draw(model, rng):
-    """Random angles inside the limits (±pi without a range) and Pinocchio's q for them."""
-    angles, q = [], np.zeros(model.nq)
-    for j in model.joints[1:]:
-        lo, hi = model.lowerPositionLimit[j.idx_q], model.upperPositionLimit[j.idx_q]
-        unbounded = j.nq == 2 or (lo == 0.0 and hi == 0.0) or not (np.isfinite(lo) and np.isfinite(hi))
-        x = rng.uniform(-np.pi, np.pi) if unbounded else rng.uniform(lo, hi)
-        angles.append(x)
-        if j.nq == 2:
-            q[j.idx_q : j.idx_q + 2] = (np.cos(x), np.sin(x))
-        else:
-            q[j.idx_q] = x
-    return np.array(angles), q
 
 
 def rel(got, want):
