@@ -220,7 +220,8 @@ impl Mtrnn {
         });
         let scaling = Scaling::new(channels.collect(), origin).map_err(lab_error)?;
         let set = SequenceSet::from_array(origin, &values, shape, &lengths, scaling).map_err(lab_error)?;
-        let config = self.config(iterations, optimizer, lr, seed, target_mse, log_every, products)?;
+        let overrides = TrainOverrides { iterations, optimizer, lr, seed, target_mse, log_every, products };
+        let config = overrides.config()?;
         let model = self.spec.clone().with_io(d).validate().map_err(value_error)?;
         let params = MtrnnParams::random(&model, n, &config.init);
         let start = TrainedModel { model, params, scaling: set.scaling.clone() };
@@ -386,19 +387,23 @@ impl Mtrnn {
     }
 }
 
-impl Mtrnn {
-    /// The CLI's training config with the given overrides (as `babble train`'s flags).
-    #[allow(clippy::too_many_arguments)]
-    fn config(
-        &self,
-        iterations: usize,
-        optimizer: &str,
-        lr: Option<f64>,
-        seed: Option<u64>,
-        target_mse: Option<f64>,
-        log_every: Option<usize>,
-        products: Option<&str>,
-    ) -> PyResult<TrainingConfig> {
+/// What `Mtrnn.fit`'s keyword arguments change in the library's [`TrainingConfig`] (as `babble
+/// train`'s flags do).
+#[derive(Debug, Clone, Copy)]
+struct TrainOverrides<'a> {
+    iterations: usize,
+    optimizer: &'a str,
+    lr: Option<f64>,
+    seed: Option<u64>,
+    target_mse: Option<f64>,
+    log_every: Option<usize>,
+    products: Option<&'a str>,
+}
+
+impl TrainOverrides<'_> {
+    /// The training config: the library's defaults with these overrides, validated.
+    fn config(&self) -> PyResult<TrainingConfig> {
+        let &Self { iterations, optimizer, lr, seed, target_mse, log_every, products } = self;
         let mut c = TrainingConfig { max_iterations: iterations, ..TrainingConfig::default() };
         c.optimiser.method = match optimizer {
             "gd" => Method::GradientDescent,
