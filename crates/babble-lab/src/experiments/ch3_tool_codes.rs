@@ -26,7 +26,11 @@ use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
-use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
+use crate::reproduce::{
+    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, to_result,
+    typed_results,
+};
+use crate::stats::label_permutation_test;
 use crate::toolbody::{Pipeline, TargetImage};
 
 use super::ch3_common::{
@@ -88,17 +92,23 @@ fn moved(a: [f64; 2], b: [f64; 2]) -> f64 {
     (b[0] - a[0]).hypot(b[1] - a[1])
 }
 
+/// A cell's result (`cells/tool__<tool>.json`) for Figures 3.9 and 3.11, read back typed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    /// The cell's tool.
+    pub tool: ToolKind,
+    /// Its grasping test motions.
+    pub points: Vec<FunctionPoint>,
+}
+
 fn run(ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
     let tool = cell_tool(cell)?;
-    Ok(json!({"tool": tool, "points": function_points(ctx, tool)?}))
+    to_result(cell, &CellResult { tool, points: function_points(ctx, tool)? })
 }
 
 fn parse(results: &[(Cell, Value)]) -> Result<Vec<FunctionPoint>> {
-    let per_cell = results.iter().map(|(c, r)| {
-        serde_json::from_value::<Vec<FunctionPoint>>(r["points"].clone())
-            .map_err(|e| Error::data(&c.id, e.to_string()))
-    });
-    Ok(per_cell.collect::<Result<Vec<_>>>()?.concat())
+    let typed: Vec<(&Cell, CellResult)> = typed_results(results)?;
+    Ok(typed.into_iter().flat_map(|(_, r)| r.points).collect())
 }
 
 /// Scores of one representation: all points and the successful ones.
@@ -311,15 +321,71 @@ fn reduce_fig3_11(results: &[(Cell, Value)], dir: &Path, quick: bool) -> Result<
         tags: &tags,
     };
     let png = scatter(&dir.join("fig3_11.png"), &plot)?;
-    let claim = Claim {
-        claim: "the C-shaped tool's Ce(0) centre lies on the I-shaped tool's side (tool function)".into(),
-        thesis: "Fig. 3.11: T at large PC3 / small PC4, I and C opposite".into(),
-        ours: format!("PC3-PC4 distance C-I {ci:.3}, C-T {ct:.3} [{}]", if quick { "quick" } else { "full" }),
-        verdict: if ci < ct { Verdict::Reproduced } else { Verdict::NotReproduced },
-        rule: "reproduced if C is nearer to I than to T in PC3-PC4".into(),
-        test: "none (a geometric check on three tool centres)".into(),
-    };
+    let e = c_side_evidence(&pts);
+    let claim = Claim::scored(
+        "the C-shaped tool's Ce(0) centre lies on the I-shaped tool's side (tool function)".into(),
+        "Fig. 3.11: T at large PC3 / small PC4, I and C opposite".into(),
+        format!(
+            "PC3-PC4 distance C-I {ci:.3}, C-T {ct:.3} (difference {:.3}) [{}]",
+            e.effect,
+            if quick { "quick" } else { "full" }
+        ),
+        &e,
+        "C's centre is nearer to I's than to T's in PC3-PC4 of the seven centres, beyond what exchanging \
+         the I and T labels of their motions gives (label permutation)",
+    );
     Ok(Reduced { claims: vec![claim], figures: vec![relative(dir, &png)], ..Reduced::default() })
+}
+
+/// Resamples and seed of Figure 3.11's label-permutation test.
+pub const FIG3_11_RESAMPLES: usize = 2000;
+const FIG3_11_SEED: u64 = 311;
+
+/// `d(C, T) - d(C, I)` in PC3-PC4 of the PCA of every tool's `Ce(0)` centre, with the I and T
+/// motions tagged by `it_tags` (true = I) instead of their tools (NaN without C, I or T).
+fn c_side_statistic(pts: &[FunctionPoint], it_tags: &[bool]) -> f64 {
+    let mut tags = it_tags.iter();
+    let relabelled: Vec<FunctionPoint> = pts
+        .iter()
+        .map(|p| match p.tool {
+            ToolKind::I | ToolKind::T => {
+                let i = tags.next().copied().unwrap_or(true);
+                FunctionPoint { tool: if i { ToolKind::I } else { ToolKind::T }, ..p.clone() }
+            }
+            _ => p.clone(),
+        })
+        .collect();
+    let centres = centres(&relabelled);
+    let Ok((z, _)) = pca_scores(&centres.iter().map(|(_, c)| c.clone()).collect::<Vec<_>>()) else {
+        return f64::NAN;
+    };
+    let at = |tool: ToolKind| {
+        centres
+            .iter()
+            .position(|(t, _)| *t == tool)
+            .map(|r| [component(&z, r, CE_PCS[0]), component(&z, r, CE_PCS[1])])
+    };
+    match (at(ToolKind::C), at(ToolKind::I), at(ToolKind::T)) {
+        (Some(c), Some(i), Some(t)) => (c[0] - t[0]).hypot(c[1] - t[1]) - (c[0] - i[0]).hypot(c[1] - i[1]),
+        _ => f64::NAN,
+    }
+}
+
+/// Figure 3.11's evidence: the effect is `d(C, T) - d(C, I)` (positive: C on I's side, the
+/// thesis's reading), tested one-sided by permuting the tool labels among the I and T motions
+/// (the null: I and T are exchangeable as seen from C), `n` the fewest motions of C, I or T.
+pub fn c_side_evidence(pts: &[FunctionPoint]) -> Evidence {
+    let it: Vec<bool> = pts
+        .iter()
+        .filter(|p| matches!(p.tool, ToolKind::I | ToolKind::T))
+        .map(|p| p.tool == ToolKind::I)
+        .collect();
+    let count = |t: ToolKind| pts.iter().filter(|p| p.tool == t).count();
+    let n = count(ToolKind::C).min(count(ToolKind::I)).min(count(ToolKind::T));
+    let effect = c_side_statistic(pts, &it);
+    let p = label_permutation_test(&it, FIG3_11_RESAMPLES, FIG3_11_SEED, |tags| c_side_statistic(pts, tags))
+        .map_or(f64::NAN, |t| t.p);
+    Evidence::new(effect, 0.0, "label permutation (I vs T motions)", p, QUALITATIVE_ALPHA, n)
 }
 
 /// Figure 3.11.
@@ -347,5 +413,81 @@ impl Experiment for Fig3_11 {
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
         reduce_fig3_11(results, dir, ctx.settings.quick)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reproduce::{Verdict, verdict};
+
+    /// Motions of `tool` with `Ce(0)` uniformly within `spread` of `centre` (seeded by the tool).
+    fn around(tool: ToolKind, centre: [f64; 5], n: usize, spread: f64) -> Vec<FunctionPoint> {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(tool as u64);
+        (0..n)
+            .map(|k| {
+                let ce0 = centre.iter().map(|c| c + spread * rng.random_range(-1.0..1.0)).collect();
+                FunctionPoint {
+                    tool,
+                    motion: k,
+                    pull: k % 2 == 0,
+                    target_success: true,
+                    executed_success: true,
+                    ce0,
+                    features: vec![0.0; 3],
+                }
+            })
+            .collect()
+    }
+
+    /// Seven tools: C at `c`, I and T apart in dimensions 2-3, the four others spread far
+    /// apart in dimensions 0-1 (so those make PC1-PC2 and the I-T axis falls in PC3-PC4).
+    fn scene(c: [f64; 5], n: usize, spread: f64) -> Vec<FunctionPoint> {
+        let mut pts = around(ToolKind::I, [0.0, 0.0, 0.8, 0.1, 0.0], n, spread);
+        pts.extend(around(ToolKind::T, [0.0, 0.0, 0.1, 0.8, 0.0], n, spread));
+        pts.extend(around(ToolKind::C, c, n, spread));
+        let others = [[4.0, 0.0], [-4.0, 0.0], [0.0, 3.0], [0.0, -3.0]];
+        for (t, o) in
+            [ToolKind::L, ToolKind::ReverseL, ToolKind::J, ToolKind::SideBar].into_iter().zip(others)
+        {
+            pts.extend(around(t, [o[0], o[1], 0.45, 0.45, 0.0], n, spread));
+        }
+        pts
+    }
+
+    #[test]
+    fn the_c_on_is_side_rule_gives_each_of_its_four_answers() {
+        // C right beside I, tight clusters: reproduced.
+        let e = c_side_evidence(&scene([0.0, 0.0, 0.75, 0.12, 0.0], 12, 0.02));
+        assert!(e.effect > 0.0 && e.p < 0.05, "{e:?}");
+        assert_eq!(verdict(&e), Verdict::Reproduced);
+        // C slightly on I's side, with spreads that make I and T nearly exchangeable: not
+        // significant at 0.10. The old geometric rule (C nearer I) called this "reproduced".
+        let e = c_side_evidence(&scene([0.0, 0.0, 0.47, 0.43, 0.0], 6, 0.9));
+        assert!(e.effect > 0.0, "{e:?}");
+        assert_eq!(verdict(&e), Verdict::NotReproduced, "{e:?}");
+        // C on T's side.
+        let e = c_side_evidence(&scene([0.0, 0.0, 0.12, 0.75, 0.0], 12, 0.02));
+        assert!(e.effect < 0.0);
+        assert_eq!(verdict(&e), Verdict::NotReproduced);
+        // One motion of C: inconclusive.
+        let e = c_side_evidence(&scene([0.0, 0.0, 0.75, 0.12, 0.0], 1, 0.02));
+        assert_eq!(verdict(&e), Verdict::Inconclusive);
+    }
+
+    #[test]
+    fn a_partly_answer_needs_p_below_010_in_the_right_direction() {
+        let e = Evidence { p: 0.07, ..c_side_evidence(&scene([0.0, 0.0, 0.75, 0.12, 0.0], 12, 0.02)) };
+        assert_eq!(verdict(&e), Verdict::Partly);
+    }
+
+    #[test]
+    fn a_missing_points_field_is_an_error_naming_the_cell_file() {
+        let cell = Cell { id: "tool/c".into(), params: json!({"tool": "C"}) };
+        let err = typed_results::<CellResult>(&[(cell, json!({"tool": "C", "point": []}))])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("tool__c.json") && err.contains("points"), "{err}");
     }
 }

@@ -29,7 +29,11 @@ use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::output::{write_atomic, write_csv_text, write_json};
-use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
+use crate::reproduce::{
+    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, to_result,
+    typed_results, verdict, weakest,
+};
+use crate::stats::fisher_exact;
 use crate::toolbody::pictures::{self, render, setup_picture, side_by_side, stacked};
 use crate::toolbody::trials::toolless_state;
 use crate::toolbody::{Ch3Config, Pipeline, TargetImage, ToolData, TrialRecord};
@@ -38,7 +42,7 @@ use super::ch3_common::{cell_tool, relative, tool_cells};
 use super::fig3_12::{config, is_trained};
 
 /// One generated motion's grasp.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GraspCase {
     /// The tool.
     pub tool: ToolKind,
@@ -83,63 +87,169 @@ fn run(ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
             })
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(json!({"tool": tool, "cases": cases}))
+    to_result(cell, &CellResult { tool, cases })
 }
 
-/// Fractions grasping top, bottom, nothing, and of targets grasping the top.
-fn fractions(cases: &[&GraspCase]) -> Value {
+/// A cell's result (`cells/tool__<tool>.json`), read back typed by `reduce`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    /// The cell's tool.
+    pub tool: ToolKind,
+    /// Every tested grasping motion's grasp.
+    pub cases: Vec<GraspCase>,
+}
+
+/// Fractions of the generated motions of one object position grasping the top, the bottom or
+/// nothing, and of their targets grasping the top.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Fractions {
+    /// Generated motions.
+    pub motions: usize,
+    /// Grasping touch 2 or 3.
+    pub top: f64,
+    /// Grasping touch 0 or 1.
+    pub bottom: f64,
+    /// Not grasping.
+    pub no_grasp: f64,
+    /// Targets grasping the top (the protocol's share, not the network's).
+    pub target_top: f64,
+    /// Generated motions grasping the top, as a count.
+    pub top_count: u64,
+    /// Generated motions grasping the bottom, as a count.
+    pub bottom_count: u64,
+}
+
+fn fractions(cases: &[&GraspCase]) -> Fractions {
     let n = cases.len().max(1) as f64;
-    let count = |f: &dyn Fn(&GraspCase) -> bool| cases.iter().filter(|c| f(c)).count() as f64 / n;
-    json!({
-        "motions": cases.len(),
-        "top": count(&|c| c.grasp_touch.is_some_and(|t| t >= 2)),
-        "bottom": count(&|c| c.grasp_touch.is_some_and(|t| t < 2)),
-        "no_grasp": count(&|c| c.grasp_touch.is_none()),
-        "target_top": count(&|c| c.target_touch >= 2),
-    })
+    let count = |f: &dyn Fn(&GraspCase) -> bool| cases.iter().filter(|c| f(c)).count();
+    let top = count(&|c| c.grasp_touch.is_some_and(|t| t >= 2));
+    let bottom = count(&|c| c.grasp_touch.is_some_and(|t| t < 2));
+    Fractions {
+        motions: cases.len(),
+        top: top as f64 / n,
+        bottom: bottom as f64 / n,
+        no_grasp: count(&|c| c.grasp_touch.is_none()) as f64 / n,
+        target_top: count(&|c| c.target_touch >= 2) as f64 / n,
+        top_count: top as u64,
+        bottom_count: bottom as u64,
+    }
 }
 
-fn rule_holds(close: &Value, away: &Value) -> bool {
-    let f = |v: &Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
-    f(close, "top") > f(close, "bottom") && f(away, "bottom") > f(away, "top")
+/// The thesis's majorities: close objects grasped more often at the top, away ones at the bottom.
+fn rule_holds(close: &Fractions, away: &Fractions) -> bool {
+    close.top > close.bottom && away.bottom > away.top
+}
+
+/// Close and away fractions of `cases`.
+fn positions(cases: &[&GraspCase]) -> (Fractions, Fractions) {
+    let close: Vec<&GraspCase> = cases.iter().copied().filter(|c| c.close).collect();
+    let away: Vec<&GraspCase> = cases.iter().copied().filter(|c| !c.close).collect();
+    (fractions(&close), fractions(&away))
 }
 
 fn position_summary(cases: &[&GraspCase]) -> Value {
-    let close: Vec<&GraspCase> = cases.iter().copied().filter(|c| c.close).collect();
-    let away: Vec<&GraspCase> = cases.iter().copied().filter(|c| !c.close).collect();
-    let (fc, fa) = (fractions(&close), fractions(&away));
+    let (fc, fa) = positions(cases);
     json!({"close": fc, "away": fa, "rule_holds": rule_holds(&fc, &fa)})
 }
 
-fn summarise(cases: &[GraspCase]) -> Value {
-    let mut tools = serde_json::Map::new();
+fn tools_in_order(cases: &[GraspCase]) -> Vec<ToolKind> {
     let mut order: Vec<ToolKind> = Vec::new();
     cases.iter().for_each(|c| {
         if !order.contains(&c.tool) {
             order.push(c.tool)
         }
     });
-    for t in &order {
-        let mine: Vec<&GraspCase> = cases.iter().filter(|c| c.tool == *t).collect();
+    order
+}
+
+fn of_group(cases: &[GraspCase], trained: bool) -> Vec<&GraspCase> {
+    cases.iter().filter(|c| is_trained(c.tool) == trained).collect()
+}
+
+fn summarise(cases: &[GraspCase]) -> Value {
+    let mut tools = serde_json::Map::new();
+    let mut holding = [0usize; 2];
+    for t in tools_in_order(cases) {
+        let mine: Vec<&GraspCase> = cases.iter().filter(|c| c.tool == t).collect();
+        let (fc, fa) = positions(&mine);
+        holding[usize::from(is_trained(t))] += usize::from(rule_holds(&fc, &fa));
         let mut s = position_summary(&mine);
-        s["trained"] = json!(is_trained(*t));
+        s["trained"] = json!(is_trained(t));
         tools.insert(t.name().into(), s);
     }
-    let pooled = |trained: bool| {
-        position_summary(&cases.iter().filter(|c| is_trained(c.tool) == trained).collect::<Vec<_>>())
-    };
-    let holding = |trained: bool| {
-        tools.values().filter(|v| v["trained"] == json!(trained) && v["rule_holds"] == json!(true)).count()
-    };
     json!({
         "rule": "close -> top (touch 2, 3), away -> bottom (touch 0, 1)",
         "target_image": "recorded at st = 30, rendered without the tool",
         "tools": tools,
-        "trained": pooled(true),
-        "untrained": pooled(false),
-        "trained_tools_holding": holding(true),
-        "untrained_tools_holding": holding(false),
+        "trained": position_summary(&of_group(cases, true)),
+        "untrained": position_summary(&of_group(cases, false)),
+        "trained_tools_holding": holding[1],
+        "untrained_tools_holding": holding[0],
     })
+}
+
+/// The evidence of one tool group (trained or untrained): among the generated motions that
+/// grasp, the share grasping the top for close objects minus that for away objects (the
+/// thesis's direction is positive), Fisher's exact test of the 2 x 2 table position x grasped
+/// part, and the smaller of the close and away grasp counts as `n`.
+pub fn grasp_evidence(close: &Fractions, away: &Fractions) -> Evidence {
+    let share = |f: &Fractions| {
+        let n = f.top_count + f.bottom_count;
+        if n == 0 { f64::NAN } else { f.top_count as f64 / n as f64 }
+    };
+    let table = [[close.top_count, close.bottom_count], [away.top_count, away.bottom_count]];
+    let n = (close.top_count + close.bottom_count).min(away.top_count + away.bottom_count) as usize;
+    let p = fisher_exact(table).p;
+    Evidence::new(
+        share(close) - share(away),
+        0.0,
+        "Fisher (position x grasped part)",
+        p,
+        QUALITATIVE_ALPHA,
+        n,
+    )
+}
+
+/// The verdict of one group: [`grasp_evidence`] by the one rule, and "reproduced" only when the
+/// thesis's majorities hold too (close: top > bottom; away: bottom > top), else at most partly.
+pub fn grasp_verdict(close: &Fractions, away: &Fractions) -> Verdict {
+    let v = verdict(&grasp_evidence(close, away));
+    if v == Verdict::Reproduced && !rule_holds(close, away) { Verdict::Partly } else { v }
+}
+
+/// The Figure 3.6 row: trained and untrained tools each by [`grasp_verdict`], the weaker deciding.
+fn claim(cases: &[GraspCase], quick: bool) -> Claim {
+    let groups = [true, false].map(|trained| positions(&of_group(cases, trained)));
+    let pct = |x: f64| format!("{:.0} %", 100.0 * x);
+    let show = |(c, a): &(Fractions, Fractions)| {
+        format!(
+            "close top {} / bottom {} (targets top {}), away top {} / bottom {} (targets top {})",
+            pct(c.top),
+            pct(c.bottom),
+            pct(c.target_top),
+            pct(a.top),
+            pct(a.bottom),
+            pct(a.target_top)
+        )
+    };
+    let evidence = groups.map(|(c, a)| grasp_evidence(&c, &a));
+    let mut row = Claim::scored(
+        "object close -> grasp the top, away -> the bottom, untrained tools too".into(),
+        "holds for trained and untrained tools (Fig. 3.6)".into(),
+        format!(
+            "trained: {}; untrained: {} [{}]",
+            show(&groups[0]),
+            show(&groups[1]),
+            if quick { "quick" } else { "full" }
+        ),
+        &evidence[0],
+        "for trained and for untrained tools, close objects are grasped at the top more often than away \
+         ones (Fisher) and the majorities hold (close: top > bottom, away: bottom > top; else at most \
+         partly), the weaker group deciding",
+    );
+    row.verdict = weakest(groups.iter().map(|(c, a)| grasp_verdict(c, a)));
+    row.test = format!("trained: {}; untrained: {}", evidence[0].summary(), evidence[1].summary());
+    row
 }
 
 fn write_cases_csv(path: &Path, cases: &[GraspCase]) -> Result<()> {
@@ -206,50 +316,17 @@ fn case_picture(
 }
 
 fn reduce(ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
-    let mut cases: Vec<GraspCase> = Vec::new();
-    for (c, r) in results {
-        let v: Vec<GraspCase> =
-            serde_json::from_value(r["cases"].clone()).map_err(|e| Error::data(&c.id, e.to_string()))?;
-        cases.extend(v);
-    }
+    let typed: Vec<(&Cell, CellResult)> = typed_results(results)?;
+    let cases: Vec<GraspCase> = typed.into_iter().flat_map(|(_, r)| r.cases).collect();
     let summary = summarise(&cases);
     write_json(&dir.join("summary.json"), &summary)?;
     write_cases_csv(&dir.join("cases.csv"), &cases)?;
     let mut figures = Vec::new();
-    let mut tools: Vec<ToolKind> = Vec::new();
-    cases.iter().for_each(|c| {
-        if !tools.contains(&c.tool) {
-            tools.push(c.tool)
-        }
-    });
-    for t in tools {
+    for t in tools_in_order(&cases) {
         figures.extend(pictures_of(ctx, dir, t)?);
     }
-    let holds = |k: &str| summary[k]["rule_holds"] == json!(true);
-    let claim = Claim {
-        claim: "object close -> grasp the top, away -> the bottom, untrained tools too".into(),
-        thesis: "holds for trained and untrained tools (Fig. 3.6)".into(),
-        ours: format!(
-            "pooled: trained {}, untrained {}; tools holding: trained {} of 2, untrained {} of 5 [{}]",
-            if holds("trained") { "holds" } else { "fails" },
-            if holds("untrained") { "holds" } else { "fails" },
-            summary["trained_tools_holding"],
-            summary["untrained_tools_holding"],
-            if ctx.settings.quick { "quick" } else { "full" }
-        ),
-        verdict: if holds("trained") && holds("untrained") {
-            Verdict::Reproduced
-        } else if holds("trained") || holds("untrained") {
-            Verdict::Partly
-        } else {
-            Verdict::NotReproduced
-        },
-        rule: "reproduced if the rule holds pooled over trained and over untrained tools; partly if for one"
-            .into(),
-        test: "none (the grasping rule checked on every tested motion)".into(),
-    };
     Ok(Reduced {
-        claims: vec![claim],
+        claims: vec![claim(&cases, ctx.settings.quick)],
         figures: figures.iter().map(|f| relative(dir, f)).collect(),
         ..Reduced::default()
     })
@@ -281,5 +358,92 @@ impl Experiment for Fig3_6 {
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
         reduce(ctx, results, dir)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Close and away fractions with these top / bottom grasp counts (no misses).
+    fn counts(close: (u64, u64), away: (u64, u64)) -> (Fractions, Fractions) {
+        let f = |(top, bottom): (u64, u64)| {
+            let n = (top + bottom).max(1) as f64;
+            Fractions {
+                motions: (top + bottom) as usize,
+                top: top as f64 / n,
+                bottom: bottom as f64 / n,
+                no_grasp: 0.0,
+                target_top: 0.5,
+                top_count: top,
+                bottom_count: bottom,
+            }
+        };
+        (f(close), f(away))
+    }
+
+    #[test]
+    fn the_grasping_rule_gives_each_of_its_four_answers() {
+        // scipy.stats.fisher_exact([[12, 4], [3, 13]]).pvalue = 0.0038; [[30, 2], [9, 7]]: 0.0036;
+        // [[3, 1], [1, 3]]: 0.49 (scipy 1.17, by hand in the venv of tools/stats_reference.py).
+        let (c, a) = counts((12, 4), (3, 13));
+        assert_eq!(grasp_verdict(&c, &a), Verdict::Reproduced);
+        // Associated in the thesis's direction and significant, but away objects are still
+        // grasped at the top more often: the thesis's majorities fail, so at most partly.
+        let (c, a) = counts((30, 2), (9, 7));
+        assert!(grasp_evidence(&c, &a).p < 0.05);
+        assert_eq!(grasp_verdict(&c, &a), Verdict::Partly);
+        // The majorities hold on 4 + 4 grasps, but p = 0.49: the old rule said "holds", now not.
+        let (c, a) = counts((3, 1), (1, 3));
+        assert!(rule_holds(&c, &a) && grasp_evidence(&c, &a).p > 0.10);
+        assert_eq!(grasp_verdict(&c, &a), Verdict::NotReproduced);
+        // The other way round, however significant.
+        let (c, a) = counts((2, 14), (13, 3));
+        assert_eq!(grasp_verdict(&c, &a), Verdict::NotReproduced);
+        // One away grasp: too few to decide.
+        let (c, a) = counts((12, 4), (0, 1));
+        assert_eq!(grasp_verdict(&c, &a), Verdict::Inconclusive);
+    }
+
+    fn case(tool: ToolKind, close: bool, grasp: Option<usize>) -> GraspCase {
+        GraspCase { tool, motion: 0, close, target_touch: 0, grasp_touch: grasp }
+    }
+
+    #[test]
+    fn the_row_holds_only_as_far_as_the_weaker_tool_group() {
+        let mut cases = Vec::new();
+        for tool in [ToolKind::I, ToolKind::L] {
+            cases.extend((0..12).map(|_| case(tool, true, Some(3))));
+            cases.extend((0..3).map(|_| case(tool, true, Some(0))));
+            cases.extend((0..12).map(|_| case(tool, false, Some(1))));
+            cases.extend((0..3).map(|_| case(tool, false, Some(2))));
+        }
+        assert_eq!(claim(&cases, false).verdict, Verdict::Reproduced);
+        // Untrained tools that never grasp: inconclusive overall, not "partly".
+        let trained_only: Vec<GraspCase> = cases
+            .iter()
+            .map(|c| if c.tool == ToolKind::L { GraspCase { grasp_touch: None, ..*c } } else { *c })
+            .collect();
+        let row = claim(&trained_only, false);
+        assert_eq!(row.verdict, Verdict::Inconclusive, "{}", row.test);
+        assert!(
+            row.test.contains("trained: Fisher") && row.test.contains("untrained: Fisher"),
+            "{}",
+            row.test
+        );
+    }
+
+    #[test]
+    fn a_misspelt_cell_field_is_an_error_naming_the_cell_file_and_field() {
+        let cell = Cell { id: "tool/i".into(), params: json!({"tool": "I"}) };
+        let good =
+            to_result(&cell, &CellResult { tool: ToolKind::I, cases: vec![case(ToolKind::I, true, None)] })
+                .unwrap();
+        assert_eq!(typed_results::<CellResult>(&[(cell.clone(), good.clone())]).unwrap()[0].1.cases.len(), 1);
+        let mut bad = good;
+        bad["case"] = bad["cases"].take();
+        bad.as_object_mut().unwrap().remove("cases");
+        let err = typed_results::<CellResult>(&[(cell, bad)]).unwrap_err().to_string();
+        assert!(err.contains("tool__i.json") && err.contains("cases"), "{err}");
     }
 }

@@ -27,7 +27,11 @@ use serde_json::{Value, json};
 use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{LinePlot, Series, line_plot};
-use crate::reproduce::{Cell, Claim, Context, Experiment, Reduced, Settings, Verdict};
+use crate::reproduce::{
+    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, to_result,
+    typed_results, verdict,
+};
+use crate::stats::mcnemar_exact;
 use crate::toolbody::{Modulator, Pipeline, TargetImage, TrialRecord};
 
 use super::ch3_common::{cell_tool, component, pca_scores, relative, tool_cells};
@@ -120,7 +124,19 @@ fn run(ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
     } else {
         Vec::new()
     };
-    Ok(json!({"tool": tool, "pairs": pairs, "training_branch_steps": training}))
+    to_result(cell, &CellResult { tool, pairs, training_branch_steps: training })
+}
+
+/// A cell's result (`cells/tool__<tool>.json`), read back typed by `reduce`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    /// The cell's tool.
+    pub tool: ToolKind,
+    /// Its inferred grasping / non-grasping pairs.
+    pub pairs: Vec<Pair>,
+    /// Branching steps of the teaching pairs from their training codes (the first trained
+    /// tool's cell only; empty in the others).
+    pub training_branch_steps: Vec<Option<usize>>,
 }
 
 /// Branching steps of every teaching pair generated from its training codes (module doc).
@@ -153,13 +169,9 @@ fn mean_step(steps: &[Option<usize>]) -> (f64, usize) {
 fn reduce(results: &[(Cell, Value)], dir: &Path, quick: bool) -> Result<Reduced> {
     let mut pairs: Vec<Pair> = Vec::new();
     let mut training: Vec<Option<usize>> = Vec::new();
-    for (c, r) in results {
-        let p: Vec<Pair> =
-            serde_json::from_value(r["pairs"].clone()).map_err(|e| Error::data(&c.id, e.to_string()))?;
-        let t: Vec<Option<usize>> = serde_json::from_value(r["training_branch_steps"].clone())
-            .map_err(|e| Error::data(&c.id, e.to_string()))?;
-        pairs.extend(p);
-        training.extend(t);
+    for (_, r) in typed_results::<CellResult>(results)? {
+        pairs.extend(r.pairs);
+        training.extend(r.training_branch_steps);
     }
     let steps: Vec<Option<usize>> = pairs.iter().map(|p| branch_step(&p.distances(), BRANCH_DELTA)).collect();
     let (mean, found) = mean_step(&steps);
@@ -190,30 +202,89 @@ fn reduce(results: &[(Cell, Value)], dir: &Path, quick: bool) -> Result<Reduced>
     let shown = pairs.iter().position(|p| p.grasped_at.is_some()).unwrap_or(0);
     write_trajectories_csv(&dir.join("trajectories.csv"), &pairs, &z, steps_n)?;
     let figures = plots(dir, &pairs, &z, shown, steps_n)?;
-    let claim = Claim {
-        claim: "grasping and non-grasping Cs trajectories branch after the hand touches the tool".into(),
-        thesis: format!("about {THESIS_BRANCH_STEP} steps (Fig. 3.8)"),
-        ours: format!(
-            "mean branching step {mean:.1} ({found} of {} inferred pairs branch), training codes {train_mean:.1} ({train_found} of {}), executed grasp at {grasp_mean:.1} [{}]",
-            pairs.len(),
-            training.len(),
-            if quick { "quick" } else { "full" }
-        ),
-        verdict: if (mean - THESIS_BRANCH_STEP).abs() <= 3.0 && 2 * found >= pairs.len() {
-            Verdict::Reproduced
-        } else if (train_mean - THESIS_BRANCH_STEP).abs() <= 3.0 || found > 0 {
-            Verdict::Partly
-        } else {
-            Verdict::NotReproduced
-        },
-        rule: "reproduced if at least half the inferred pairs branch, at a mean step within 3 of 8; partly if the training codes do or any inferred pair branches".into(),
-        test: "none (a level: the mean branching step)".into(),
-    };
+    let mut claim = branch_claim(&pairs);
+    claim.ours = format!(
+        "{}; mean branching step {mean:.1} ({found} of {} inferred pairs branch), training codes {train_mean:.1} \
+         ({train_found} of {}), executed grasp at {grasp_mean:.1} [{}]",
+        claim.ours,
+        pairs.len(),
+        training.len(),
+        if quick { "quick" } else { "full" }
+    );
     Ok(Reduced {
         claims: vec![claim],
         figures: figures.iter().map(|f| relative(dir, f)).collect(),
         ..Reduced::default()
     })
+}
+
+/// Steps around the thesis's 8 within which the median branching step counts as "approximately 8"
+/// (babble's reading of "approximately").
+pub const BRANCH_STEP_TOLERANCE: f64 = 3.0;
+
+/// Per inferred pair that grasped at `g`: `mean d(t), t > g` minus `mean d(t), t <= g`, the rise
+/// of the twins' `Cs` distance after contact (none when the pair never grasped or grasped last).
+pub fn rise_after_contact(p: &Pair) -> Option<f64> {
+    let d = p.distances();
+    let g = p.grasped_at?;
+    if g + 1 >= d.len() {
+        return None;
+    }
+    Some(crate::stats::mean(&d[g + 1..]) - crate::stats::mean(&d[..=g]))
+}
+
+/// Figure 3.8's evidence: the mean rise after contact ([`rise_after_contact`]) in the thesis's
+/// direction (positive) of at least [`BRANCH_DELTA`] (the rise that counts as branching), tested
+/// by the exact sign test of rising against falling pairs (binomial, two-sided), `n` the pairs
+/// that grasped.
+pub fn branch_evidence(rises: &[f64]) -> Evidence {
+    let up = rises.iter().filter(|&&r| r > 0.0).count() as u64;
+    let down = rises.iter().filter(|&&r| r < 0.0).count() as u64;
+    let effect = if rises.is_empty() { f64::NAN } else { crate::stats::mean(rises) };
+    Evidence::new(
+        effect,
+        BRANCH_DELTA,
+        "sign test (rise after contact)",
+        mcnemar_exact(up, down),
+        QUALITATIVE_ALPHA,
+        rises.len(),
+    )
+}
+
+/// The verdict of [`branch_evidence`] by the one rule, "reproduced" only when the median
+/// branching step of the pairs that branch is also within [`BRANCH_STEP_TOLERANCE`] of the
+/// thesis's 8 (else at most partly).
+pub fn branch_verdict(rises: &[f64], steps: &[usize]) -> Verdict {
+    let v = verdict(&branch_evidence(rises));
+    let s: Vec<f64> = steps.iter().map(|&t| t as f64).collect();
+    let near =
+        !s.is_empty() && (crate::stats::median(&s) - THESIS_BRANCH_STEP).abs() <= BRANCH_STEP_TOLERANCE;
+    if v == Verdict::Reproduced && !near { Verdict::Partly } else { v }
+}
+
+/// The Figure 3.8 row from the inferred pairs; `ours` holds the rise and the median step.
+fn branch_claim(pairs: &[Pair]) -> Claim {
+    let rises: Vec<f64> = pairs.iter().filter_map(rise_after_contact).collect();
+    let steps: Vec<usize> = pairs.iter().filter_map(|p| branch_step(&p.distances(), BRANCH_DELTA)).collect();
+    let e = branch_evidence(&rises);
+    let s: Vec<f64> = steps.iter().map(|&t| t as f64).collect();
+    let median = if s.is_empty() { f64::NAN } else { crate::stats::median(&s) };
+    let mut c = Claim::scored(
+        "grasping and non-grasping Cs trajectories branch after the hand touches the tool".into(),
+        format!("about {THESIS_BRANCH_STEP} steps (Fig. 3.8)"),
+        format!(
+            "Cs distance rises by {:.3} after contact (mean of {} grasping pairs), median branching step {median:.0}",
+            e.effect,
+            rises.len()
+        ),
+        &e,
+        &format!(
+            "the twins' Cs distance rises after contact by >= {BRANCH_DELTA} on average (sign test) and the \
+             median branching step is within {BRANCH_STEP_TOLERANCE} of {THESIS_BRANCH_STEP} (else at most partly)"
+        ),
+    );
+    c.verdict = branch_verdict(&rises, &steps);
+    c
 }
 
 fn plots(
@@ -294,5 +365,48 @@ impl Experiment for Fig3_8 {
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
         reduce(results, dir, ctx.settings.quick)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_branching_rule_gives_each_of_its_four_answers() {
+        // 9 of 9 grasping pairs rise by 0.1-0.3: sign test p = 2 / 2^9 = 0.0039
+        // (scipy.stats.binomtest(9, 9, 0.5)); branching at a median step of 9.
+        let rises: Vec<f64> = (0..9).map(|k| 0.1 + 0.025 * k as f64).collect();
+        assert_eq!(branch_verdict(&rises, &[7, 8, 9, 9, 10, 11]), Verdict::Reproduced);
+        // The same rises, branching at step 20: not "approximately 8", so partly.
+        assert_eq!(branch_verdict(&rises, &[19, 20, 21]), Verdict::Partly);
+        // A rise below the branching threshold, however consistent: partly.
+        let small: Vec<f64> = (0..9).map(|k| 0.01 + 0.001 * k as f64).collect();
+        assert_eq!(branch_verdict(&small, &[8]), Verdict::Partly);
+        // 5 rise, 4 fall: p = 1 (binomtest(5, 9)); the old rule's "any pair branches" was partly.
+        let mixed = [0.3, 0.2, 0.25, 0.4, 0.3, -0.1, -0.05, -0.2, -0.1];
+        assert_eq!(branch_verdict(&mixed, &[8, 9]), Verdict::NotReproduced);
+        // One pair grasped: too few to decide.
+        assert_eq!(branch_verdict(&[0.3], &[8]), Verdict::Inconclusive);
+    }
+
+    #[test]
+    fn the_rise_is_measured_from_the_contact_step() {
+        let flat = vec![vec![0.0; 5]; 6];
+        let mut apart = flat.clone();
+        (3..6).for_each(|t| apart[t][0] = 0.4);
+        let pair =
+            Pair { tool: ToolKind::I, motion: 0, grasping: apart, non_grasping: flat, grasped_at: Some(2) };
+        assert!((rise_after_contact(&pair).unwrap() - 0.4).abs() < 1e-12);
+        assert_eq!(rise_after_contact(&Pair { grasped_at: None, ..pair.clone() }), None);
+        assert_eq!(rise_after_contact(&Pair { grasped_at: Some(5), ..pair }), None);
+    }
+
+    #[test]
+    fn a_misspelt_cell_field_is_an_error_naming_the_cell_file_and_field() {
+        let cell = Cell { id: "tool/t".into(), params: json!({"tool": "T"}) };
+        let r = json!({"tool": "T", "pairs": [], "training_branch_step": []});
+        let err = typed_results::<CellResult>(&[(cell, r)]).unwrap_err().to_string();
+        assert!(err.contains("tool__t.json") && err.contains("training_branch_steps"), "{err}");
     }
 }

@@ -190,6 +190,11 @@ pub fn typed_results<T: serde::de::DeserializeOwned>(
     results.iter().map(|(cell, r)| read_typed(cell, r).map(|t| (cell, t))).collect()
 }
 
+/// A typed cell result as the JSON the runner stores (the inverse of [`typed_results`]).
+pub fn to_result<T: Serialize>(cell: &Cell, result: &T) -> Result<serde_json::Value> {
+    serde_json::to_value(result).map_err(|e| crate::error::Error::data(&cell.id, e.to_string()))
+}
+
 /// One cell's result as `T` ([`typed_results`]).
 fn read_typed<T: serde::de::DeserializeOwned>(cell: &Cell, r: &serde_json::Value) -> Result<T> {
     T::deserialize(r).map_err(|e| {
