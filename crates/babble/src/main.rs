@@ -44,6 +44,9 @@ enum Command {
     RunCell(cmd::reproduce::RunCellArgs),
     /// Merge a planned run's cells into summaries and the report.
     Reduce(cmd::reproduce::ReduceArgs),
+    /// The full-size runs on record (docs/runs) reduced with the current rules: the verdict
+    /// summary of docs/results.md (`--write docs/results.md`).
+    Record(cmd::reproduce::RecordArgs),
     /// The tabletop world of chapter 3: babbling dataset and episode pictures.
     #[command(subcommand)]
     Table(cmd::table::TableCommand),
@@ -65,6 +68,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Plan(a) => cmd::reproduce::plan(a),
         Command::RunCell(a) => cmd::reproduce::run_cell(a),
         Command::Reduce(a) => cmd::reproduce::reduce(a),
+        Command::Record(a) => cmd::reproduce::record(a),
         Command::Table(c) => cmd::table::run(c),
         Command::Features(c) => cmd::features::run(c),
     }

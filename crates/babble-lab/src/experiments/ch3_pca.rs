@@ -21,7 +21,7 @@ use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::output::write_json;
-use crate::reproduce::{Cell, Context, Experiment, Reduced, Settings};
+use crate::reproduce::{Cell, Context, Experiment, Reduced, Settings, to_result, typed_results};
 use crate::toolbody::{Pipeline, TargetImage};
 
 use super::ch3_common::{
@@ -95,14 +95,8 @@ fn run_tool(ctx: &Context<'_>, which: Which, tool: ToolKind) -> Result<Vec<Point
 }
 
 fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> Result<Reduced> {
-    let points: Vec<Point> = results
-        .iter()
-        .map(|(c, r)| {
-            serde_json::from_value::<Vec<Point>>(r["points"].clone())
-                .map_err(|e| Error::data(&c.id, e.to_string()))
-        })
-        .collect::<Result<Vec<_>>>()?
-        .concat();
+    let points: Vec<Point> =
+        typed_results::<CellResult>(results)?.into_iter().flat_map(|(_, r)| r.points).collect();
     let labels: Vec<usize> = points
         .iter()
         .map(|p| if which == Which::GraspPosition { p.touch } else { usize::from(p.grasp) })
@@ -177,9 +171,18 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
     })
 }
 
+/// A cell's result (`cells/tool__<tool>.json`) for Figures 3.5 and 3.7, read back typed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct CellResult {
+    /// The cell's tool.
+    tool: ToolKind,
+    /// Its test motions' codes and labels.
+    points: Vec<Point>,
+}
+
 fn run(ctx: &Context<'_>, which: Which, cell: &Cell) -> Result<Value> {
     let tool = cell_tool(cell)?;
-    Ok(json!({"tool": tool, "points": run_tool(ctx, which, tool)?}))
+    to_result(cell, &CellResult { tool, points: run_tool(ctx, which, tool)? })
 }
 
 /// Figure 3.5: `Cs(0)` by grasping position.

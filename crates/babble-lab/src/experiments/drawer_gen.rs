@@ -21,6 +21,9 @@ use std::path::Path;
 
 use babble_nn::matrix::Matrix;
 use babble_nn::mtrnn::{self, InferenceConfig, InitialState};
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::dataset::SequenceSet;
@@ -28,7 +31,8 @@ use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{
-    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, verdict, weakest,
+    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, to_result,
+    typed_results, verdict, weakest,
 };
 use crate::stats::{compare_rates, mean};
 use crate::tasks::{DemoParams, DrawerTask, Execution, SensorNoise, Task, execute_offline, pd_replay};
@@ -117,6 +121,50 @@ fn needed(situation: &str) -> usize {
 #[derive(Debug, Clone, Copy, Default)]
 pub struct DrawerGen;
 
+/// One situation's run of a cell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SituationRun {
+    /// Whether the drawer completed the situation's cycles.
+    pub success: bool,
+    /// The drawer's progress.
+    pub opening: f64,
+    /// Cycles counted (MTRNN runs only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cycles: Option<usize>,
+}
+
+/// A cell's result (`cells/<method>__seed<k>.json`), read back typed by `reduce`: the method,
+/// the seed and one entry per situation it ran, keyed by the situation's name.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    /// `none`, `ap1` or `pd`.
+    pub method: String,
+    /// Seed.
+    pub seed: u64,
+    /// Situation name -> its run.
+    #[serde(flatten)]
+    pub situations: BTreeMap<String, SituationRun>,
+}
+
+impl CellResult {
+    /// The situations `method` must have run: PD only `joint_noise10`, the MTRNNs all of
+    /// [`SITUATIONS`]; a missing one or a misspelt key is an error naming the cell file.
+    fn check(&self, cell: &Cell) -> Result<()> {
+        let file = || std::path::Path::new("cells").join(crate::reproduce::cell_file_name(&cell.id));
+        let needed: &[&str] = if self.method == "pd" { &["joint_noise10"] } else { &SITUATIONS };
+        if let Some(s) = needed.iter().find(|s| !self.situations.contains_key(**s)) {
+            return Err(Error::data(file(), format!("cell `{}`: missing field `{s}`", cell.id)));
+        }
+        if let Some(k) = self.situations.keys().find(|k| !needed.contains(&k.as_str())) {
+            return Err(Error::data(
+                file(),
+                format!("cell `{}`: unknown field `{k}` (expected {needed:?})", cell.id),
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl Experiment for DrawerGen {
     fn id(&self) -> &'static str {
         "drawer-generalization"
@@ -145,32 +193,44 @@ impl Experiment for DrawerGen {
         let seed =
             cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
         let teaching = drawer_teaching(ctx, &drawer_task())?;
-        let mut out = json!({"method": method, "seed": seed});
+        let mut out = CellResult { method: method.into(), seed, situations: BTreeMap::new() };
         if method == "pd" {
             let noise = SensorNoise::joints(JOINT_NOISE_DEG, seed);
             let r = pd_replay(&drawer_task(), &DemoParams::default(), &noise, &replay_targets(&teaching)?)?;
-            out["joint_noise10"] = json!({"success": r.score.completes(2), "opening": r.score.progress});
-            return Ok(out);
+            let run = SituationRun { success: r.score.completes(2), opening: r.score.progress, cycles: None };
+            out.situations.insert("joint_noise10".into(), run);
+            return to_result(cell, &out);
         }
         let (model, _) = fine_tuned_drawer(ctx, &cell.id, &sizes, method, seed)?;
         for s in SITUATIONS {
             let r = run_mtrnn(&model, &teaching, s, seed)?;
-            out[s] = json!({"success": r.score.completes(needed(s)), "opening": r.score.progress, "cycles": r.score.count});
+            let run = SituationRun {
+                success: r.score.completes(needed(s)),
+                opening: r.score.progress,
+                cycles: Some(r.score.count),
+            };
+            out.situations.insert(s.into(), run);
         }
-        Ok(out)
+        to_result(cell, &out)
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
         let sizes = drawer_sizes(ctx.settings);
+        let typed: Vec<(&Cell, CellResult)> = typed_results(results)?;
+        for (c, r) in &typed {
+            r.check(c)?;
+        }
         let mut summary = json!({"sizes": sizes});
         let (mut bars, mut rows) = (Vec::new(), Vec::new());
         for m in METHODS {
-            let mine: Vec<&Value> = results.iter().map(|(_, r)| r).filter(|r| r["method"] == m).collect();
+            let mine: Vec<&CellResult> = typed.iter().map(|(_, r)| r).filter(|r| r.method == m).collect();
             for s in SITUATIONS {
-                if mine.iter().all(|r| r[s].is_null()) {
+                if mine.iter().all(|r| !r.situations.contains_key(s)) {
                     continue;
                 }
-                let wins: Vec<f64> =
-                    mine.iter().map(|r| f64::from(u8::from(r[s]["success"] == true))).collect();
+                let wins: Vec<f64> = mine
+                    .iter()
+                    .map(|r| f64::from(u8::from(r.situations.get(s).is_some_and(|x| x.success))))
+                    .collect();
                 let rate = mean(&wins);
                 summary[m][s] = json!({"success_rate": rate, "seeds": wins.len()});
                 bars.push(Bar { label: format!("{m} {s}"), mean: rate, spread: 0.0 });
@@ -237,4 +297,33 @@ fn claim(summary: &Value, sizes: &crate::taskbody::Sizes) -> Claim {
         .collect::<Vec<_>>()
         .join("; ");
     c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(success: bool) -> serde_json::Value {
+        json!({"success": success, "opening": 0.3, "cycles": 2})
+    }
+
+    #[test]
+    fn a_missing_or_misspelt_situation_is_an_error_naming_the_cell_file() {
+        let cell = Cell { id: "ap1/seed0".into(), params: json!({"method": "ap1", "seed": 0}) };
+        let mut r = json!({"method": "ap1", "seed": 0});
+        SITUATIONS.iter().for_each(|s| r[*s] = run(true));
+        let good = [(cell.clone(), r.clone())];
+        let typed: Vec<(&Cell, CellResult)> = typed_results(&good).unwrap();
+        typed[0].1.check(&cell).unwrap();
+        r["ee_delay_50"] = r["ee_delay50"].take();
+        r.as_object_mut().unwrap().remove("ee_delay50");
+        let misspelt = [(cell.clone(), r)];
+        let typed: Vec<(&Cell, CellResult)> = typed_results(&misspelt).unwrap();
+        let err = typed[0].1.check(&cell).unwrap_err().to_string();
+        assert!(err.contains("ap1__seed0.json") && err.contains("ee_delay50"), "{err}");
+        let pd = Cell { id: "pd/seed0".into(), params: json!({}) };
+        let bad = json!({"method": "pd", "seed": 0, "joint_noise10": {"succes": true, "opening": 0.1}});
+        let err = typed_results::<CellResult>(&[(pd, bad)]).unwrap_err().to_string();
+        assert!(err.contains("pd__seed0.json") && err.contains("success"), "{err}");
+    }
 }

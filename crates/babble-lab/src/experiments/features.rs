@@ -16,13 +16,15 @@ use babble_nn::autoencoder::{Autoencoder, AutoencoderConfig, Control};
 use babble_nn::matrix::Matrix;
 use babble_nn::som::{Som, SomParams};
 use babble_table::{ToolKind, WorldParams, generate_dataset};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::output::{Npz, NpzArray, read_json, write_atomic, write_csv_text, write_json, write_npz};
 use crate::plot::{LinePlot, Series, encode_png, line_plot};
-use crate::reproduce::{Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict};
+use crate::reproduce::{
+    Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict, to_result, typed_results,
+};
 
 /// Seed of the tabletop babbling behind the image sets.
 const DATA_SEED: u64 = 0;
@@ -135,19 +137,53 @@ fn per_tool_mse(
         .collect()
 }
 
-fn mse_json(per_tool: &[(ToolKind, f64)]) -> Value {
+/// Reconstruction MSE per tool and its means over trained and untrained tools.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Mse {
+    /// MSE per pixel, by tool name.
+    pub per_tool: std::collections::BTreeMap<String, f64>,
+    /// Mean over the trained tools.
+    pub trained_mse: f64,
+    /// Mean over the untrained tools.
+    pub untrained_mse: f64,
+}
+
+fn mse_of(per_tool: &[(ToolKind, f64)]) -> Mse {
     let mean = |trained: bool| {
         let v: Vec<f64> = per_tool.iter().filter(|(t, _)| is_trained(*t) == trained).map(|p| p.1).collect();
         v.iter().sum::<f64>() / v.len() as f64
     };
-    let tools: serde_json::Map<String, Value> =
-        per_tool.iter().map(|(t, m)| (t.name().to_string(), json!(m))).collect();
-    json!({"per_tool": tools, "trained_mse": mean(true), "untrained_mse": mean(false)})
+    let per_tool = per_tool.iter().map(|(t, m)| (t.name().to_string(), *m)).collect();
+    Mse { per_tool, trained_mse: mean(true), untrained_mse: mean(false) }
+}
+
+/// Figure 3.13's cell result (`cells/autoencoder.json`, also its `summary.json`), read back typed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AutoencoderResult {
+    /// The autoencoder's reconstruction MSE.
+    #[serde(flatten)]
+    pub mse: Mse,
+    /// Hessian-free training wall time \[s\].
+    pub training_seconds: f64,
+    /// The mean-image baseline's MSE.
+    pub mean_image_baseline: Mse,
+}
+
+/// A SOM cell's result (`cells/som<side>x<side>.json`), read back typed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SomResult {
+    /// The SOM's reconstruction MSE.
+    #[serde(flatten)]
+    pub mse: Mse,
+    /// Map side (5 or 10).
+    pub side: usize,
+    /// Reference vectors, row-major (`side^2 x pixels`).
+    pub reference_vectors: Vec<f64>,
 }
 
 /// The MSE of "reconstructing" every image as the mean training image: what a network that
 /// learned nothing about the scene achieves, the floor any claim of recovery must beat.
-fn mean_image_baseline(ctx: &Context<'_>, a: &AutoencoderArtefact) -> Result<Value> {
+fn mean_image_baseline(ctx: &Context<'_>, a: &AutoencoderArtefact) -> Result<Mse> {
     let train = training_images(ctx, a)?;
     let mut mean = vec![0.0; train.cols()];
     for r in 0..train.rows() {
@@ -158,11 +194,7 @@ fn mean_image_baseline(ctx: &Context<'_>, a: &AutoencoderArtefact) -> Result<Val
         (0..x.rows()).for_each(|r| m.row_mut(r).copy_from_slice(&mean));
         Ok(m)
     })?;
-    Ok(mse_json(&per_tool))
-}
-
-fn ratio(r: &Value, key: &str) -> f64 {
-    r[key].as_f64().unwrap_or(f64::NAN) / r["mean_image_baseline"][key].as_f64().unwrap_or(f64::NAN)
+    Ok(mse_of(&per_tool))
 }
 
 /// Figure 3.13: the autoencoder's reconstructions of trained and untrained tools.
@@ -183,32 +215,34 @@ impl Experiment for Fig3_13 {
     fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
         Ok(vec![Cell { id: "autoencoder".into(), params: json!({}) }])
     }
-    fn run_cell(&self, ctx: &Context<'_>, _: &Cell) -> Result<Value> {
+    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
         let (net, info) = trained_autoencoder(ctx)?;
-        let seconds = info["seconds"].as_f64().unwrap_or(f64::NAN);
+        let seconds = info["seconds"].as_f64().ok_or_else(|| Error::data("training.json", "no `seconds`"))?;
         let a = artefact(ctx.settings);
-        let mut r = mse_json(&per_tool_mse(ctx, &a, |x| Ok(net.reconstruct(x)?))?);
-        r["training_seconds"] = json!(seconds);
-        r["mean_image_baseline"] = mean_image_baseline(ctx, &a)?;
-        Ok(r)
+        let result = AutoencoderResult {
+            mse: mse_of(&per_tool_mse(ctx, &a, |x| Ok(net.reconstruct(x)?))?),
+            training_seconds: seconds,
+            mean_image_baseline: mean_image_baseline(ctx, &a)?,
+        };
+        to_result(cell, &result)
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
-        let r = &results[0].1;
+        let typed: Vec<(&Cell, AutoencoderResult)> = typed_results(results)?;
+        let r = &typed.first().ok_or_else(|| Error::data(dir, "no autoencoder cell"))?.1;
         write_json(&dir.join("summary.json"), r)?;
-        write_tool_table(&dir.join("reconstruction_mse.csv"), r)?;
+        write_tool_table(&dir.join("reconstruction_mse.csv"), &r.mse)?;
         let (net, info) = trained_autoencoder(ctx)?;
         let a = artefact(ctx.settings);
         let figure = dir.join("reconstructions.png");
         draw_reconstructions(ctx, &figure, &a, |x| Ok(net.reconstruct(x)?))?;
         let [_, loss_png] = draw_training_curve(&dir.join("training_loss"), &info)?;
-        let (tr, un) =
-            (r["trained_mse"].as_f64().unwrap_or(f64::NAN), r["untrained_mse"].as_f64().unwrap_or(f64::NAN));
-        let (rt, ru) = (ratio(r, "trained_mse"), ratio(r, "untrained_mse"));
+        let (tr, un) = (r.mse.trained_mse, r.mse.untrained_mse);
+        let (rt, ru) = (tr / r.mean_image_baseline.trained_mse, un / r.mean_image_baseline.untrained_mse);
         let recovers = |x: f64| x <= 0.5;
         let recovery = Claim {
             claim: "the autoencoder's 15 features recover the camera images".into(),
             thesis: "qualitative (Fig. 3.13: images recovered)".into(),
-            ours: format!("MSE / mean-image MSE: trained {rt:.2}, untrained {ru:.2}; HF training {:.0} s", r["training_seconds"].as_f64().unwrap_or(f64::NAN)),
+            ours: format!("MSE / mean-image MSE: trained {rt:.2}, untrained {ru:.2}; HF training {:.0} s", r.training_seconds),
             verdict: if recovers(rt) && recovers(ru) { Verdict::Reproduced } else if recovers(rt) { Verdict::Partly } else { Verdict::NotReproduced },
             rule: "reproduced if MSE <= 0.5 x the mean-image baseline on trained and untrained tools; partly if on trained only".into(),
             test: "none (a level against the mean-image baseline)".into(),
@@ -251,44 +285,39 @@ impl Experiment for SomBaseline {
         Ok([5, 10].iter().map(|s| Cell { id: format!("som{s}x{s}"), params: json!({"side": s}) }).collect())
     }
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
-        let side = cell.params["side"].as_u64().unwrap_or(5) as usize;
+        let side = cell.params["side"]
+            .as_u64()
+            .ok_or_else(|| Error::data(&cell.id, format!("side is not a number: {}", cell.params["side"])))?
+            as usize;
         let a = artefact(ctx.settings);
         let som = Som::train(&training_images(ctx, &a)?, &som_params(ctx.settings, side))?;
-        let mut r = mse_json(&per_tool_mse(ctx, &a, |x| Ok(som.reconstruct(x)?))?);
-        r["side"] = json!(side);
-        r["reference_vectors"] = json!(som.reference_vectors().as_slice());
-        Ok(r)
+        let mse = mse_of(&per_tool_mse(ctx, &a, |x| Ok(som.reconstruct(x)?))?);
+        to_result(
+            cell,
+            &SomResult { mse, side, reference_vectors: som.reference_vectors().as_slice().to_vec() },
+        )
     }
     fn reduce(&self, _: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
         let out = dir.parent().unwrap_or(dir);
-        let ae: Value = read_json(&out.join("fig3.13").join("summary.json"))?;
+        let ae: AutoencoderResult = read_json(&out.join("fig3.13").join("summary.json"))?;
+        let ae = ae.mse;
         let mut summary = json!({"autoencoder": ae.clone()});
         let mut figures = Vec::new();
         let mut worst_margin = f64::INFINITY;
         let mut ours = Vec::new();
-        for (cell, r) in results {
-            let side = r["side"].as_u64().unwrap_or(0) as usize;
-            let mut r = r.clone();
-            let refs: Vec<f64> = r["reference_vectors"]
-                .as_array()
-                .map(|v| v.iter().filter_map(Value::as_f64).collect())
-                .unwrap_or_default();
+        for (cell, r) in typed_results::<SomResult>(results)? {
+            let side = r.side;
             let path = dir.join(format!("reference_vectors_{side}x{side}.png"));
-            draw_reference_vectors(&path, &refs, side)?;
+            draw_reference_vectors(&path, &r.reference_vectors, side)?;
             figures.push(relative(dir, &path));
-            if let Some(o) = r.as_object_mut() {
-                o.remove("reference_vectors");
-            }
-            for key in ["trained_mse", "untrained_mse"] {
-                let (s, a) = (r[key].as_f64().unwrap_or(f64::NAN), ae[key].as_f64().unwrap_or(f64::NAN));
-                worst_margin = worst_margin.min(s / a);
-            }
+            worst_margin = worst_margin
+                .min(r.mse.trained_mse / ae.trained_mse)
+                .min(r.mse.untrained_mse / ae.untrained_mse);
             ours.push(format!(
                 "SOM {side}x{side}: trained {:.5}, untrained {:.5}",
-                r["trained_mse"].as_f64().unwrap_or(f64::NAN),
-                r["untrained_mse"].as_f64().unwrap_or(f64::NAN)
+                r.mse.trained_mse, r.mse.untrained_mse
             ));
-            summary[cell.id.as_str()] = r;
+            summary[cell.id.as_str()] = json!({"side": side, "mse": r.mse});
         }
         write_json(&dir.join("summary.json"), &summary)?;
         let verdict = if worst_margin > 1.0 { Verdict::Reproduced } else { Verdict::NotReproduced };
@@ -298,8 +327,8 @@ impl Experiment for SomBaseline {
             ours: format!(
                 "{}; autoencoder: trained {:.5}, untrained {:.5}",
                 ours.join("; "),
-                ae["trained_mse"].as_f64().unwrap_or(f64::NAN),
-                ae["untrained_mse"].as_f64().unwrap_or(f64::NAN)
+                ae.trained_mse,
+                ae.untrained_mse
             ),
             verdict,
             rule: "reproduced if every SOM's MSE exceeds the autoencoder's on trained and on untrained tools"
@@ -315,15 +344,12 @@ fn relative(dir: &Path, path: &Path) -> PathBuf {
     path.strip_prefix(out).map_or_else(|_| path.to_path_buf(), Path::to_path_buf)
 }
 
-fn write_tool_table(path: &Path, r: &Value) -> Result<()> {
+fn write_tool_table(path: &Path, r: &Mse) -> Result<()> {
     let rows: Vec<Vec<String>> = TOOLS
         .iter()
         .map(|t| {
-            vec![
-                t.name().to_string(),
-                is_trained(*t).to_string(),
-                format!("{}", r["per_tool"][t.name()].as_f64().unwrap_or(f64::NAN)),
-            ]
+            let mse = r.per_tool.get(t.name()).map_or_else(|| "missing".into(), |m| m.to_string());
+            vec![t.name().to_string(), is_trained(*t).to_string(), mse]
         })
         .collect();
     write_csv_text(path, &["tool", "trained", "mse"], &rows)
@@ -417,6 +443,18 @@ fn draw_reference_vectors(path: &Path, refs: &[f64], side: usize) -> Result<()> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_misspelt_cell_field_is_an_error_naming_the_cell_file_and_field() {
+        let cell = Cell { id: "som5x5".into(), params: json!({"side": 5}) };
+        let r = json!({"per_tool": {"I": 0.01}, "trained_mse": 0.01, "untrained_mse": 0.02, "side": 5, "reference_vector": []});
+        let err = typed_results::<SomResult>(&[(cell, r)]).unwrap_err().to_string();
+        assert!(err.contains("som5x5.json") && err.contains("reference_vectors"), "{err}");
+        let ae = Cell { id: "autoencoder".into(), params: json!({}) };
+        let r = json!({"per_tool": {}, "trained_mse": 0.01, "untrained_mse": 0.02, "training_second": 3.0, "mean_image_baseline": {"per_tool": {}, "trained_mse": 0.1, "untrained_mse": 0.1}});
+        let err = typed_results::<AutoencoderResult>(&[(ae, r)]).unwrap_err().to_string();
+        assert!(err.contains("autoencoder.json") && err.contains("training_seconds"), "{err}");
+    }
 
     #[test]
     fn training_curve_is_drawn_from_the_training_history() {

@@ -34,7 +34,7 @@ use crate::output::{write_csv_text, write_json};
 use crate::plot::{LinePlot, Series, line_plot};
 use crate::reproduce::{
     Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, p_text,
-    verdict, weakest,
+    to_result, typed_results, verdict, weakest,
 };
 use crate::stats::{compare_rates, mcnemar_exact};
 use crate::toolbody::data::feature_dims;
@@ -174,8 +174,8 @@ impl Experiment for Fig3_12 {
         let ae = pipeline.autoencoder()?;
         let teaching = pipeline.teaching(&ae)?;
         let net = pipeline.modulated(&teaching, Modulator::Ce, 0)?;
-        let results = test_tool(&pipeline, &net.model, &net.params, tool)?;
-        Ok(json!({"tool": tool, "motions": results}))
+        let motions = test_tool(&pipeline, &net.model, &net.params, tool)?;
+        to_result(cell, &CellResult { tool, motions })
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
         let per_tool = parse_results(results)?;
@@ -184,7 +184,7 @@ impl Experiment for Fig3_12 {
         write_motions_csv(&dir.join("motions.csv"), &per_tool)?;
         let png = plot(dir, &per_tool)?;
         write_gifs(ctx, &dir.join("episodes"), &per_tool)?;
-        let claims = claims(&per_tool, &summary, ctx.settings.quick);
+        let claims = claims(&per_tool, ctx.settings.quick);
         Ok(Reduced { claims, figures: vec![relative(dir, &png)], ..Reduced::default() })
     }
 }
@@ -216,17 +216,17 @@ fn write_gifs(ctx: &Context<'_>, dir: &Path, per_tool: &[(ToolKind, Vec<MotionRe
     Ok(())
 }
 
+/// A cell's result (`cells/tool__<tool>.json`), read back typed by `reduce`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    /// The cell's tool.
+    pub tool: ToolKind,
+    /// Its tested motions.
+    pub motions: Vec<MotionResult>,
+}
+
 fn parse_results(results: &[(Cell, Value)]) -> Result<Vec<(ToolKind, Vec<MotionResult>)>> {
-    results
-        .iter()
-        .map(|(cell, r)| {
-            let tool = serde_json::from_value(r["tool"].clone())
-                .map_err(|e| Error::data(&cell.id, e.to_string()))?;
-            let m = serde_json::from_value(r["motions"].clone())
-                .map_err(|e| Error::data(&cell.id, e.to_string()))?;
-            Ok((tool, m))
-        })
-        .collect()
+    Ok(typed_results::<CellResult>(results)?.into_iter().map(|(_, r)| (r.tool, r.motions)).collect())
 }
 
 fn field(ms: &[MotionResult], f: fn(&MotionResult) -> f64) -> Vec<f64> {
@@ -291,10 +291,6 @@ pub fn toward(ms: &[MotionResult], distance: fn(&MotionResult) -> f64) -> f64 {
     moved.iter().filter(|m| distance(m) < m.initial_distance).count() as f64 / moved.len() as f64
 }
 
-fn num(v: &Value, key: &str) -> f64 {
-    v[key].as_f64().unwrap_or(f64::NAN)
-}
-
 /// Generated hits against a baseline's on the same motions: the rate difference and the exact
 /// McNemar test of the discordant pairs.
 fn paired(
@@ -334,7 +330,7 @@ fn weakest_row(texts: (String, String, String), parts: &[Evidence], condition: &
 
 /// The Figure 3.12 claims. Every rate has its baselines beside it, on the same motions: a random
 /// training code, the object left in place, and the targets at least 2d from the start.
-fn claims(per_tool: &[(ToolKind, Vec<MotionResult>)], s: &Value, quick: bool) -> Vec<Claim> {
+fn claims(per_tool: &[(ToolKind, Vec<MotionResult>)], quick: bool) -> Vec<Claim> {
     let size = if quick { "quick" } else { "full" };
     let all: Vec<&MotionResult> = per_tool.iter().flat_map(|(_, m)| m.iter()).collect();
     let of = |trained: bool| -> Vec<&MotionResult> {
@@ -424,14 +420,15 @@ fn claims(per_tool: &[(ToolKind, Vec<MotionResult>)], s: &Value, quick: bool) ->
     let approach = |m: &MotionResult| m.distance < m.initial_distance;
     let base_approach = |m: &MotionResult| m.baseline_distance < m.initial_distance;
     let e = paired(&moved, approach, base_approach, "McNemar vs random code");
+    let toward_rate = |f: fn(&MotionResult) -> f64| toward(&all.iter().map(|m| **m).collect::<Vec<_>>(), f);
     let toward = Claim::scored(
         "the inferred motion, not any motion, moves the object toward the target".into(),
         "implied by Fig. 3.12 (motion generated from the target image)".into(),
         format!(
             "{} of {} moved targets approached, random code {} [{size}]",
-            pct(num(s, "toward_target")),
-            s["moved_targets"],
-            pct(num(s, "baseline_toward_target"))
+            pct(toward_rate(|m| m.distance)),
+            moved.len(),
+            pct(toward_rate(|m| m.baseline_distance))
         ),
         &e,
         "the inferred motions approach moved targets more often than random codes",
@@ -493,4 +490,29 @@ fn plot(dir: &Path, per_tool: &[(ToolKind, Vec<MotionResult>)]) -> Result<PathBu
 fn relative(dir: &Path, path: &Path) -> PathBuf {
     let out = dir.parent().unwrap_or(dir);
     path.strip_prefix(out).map_or_else(|_| path.to_path_buf(), Path::to_path_buf)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_misspelt_cell_field_is_an_error_naming_the_cell_file_and_field() {
+        let cell = Cell { id: "tool/l".into(), params: json!({"tool": "L"}) };
+        let m = MotionResult {
+            motion: 3,
+            initial_distance: 0.1,
+            distance: 0.05,
+            baseline_distance: 0.2,
+            grasped: true,
+            loss: 0.01,
+        };
+        let good = to_result(&cell, &CellResult { tool: ToolKind::L, motions: vec![m] }).unwrap();
+        assert_eq!(parse_results(&[(cell.clone(), good.clone())]).unwrap(), vec![(ToolKind::L, vec![m])]);
+        let mut bad = good;
+        bad["motions"][0]["distanse"] = bad["motions"][0]["distance"].take();
+        bad["motions"][0].as_object_mut().unwrap().remove("distance");
+        let err = parse_results(&[(cell, bad)]).unwrap_err().to_string();
+        assert!(err.contains("tool__l.json") && err.contains("distance"), "{err}");
+    }
 }

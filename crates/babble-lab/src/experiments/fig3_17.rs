@@ -10,12 +10,16 @@
 
 use std::path::{Path, PathBuf};
 
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{LinePlot, Series, line_plot};
-use crate::reproduce::{Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings};
+use crate::reproduce::{
+    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, to_result,
+    typed_results,
+};
 use crate::stats::{mean, std_dev, welch_t_test};
 use crate::toolbody::model::Record;
 use crate::toolbody::{Modulator, Pipeline};
@@ -82,21 +86,21 @@ impl Experiment for Fig3_17 {
         let teaching = pipeline.teaching(&ae)?;
         let net = pipeline.modulated(&teaching, modulator, seed)?;
         let last = net.records.last().copied();
-        Ok(json!({
-            "modulator": modulator,
-            "seed": seed,
-            "final_grasp_mse": last.map_or(f64::NAN, |r| r.grasp_mse),
-            "final_mse": last.map_or(f64::NAN, |r| r.mse),
-            "records": net.records,
-        }))
+        let result = CellResult {
+            modulator,
+            seed,
+            final_grasp_mse: last.map(|r| r.grasp_mse),
+            final_mse: last.map(|r| r.mse),
+            records: net.records.clone(),
+        };
+        to_result(cell, &result)
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
+        let typed: Vec<CellResult> =
+            typed_results::<CellResult>(results)?.into_iter().map(|(_, r)| r).collect();
         let finals = |m: Modulator, key: &str| -> Vec<f64> {
-            results
-                .iter()
-                .filter(|(_, r)| r["modulator"] == json!(m))
-                .filter_map(|(_, r)| r[key].as_f64())
-                .collect()
+            let of = |r: &CellResult| if key == "final_mse" { r.final_mse } else { r.final_grasp_mse };
+            typed.iter().filter(|r| r.modulator == m).filter_map(of).collect()
         };
         let mut summary = json!({"seeds": results.len() / 2, "config": config(ctx.settings)});
         for m in [Modulator::Ce, Modulator::Pb] {
@@ -109,7 +113,7 @@ impl Experiment for Fig3_17 {
             });
         }
         write_json(&dir.join("summary.json"), &summary)?;
-        let curves = curves(results)?;
+        let curves = curves(&typed);
         write_curves_csv(&dir.join("grasp_error.csv"), &curves)?;
         let png = plot(dir, &curves)?;
         let (ce, pb) = (finals(Modulator::Ce, "final_grasp_mse"), finals(Modulator::Pb, "final_grasp_mse"));
@@ -124,18 +128,28 @@ impl Experiment for Fig3_17 {
 /// The mean grasp error of one modulator against iteration.
 type Curve = (Modulator, Vec<(f64, f64)>);
 
+/// A cell's result (`cells/<modulator>__seed<k>.json`), read back typed by `reduce`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    /// Ce or PB.
+    pub modulator: Modulator,
+    /// The modulation's seed.
+    pub seed: u64,
+    /// The last record's grasp-signal MSE (`null` without records).
+    pub final_grasp_mse: Option<f64>,
+    /// The last record's MSE (`null` without records).
+    pub final_mse: Option<f64>,
+    /// The training records.
+    pub records: Vec<Record>,
+}
+
 /// Per modulator: the grasp error against iteration, averaged over seeds.
-fn curves(results: &[(Cell, Value)]) -> Result<Vec<Curve>> {
+fn curves(results: &[CellResult]) -> Vec<Curve> {
     let mut out = Vec::new();
     for m in [Modulator::Ce, Modulator::Pb] {
-        let runs: Vec<Vec<Record>> = results
-            .iter()
-            .filter(|(_, r)| r["modulator"] == json!(m))
-            .map(|(c, r)| {
-                serde_json::from_value(r["records"].clone()).map_err(|e| Error::data(&c.id, e.to_string()))
-            })
-            .collect::<Result<_>>()?;
-        let n = runs.iter().map(Vec::len).min().unwrap_or(0);
+        let runs: Vec<&Vec<Record>> =
+            results.iter().filter(|r| r.modulator == m).map(|r| &r.records).collect();
+        let n = runs.iter().map(|r| r.len()).min().unwrap_or(0);
         let points = (0..n)
             .map(|i| {
                 let g: Vec<f64> = runs.iter().map(|r| r[i].grasp_mse).collect();
@@ -144,7 +158,7 @@ fn curves(results: &[(Cell, Value)]) -> Result<Vec<Curve>> {
             .collect();
         out.push((m, points));
     }
-    Ok(out)
+    out
 }
 
 /// PB's final grasp MSE stays high, Ce's falls: Welch's t-test on log10 of the final MSEs (the

@@ -31,12 +31,19 @@ pub fn cache_key<T: Serialize>(name: &str, config: &T) -> String {
 pub struct ArtefactCache {
     root: PathBuf,
     locks: Mutex<HashMap<String, Arc<Mutex<()>>>>,
+    read_only: bool,
 }
 
 impl ArtefactCache {
     /// A cache under `root` (created on first use).
     pub fn new(root: impl Into<PathBuf>) -> Self {
-        Self { root: root.into(), locks: Mutex::new(HashMap::new()) }
+        Self { root: root.into(), locks: Mutex::new(HashMap::new()), read_only: false }
+    }
+
+    /// A cache under `root` that computes nothing: an artefact that is not there is an error
+    /// (reducing a run on record must never start a computation).
+    pub fn read_only(root: impl Into<PathBuf>) -> Self {
+        Self { read_only: true, ..Self::new(root) }
     }
 
     /// The folder of artefact `name` for `config`, computing it with `compute(dir)` unless it
@@ -52,6 +59,9 @@ impl ArtefactCache {
         let _guard = lock.lock().unwrap_or_else(|p| p.into_inner());
         if dir.is_dir() {
             return Ok((dir, true));
+        }
+        if self.read_only {
+            return Err(Error::data(&dir, "artefact not in the cache (a read-only cache computes nothing)"));
         }
         let tmp = temporary_folder(&dir);
         let _ = std::fs::remove_dir_all(&tmp);
@@ -74,6 +84,9 @@ impl ArtefactCache {
     /// starting over: `.<name>-<key>.work` beside the artefact, created on demand. Call
     /// [`ArtefactCache::finish_work`] once the artefact has landed.
     pub fn work_folder<T: Serialize>(&self, name: &str, config: &T) -> Result<PathBuf> {
+        if self.read_only {
+            return Err(Error::data(&self.root, format!("no work folder for `{name}` in a read-only cache")));
+        }
         let work = self.root.join(format!(".{name}-{}.work", cache_key(name, config)));
         std::fs::create_dir_all(&work).map_err(|e| Error::io(&work, e))?;
         Ok(work)
@@ -102,6 +115,16 @@ fn temporary_folder(dir: &Path) -> PathBuf {
 mod tests {
     use super::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
+
+    #[test]
+    fn a_read_only_cache_computes_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let ro = ArtefactCache::read_only(dir.path());
+        let err = ro.get_or_compute("model", &3, |_| panic!("computed")).unwrap_err().to_string();
+        assert!(err.contains("read-only"), "{err}");
+        ArtefactCache::new(dir.path()).get_or_compute("model", &3, |_| Ok(())).unwrap();
+        assert!(ro.get_or_compute("model", &3, |_| panic!("computed")).unwrap().1, "found, not computed");
+    }
 
     #[test]
     fn key_depends_on_name_and_config_only() {

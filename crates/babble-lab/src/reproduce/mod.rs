@@ -20,12 +20,16 @@
 //! ```
 
 mod cache;
+mod record;
 mod report;
 mod runner;
 mod verdict;
 
 pub use cache::{ArtefactCache, cache_key};
-pub use report::{Claim, Verdict, write_report};
+pub use record::{
+    Record, RecordedExperiment, SUMMARY_BEGIN, SUMMARY_END, current_summary, read_record, replace_summary,
+};
+pub use report::{Claim, Verdict, write_report, write_report_with_record};
 pub use runner::{
     ExperimentOutcome, PlanFormat, Settings, TaskLimits, expected_remaining_seconds, load_settings, plan,
     reduce_all, resolve, run_cell, run_experiments, selected_cells,

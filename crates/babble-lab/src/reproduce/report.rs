@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 #[cfg(test)]
 use super::Reduced;
 use super::verdict::{Evidence, verdict};
-use super::{ExperimentOutcome, Settings};
+use super::{ExperimentOutcome, Record, Settings};
 use crate::error::{Error, Result};
 use crate::output::write_atomic;
 
@@ -29,7 +29,8 @@ pub enum Verdict {
 }
 
 impl Verdict {
-    fn label(self) -> &'static str {
+    /// How the report prints it (`not reproduced`).
+    pub fn label(self) -> &'static str {
         match self {
             Verdict::Reproduced => "reproduced",
             Verdict::Partly => "partly",
@@ -100,11 +101,12 @@ pub fn base64(bytes: &[u8]) -> String {
     out
 }
 
-/// One markdown row of the claims or goals table.
-fn md_row(md: &mut String, id: &str, c: &Claim) {
+/// One markdown row of the claims or goals table, with the full-size column when given.
+fn md_row(md: &mut String, id: &str, c: &Claim, full: Option<&str>) {
+    let full = full.map_or(String::new(), |f| format!(" {} |", md_cell(f)));
     let _ = writeln!(
         md,
-        "| {id} | {} | {} | {} | {} | **{}** | {} |",
+        "| {id} | {} | {} | {} | {} | **{}** |{full} {} |",
         md_cell(&c.claim),
         md_cell(&c.thesis),
         md_cell(&c.ours),
@@ -129,7 +131,7 @@ pub fn tally_line(outcomes: &[ExperimentOutcome]) -> String {
     )
 }
 
-fn markdown(settings: &Settings, outcomes: &[ExperimentOutcome]) -> String {
+fn markdown(settings: &Settings, outcomes: &[ExperimentOutcome], record: Option<&Record>) -> String {
     let mut md = String::from("# babble: reproduction report\n\n");
     let size =
         if settings.quick { "quick (CI-sized: fewer seeds, shorter runs)" } else { "full (thesis-sized)" };
@@ -143,13 +145,22 @@ fn markdown(settings: &Settings, outcomes: &[ExperimentOutcome]) -> String {
             .map_or(String::new(), |p| format!(" Only the cells whose id starts with `{p}`."))
     );
     md.push_str("Verdicts are computed from the numbers by one rule (reproduced: the thesis's direction, its size and its significance level; partly: its direction with p < 0.10 or a CI excluding 0; inconclusive: fewer than 2 runs per group); each row names its test. A quick run uses fewer seeds and shorter training, so its verdicts speak for the quick size only.\n\n");
-    let _ = writeln!(md, "{}\n", tally_line(outcomes));
-    md.push_str(
-        "| experiment | claim | thesis | ours | test | verdict | rule |\n| --- | --- | --- | --- | --- | --- | --- |\n",
-    );
+    if let Some(r) = record {
+        let _ = writeln!(md, "{}\n", r.tally_line());
+        let _ = writeln!(md, "This run: {}\n", tally_line(outcomes));
+        md.push_str("The column \"full size (on record)\" is each claim's verdict in the full-size runs committed under the record folder, reduced with the current rules over the cells finished so far (n of m cells, with the commits that ran them).\n\n");
+        md.push_str(
+            "| experiment | claim | thesis | ours | test | verdict | full size (on record) | rule |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n",
+        );
+    } else {
+        let _ = writeln!(md, "{}\n", tally_line(outcomes));
+        md.push_str(
+            "| experiment | claim | thesis | ours | test | verdict | rule |\n| --- | --- | --- | --- | --- | --- | --- |\n",
+        );
+    }
     for o in outcomes {
         for c in &o.reduced.claims {
-            md_row(&mut md, &o.id, c);
+            md_row(&mut md, &o.id, c, record.map(|r| r.verdict_of(&o.id, &c.claim)).as_deref());
         }
     }
     if outcomes.iter().any(|o| !o.reduced.goals.is_empty()) {
@@ -157,7 +168,7 @@ fn markdown(settings: &Settings, outcomes: &[ExperimentOutcome]) -> String {
         md.push_str("| experiment | goal | target | ours | test | verdict | rule |\n| --- | --- | --- | --- | --- | --- | --- |\n");
         for o in outcomes {
             for c in &o.reduced.goals {
-                md_row(&mut md, &o.id, c);
+                md_row(&mut md, &o.id, c, None);
             }
         }
     }
@@ -174,11 +185,12 @@ fn markdown(settings: &Settings, outcomes: &[ExperimentOutcome]) -> String {
     md
 }
 
-/// One HTML row of the claims or goals table.
-fn html_row(h: &mut String, id: &str, c: &Claim) {
+/// One HTML row of the claims or goals table, with the full-size column when given.
+fn html_row(h: &mut String, id: &str, c: &Claim, full: Option<&str>) {
+    let full = full.map_or(String::new(), |f| format!("<td>{}</td>", html_escape(f)));
     let _ = write!(
         h,
-        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td><b>{}</b></td><td>{}</td></tr>",
+        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td><b>{}</b></td>{full}<td>{}</td></tr>",
         html_escape(id),
         html_escape(&c.claim),
         html_escape(&c.thesis),
@@ -189,16 +201,28 @@ fn html_row(h: &mut String, id: &str, c: &Claim) {
     );
 }
 
-fn html(out: &Path, settings: &Settings, outcomes: &[ExperimentOutcome]) -> Result<String> {
+fn html(
+    out: &Path,
+    settings: &Settings,
+    outcomes: &[ExperimentOutcome],
+    record: Option<&Record>,
+) -> Result<String> {
     let mut h = String::from(
         "<!doctype html><html><head><meta charset=\"utf-8\"><title>babble report</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:4px 8px;vertical-align:top}img{max-width:100%}</style></head><body><h1>babble: reproduction report</h1>",
     );
     let _ = write!(h, "<p>Size: {}.</p>", if settings.quick { "quick" } else { "full" });
+    if let Some(r) = record {
+        let _ = write!(h, "<p>{}</p>", html_escape(&r.tally_line()));
+    }
     let _ = write!(h, "<p>{}</p>", html_escape(&tally_line(outcomes)));
-    h.push_str("<table><tr><th>experiment</th><th>claim</th><th>thesis</th><th>ours</th><th>test</th><th>verdict</th><th>rule</th></tr>");
+    let full_th = if record.is_some() { "<th>full size (on record)</th>" } else { "" };
+    let _ = write!(
+        h,
+        "<table><tr><th>experiment</th><th>claim</th><th>thesis</th><th>ours</th><th>test</th><th>verdict</th>{full_th}<th>rule</th></tr>"
+    );
     for o in outcomes {
         for c in &o.reduced.claims {
-            html_row(&mut h, &o.id, c);
+            html_row(&mut h, &o.id, c, record.map(|r| r.verdict_of(&o.id, &c.claim)).as_deref());
         }
     }
     h.push_str("</table>");
@@ -206,7 +230,7 @@ fn html(out: &Path, settings: &Settings, outcomes: &[ExperimentOutcome]) -> Resu
         h.push_str("<h2>babble's goals</h2><table><tr><th>experiment</th><th>goal</th><th>target</th><th>ours</th><th>test</th><th>verdict</th><th>rule</th></tr>");
         for o in outcomes {
             for c in &o.reduced.goals {
-                html_row(&mut h, &o.id, c);
+                html_row(&mut h, &o.id, c, None);
             }
         }
         h.push_str("</table>");
@@ -236,8 +260,19 @@ fn html(out: &Path, settings: &Settings, outcomes: &[ExperimentOutcome]) -> Resu
 
 /// Writes `out/report.md` and `out/report.html`.
 pub fn write_report(out: &Path, settings: &Settings, outcomes: &[ExperimentOutcome]) -> Result<()> {
-    write_atomic(&out.join("report.md"), markdown(settings, outcomes).as_bytes())?;
-    write_atomic(&out.join("report.html"), html(out, settings, outcomes)?.as_bytes())
+    write_report_with_record(out, settings, outcomes, None)
+}
+
+/// [`write_report`] with the full-size verdicts on record beside each row and their tally at
+/// the top ([`Record`]).
+pub fn write_report_with_record(
+    out: &Path,
+    settings: &Settings,
+    outcomes: &[ExperimentOutcome],
+    record: Option<&Record>,
+) -> Result<()> {
+    write_atomic(&out.join("report.md"), markdown(settings, outcomes, record).as_bytes())?;
+    write_atomic(&out.join("report.html"), html(out, settings, outcomes, record)?.as_bytes())
 }
 
 #[cfg(test)]
@@ -275,7 +310,7 @@ mod tests {
             figures: vec![],
         };
         let outcome = ExperimentOutcome { id: "fig2.12".into(), title: "x".into(), seconds: 1.0, reduced };
-        let md = markdown(&Settings::new(true, None, vec![]), std::slice::from_ref(&outcome));
+        let md = markdown(&Settings::new(true, None, vec![]), std::slice::from_ref(&outcome), None);
         assert!(
             md.contains("Thesis claims: 2 — 0 reproduced, 1 partly, 0 not reproduced, 1 inconclusive."),
             "{md}"
@@ -284,5 +319,44 @@ mod tests {
         assert!(claims.contains("fewer iterations") && !claims.contains("wall time"), "{claims}");
         assert!(goals.contains("wall time 10x below the thesis"), "{goals}");
         assert!(claims.contains("| log-rank p = 0.5 | **partly** |"), "{claims}");
+    }
+
+    #[test]
+    fn a_quick_report_shows_the_full_size_verdict_on_record_beside_each_row() {
+        let reduced = Reduced {
+            claims: vec![
+                row("fewer iterations", Verdict::Inconclusive),
+                row("higher success", Verdict::Partly),
+            ],
+            ..Reduced::default()
+        };
+        let outcome = ExperimentOutcome { id: "fig2.6".into(), title: "x".into(), seconds: 1.0, reduced };
+        let recorded = super::super::RecordedExperiment {
+            run: "ch2".into(),
+            id: "fig2.6".into(),
+            cells_done: 5,
+            cells_total: 80,
+            commits: vec!["329331a".into()],
+            claims: vec![row("fewer iterations", Verdict::NotReproduced)],
+            error: None,
+        };
+        let record = Record {
+            dir: "docs/runs".into(),
+            experiments: vec![recorded],
+            known: vec!["fig2.6".into(), "fig2.9".into()],
+        };
+        let md = markdown(&Settings::new(true, None, vec![]), std::slice::from_ref(&outcome), Some(&record));
+        let first = md.lines().find(|l| l.starts_with("At full size")).unwrap();
+        assert!(
+            first.contains(
+                "1 thesis claims scored — 0 reproduced, 0 partly, 1 not reproduced, 0 inconclusive"
+            ) && first.contains("1 of 2 experiments (fig2.9)"),
+            "{first}"
+        );
+        assert!(md.contains("| **inconclusive** | not reproduced (ch2: 5 of 80 cells, 329331a) |"), "{md}");
+        assert!(md.contains("| **partly** | not scored yet (ch2: 5 of 80 cells, 329331a) |"), "{md}");
+        let other = ExperimentOutcome { id: "fig2.9".into(), ..outcome };
+        let md = markdown(&Settings::new(true, None, vec![]), &[other], Some(&record));
+        assert!(md.contains("| no full-size run on record |"), "{md}");
     }
 }

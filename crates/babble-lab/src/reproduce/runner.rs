@@ -75,10 +75,10 @@ pub struct ExperimentOutcome {
 
 /// A finished cell as stored on disk.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct CellRecord {
-    cell: Cell,
-    result: serde_json::Value,
-    seconds: f64,
+pub(super) struct CellRecord {
+    pub(super) cell: Cell,
+    pub(super) result: serde_json::Value,
+    pub(super) seconds: f64,
 }
 
 /// A usage error (exit code 2 at the CLI) about the command-line input `origin`.
@@ -91,7 +91,7 @@ fn usage(origin: &str, message: impl Into<String>) -> Error {
     })
 }
 
-fn find<'a>(registry: &[&'a dyn Experiment], id: &str) -> Result<&'a dyn Experiment> {
+pub(super) fn find<'a>(registry: &[&'a dyn Experiment], id: &str) -> Result<&'a dyn Experiment> {
     registry.iter().copied().find(|e| e.id() == id).ok_or_else(|| {
         let known: Vec<&str> = registry.iter().map(|e| e.id()).collect();
         usage("experiment", format!("unknown experiment `{id}` (known: {})", known.join(", ")))
@@ -183,7 +183,7 @@ pub fn selected_cells(exp: &dyn Experiment, settings: &Settings) -> Result<Vec<C
     Ok(kept)
 }
 
-fn cell_path(out: &Path, experiment: &str, cell: &Cell) -> PathBuf {
+pub(super) fn cell_path(out: &Path, experiment: &str, cell: &Cell) -> PathBuf {
     out.join(experiment).join("cells").join(cell_file_name(&cell.id))
 }
 

@@ -61,6 +61,24 @@ pub struct ReproduceArgs {
     /// Progress as JSON lines on stderr instead of bars.
     #[arg(long)]
     pub json: bool,
+    /// Folder of the full-size runs on record whose verdicts the report shows beside its own
+    /// (reduced with the current rules; nothing is computed or written there).
+    #[arg(long, default_value = "docs/runs")]
+    pub record: PathBuf,
+}
+
+/// Rewrites the report of `out` with the full-size verdicts on record in `dir` and prints
+/// their tally.
+fn report_with_record(
+    out: &std::path::Path,
+    settings: &Settings,
+    outcomes: &[reproduce::ExperimentOutcome],
+    dir: &std::path::Path,
+) -> anyhow::Result<()> {
+    let record = reproduce::read_record(&registry(), dir)?;
+    reproduce::write_report_with_record(out, settings, outcomes, Some(&record))?;
+    println!("{}", record.tally_line());
+    Ok(())
 }
 
 fn default_jobs() -> usize {
@@ -114,6 +132,8 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     );
     let sink = progress::sink(args.json);
     let outcomes = reproduce::run_experiments(&experiments, &settings, &out, args.jobs, sink.as_ref())?;
+    let stored = reproduce::load_settings(&out)?;
+    report_with_record(&out, &stored, &outcomes, &args.record)?;
     for o in &outcomes {
         for c in &o.reduced.claims {
             println!(
@@ -218,11 +238,41 @@ pub fn run_cell(args: RunCellArgs) -> anyhow::Result<()> {
 pub struct ReduceArgs {
     /// The run's folder.
     pub out: PathBuf,
+    /// Folder of the full-size runs on record shown beside the report's verdicts.
+    #[arg(long, default_value = "docs/runs")]
+    pub record: PathBuf,
 }
 
 /// Runs `babble reduce`.
 pub fn reduce(args: ReduceArgs) -> anyhow::Result<()> {
     let outcomes = reproduce::reduce_all(&registry(), &args.out, &reproduce::Silent)?;
+    report_with_record(&args.out, &reproduce::load_settings(&args.out)?, &outcomes, &args.record)?;
     println!("reduced {} experiments; report: {}", outcomes.len(), args.out.join("report.md").display());
+    Ok(())
+}
+
+/// `babble record`.
+#[derive(Debug, Args)]
+pub struct RecordArgs {
+    /// Folder of the full-size runs on record.
+    #[arg(default_value = "docs/runs")]
+    pub dir: PathBuf,
+    /// Replace the generated verdict summary in FILE (between its marker lines, e.g.
+    /// docs/results.md) instead of printing it.
+    #[arg(long, value_name = "FILE")]
+    pub write: Option<PathBuf>,
+}
+
+/// Runs `babble record`: the runs on record reduced with the current rules, as markdown.
+pub fn record(args: RecordArgs) -> anyhow::Result<()> {
+    let summary = reproduce::read_record(&registry(), &args.dir)?.markdown();
+    let Some(file) = args.write else {
+        print!("{summary}");
+        return Ok(());
+    };
+    let text = std::fs::read_to_string(&file).map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+    let new = reproduce::replace_summary(&text, &summary, &file)?;
+    std::fs::write(&file, &new).map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+    println!("{}: verdict summary {}", file.display(), if new == text { "unchanged" } else { "regenerated" });
     Ok(())
 }
