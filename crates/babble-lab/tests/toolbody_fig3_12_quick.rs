@@ -122,3 +122,17 @@ fn every_tool_has_a_ce0_centre_in_the_pca() {
         assert!(pcs.len() >= 4 && pcs.iter().all(|v| num(v).is_finite()), "{tool}: {pcs:?}");
     }
 }
+
+#[test]
+fn every_generation_figure_row_names_its_test_and_p() {
+    for id in ["fig3.6", "fig3.8", "fig3.9", "fig3.11", "fig3.12"] {
+        let o: babble_lab::reproduce::ExperimentOutcome =
+            read_json(&run().join(id).join("outcome.json")).unwrap();
+        assert!(!o.reduced.claims.is_empty(), "{id}: no claim");
+        for c in &o.reduced.claims {
+            assert!(!c.test.starts_with("none"), "{id}: `{}` has no test: {}", c.claim, c.test);
+            assert!(c.test.contains("p = ") || c.test.contains("no test"), "{id}: {}", c.test);
+            assert!(c.rule.contains("partly"), "{id}: the rule states its partly answer: {}", c.rule);
+        }
+    }
+}

@@ -68,16 +68,21 @@ pub struct ReproduceArgs {
 }
 
 /// Rewrites the report of `out` with the full-size verdicts on record in `dir` and prints
-/// their tally.
+/// their tally. A record that cannot be read leaves the report as the run wrote it, with a
+/// warning: it never fails a finished run.
 fn report_with_record(
     out: &std::path::Path,
     settings: &Settings,
     outcomes: &[reproduce::ExperimentOutcome],
     dir: &std::path::Path,
 ) -> anyhow::Result<()> {
-    let record = reproduce::read_record(&registry(), dir)?;
-    reproduce::write_report_with_record(out, settings, outcomes, Some(&record))?;
-    println!("{}", record.tally_line());
+    match reproduce::read_record(&registry(), dir) {
+        Ok(record) => {
+            reproduce::write_report_with_record(out, settings, outcomes, Some(&record))?;
+            println!("{}", record.tally_line());
+        }
+        Err(e) => eprintln!("warning: the runs on record in {} were not read: {e}", dir.display()),
+    }
     Ok(())
 }
 
