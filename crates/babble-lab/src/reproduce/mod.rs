@@ -20,12 +20,16 @@
 //! ```
 
 mod cache;
+mod record;
 mod report;
 mod runner;
 mod verdict;
 
 pub use cache::{ArtefactCache, cache_key};
-pub use report::{Claim, Verdict, write_report};
+pub use record::{
+    Record, RecordedExperiment, SUMMARY_BEGIN, SUMMARY_END, current_summary, read_record, replace_summary,
+};
+pub use report::{Claim, Verdict, write_report, write_report_with_record};
 pub use runner::{
     ExperimentOutcome, PlanFormat, Settings, TaskLimits, expected_remaining_seconds, load_settings, plan,
     reduce_all, resolve, run_cell, run_experiments, selected_cells,
@@ -188,6 +192,11 @@ pub fn typed_results<T: serde::de::DeserializeOwned>(
     results: &[(Cell, serde_json::Value)],
 ) -> Result<Vec<(&Cell, T)>> {
     results.iter().map(|(cell, r)| read_typed(cell, r).map(|t| (cell, t))).collect()
+}
+
+/// A typed cell result as the JSON the runner stores (the inverse of [`typed_results`]).
+pub fn to_result<T: Serialize>(cell: &Cell, result: &T) -> Result<serde_json::Value> {
+    serde_json::to_value(result).map_err(|e| crate::error::Error::data(&cell.id, e.to_string()))
 }
 
 /// One cell's result as `T` ([`typed_results`]).

@@ -75,12 +75,12 @@ pub struct ExperimentOutcome {
 
 /// A finished cell as stored on disk.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct CellRecord {
-    cell: Cell,
-    result: serde_json::Value,
+pub(super) struct CellRecord {
+    pub(super) cell: Cell,
+    pub(super) result: serde_json::Value,
     /// Compute seconds of the cell, summed over every leg it ran in ([`LegClock`]); records
     /// written before legs were counted hold the last leg's only.
-    seconds: f64,
+    pub(super) seconds: f64,
 }
 
 /// A usage error (exit code 2 at the CLI) about the command-line input `origin`.
@@ -93,7 +93,7 @@ fn usage(origin: &str, message: impl Into<String>) -> Error {
     })
 }
 
-fn find<'a>(registry: &[&'a dyn Experiment], id: &str) -> Result<&'a dyn Experiment> {
+pub(super) fn find<'a>(registry: &[&'a dyn Experiment], id: &str) -> Result<&'a dyn Experiment> {
     registry.iter().copied().find(|e| e.id() == id).ok_or_else(|| {
         let known: Vec<&str> = registry.iter().map(|e| e.id()).collect();
         usage("experiment", format!("unknown experiment `{id}` (known: {})", known.join(", ")))
@@ -185,7 +185,7 @@ pub fn selected_cells(exp: &dyn Experiment, settings: &Settings) -> Result<Vec<C
     Ok(kept)
 }
 
-fn cell_path(out: &Path, experiment: &str, cell: &Cell) -> PathBuf {
+pub(super) fn cell_path(out: &Path, experiment: &str, cell: &Cell) -> PathBuf {
     out.join(experiment).join("cells").join(cell_file_name(&cell.id))
 }
 
