@@ -2,7 +2,7 @@
 //! demonstrations (turns / cycles, wall time), random babbling's channel extremes, and the
 //! S-MTRNN's time per training iteration on babbling and on a task.
 //!
-//! `cargo run --release -p babble-lab --example explore_probe -- [crank|door|babble|all]`
+//! `cargo run --release -p babble-lab --example explore_probe -- [crank|door|babble|all|babble-seeds N]`
 use std::time::Instant;
 
 use babble_lab::explore::babbling::{PlanarBabblingConfig, random_babbling};
@@ -40,6 +40,16 @@ fn main() {
             }
             Err(e) => println!("{name}: error {e}"),
         }
+    }
+    if what == "babble-seeds" {
+        // Channel extremes of the first 30 random motions (both random phases) of seeds 0..N.
+        let n: u64 = std::env::args().nth(2).map_or(10, |s| s.parse().expect("seeds"));
+        for seed in 0..n {
+            let c = PlanarBabblingConfig { count: 30, seed, ..Default::default() };
+            print!("seed {seed}:");
+            extremes(&random_babbling(&c).expect("babbling"));
+        }
+        return;
     }
     if what == "all" || what == "babble" {
         let c = PlanarBabblingConfig::default();

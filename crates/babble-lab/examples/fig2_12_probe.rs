@@ -77,7 +77,7 @@ fn main() {
             }
         }
         let n = (3 * (steps - 1)) as f64;
-        let run = execute_generated(&task, &current, &set).expect("execute");
+        let run = execute_generated(&task, &PlanarConfig::default(), &current, &set).expect("execute");
         t_check += c.elapsed().as_secs_f64();
         println!(
             "{it:6} nll {loss:8.4} closed-loop joint mse {:.5} var {:.2e} count {} progress {:.2}",

@@ -31,6 +31,7 @@ pub struct ConfigKind {
     pub about: &'static str,
     default_toml: fn() -> String,
     check: fn(&str, &str) -> Result<(), ConfigError>,
+    resolve: fn(&str, &str) -> Result<serde_json::Value, ConfigError>,
 }
 
 impl ConfigKind {
@@ -42,6 +43,12 @@ impl ConfigKind {
     /// Parses and validates `text` (from `origin`) as this kind.
     pub fn check(&self, text: &str, origin: &str) -> Result<(), ConfigError> {
         (self.check)(text, origin)
+    }
+
+    /// Parses and validates `text`, then returns the resolved config (every field, defaults
+    /// filled in) as JSON: what a run stores in its settings (`Settings::configs`).
+    pub fn resolve(&self, text: &str, origin: &str) -> Result<serde_json::Value, ConfigError> {
+        (self.resolve)(text, origin)
     }
 }
 
@@ -62,6 +69,15 @@ fn check_as<T: DeserializeOwned + Validate + MemoryEstimate>(
     check_config(&config::parse::<T>(text, origin)?, origin)
 }
 
+fn resolve_as<T: DeserializeOwned + Serialize + Validate + MemoryEstimate>(
+    text: &str,
+    origin: &str,
+) -> Result<serde_json::Value, ConfigError> {
+    let value = config::parse::<T>(text, origin)?;
+    check_config(&value, origin)?;
+    serde_json::to_value(&value).map_err(|e| ConfigError::field(origin, "(config)", e.to_string()))
+}
+
 macro_rules! kind {
     ($name:literal, $about:literal, $ty:ty) => {
         ConfigKind {
@@ -69,6 +85,7 @@ macro_rules! kind {
             about: $about,
             default_toml: default_toml_of::<$ty>,
             check: check_as::<$ty>,
+            resolve: resolve_as::<$ty>,
         }
     };
 }
@@ -94,6 +111,12 @@ pub const KINDS: &[ConfigKind] = &[
         "table",
         "the tabletop world of chapter 3: `babble table --config` (arm, desk, camera, protocol; §3.3)",
         babble_table::WorldParams
+    ),
+    kind!(
+        "explore",
+        "Figure 2.12's set-up (§2.5): planar arm, S-MTRNN optimisers, teacher ratio, babbling data, eq. 2.17 \
+         (`babble plan fig2.12 --config FILE`)",
+        crate::experiments::fig2_12::Setup
     ),
 ];
 
@@ -216,10 +239,10 @@ mod tests {
             checked.push(kind.name);
         }
         // The four shipped files at the time of writing; a new file is checked by the loop.
-        for name in ["babbling", "sim", "training"] {
+        for name in ["babbling", "sim", "training", "explore"] {
             assert!(checked.contains(&name), "no configs/{name}*.toml checked: {checked:?}");
         }
-        assert!(checked.len() >= 4, "{checked:?}");
+        assert!(checked.len() >= 6, "{checked:?}");
     }
 
     #[test]

@@ -1,12 +1,14 @@
 //! Exploratory babbling's premises on the planar arm (§2.5.1): the S-MTRNN predicts a larger
 //! variance for motions it has not learned than for those it has, and eq. 2.17 (babble's
-//! reading) perturbs the motions with larger predicted variance more.
+//! reading, variances in the network's scaled units) perturbs the motions with larger predicted
+//! variance more.
 
 use babble_lab::explore::babbling::{
-    self, ExplorationConfig, PlanarBabblingConfig, exploratory_plans, noise_amplitude, plan_change_deg,
+    self, ExplorationConfig, PlanarBabblingConfig, VarianceUnits, exploratory_plans, noise_amplitude,
+    plan_change_deg,
 };
 use babble_lab::explore::variance::{
-    SmtrnnTraining, adam, fresh_smtrnn, sequence_means, train_smtrnn, trained_variance, unseen_variance,
+    SmtrnnTraining, adam, fresh_smtrnn, sequence_means, train_smtrnn, trained_variance, unseen_variance, Unit,
 };
 use babble_nn::mtrnn::InferenceConfig;
 
@@ -24,8 +26,8 @@ fn predicted_variance_is_higher_on_held_out_motions_than_on_trained_ones() {
     let (model, curve) = train_smtrnn(fresh_smtrnn(&trained, &t).unwrap(), &trained, &t).unwrap();
     assert!(curve.last().unwrap().1 < curve[0].1, "likelihood did not improve: {curve:?}");
     let inference = InferenceConfig { iterations: 200, ..InferenceConfig::default() };
-    let v_trained = mean(&sequence_means(&trained_variance(&model, &trained).unwrap()));
-    let v_held = mean(&sequence_means(&unseen_variance(&model, &held_out, &inference).unwrap()));
+    let v_trained = mean(&sequence_means(&trained_variance(&model, &trained, Unit::Deg2).unwrap()));
+    let v_held = mean(&sequence_means(&unseen_variance(&model, &held_out, &inference, Unit::Deg2).unwrap()));
     assert!(v_held > v_trained, "held-out {v_held:.3} deg^2 vs trained {v_trained:.3} deg^2");
 }
 
@@ -36,20 +38,20 @@ fn exploratory_noise_is_larger_where_the_predicted_variance_is_larger() {
     let set = babbling::execute_plans(&cfg, &plans).unwrap();
     let t = SmtrnnTraining { iterations: 300, optimiser: adam(3e-3), ..Default::default() };
     let (model, _) = train_smtrnn(fresh_smtrnn(&set, &t).unwrap(), &set, &t).unwrap();
-    let v = sequence_means(&trained_variance(&model, &set).unwrap());
+    let v = sequence_means(&trained_variance(&model, &set, Unit::Scaled).unwrap());
     let limits = (vec![-100.0; 3], vec![100.0; 3]); // no clamping: the noise itself is compared
     // Many noise draws per motion, so the mean |change| follows the amplitude a_i.
     let long: Vec<_> = plans
         .iter()
         .map(|p| babbling::MotionPlan { start: p.start, targets: vec![p.targets[0]; 400] })
         .collect();
-    let new = exploratory_plans(&ExplorationConfig::default(), &long, &v, &limits);
+    let new = exploratory_plans(&ExplorationConfig::default(), &long, &v, &limits).unwrap();
     let change: Vec<f64> = new.iter().zip(&long).map(|(n, o)| plan_change_deg(n, o)).collect();
     let (hi, lo) = (
         (0..v.len()).max_by(|&a, &b| v[a].total_cmp(&v[b])).unwrap(),
         (0..v.len()).min_by(|&a, &b| v[a].total_cmp(&v[b])).unwrap(),
     );
-    let a = |i: usize| noise_amplitude(mean(&v), v[i]);
+    let a = |i: usize| noise_amplitude(VarianceUnits::Scaled, mean(&v), v[i]).unwrap();
     assert!(a(hi) > a(lo), "amplitudes {:?} from variances {v:?}", (a(hi), a(lo)));
     assert!(change[hi] > change[lo], "changes {change:?} for variances {v:?}");
 }

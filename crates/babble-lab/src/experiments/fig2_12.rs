@@ -1,48 +1,71 @@
 //! Figure 2.12 (§2.5.3): learning cycles until the S-MTRNN's generated motion turns the planar
 //! crank 5 times or opens and closes the planar door 10 times, without babbling, after random
-//! babbling and after exploratory babbling; plus Figure 2.13 (generated mechanism angle against
-//! the teaching signal) and a map of the predicted variance before and after exploration.
+//! babbling and after exploratory babbling, beside two controls; plus Figure 2.13 (generated
+//! mechanism angle against the teaching signal) and a map of the predicted variance before and
+//! after exploration.
 //!
 //! Conditions (cells task x condition x seed; the babbling artefacts are shared per seed):
 //! * `none`: the task learned from random weights;
 //! * `random`: S-MTRNN trained on N_r = 15 random motions, then on those and 15 more random
 //!   motions (30 in all);
 //! * `exploratory`: the same first phase, then on the 15 random motions and the N_e = 15
-//!   exploratory ones made from them by eq. 2.17 (`explore::babbling`).
+//!   exploratory ones made from them by eq. 2.17 (`explore::babbling`);
+//! * `duplicates` (control, issue #22): the same first phase, then on the 15 random motions and
+//!   the same 15 again, no noise: "more data" without new data;
+//! * `uniform` (control): as `exploratory`, with the same noise draws, but the amplitude 1 for
+//!   every motion (no variance): "noisy data" without the variance's guidance.
 //!
 //! **Which union (babble's reading).** The thesis trains the S-MTRNN on the exploratory motions
 //! after it learned the random ones (Figure 2.11) and compares with "random motor babbling
-//! with the same number of motion patterns" (§2.5.3). So both conditions continue from the
-//! same first-phase network and train for the same iterations on 30 motions, 15 of which are
-//! shared; they differ only in how the other 15 were made (noise guided by the variance vs.
-//! fresh random draws). The union keeps the first 15 so the second phase does not forget them.
+//! with the same number of motion patterns" (§2.5.3). So every babbling condition continues
+//! from the same first-phase network and trains for the same iterations on 30 motions, 15 of
+//! which are shared; they differ only in how the other 15 were made. The union keeps the first
+//! 15 so the second phase does not forget them.
+//!
+//! **Set-up** ([`Setup`], config kind `explore`, defaults §2.5 where it speaks): the stiff
+//! planar arm (§2.5.2.1), training closed loop (eq. 2.13, teacher ratio 0) by gradient descent
+//! with momentum (§2.5.1.1) at the rate and momentum that `examples/fig2_12_momentum_probe.rs`
+//! chose, the babbling data fixed per experiment and only the network's initial weights varying
+//! per seed ("five times with different initial parameters for the neural network", §2.5.3).
+//! [`Setup::earlier`] is babble's earlier set-up (flexible joints, Adam 3e-3, teacher ratio 0.5,
+//! data per seed, variances in deg² clamped), `configs/explore_earlier.toml`.
 //!
 //! Fine-tuning (like Figure 2.6): the pre-trained weights with a fresh `Cs(0)` for the task
-//! sequence, trained on the teaching signal with half-teacher-forced input
-//! ([`teacher_forced_mode`], as on babbling); every `check_every` iterations the
-//! network regenerates the sequence from its `Cs(0)` and the first teaching row, and the
-//! three joint-angle outputs, unscaled, are the PD set points of an offline run. A cell's
-//! result is the first checked iteration at which the run succeeds (failed cells count at the
-//! cap) and the wall time of that learning cycle (training plus checks).
+//! sequence, trained on the teaching signal as on babbling; the network regenerates the
+//! sequence from its `Cs(0)` and the first teaching row, and the three joint-angle outputs,
+//! unscaled, are the PD set points of an offline run. **First success** ([`first_success`]):
+//! a check every `check_every` iterations, and after the first coarse success a replay from the
+//! last failed coarse check (the trainer's state is kept, training is deterministic) checked
+//! every `resolution` iterations; the result is the first fine success after the last failed
+//! coarse check (choice: a success that a later coarse check no longer shows is not searched
+//! for). A cell that has not succeeded by the cap is *censored* there: the reduction treats it
+//! with Kaplan–Meier medians and the log-rank test (`crate::stats`). **Transfer** per cell: the
+//! task's NLL and closed-loop joint-angle error at iteration 0 and the relative change of the
+//! weights from the start of fine-tuning to its first success (or the cap).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use babble_nn::mtrnn::{Batch, InferenceConfig, TrainConfig, Trainable, Trainer};
+use babble_nn::mtrnn::{Batch, InferenceConfig, MtrnnParams, TrainConfig, Trainable, Trainer};
+use babble_nn::optim::OptimiserConfig;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
+use crate::config::ConfigError;
+use crate::configs::Validate;
 use crate::dataset::SequenceSet;
 use crate::error::{Error, Result};
 use crate::explore::babbling::{
-    self, ExplorationConfig, MotionPlan, PlanarBabblingConfig, exploratory_plans, plan_change_deg,
+    self, ExplorationConfig, MotionPlan, PlanarBabblingConfig, VarianceUnits, motions_changed, noisy_plans,
+    plan_change_deg,
 };
 use crate::explore::planar::PlanarConfig;
 use crate::explore::tasks::{PlanarExecution, PlanarTask, PlanarTaskKind, execute_offline, teaching_signal};
 use crate::explore::variance::{
-    SmtrnnTraining, adam, fresh_smtrnn, sequence_means, teacher_forced_mode, train_smtrnn, trained_variance,
-    unseen_variance, with_more_sequences,
+    JOINT_ANGLES, SmtrnnTraining, Unit, adam, fresh_smtrnn, momentum, sequence_means, teacher_forced_mode,
+    train_smtrnn, trained_variance, unseen_variance, with_more_sequences,
 };
+use crate::memory::MemoryEstimate;
 use crate::output::{read_json, write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, LinePlot, Series, bar_plot, line_plot, success_label};
 use crate::reproduce::{
@@ -63,11 +86,15 @@ pub enum Condition {
     Random,
     /// After exploratory babbling (15 random + 15 exploratory motions).
     Exploratory,
+    /// Control: the 15 random motions twice, no noise.
+    Duplicates,
+    /// Control: 15 random + the same motions with eq. 2.17's noise at amplitude 1 for all.
+    Uniform,
 }
 
 impl Condition {
-    /// All conditions, in the figure's order.
-    pub const ALL: [Condition; 3] = [Self::None, Self::Random, Self::Exploratory];
+    /// All conditions, in the figure's order (the thesis's three, then the controls).
+    pub const ALL: [Condition; 5] = [Self::None, Self::Random, Self::Exploratory, Self::Duplicates, Self::Uniform];
 
     /// The id used in cells and summaries.
     pub fn name(self) -> &'static str {
@@ -75,12 +102,19 @@ impl Condition {
             Self::None => "none",
             Self::Random => "random",
             Self::Exploratory => "exploratory",
+            Self::Duplicates => "duplicates",
+            Self::Uniform => "uniform",
         }
     }
 
     /// Parses [`Condition::name`].
     pub fn parse(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// Whether its second babbling phase is made by adding noise to the random motions.
+    pub fn is_noisy(self) -> bool {
+        matches!(self, Self::Exploratory | Self::Uniform)
     }
 }
 
@@ -94,6 +128,136 @@ fn task_name(kind: PlanarTaskKind) -> &'static str {
     }
 }
 
+/// Where the babbling data's random draws come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BabblingData {
+    /// One babbling set for the whole experiment, drawn from this seed; only the network's
+    /// initial weights vary with the cell's seed (§2.5.3).
+    Fixed {
+        /// Seed of the babbling motions and of eq. 2.17's noise draws.
+        seed: u64,
+    },
+    /// Each cell seed draws its own babbling and noise (babble's earlier set-up).
+    PerSeed,
+}
+
+impl BabblingData {
+    /// The data seed of cell seed `seed`.
+    pub fn seed(self, seed: u64) -> u64 {
+        match self {
+            Self::Fixed { seed } => seed,
+            Self::PerSeed => seed,
+        }
+    }
+}
+
+/// The set-up of Figure 2.12 (config kind `explore`). Defaults: §2.5 where it speaks,
+/// "(choice)" where it is silent (module docs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Setup {
+    /// The planar arm. Default: stiff joints (no k, d, c), joints 2, 4, 6 moving (§2.5.2.1).
+    pub planar: PlanarConfig,
+    /// Optimiser of both babbling phases. Default gradient descent with momentum 0.5 at rate
+    /// 3e-5 on the summed NLL (§2.5.1.1 names the method; rate and momentum (choice) from
+    /// `examples/fig2_12_momentum_probe.rs`, see [`Setup::default`]).
+    pub babbling_optimiser: OptimiserConfig,
+    /// Optimiser of fine-tuning on the task. Default the same method, momentum 0.5, at rate
+    /// 1e-6 (choice, probe: the summed NLL of one 1200-sample sequence needs a smaller step
+    /// than that of 15 x 30 babbling samples).
+    pub fine_tune_optimiser: OptimiserConfig,
+    /// Teacher ratio `r` of the training input, `x = r T + (1 − r) y` (babbling and
+    /// fine-tuning). Default 0: closed loop, eq. 2.13; 0.5 is babble's earlier reading
+    /// ([`teacher_forced_mode`]).
+    pub teacher_ratio: f64,
+    /// Where the babbling data comes from. Default fixed, seed 0 (§2.5.3 varies only the
+    /// network's initial parameters).
+    pub babbling_data: BabblingData,
+    /// Eq. 2.17: σ² = 15 deg², Gaussian noise, variances in scaled units (`explore::babbling`).
+    /// Its `seed` is not used here: the noise is drawn from the babbling data's seed.
+    pub exploration: ExplorationConfig,
+}
+
+impl Default for Setup {
+    /// The thesis's set-up. Rate and momentum from `examples/fig2_12_momentum_probe.rs` (stiff
+    /// arm, data seed 0, network seed 0, closed loop, NLL per scored value at the end; rule:
+    /// the lowest final NLL on a grid of rates 1e-6..1e-3 and momenta 0.5, 0.9):
+    /// * babbling, 15 motions, 10,000 iterations: 3e-5 / 0.5 -1.206 (best), 1e-5 / 0.9 -1.185,
+    ///   1e-5 / 0.5 -0.910, 3e-6 / 0.9 -1.013; 1e-4 / 0.5 rises back to +1.18 (min -1.02);
+    ///   1e-4 / 0.9 and everything at 3e-4 and above diverge;
+    /// * fine-tuning from fresh weights, 6000 iterations on the full crank (5 turns) and door
+    ///   (10 cycles), 1200 samples: 1e-6 / 0.5 -0.009 and -0.453 (best on both); 3e-6 / 0.5
+    ///   +0.028 and +0.414; 1e-6 / 0.9 +0.203 and +0.273; 1e-5 and above settle at +0.67..+1.2
+    ///   (the smooth-mean, large-variance optimum). Closed-loop NLL on 1200 samples is erratic
+    ///   at every rate (the best runs reach -1.42 (crank) and -0.86 (door) and climb back).
+    fn default() -> Self {
+        Self {
+            planar: PlanarConfig::default(),
+            babbling_optimiser: momentum(3e-5, 0.5),
+            fine_tune_optimiser: momentum(1e-6, 0.5),
+            teacher_ratio: 0.0,
+            babbling_data: BabblingData::Fixed { seed: 0 },
+            exploration: ExplorationConfig::default(),
+        }
+    }
+}
+
+impl Setup {
+    /// babble's set-up before issue #22: the flexible-joint arm (velocities scaled from ±16 rad/s),
+    /// Adam 3e-3 and teacher ratio 0.5
+    /// for babbling and fine-tuning, babbling data per seed, eq. 2.17's variances in deg² with
+    /// the amplitude clamped at 0.
+    pub fn earlier() -> Self {
+        Self {
+            planar: PlanarConfig { stiff_joints: false, velocity_bound: 16.0, ..PlanarConfig::default() },
+            babbling_optimiser: adam(3e-3),
+            fine_tune_optimiser: adam(3e-3),
+            teacher_ratio: 0.5,
+            babbling_data: BabblingData::PerSeed,
+            exploration: ExplorationConfig { units: VarianceUnits::Deg2Clamped, ..ExplorationConfig::default() },
+        }
+    }
+
+    /// Refuses impossible values, naming the field.
+    pub fn validate(&self, origin: &str) -> std::result::Result<(), ConfigError> {
+        self.planar.validate(origin)?;
+        self.exploration.validate(origin)?;
+        if !(0.0..=1.0).contains(&self.teacher_ratio) {
+            return Err(ConfigError::field(
+                origin,
+                "teacher_ratio",
+                format!("must be in [0, 1], got {}", self.teacher_ratio),
+            ));
+        }
+        for (field, o) in
+            [("babbling_optimiser", &self.babbling_optimiser), ("fine_tune_optimiser", &self.fine_tune_optimiser)]
+        {
+            o.check().map_err(|e| ConfigError::field(origin, field, e.to_string()))?;
+        }
+        Ok(())
+    }
+}
+
+impl Validate for Setup {
+    fn validate(&self, origin: &str) -> std::result::Result<(), ConfigError> {
+        Setup::validate(self, origin)
+    }
+}
+
+impl MemoryEstimate for Setup {
+    /// A few 11-channel sequences and one S-MTRNN: far below any machine (a constant 64 MB).
+    fn memory_bytes(&self) -> f64 {
+        64e6
+    }
+    fn memory_field(&self) -> &'static str {
+        "planar"
+    }
+}
+
+/// The config kind of [`Setup`] in a run's settings (`--config explore.toml`).
+pub const SETUP_KIND: &str = "explore";
+
 /// Sizes of a run. [`Sizes::full`] is the thesis protocol; [`Sizes::quick`] is CI-sized.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -105,58 +269,84 @@ pub struct Sizes {
     /// S-MTRNN iterations on the random motions, and again on the union. Full 10,000
     /// (babble's; the thesis gives none).
     pub babbling_iterations: usize,
-    /// Fine-tuning cap. Full 30,000 (babble's; the thesis's slowest mean is in the thousands).
+    /// Fine-tuning cap; a cell not done by then is censored. Full 30,000 (babble's; the
+    /// thesis's slowest mean is in the thousands).
     pub max_iterations: usize,
-    /// Closed-loop check every K iterations. Full 250 (babble's; the thesis does not say).
+    /// Coarse closed-loop check every K iterations. Full 250 (babble's; the thesis does not say).
     pub check_every: usize,
+    /// Resolution of the search back to the first success \[iterations\]. Full 10 (babble's:
+    /// fine enough for the thesis's Figure 2.13 counts 2350 and 3540).
+    pub resolution: usize,
     /// Crank turns. Full 5 (§2.5.2.3).
     pub crank_turns: usize,
     /// Door cycles. Full 10 (§2.5.2.3).
     pub door_cycles: usize,
-    /// Adam learning rate of babbling and fine-tuning. Full 3e-3 (babble's: at 1e-3 no quick
-    /// cell succeeded within 3000 iterations; at 3e-3 the door did, `none` at 2250).
-    pub learning_rate: f64,
-    /// σ² of eq. 2.17 and its reading.
-    pub exploration: ExplorationConfig,
-    /// Teacher ratio of the S-MTRNN's training input, babbling and fine-tuning. Full 0.5
-    /// (babble's reading and its measurements: [`teacher_forced_mode`]).
-    pub teacher_ratio: f64,
+    /// The set-up (config kind `explore`).
+    pub setup: Setup,
 }
 
 impl Sizes {
-    /// The thesis's protocol.
-    pub fn full() -> Self {
+    /// The thesis's protocol with `setup`.
+    pub fn full_with(setup: Setup) -> Self {
         Self {
             seeds: 5,
             babbling_count: 15,
             babbling_iterations: 10_000,
             max_iterations: 30_000,
             check_every: 250,
+            resolution: 10,
             crank_turns: 5,
             door_cycles: 10,
-            learning_rate: 3e-3,
-            exploration: ExplorationConfig::default(),
-            teacher_ratio: SmtrnnTraining::default().teacher_ratio,
+            setup,
         }
     }
 
-    /// CI-sized: 1 seed, 1 crank turn and 1 door cycle (the thesis's speeds), 2000 babbling
-    /// iterations per phase, cap 6000 checked every 250 (about 60 s wall with 2 jobs).
-    pub fn quick() -> Self {
+    /// The thesis's protocol.
+    pub fn full() -> Self {
+        Self::full_with(Setup::default())
+    }
+
+    /// CI-sized with `setup`: 1 seed, 1 crank turn and 1 door cycle (the thesis's speeds), 2000
+    /// babbling iterations per phase, cap 6000 checked every 250, searched back every 50.
+    pub fn quick_with(setup: Setup) -> Self {
         Self {
             seeds: 1,
             babbling_iterations: 2000,
             max_iterations: 6000,
+            resolution: 50,
             crank_turns: 1,
             door_cycles: 1,
-            ..Self::full()
+            ..Self::full_with(setup)
         }
     }
 
-    /// Sizes for `settings` (`--seeds` overrides the seed count).
-    pub fn for_settings(settings: &Settings) -> Self {
-        let base = if settings.quick { Self::quick() } else { Self::full() };
-        Self { seeds: settings.seeds_or(base.seeds), ..base }
+    /// CI-sized with the thesis's set-up.
+    pub fn quick() -> Self {
+        Self::quick_with(Setup::default())
+    }
+
+    /// Sizes for `settings` (`--seeds` overrides the seed count; an `explore` config, if the
+    /// run has one, the set-up).
+    pub fn for_settings(settings: &Settings) -> Result<Self> {
+        let setup: Setup = settings.config(SETUP_KIND)?.unwrap_or_default();
+        let base = if settings.quick { Self::quick_with(setup) } else { Self::full_with(setup) };
+        Ok(Self { seeds: settings.seeds_or(base.seeds), ..base })
+    }
+
+    /// Refuses sizes that cannot run, naming the field.
+    pub fn validate(&self, origin: &str) -> std::result::Result<(), ConfigError> {
+        self.setup.validate(origin)?;
+        for (field, v) in [
+            ("check_every", self.check_every),
+            ("resolution", self.resolution),
+            ("max_iterations", self.max_iterations),
+            ("babbling_count", self.babbling_count),
+        ] {
+            if v == 0 {
+                return Err(ConfigError::field(origin, field, "must be at least 1, got 0"));
+            }
+        }
+        Ok(())
     }
 
     /// The planar task at these sizes.
@@ -167,21 +357,32 @@ impl Sizes {
         }
     }
 
-    /// Random babbling of `seed`, motions `first..first + babbling_count`.
+    /// Random babbling of cell seed `seed`, motions `first..first + babbling_count`.
     pub fn babbling(&self, seed: u64, first: u64) -> PlanarBabblingConfig {
-        PlanarBabblingConfig { count: self.babbling_count, seed, first_index: first, ..Default::default() }
+        PlanarBabblingConfig {
+            count: self.babbling_count,
+            seed: self.setup.babbling_data.seed(seed),
+            first_index: first,
+            planar: self.setup.planar.clone(),
+            ..Default::default()
+        }
     }
 
-    /// S-MTRNN training of one babbling phase.
+    /// S-MTRNN training of one babbling phase, network seed `seed`.
     pub fn smtrnn(&self, seed: u64) -> SmtrnnTraining {
         let mut t = SmtrnnTraining {
             iterations: self.babbling_iterations,
-            optimiser: adam(self.learning_rate),
-            teacher_ratio: self.teacher_ratio,
+            optimiser: self.setup.babbling_optimiser.clone(),
+            teacher_ratio: self.setup.teacher_ratio,
             ..Default::default()
         };
         t.init.seed = seed;
         t
+    }
+
+    /// Eq. 2.17's parameters for cell seed `seed` (noise drawn from the data seed).
+    pub fn exploration(&self, seed: u64) -> ExplorationConfig {
+        ExplorationConfig { seed: self.setup.babbling_data.seed(seed), ..self.setup.exploration.clone() }
     }
 }
 
@@ -227,34 +428,54 @@ pub struct VarianceRecord {
     pub exploratory_before: Vec<Vec<f64>>,
     /// All 30 motions under the second-phase network (learned `Cs(0)`).
     pub union_after: Vec<Vec<f64>>,
-    /// The amplitude a_i of eq. 2.17 per random motion.
+}
+
+/// What a noisy second phase (`exploratory`, `uniform`) did to the random motions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NoiseRecord {
+    /// Per-sequence mean predicted joint-angle variance v_i, in the units of eq. 2.17's reading
+    /// (`ExplorationConfig::units`), under the first-phase network.
+    pub variances: Vec<f64>,
+    /// The amplitude a_i per motion (1 for `uniform`).
     pub amplitudes: Vec<f64>,
     /// Mean |change| of the commanded angles per motion \[deg\].
     pub plan_change_deg: Vec<f64>,
+    /// How many noisy motions' recordings differ from their source's (the cells'
+    /// `exploratory_motions_changed`).
+    pub motions_changed: usize,
 }
 
-/// The second-phase network of `condition` (random or exploratory) for `seed`, cached.
-fn second_phase(ctx: &Context<'_>, sizes: &Sizes, condition: Condition, seed: u64) -> Result<TrainedModel> {
+fn second_phase_key(sizes: &Sizes, condition: Condition, seed: u64) -> impl Serialize + '_ {
+    (sizes.babbling(seed, 0), sizes.smtrnn(seed), sizes.exploration(seed), condition)
+}
+
+/// The second-phase network of a babbling `condition` for `seed`, cached, and its noise record
+/// (`None` for the noiseless conditions).
+fn second_phase(
+    ctx: &Context<'_>,
+    sizes: &Sizes,
+    condition: Condition,
+    seed: u64,
+) -> Result<(TrainedModel, Option<NoiseRecord>)> {
     let name = format!("fig2_12-{}-union", condition.name());
-    let key = (sizes.babbling(seed, 0), sizes.smtrnn(seed), &sizes.exploration, condition);
+    let key = second_phase_key(sizes, condition, seed);
     let (dir, cached) = ctx.cache.get_or_compute(&name, &key, |dir| {
         let (set_a, plans_a, model_a) = first_phase(ctx, sizes, seed)?;
-        let b = sizes.babbling(seed, sizes.babbling_count as u64);
         let second = match condition {
-            Condition::Exploratory => {
-                let (set_e, record) = explore(sizes, seed, &set_a, &plans_a, &model_a, &b)?;
-                write_json(&dir.join("variance_partial.json"), &record)?;
-                set_e
+            Condition::Exploratory | Condition::Uniform => {
+                let (set_n, record) = noisy_motions(sizes, condition, seed, &set_a, &plans_a, &model_a)?;
+                write_json(&dir.join("noise.json"), &record)?;
+                set_n
             }
-            _ => babbling::random_babbling(&b)?,
+            Condition::Duplicates => set_a.clone(),
+            _ => babbling::random_babbling(&sizes.babbling(seed, sizes.babbling_count as u64))?,
         };
         let all = union(&set_a, &second);
         let t = sizes.smtrnn(seed);
         let start = with_more_sequences(&model_a, second.sequences.len(), &t.init);
         let (model, curve) = train_smtrnn(start, &all, &t)?;
         if condition == Condition::Exploratory {
-            let mut record: VarianceRecord = read_json(&dir.join("variance_partial.json"))?;
-            record.union_after = trained_variance(&model, &all)?;
+            let record = variance_map_record(&model_a, &set_a, &second, &model, &all)?;
             write_json(&dir.join("variance.json"), &record)?;
         }
         all.write_npz(&dir.join("babbling.npz"))?;
@@ -262,49 +483,68 @@ fn second_phase(ctx: &Context<'_>, sizes: &Sizes, condition: Condition, seed: u6
         model.save(&dir.join("model"))
     })?;
     ctx.progress.event(Event::Artefact { name: &name, cached });
-    TrainedModel::load(&dir.join("model"))
+    let noise = if condition.is_noisy() { Some(read_json(&dir.join("noise.json"))?) } else { None };
+    Ok((TrainedModel::load(&dir.join("model"))?, noise))
 }
 
-/// Eq. 2.17 on the first-phase motions: variance, noisy plans, their execution.
-fn explore(
+/// Eq. 2.17 on the first-phase motions (`exploratory`: amplitudes from the predicted variance;
+/// `uniform`: amplitude 1), the noisy plans executed.
+fn noisy_motions(
     sizes: &Sizes,
+    condition: Condition,
     seed: u64,
     set_a: &SequenceSet,
     plans_a: &[MotionPlan],
     model_a: &TrainedModel,
-    b: &PlanarBabblingConfig,
-) -> Result<(SequenceSet, VarianceRecord)> {
-    let before = trained_variance(model_a, set_a)?;
-    let v = sequence_means(&before);
-    let limits = b.planar.moving_limits()?;
-    let exploration = ExplorationConfig { seed, ..sizes.exploration.clone() };
-    let plans_e = exploratory_plans(&exploration, plans_a, &v, &limits);
-    let set_e = babbling::execute_plans(b, &plans_e)?;
-    let v_mean = mean(&v);
-    let record = VarianceRecord {
-        exploratory_before: unseen_variance(model_a, &set_e, &InferenceConfig::default())?,
-        random_before: before,
-        union_after: Vec::new(),
-        amplitudes: v.iter().map(|&vi| babbling::noise_amplitude(v_mean, vi)).collect(),
-        plan_change_deg: plans_a.iter().zip(&plans_e).map(|(a, e)| plan_change_deg(e, a)).collect(),
+) -> Result<(SequenceSet, NoiseRecord)> {
+    let exploration = sizes.exploration(seed);
+    let unit = if exploration.units.in_deg2() { Unit::Deg2 } else { Unit::Scaled };
+    let v = sequence_means(&trained_variance(model_a, set_a, unit)?);
+    let a = match condition {
+        Condition::Uniform => babbling::uniform_amplitudes(plans_a.len()),
+        _ => babbling::amplitudes(&exploration, &v)?,
     };
-    Ok((set_e, record))
+    let b = sizes.babbling(seed, sizes.babbling_count as u64);
+    let plans_n = noisy_plans(&exploration, plans_a, &a, &b.planar.moving_limits()?);
+    let set_n = babbling::execute_plans(&b, &plans_n)?;
+    let record = NoiseRecord {
+        variances: v,
+        amplitudes: a,
+        plan_change_deg: plans_a.iter().zip(&plans_n).map(|(o, n)| plan_change_deg(n, o)).collect(),
+        motions_changed: motions_changed(set_a, &set_n),
+    };
+    Ok((set_n, record))
+}
+
+/// The variance map's data: deg² before (first phase) and after (second phase) exploration.
+fn variance_map_record(
+    model_a: &TrainedModel,
+    set_a: &SequenceSet,
+    set_e: &SequenceSet,
+    model: &TrainedModel,
+    all: &SequenceSet,
+) -> Result<VarianceRecord> {
+    Ok(VarianceRecord {
+        random_before: trained_variance(model_a, set_a, Unit::Deg2)?,
+        exploratory_before: unseen_variance(model_a, set_e, &InferenceConfig::default(), Unit::Deg2)?,
+        union_after: trained_variance(model, all, Unit::Deg2)?,
+    })
 }
 
 /// The exploratory artefact's variance record for `seed` (computes it if needed).
 pub fn variance_record(ctx: &Context<'_>, sizes: &Sizes, seed: u64) -> Result<VarianceRecord> {
     second_phase(ctx, sizes, Condition::Exploratory, seed)?;
     let name = "fig2_12-exploratory-union";
-    let key = (sizes.babbling(seed, 0), sizes.smtrnn(seed), &sizes.exploration, Condition::Exploratory);
+    let key = second_phase_key(sizes, Condition::Exploratory, seed);
     let (dir, _) = ctx.cache.get_or_compute(name, &key, |_| Ok(()))?;
     read_json(&dir.join("variance.json"))
 }
 
 /// The teaching signal of `task` (cached) and the demonstration's mechanism angles.
-fn teaching(ctx: &Context<'_>, task: &PlanarTask) -> Result<(SequenceSet, Vec<f64>)> {
-    let planar = PlanarConfig::default();
-    let (dir, cached) = ctx.cache.get_or_compute("fig2_12-teaching", &(task, &planar), |dir| {
-        let (set, demo) = teaching_signal(task, &planar)?;
+fn teaching(ctx: &Context<'_>, sizes: &Sizes, task: &PlanarTask) -> Result<(SequenceSet, Vec<f64>)> {
+    let planar = &sizes.setup.planar;
+    let (dir, cached) = ctx.cache.get_or_compute("fig2_12-teaching", &(task, planar), |dir| {
+        let (set, demo) = teaching_signal(task, planar)?;
         if !task.succeeded(&demo.score) {
             return Err(Error::data(
                 "planar teaching signal",
@@ -325,6 +565,7 @@ fn teaching(ctx: &Context<'_>, task: &PlanarTask) -> Result<(SequenceSet, Vec<f6
 /// offline on the task.
 pub fn execute_generated(
     task: &PlanarTask,
+    planar: &PlanarConfig,
     model: &TrainedModel,
     teaching: &SequenceSet,
 ) -> Result<PlanarExecution> {
@@ -334,7 +575,7 @@ pub fn execute_generated(
         .into_iter()
         .map(|row| [row[0], row[1], row[2]])
         .collect();
-    execute_offline(task, &PlanarConfig::default(), &targets)
+    execute_offline(task, planar, &targets)
 }
 
 /// One closed-loop check.
@@ -342,7 +583,7 @@ pub fn execute_generated(
 pub struct Check {
     /// Iterations done.
     pub iteration: usize,
-    /// Negative log-likelihood per scored value (eq. 2.16).
+    /// Negative log-likelihood per scored value (eq. 2.16) of the last iteration.
     pub loss: f64,
     /// Completed turns or cycles.
     pub count: usize,
@@ -353,17 +594,122 @@ pub struct Check {
 /// How fine-tuning ended.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FineTuneOutcome {
-    /// First checked iteration that succeeds; `None` = not by the cap.
+    /// First success ([`first_success`]); `None` = not by the cap (censored).
     pub success_iteration: Option<usize>,
-    /// Wall time of the learning cycle (training and checks) \[s\].
+    /// The coarse check that first succeeded (`success_iteration` is at most this).
+    pub coarse_success_iteration: Option<usize>,
+    /// Wall time of the learning cycle (training, checks and the search back) \[s\].
     pub seconds: f64,
-    /// Every check.
+    /// Every check, coarse and fine, in the order run.
     pub checks: Vec<Check>,
     /// Mechanism angle of the last check's run \[rad\].
     pub last_mechanism: Vec<f64>,
+    /// Transfer: the task at iteration 0 and the weights' change.
+    pub transfer: Transfer,
 }
 
-/// Fine-tunes `start` on `teaching` until the generated motion succeeds on `task`.
+/// How much of the task the starting network already has, and how far fine-tuning moved it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Transfer {
+    /// NLL per scored value (eq. 2.16) of the teaching signal at iteration 0, under the
+    /// training input (teacher ratio).
+    pub initial_nll: f64,
+    /// Mean squared error of the closed-loop generated joint angles against the teaching
+    /// signal at iteration 0 (scaled units, rows 1..).
+    pub initial_joint_mse: f64,
+    /// `‖w − w₀‖ / ‖w₀‖` over the weights and biases (not the initial states) from the start
+    /// of fine-tuning to its first success, or to the cap.
+    pub weight_change: f64,
+}
+
+/// Where a search for the first success ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Search {
+    /// First fine success after the last failed coarse check; `None` if no check succeeded.
+    pub success: Option<usize>,
+    /// The first coarse check that succeeded.
+    pub coarse: Option<usize>,
+}
+
+/// Trains `state` up to `cap` iterations, checking every `coarse` iterations; after the first
+/// coarse success at iteration `c`, restores the state of the last failed check `c − coarse`
+/// and replays, checking every `resolution` iterations, until the first success (module docs).
+/// `train(state, n)` runs `n` iterations and returns the last loss; `check(state, iteration,
+/// loss)` says whether the task succeeds. On return `state` is at the success (or the cap).
+/// The replay must reproduce the coarse success (training is deterministic): if it does not,
+/// this is an error naming the iterations.
+pub fn first_success<S: Clone>(
+    state: &mut S,
+    cap: usize,
+    coarse: usize,
+    resolution: usize,
+    mut train: impl FnMut(&mut S, usize) -> Result<f64>,
+    mut check: impl FnMut(&S, usize, f64) -> Result<bool>,
+) -> Result<Search> {
+    let (coarse, resolution) = (coarse.max(1), resolution.max(1));
+    let mut done = 0;
+    while done < cap {
+        let n = coarse.min(cap - done);
+        let snapshot = state.clone();
+        let loss = train(state, n)?;
+        if !check(state, done + n, loss)? {
+            done += n;
+            continue;
+        }
+        let end = done + n;
+        if resolution >= n {
+            return Ok(Search { success: Some(end), coarse: Some(end) });
+        }
+        *state = snapshot;
+        while done < end {
+            let m = resolution.min(end - done);
+            let loss = train(state, m)?;
+            done += m;
+            if check(state, done, loss)? {
+                return Ok(Search { success: Some(done), coarse: Some(end) });
+            }
+        }
+        return Err(Error::data(
+            "first-success search",
+            format!("the replay of iterations {}..{end} did not reproduce the success at {end}", end - n),
+        ));
+    }
+    Ok(Search { success: None, coarse: None })
+}
+
+/// `‖a − b‖ / ‖b‖` over the weights and biases of two parameter sets (initial states excluded).
+pub fn relative_weight_change(a: &MtrnnParams, b: &MtrnnParams) -> f64 {
+    let (mut diff, mut norm) = (0.0, 0.0);
+    for ((name, x), (_, y)) in a.tensors().iter().zip(b.tensors().iter()) {
+        if *name == "init" {
+            continue;
+        }
+        diff += x.iter().zip(y.iter()).map(|(p, q)| (p - q) * (p - q)).sum::<f64>();
+        norm += y.iter().map(|q| q * q).sum::<f64>();
+    }
+    (diff / norm.max(f64::MIN_POSITIVE)).sqrt()
+}
+
+/// Closed-loop joint-angle MSE (scaled) of `model` regenerating `teaching` from `Cs(0)` of 0.
+fn joint_mse(model: &TrainedModel, teaching: &SequenceSet) -> Result<f64> {
+    let scaled = teaching.scaled();
+    let (seq, steps, dims) = (&scaled[0], teaching.sequences[0].steps, teaching.scaling.dims());
+    let g = babble_nn::mtrnn::generate(
+        &model.model,
+        &model.params,
+        babble_nn::mtrnn::InitialState::Sequence(0),
+        &seq[..dims],
+        steps,
+    )?;
+    let n = (JOINT_ANGLES * steps.saturating_sub(1)).max(1) as f64;
+    let sum: f64 = (1..steps)
+        .map(|t| (0..JOINT_ANGLES).map(|j| (g.outputs.row(t)[j] - seq[t * dims + j]).powi(2)).sum::<f64>())
+        .sum();
+    Ok(sum / n)
+}
+
+/// Fine-tunes `start` on `teaching` until the generated motion succeeds on `task`
+/// ([`first_success`] at the sizes' coarse check and resolution).
 pub fn fine_tune_until_success(
     start: TrainedModel,
     teaching: &SequenceSet,
@@ -372,46 +718,50 @@ pub fn fine_tune_until_success(
     mut on_check: impl FnMut(&Check),
 ) -> Result<FineTuneOutcome> {
     let clock = Instant::now();
+    let planar = &sizes.setup.planar;
     let batch = Batch::new(&start.model, &crate::training::nn_sequences(teaching, 0))?;
     let scored = scored_values(&batch);
     let tc = TrainConfig {
-        optimiser: adam(sizes.learning_rate),
-        input_mode: teacher_forced_mode(sizes.teacher_ratio, start.model.n_io()),
+        optimiser: sizes.setup.fine_tune_optimiser.clone(),
+        input_mode: teacher_forced_mode(sizes.setup.teacher_ratio, start.model.n_io()),
         trainable: Trainable::All,
         ..TrainConfig::default()
     };
-    let mut trainer = Trainer::new(&start.model, start.params.clone(), tc)?;
-    let mut current = start;
-    let (mut checks, mut last, mut success) = (Vec::new(), Vec::new(), None);
-    let schedule = Schedule {
-        done: 0,
-        max_iterations: sizes.max_iterations,
-        every: sizes.check_every,
-        stop_below: None,
-    };
-    run_loop(&mut trainer, &batch, scored, &schedule, |tick| {
-        current.params.clone_from(tick.params);
-        let run = execute_generated(task, &current, teaching)?;
-        let check = Check {
-            iteration: tick.iteration,
-            loss: tick.loss,
-            count: run.score.count,
-            progress: run.score.progress,
-        };
-        on_check(&check);
-        checks.push(check);
-        last = run.recording.mechanism;
-        if task.succeeded(&run.score) {
-            success = Some(tick.iteration);
-            return Ok(Flow::Stop);
-        }
-        Ok(Flow::Continue)
-    })?;
+    let trainer = Trainer::new(&start.model, start.params.clone(), tc)?;
+    // The loss an iteration returns is the one before its update: iteration 0's, on a copy.
+    let initial_nll = trainer.clone().iterate(&batch)? / scored;
+    let initial_joint_mse = joint_mse(&start, teaching)?;
+    let mut current = start.clone();
+    let (mut checks, mut last) = (Vec::new(), Vec::new());
+    let search = first_success(
+        &mut (trainer, 0usize),
+        sizes.max_iterations,
+        sizes.check_every,
+        sizes.resolution,
+        |(t, at), n| {
+            let schedule = Schedule { done: *at, max_iterations: *at + n, every: n, stop_below: None };
+            let ended = run_loop(t, &batch, scored, &schedule, |_| Ok(Flow::Continue))?;
+            *at += n;
+            Ok(ended.loss)
+        },
+        |(t, _), iteration, loss| {
+            current.params.clone_from(t.params());
+            let run = execute_generated(task, planar, &current, teaching)?;
+            let check = Check { iteration, loss, count: run.score.count, progress: run.score.progress };
+            on_check(&check);
+            checks.push(check);
+            last = run.recording.mechanism;
+            Ok(task.succeeded(&run.score))
+        },
+    )?;
+    let weight_change = relative_weight_change(&current.params, &start.params);
     Ok(FineTuneOutcome {
-        success_iteration: success,
+        success_iteration: search.success,
+        coarse_success_iteration: search.coarse,
         seconds: clock.elapsed().as_secs_f64(),
         checks,
         last_mechanism: last,
+        transfer: Transfer { initial_nll, initial_joint_mse, weight_change },
     })
 }
 
@@ -439,15 +789,18 @@ impl Experiment for Fig2_12 {
         "fig2.12"
     }
     fn title(&self) -> &'static str {
-        "planar crank and door: learning cycles without, after random and after exploratory babbling"
+        "planar crank and door: learning cycles without, after random and after exploratory babbling, \
+         with the duplicates and uniform-noise controls"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
-        // Full: 561 s of cell time for 5 seeds (280 s wall, 2 jobs) on an idle machine, c28c42f.
-        let seeds = Sizes::for_settings(settings).seeds as f64;
-        if settings.quick { 90.0 } else { 120.0 * seeds }
+        // Earlier set-up, 3 conditions: 561 s of cell time for 5 seeds on an idle machine
+        // (c28c42f), about 19 s a cell; 5 conditions and the search back: ~25 s a cell.
+        let seeds = Sizes::for_settings(settings).map_or(5, |s| s.seeds) as f64;
+        if settings.quick { 150.0 } else { 2.0 * 5.0 * 25.0 * seeds }
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
-        let sizes = Sizes::for_settings(settings);
+        let sizes = Sizes::for_settings(settings)?;
+        sizes.validate(SETUP_KIND).map_err(|e| Error::data("fig2.12 set-up", e.to_string()))?;
         let mut cells = Vec::new();
         // Seed-major, so that a partial (resumable) full run covers every task and condition.
         for s in 0..sizes.seeds as u64 {
@@ -463,15 +816,18 @@ impl Experiment for Fig2_12 {
         Ok(cells)
     }
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
-        let sizes = Sizes::for_settings(ctx.settings);
+        let sizes = Sizes::for_settings(ctx.settings)?;
         let (kind, condition, seed) = cell_params(cell)?;
         let task = sizes.task(kind);
-        let (teaching, _) = teaching(ctx, &task)?;
+        let (teaching, _) = teaching(ctx, &sizes, &task)?;
         let mut tune = TrainingConfig { preset: "ch2-smtrnn".into(), ..TrainingConfig::default() };
         tune.init.seed = seed;
-        let start = match condition {
-            Condition::None => fresh_smtrnn(&teaching, &sizes.smtrnn(seed))?,
-            c => fine_tune_start(&second_phase(ctx, &sizes, c, seed)?, &teaching, &tune)?,
+        let (start, noise) = match condition {
+            Condition::None => (fresh_smtrnn(&teaching, &sizes.smtrnn(seed))?, None),
+            c => {
+                let (model, noise) = second_phase(ctx, &sizes, c, seed)?;
+                (fine_tune_start(&model, &teaching, &tune)?, noise)
+            }
         };
         let cap = sizes.max_iterations as f64;
         let outcome = fine_tune_until_success(start, &teaching, &task, &sizes, |c| {
@@ -490,47 +846,43 @@ impl Experiment for Fig2_12 {
             "seed": seed,
             "success": outcome.success_iteration.is_some(),
             "iterations": outcome.success_iteration.unwrap_or(sizes.max_iterations),
+            "coarse_iterations": outcome.coarse_success_iteration,
             "seconds": outcome.seconds,
+            "initial_nll": outcome.transfer.initial_nll,
+            "initial_joint_mse": outcome.transfer.initial_joint_mse,
+            "weight_change": outcome.transfer.weight_change,
+            "exploratory_motions_changed": noise.as_ref().map(|n| n.motions_changed),
+            "noise_amplitudes": noise.as_ref().map(|n| &n.amplitudes),
             "checks": outcome.checks,
             "last_mechanism": if seed == 0 { json!(outcome.last_mechanism) } else { Value::Null },
         }))
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
-        let sizes = Sizes::for_settings(ctx.settings);
+        let sizes = Sizes::for_settings(ctx.settings)?;
         let typed: Vec<(&Cell, CellResult)> = typed_results(results)?;
         let group = |task: &str, c: Condition| -> Vec<&CellResult> {
             typed.iter().map(|(_, r)| r).filter(|r| r.task == task && r.condition == c).collect()
         };
         let mut summary = json!({"sizes": sizes});
         let mut reduced = Reduced::default();
+        let mut changed_min: Option<usize> = None;
         for kind in TASKS {
             let t = task_name(kind);
             let mut bars = Vec::new();
             for c in Condition::ALL {
                 let g = group(t, c);
+                summary[t][c.name()] = condition_summary(&g);
                 let it: Vec<f64> = g.iter().map(|r| r.iterations as f64).collect();
                 let rate = mean(&g.iter().map(|r| f64::from(u8::from(r.success))).collect::<Vec<_>>());
-                let secs: Vec<f64> = g.iter().map(|r| r.seconds).collect();
-                summary[t][c.name()] = json!({
-                    "iterations_mean": mean(&it),
-                    "iterations_std": std_dev(&it),
-                    "iterations_median": median(&it),
-                    "iterations_median_kaplan_meier": kaplan_meier(&iteration_observations(&g)).median(),
-                    "seconds_mean": mean(&secs),
-                    "seeds": it.len(),
-                    "success_rate": rate,
-                });
-                bars.push(Bar {
-                    label: success_label(c.name(), rate),
-                    mean: mean(&it),
-                    spread: std_dev(&it),
-                });
+                bars.push(Bar { label: success_label(c.name(), rate), mean: mean(&it), spread: std_dev(&it) });
             }
-            let (ex, ra) = (group(t, Condition::Exploratory), group(t, Condition::Random));
-            let cmp = compare_censored(&iteration_observations(&ex), &iteration_observations(&ra));
-            summary[t]["reduction_exploratory_vs_random"] = json!(cmp.reduction);
-            summary[t]["reduction_exploratory_vs_random_ci95"] = json!(cmp.ci.map(|c| [c.low, c.high]));
-            summary[t]["p_value_log_rank_exploratory_vs_random"] = json!(cmp.p());
+            let changed = group(t, Condition::Exploratory).iter().filter_map(|r| r.exploratory_motions_changed).min();
+            summary[t]["exploratory_motions_changed_min"] = json!(changed);
+            changed_min = match (changed_min, changed) {
+                (Some(a), Some(b)) => Some(a.min(b)),
+                (a, b) => a.or(b),
+            };
+            comparisons(&mut summary[t], &|c| group(t, c));
             let plot = BarPlot {
                 title: format!("{t}: learning cycles to success (cap {})", sizes.max_iterations),
                 y_label: "iterations (mean ± s.d. over seeds)".into(),
@@ -543,6 +895,8 @@ impl Experiment for Fig2_12 {
             reduced.claims.extend(claims);
             reduced.goals.extend(goals);
         }
+        summary["exploratory_motions_changed_min"] = json!(changed_min);
+        summary["exploratory_motions"] = json!(sizes.babbling_count);
         write_json(&dir.join("summary.json"), &summary)?;
         write_cells_csv(&dir.join("cells.csv"), results)?;
         reduced.figures.push(relative(dir, &variance_map(&variance_record(ctx, &sizes, 0)?, dir)?));
@@ -550,9 +904,52 @@ impl Experiment for Fig2_12 {
     }
 }
 
+/// One condition's summary: counts, censoring, medians and transfer.
+fn condition_summary(g: &[&CellResult]) -> Value {
+    let it: Vec<f64> = g.iter().map(|r| r.iterations as f64).collect();
+    let rate = mean(&g.iter().map(|r| f64::from(u8::from(r.success))).collect::<Vec<_>>());
+    let secs: Vec<f64> = g.iter().map(|r| r.seconds).collect();
+    let of = |f: fn(&CellResult) -> Option<f64>| -> Vec<f64> { g.iter().filter_map(|r| f(r)).collect() };
+    let med = |v: Vec<f64>| if v.is_empty() { Value::Null } else { json!(median(&v)) };
+    json!({
+        "seeds": it.len(),
+        "success_rate": rate,
+        "censored": g.iter().filter(|r| !r.success).count(),
+        "iterations_median": kaplan_meier(&iteration_observations(g)).median(),
+        "iterations_median_capped": median(&it),
+        "iterations_mean": mean(&it),
+        "iterations_std": std_dev(&it),
+        "seconds_mean": mean(&secs),
+        "initial_nll_median": med(of(|r| r.initial_nll)),
+        "initial_joint_mse_median": med(of(|r| r.initial_joint_mse)),
+        "weight_change_median": med(of(|r| r.weight_change)),
+    })
+}
+
+/// Log-rank comparisons of exploratory against random and the controls, and of random
+/// against none (does babbling transfer at all?), into `out`.
+fn comparisons<'a>(out: &mut Value, group: &dyn Fn(Condition) -> Vec<&'a CellResult>) {
+    let obs = |c: Condition| iteration_observations(&group(c));
+    let pairs = [
+        ("exploratory_vs_random", Condition::Exploratory, Condition::Random),
+        ("exploratory_vs_uniform", Condition::Exploratory, Condition::Uniform),
+        ("exploratory_vs_duplicates", Condition::Exploratory, Condition::Duplicates),
+        ("random_vs_none", Condition::Random, Condition::None),
+    ];
+    for (name, a, b) in pairs {
+        let cmp = compare_censored(&obs(a), &obs(b));
+        out[format!("reduction_{name}")] = json!(cmp.reduction);
+        out[format!("p_value_log_rank_{name}")] = json!(cmp.p());
+        if name == "exploratory_vs_random" {
+            out["reduction_exploratory_vs_random_ci95"] = json!(cmp.ci.map(|c| [c.low, c.high]));
+        }
+    }
+}
+
 /// The fields of a cell's result that `reduce` scores, read back typed ([`typed_results`]): a
 /// missing or mistyped field is an error naming the cell. `checks` and `last_mechanism` are
-/// not read here (the angle plot reads the latter from seed 0's result).
+/// not read here (the angle plot reads the latter from seed 0's result). The transfer fields
+/// are optional so that cells of the earlier set-up still reduce.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CellResult {
     /// `crank` or `door`.
@@ -561,12 +958,24 @@ pub struct CellResult {
     pub condition: Condition,
     /// Seed.
     pub seed: u64,
-    /// Whether the task succeeded by the cap.
+    /// Whether the task succeeded by the cap (else the cell is censored at the cap).
     pub success: bool,
-    /// First successful check, or the cap.
+    /// First success ([`first_success`]), or the cap.
     pub iterations: usize,
     /// Wall time of the learning cycle \[s\] (a failed cell's: its capped run's).
     pub seconds: f64,
+    /// Transfer: NLL per scored value at iteration 0.
+    #[serde(default)]
+    pub initial_nll: Option<f64>,
+    /// Transfer: closed-loop joint-angle MSE (scaled) at iteration 0.
+    #[serde(default)]
+    pub initial_joint_mse: Option<f64>,
+    /// Transfer: relative weight change during fine-tuning.
+    #[serde(default)]
+    pub weight_change: Option<f64>,
+    /// Noisy conditions: how many of the noisy motions differ from their source.
+    #[serde(default)]
+    pub exploratory_motions_changed: Option<usize>,
 }
 
 /// Learning cycles to success, failures censored at the cap.
@@ -589,7 +998,7 @@ fn angle_plot(
     dir: &Path,
 ) -> Result<PathBuf> {
     let task = sizes.task(kind);
-    let (_, teaching_angle) = teaching(ctx, &task)?;
+    let (_, teaching_angle) = teaching(ctx, sizes, &task)?;
     let dt = task.sample_interval;
     let to_series = |label: String, a: &[f64]| Series {
         label,
@@ -645,8 +1054,8 @@ fn setting(kind: PlanarTaskKind, sizes: &Sizes, quick: bool) -> String {
         )
     } else {
         format!(
-            "full: {} seeds, cap {}, check every {}",
-            sizes.seeds, sizes.max_iterations, sizes.check_every
+            "full: {} seeds, cap {} (censored), checks every {} searched back to {}",
+            sizes.seeds, sizes.max_iterations, sizes.check_every, sizes.resolution
         )
     }
 }
@@ -656,12 +1065,12 @@ fn setting(kind: PlanarTaskKind, sizes: &Sizes, quick: bool) -> String {
 fn claims_for(
     kind: PlanarTaskKind,
     sizes: &Sizes,
-    groups: &[Vec<&CellResult>; 3],
+    groups: &[Vec<&CellResult>; 5],
     quick: bool,
 ) -> (Vec<Claim>, Vec<Claim>) {
     let (thesis_red, thesis_secs) = thesis_numbers(kind);
     let t = task_name(kind);
-    let [_, ra, ex] = groups;
+    let [_, ra, ex, _, _] = groups;
     let cmp = compare_censored(&iteration_observations(ex), &iteration_observations(ra));
     let median = |m: Option<f64>| m.map_or("> cap".to_string(), |m| format!("{m:.0}"));
     let evidence =
@@ -686,7 +1095,7 @@ fn claims_for(
         return (claims, Vec::new());
     }
     let secs: Vec<f64> =
-        groups.iter().map(|g| mean(&g.iter().map(|r| r.seconds).collect::<Vec<_>>())).collect();
+        groups[..3].iter().map(|g| mean(&g.iter().map(|r| r.seconds).collect::<Vec<_>>())).collect();
     let time = compare_censored(&time_observations(ex), &time_observations(ra));
     let thesis_time = 1.0 - thesis_secs[2] / thesis_secs[1];
     let evidence =
@@ -749,4 +1158,120 @@ fn write_cells_csv(path: &Path, results: &[(Cell, Value)]) -> Result<()> {
 fn relative(dir: &Path, path: &Path) -> PathBuf {
     let out = dir.parent().unwrap_or(dir);
     path.strip_prefix(out).map_or_else(|_| path.to_path_buf(), Path::to_path_buf)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fake training: the state is the iteration count; `succeeds(i)` is the task's outcome.
+    fn search(cap: usize, coarse: usize, resolution: usize, succeeds: impl Fn(usize) -> bool) -> (Search, Vec<usize>) {
+        let mut checked = Vec::new();
+        let mut state = 0usize;
+        let s = first_success(
+            &mut state,
+            cap,
+            coarse,
+            resolution,
+            |it, n| {
+                *it += n;
+                Ok(0.0)
+            },
+            |it, at, _| {
+                assert_eq!(*it, at, "the state is at the checked iteration");
+                checked.push(at);
+                Ok(succeeds(at))
+            },
+        )
+        .unwrap();
+        (s, checked)
+    }
+
+    #[test]
+    fn first_success_is_found_at_the_fine_resolution_after_a_coarse_success() {
+        // Success from iteration 2347 on: coarse checks at 250, 500, ..., 2500 (first success),
+        // then a replay from 2250 checked every 10: 2260, ..., 2350.
+        let (s, checked) = search(30_000, 250, 10, |i| i >= 2347);
+        assert_eq!(s, Search { success: Some(2350), coarse: Some(2500) });
+        assert_eq!(checked.len(), 10 + 10, "{checked:?}");
+        assert_eq!(checked[9..12], [2500, 2260, 2270]);
+    }
+
+    #[test]
+    fn first_success_after_the_last_failed_coarse_check_is_what_is_searched() {
+        // A success at 1000-1010 that the coarse checks miss (1000 is checked; succeeds only on
+        // 1003..1008) is not found: the search starts from the last failed coarse check.
+        let (s, _) = search(30_000, 250, 10, |i| (1003..1008).contains(&i) || i >= 4321);
+        assert_eq!(s.success, Some(4330));
+    }
+
+    #[test]
+    fn a_cell_that_never_succeeds_is_censored_at_the_cap_with_a_check_there() {
+        let (s, checked) = search(1000, 300, 10, |_| false);
+        assert_eq!(s, Search { success: None, coarse: None });
+        assert_eq!(checked, [300, 600, 900, 1000]);
+    }
+
+    #[test]
+    fn a_replay_that_does_not_reproduce_the_success_is_an_error() {
+        let mut state = 0usize;
+        let mut calls = 0;
+        let err = first_success(
+            &mut state,
+            1000,
+            100,
+            10,
+            |it, n| {
+                *it += n;
+                Ok(0.0)
+            },
+            |_, _, _| {
+                calls += 1;
+                Ok(calls == 1)
+            },
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("did not reproduce"), "{err}");
+    }
+
+    #[test]
+    fn relative_weight_change_leaves_out_the_initial_states() {
+        let model = babble_nn::mtrnn::MtrnnSpec::preset("ch2-smtrnn").unwrap().with_io(11).validate().unwrap();
+        let a = MtrnnParams::random(&model, 2, &babble_nn::mtrnn::InitConfig::default());
+        let mut b = a.clone();
+        b.init.as_mut_slice().iter_mut().for_each(|v| *v += 1.0);
+        assert_eq!(relative_weight_change(&b, &a), 0.0);
+        b.b_out.iter_mut().for_each(|v| *v = 0.0);
+        let out_sq: f64 = a.b_out.iter().map(|v| v * v).sum();
+        let all_sq: f64 = a.tensors().iter().filter(|(n, _)| *n != "init").flat_map(|(_, t)| t.iter()).map(|v| v * v).sum();
+        assert!((relative_weight_change(&b, &a) - (out_sq / all_sq).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_default_setup_is_the_thesis_s_and_the_earlier_one_stays_selectable() {
+        let s = Setup::default();
+        assert!(s.planar.stiff_joints, "§2.5.2.1: stiff joints");
+        assert_eq!(s.teacher_ratio, 0.0, "eq. 2.13: closed loop");
+        assert!(matches!(s.babbling_optimiser.method, babble_nn::optim::Method::Momentum { .. }), "§2.5.1.1");
+        assert!(matches!(s.babbling_data, BabblingData::Fixed { .. }), "§2.5.3: only the network varies");
+        let e = Setup::earlier();
+        assert!(!e.planar.stiff_joints && e.teacher_ratio == 0.5 && e.babbling_data == BabblingData::PerSeed);
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/explore_earlier.toml"))
+            .unwrap();
+        assert_eq!(crate::config::parse::<Setup>(&text, "explore_earlier.toml").unwrap(), e);
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/explore.toml")).unwrap();
+        assert_eq!(crate::config::parse::<Setup>(&text, "explore.toml").unwrap(), s);
+    }
+
+    #[test]
+    fn a_bad_setup_field_is_refused_by_name() {
+        let err = crate::configs::find(SETUP_KIND).unwrap().check("teacher_ratio = 1.5\n", "x.toml").unwrap_err();
+        assert_eq!(err.field.as_deref(), Some("teacher_ratio"), "{err}");
+        let err = crate::configs::find(SETUP_KIND)
+            .unwrap()
+            .check("[exploration]\nsigma2 = -1.0\n", "x.toml")
+            .unwrap_err();
+        assert_eq!(err.field.as_deref(), Some("sigma2"), "{err}");
+    }
 }

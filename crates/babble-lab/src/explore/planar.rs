@@ -20,9 +20,13 @@
 //! URDF's upper limit; the locking band lets it sit up to `hold_band` beyond.) Gravity is then normal to the plane of motion and loads only the locked
 //! joints, as an arm resting on a desk would.
 //!
-//! **Stiff joints.** The arm is driven by PD torque (eq. 2.7) during the whole motion (no
-//! switch to passive motion as in §2.3.2); the joints' own damping and Coulomb friction are
-//! the model's (§2.3.1). The shipped model has no series elasticity, so nothing else changes.
+//! **Stiff joints.** "All joints were stiff instead of flexible joint" (§2.5.2.1): with
+//! [`PlanarConfig::stiff_joints`] (default) every joint's passive terms of §2.3.1, the spring
+//! k, the viscous damping d and the Coulomb friction c, are removed
+//! ([`babble_sim::JointPassive::NONE`]), so only the PD torque (eq. 2.7), gravity (normal to the
+//! plane, on the locked joints) and the mechanism act. The arm is driven by PD torque during the
+//! whole motion (no switch to passive motion as in §2.3.2). With `stiff_joints = false` the
+//! shipped model's k, d and c as printed (babble's earlier set-up) stay on.
 //!
 //! **End effector.** The model's end-effector frame is the wrist centre, on the axis of joint 6,
 //! so the 2D EE position depends on q2 and q4 only; q6 (the hand's orientation in the plane)
@@ -30,7 +34,9 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use babble_sim::{ArmData, ArmModel, Mechanism, PdGains, Sensors, SimParams, Simulator, kinematics};
+use babble_sim::{
+    ArmData, ArmModel, JointPassive, Mechanism, PdGains, Sensors, SimParams, Simulator, kinematics,
+};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -58,12 +64,16 @@ pub struct PlanarConfig {
     /// Lock the held joints in the simulator (module docs). Default true; false holds them by
     /// the narrowed limits alone.
     pub lock_held: bool,
+    /// Stiff joints: no k, d, c on any joint (§2.5.2.1, module docs). Default true; false keeps
+    /// the flexible-joint terms of §2.3.1 as printed (babble's earlier set-up).
+    pub stiff_joints: bool,
     /// PD gains of eq. 2.7 for all 7 joints (held ones included). Default 1000 N m/rad and
     /// 50 N m s/rad (babble's ACTOROID defaults; the thesis gives none).
     pub gains: PdGains,
-    /// Joint velocities are mapped from [−v, v] [rad/s]. Default 16.0 (babble's; random planar
-    /// babbling peaks at 11.6 rad/s (seed 0, `examples/explore_probe.rs`) and above 12 rad/s
-    /// for other seeds; the babbling tests check the range).
+    /// Joint velocities are mapped from [−v, v] [rad/s]. Default 30.0 (babble's: stiff random
+    /// planar babbling peaks at 24.2 rad/s over the first 30 motions of seeds 0-19,
+    /// `examples/explore_probe.rs babble-seeds 20`; the flexible-joint set-up peaked at
+    /// 11.6 rad/s (seed 0) and used 16; the babbling tests check the range).
     pub velocity_bound: f64,
     /// Joint torques are mapped from [−t, t] [N m]. Default 200 (the URDF effort limit).
     pub torque_bound: f64,
@@ -82,8 +92,9 @@ impl Default for PlanarConfig {
             held_angles: [FRAC_PI_2, FRAC_PI_2, FRAC_PI_2, 0.0],
             hold_band: 1e-4,
             lock_held: true,
+            stiff_joints: true,
             gains: PdGains::default(),
-            velocity_bound: 16.0,
+            velocity_bound: 30.0,
             torque_bound: 200.0,
             workspace_min: [-0.6, -0.8],
             workspace_max: [0.6, 0.2],
@@ -116,10 +127,16 @@ impl PlanarConfig {
         Ok(())
     }
 
-    /// The ACTOROID model with the held joints locked (module docs).
+    /// The ACTOROID model with the held joints' limits narrowed and, with
+    /// [`PlanarConfig::stiff_joints`], no passive joint terms (module docs).
     pub fn model(&self) -> Result<ArmModel> {
         self.validate("planar config")?;
         let mut model = ArmModel::actoroid()?;
+        if self.stiff_joints {
+            for j in 0..model.dof() {
+                model = model.with_passive(j, JointPassive::NONE)?;
+            }
+        }
         for (k, &j) in HELD.iter().enumerate() {
             let a = self.held_angles[k];
             model = model.with_limits(j, a - self.hold_band, a + self.hold_band)?;
@@ -274,6 +291,19 @@ mod tests {
                 assert!(axis.z.abs() > 1.0 - 1e-12, "joint {} axis {axis:?}", j + 1);
             }
         }
+    }
+
+    #[test]
+    fn stiff_joints_have_no_spring_damping_or_friction_and_the_flexible_set_up_keeps_them() {
+        // §2.5.2.1: "all joints were stiff instead of flexible joint".
+        let stiff = PlanarConfig::default().model().unwrap();
+        assert!(stiff.joints().iter().all(|j| j.passive == JointPassive::NONE));
+        let flexible = PlanarConfig { stiff_joints: false, ..Default::default() }.model().unwrap();
+        let urdf = ArmModel::actoroid().unwrap();
+        for (f, u) in flexible.joints().iter().zip(urdf.joints()) {
+            assert_eq!(f.passive, u.passive);
+        }
+        assert!(urdf.joints().iter().any(|j| j.passive.friction > 0.0 && j.passive.stiffness > 0.0));
     }
 
     #[test]

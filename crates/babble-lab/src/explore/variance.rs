@@ -79,6 +79,17 @@ pub fn adam(lr: f64) -> OptimiserConfig {
     }
 }
 
+/// Gradient descent with momentum `mu` at learning rate `lr` (weights and initial states), the
+/// thesis's S-MTRNN optimiser (§2.5.1.1) on the summed NLL of eq. 2.16.
+pub fn momentum(lr: f64, mu: f64) -> OptimiserConfig {
+    OptimiserConfig {
+        method: Method::Momentum { momentum: mu },
+        learning_rate: lr,
+        init_learning_rate: lr,
+        clip_norm: None,
+    }
+}
+
 /// A fresh `ch2-smtrnn` network (Table 2.4) for `set` with the seed of `config.init`.
 pub fn fresh_smtrnn(set: &SequenceSet, config: &SmtrnnTraining) -> Result<TrainedModel> {
     let tc = TrainingConfig { preset: "ch2-smtrnn".into(), init: config.init.clone(), ..Default::default() };
@@ -141,21 +152,31 @@ pub fn variance_deg2(set: &SequenceSet, c: usize, v: f64) -> f64 {
     v * (factor.to_degrees()).powi(2)
 }
 
-/// Mean joint-angle variance [deg²] at each step t = 1.. of a variance matrix.
-fn joint_variance_per_step(set: &SequenceSet, v: &Matrix) -> Vec<f64> {
+/// The unit a variance is reported in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unit {
+    /// The network's own units: `v` of eq. 2.12 for the [0.1, 0.9]-scaled channel.
+    Scaled,
+    /// deg² of the physical joint angle ([`variance_deg2`]).
+    Deg2,
+}
+
+/// Mean joint-angle variance (in `unit`) at each step t = 1.. of a variance matrix.
+fn joint_variance_per_step(set: &SequenceSet, v: &Matrix, unit: Unit) -> Vec<f64> {
+    let convert = |c: usize, x: f64| if unit == Unit::Deg2 { variance_deg2(set, c, x) } else { x };
     (1..v.rows())
         .map(|t| {
             let row = v.row(t);
-            (0..JOINT_ANGLES).map(|c| variance_deg2(set, c, row[c])).sum::<f64>() / JOINT_ANGLES as f64
+            (0..JOINT_ANGLES).map(|c| convert(c, row[c])).sum::<f64>() / JOINT_ANGLES as f64
         })
         .collect()
 }
 
-/// Per-sequence, per-step mean joint-angle variance \[deg²\] of the sequences `model` was
+/// Per-sequence, per-step mean joint-angle variance (in `unit`) of the sequences `model` was
 /// trained on (sequence k uses learned initial state k).
-pub fn trained_variance(model: &TrainedModel, set: &SequenceSet) -> Result<Vec<Vec<f64>>> {
+pub fn trained_variance(model: &TrainedModel, set: &SequenceSet, unit: Unit) -> Result<Vec<Vec<f64>>> {
     (0..set.sequences.len())
-        .map(|k| Ok(joint_variance_per_step(set, &variance_rows(model, set, k, InitialState::Sequence(k))?)))
+        .map(|k| Ok(joint_variance_per_step(set, &variance_rows(model, set, k, InitialState::Sequence(k))?, unit)))
         .collect()
 }
 
@@ -165,6 +186,7 @@ pub fn unseen_variance(
     model: &TrainedModel,
     set: &SequenceSet,
     inference: &InferenceConfig,
+    unit: Unit,
 ) -> Result<Vec<Vec<f64>>> {
     nn_sequences(set, 0)
         .iter()
@@ -172,7 +194,7 @@ pub fn unseen_variance(
         .map(|(k, seq)| {
             let inferred = mtrnn::infer_initial_state(&model.model, &model.params, seq, inference)?;
             let v = variance_rows(model, set, k, InitialState::Code(&inferred.code))?;
-            Ok(joint_variance_per_step(set, &v))
+            Ok(joint_variance_per_step(set, &v, unit))
         })
         .collect()
 }

@@ -3,6 +3,7 @@
 //! one process: [`plan`] writes one `babble run-cell` command per cell, [`run_cell`] runs one,
 //! [`reduce_all`] merges them.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -33,6 +34,10 @@ pub struct Settings {
     /// `reproduce.json` written before the setting existed ran under `literal` and reads so.
     #[serde(default = "literal")]
     pub joint_model: JointModel,
+    /// Experiment configs by kind (`explore` for Figure 2.12's set-up), each the resolved,
+    /// checked config (`babble plan --config FILE`); an absent kind means its defaults.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub configs: BTreeMap<String, serde_json::Value>,
 }
 
 /// The joint model of runs recorded before [`Settings::joint_model`] existed.
@@ -43,7 +48,14 @@ fn literal() -> JointModel {
 impl Settings {
     /// Settings of a run of `experiments` (no cell filter).
     pub fn new(quick: bool, seeds: Option<usize>, experiments: Vec<String>) -> Self {
-        Self { quick, seeds, experiments, cells: None, joint_model: JointModel::default() }
+        Self {
+            quick,
+            seeds,
+            experiments,
+            cells: None,
+            joint_model: JointModel::default(),
+            configs: BTreeMap::new(),
+        }
     }
 
     /// Refuses settings that would run nothing: `--seeds 0`.
@@ -52,6 +64,17 @@ impl Settings {
             return Err(usage("--seeds", "must be at least 1, got 0 (a run with no seeds has no results)"));
         }
         Ok(())
+    }
+
+    /// The run's config of `kind`, if it has one (`None`: the kind's defaults).
+    pub fn config<T: serde::de::DeserializeOwned>(&self, kind: &str) -> Result<Option<T>> {
+        self.configs
+            .get(kind)
+            .map(|v| {
+                serde_json::from_value(v.clone())
+                    .map_err(|e| usage(&format!("--config ({kind})"), format!("cannot be read back: {e}")))
+            })
+            .transpose()
     }
 
     /// `n` unless `--seeds` overrides it.

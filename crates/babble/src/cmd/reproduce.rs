@@ -31,16 +31,29 @@ pub struct RunSelection {
     /// `passive-rich` (default: c and d in N cm) or `literal` (N m as printed).
     #[arg(long, value_enum, default_value_t = JointModelArg::PassiveRich)]
     pub joint_model: JointModelArg,
+    /// An experiment's config file (e.g. `configs/explore_earlier.toml` for Figure 2.12's
+    /// set-up; the kind is the file's stem or its part before the first `_`); repeatable. It is
+    /// checked like `babble config check` and stored, resolved, in the run's settings.
+    #[arg(long, value_name = "FILE")]
+    pub config: Vec<PathBuf>,
 }
 
 impl RunSelection {
     /// The run's settings, `experiments` as named (the runner adds their dependencies).
-    fn settings(&self) -> Settings {
-        Settings {
+    fn settings(&self) -> anyhow::Result<Settings> {
+        let mut configs = std::collections::BTreeMap::new();
+        for path in &self.config {
+            let kind = babble_lab::configs::kind_of_path(path)?;
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| UsageError(format!("{}: cannot read: {e}", path.display())))?;
+            configs.insert(kind.name.to_string(), kind.resolve(&text, &path.display().to_string())?);
+        }
+        Ok(Settings {
             cells: self.cells.clone(),
             joint_model: self.joint_model.into(),
+            configs,
             ..Settings::new(self.quick, self.seeds, self.ids.clone())
-        }
+        })
     }
 }
 
@@ -84,7 +97,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     if ids.is_empty() {
         return Err(UsageError("no experiments are implemented yet".into()).into());
     }
-    let settings = Settings { experiments: ids.clone(), ..run.settings() };
+    let settings = Settings { experiments: ids.clone(), ..run.settings()? };
     let selected: Vec<&dyn reproduce::Experiment> =
         ids.iter().filter_map(|id| experiments.iter().find(|e| e.id() == id)).copied().collect();
     // Everything the command line chose is checked before the folder is made.
@@ -143,6 +156,14 @@ fn check_resumable(dir: &std::path::Path, old: &Settings, settings: &Settings) -
         ))
         .into());
     }
+    if old.configs != settings.configs {
+        return Err(UsageError(format!(
+            "{} was started with other experiment configs ({:?}); pass the same --config files to resume it",
+            dir.display(),
+            old.configs.keys().collect::<Vec<_>>()
+        ))
+        .into());
+    }
     if old.experiments != settings.experiments {
         return Err(UsageError(format!(
             "{} holds a run of {} (with dependencies), not {}; name the same experiments to resume it",
@@ -185,7 +206,7 @@ pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
         Format::Shell => PlanFormat::Shell,
     };
     let exe = std::env::current_exe().map_or_else(|_| "babble".to_string(), |p| p.display().to_string());
-    let n = reproduce::plan(&experiments, &args.run.settings(), &args.out, &exe, format)
+    let n = reproduce::plan(&experiments, &args.run.settings()?, &args.out, &exe, format)
         .map_err(|e| UsageError(e.to_string()))?;
     println!("{n} commands in {}", args.out.join("plan/commands.txt").display());
     Ok(())
