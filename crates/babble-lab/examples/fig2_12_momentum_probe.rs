@@ -38,7 +38,12 @@ fn main() {
     println!("{what}: {} sequences, {iterations} iterations, closed loop", set.sequences.len());
     for &lr in &rates {
         for mu in [0.5, 0.9] {
-            let t = SmtrnnTraining { iterations, optimiser: momentum(lr, mu), teacher_ratio: 0.0, ..Default::default() };
+            let t = SmtrnnTraining {
+                iterations,
+                optimiser: momentum(lr, mu),
+                teacher_ratio: 0.0,
+                ..Default::default()
+            };
             let clock = Instant::now();
             let start = fresh_smtrnn(&set, &t).expect("net");
             match train_smtrnn(start, &set, &t) {

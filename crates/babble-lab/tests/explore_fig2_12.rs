@@ -74,7 +74,9 @@ fn quick_fig2_12_writes_the_summary_and_figures() {
     for task in ["crank", "door"] {
         for c in Condition::ALL {
             let s = &summary[task][c.name()];
-            for key in ["iterations_mean", "iterations_std", "seconds_mean", "seeds", "success_rate", "censored"] {
+            for key in
+                ["iterations_mean", "iterations_std", "seconds_mean", "seeds", "success_rate", "censored"]
+            {
                 assert!(s[key].is_number(), "{task}/{}: {key} missing in {s}", c.name());
             }
             // The Kaplan-Meier median: null when fewer than half the seeds succeed by the cap.

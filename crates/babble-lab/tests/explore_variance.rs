@@ -5,10 +5,10 @@
 
 use babble_lab::explore::babbling::{
     self, ExplorationConfig, PlanarBabblingConfig, VarianceUnits, exploratory_plans, noise_amplitude,
-    plan_change_deg,
+    noisy_plans, plan_change_deg, uniform_amplitudes,
 };
 use babble_lab::explore::variance::{
-    SmtrnnTraining, adam, fresh_smtrnn, sequence_means, train_smtrnn, trained_variance, unseen_variance, Unit,
+    SmtrnnTraining, Unit, adam, fresh_smtrnn, sequence_means, train_smtrnn, trained_variance, unseen_variance,
 };
 use babble_nn::mtrnn::InferenceConfig;
 
@@ -40,18 +40,26 @@ fn exploratory_noise_is_larger_where_the_predicted_variance_is_larger() {
     let (model, _) = train_smtrnn(fresh_smtrnn(&set, &t).unwrap(), &set, &t).unwrap();
     let v = sequence_means(&trained_variance(&model, &set, Unit::Scaled).unwrap());
     let limits = (vec![-100.0; 3], vec![100.0; 3]); // no clamping: the noise itself is compared
-    // Many noise draws per motion, so the mean |change| follows the amplitude a_i.
+    // Many noise draws per motion (400 desired angles of 3 joints).
     let long: Vec<_> = plans
         .iter()
         .map(|p| babbling::MotionPlan { start: p.start, targets: vec![p.targets[0]; 400] })
         .collect();
-    let new = exploratory_plans(&ExplorationConfig::default(), &long, &v, &limits).unwrap();
+    let config = ExplorationConfig::default();
+    let new = exploratory_plans(&config, &long, &v, &limits).unwrap();
+    // The `uniform` control draws the same noise at amplitude 1: the ratio of the changes is a_i.
+    let uniform = noisy_plans(&config, &long, &uniform_amplitudes(long.len()), &limits);
     let change: Vec<f64> = new.iter().zip(&long).map(|(n, o)| plan_change_deg(n, o)).collect();
+    let change_u: Vec<f64> = uniform.iter().zip(&long).map(|(n, o)| plan_change_deg(n, o)).collect();
     let (hi, lo) = (
         (0..v.len()).max_by(|&a, &b| v[a].total_cmp(&v[b])).unwrap(),
         (0..v.len()).min_by(|&a, &b| v[a].total_cmp(&v[b])).unwrap(),
     );
     let a = |i: usize| noise_amplitude(VarianceUnits::Scaled, mean(&v), v[i]).unwrap();
     assert!(a(hi) > a(lo), "amplitudes {:?} from variances {v:?}", (a(hi), a(lo)));
-    assert!(change[hi] > change[lo], "changes {change:?} for variances {v:?}");
+    for i in 0..v.len() {
+        assert!(change[i] > 0.0, "motion {i} unchanged: {change:?}");
+        assert!((change[i] / change_u[i] - a(i)).abs() < 1e-9, "motion {i}: {change:?} / {change_u:?}");
+    }
+    assert!(change[hi] / change_u[hi] > change[lo] / change_u[lo], "{change:?} / {change_u:?} for {v:?}");
 }

@@ -245,3 +245,43 @@ fn every_file_of_a_train_run_and_an_autoencoder_is_written_0644_under_umask_022(
     }
     assert!(files >= 6, "{files} files");
 }
+
+#[test]
+fn plan_with_an_explore_config_stores_it_resolved_and_refuses_a_bad_field_by_name() {
+    // Figure 2.12's set-up (issue #22) reaches the cells through the run's settings.
+    let dir = tempfile::tempdir().unwrap();
+    let earlier = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/explore_earlier.toml");
+    let out = dir.path().join("run");
+    let ok = babble(&[
+        "plan",
+        "fig2.12",
+        "--quick",
+        "--config",
+        earlier.to_str().unwrap(),
+        "--format",
+        "shell",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(ok.status.code(), Some(0), "{}", stderr(&ok));
+    let settings: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("reproduce.json")).unwrap()).unwrap();
+    let explore = &settings["configs"]["explore"];
+    assert_eq!(explore["teacher_ratio"], 0.5, "{settings}");
+    assert_eq!(explore["planar"]["stiff_joints"], false, "{settings}");
+    assert_eq!(explore["exploration"]["sigma2"], 15.0, "defaults filled in: {settings}");
+    let bad = dir.path().join("explore_bad.toml");
+    std::fs::write(&bad, "[exploration]\nunits = \"kelvin\"\n").unwrap();
+    let res = babble(&[
+        "plan",
+        "fig2.12",
+        "--quick",
+        "--config",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(res.status.code(), Some(2), "{}", stderr(&res));
+    let err = stderr(&res);
+    assert!(err.contains("explore_bad.toml") && err.contains("exploration.units"), "{err}");
+}

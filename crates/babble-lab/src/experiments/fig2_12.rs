@@ -94,7 +94,8 @@ pub enum Condition {
 
 impl Condition {
     /// All conditions, in the figure's order (the thesis's three, then the controls).
-    pub const ALL: [Condition; 5] = [Self::None, Self::Random, Self::Exploratory, Self::Duplicates, Self::Uniform];
+    pub const ALL: [Condition; 5] =
+        [Self::None, Self::Random, Self::Exploratory, Self::Duplicates, Self::Uniform];
 
     /// The id used in cells and summaries.
     pub fn name(self) -> &'static str {
@@ -215,7 +216,10 @@ impl Setup {
             fine_tune_optimiser: adam(3e-3),
             teacher_ratio: 0.5,
             babbling_data: BabblingData::PerSeed,
-            exploration: ExplorationConfig { units: VarianceUnits::Deg2Clamped, ..ExplorationConfig::default() },
+            exploration: ExplorationConfig {
+                units: VarianceUnits::Deg2Clamped,
+                ..ExplorationConfig::default()
+            },
         }
     }
 
@@ -230,9 +234,10 @@ impl Setup {
                 format!("must be in [0, 1], got {}", self.teacher_ratio),
             ));
         }
-        for (field, o) in
-            [("babbling_optimiser", &self.babbling_optimiser), ("fine_tune_optimiser", &self.fine_tune_optimiser)]
-        {
+        for (field, o) in [
+            ("babbling_optimiser", &self.babbling_optimiser),
+            ("fine_tune_optimiser", &self.fine_tune_optimiser),
+        ] {
             o.check().map_err(|e| ConfigError::field(origin, field, e.to_string()))?;
         }
         Ok(())
@@ -874,9 +879,14 @@ impl Experiment for Fig2_12 {
                 summary[t][c.name()] = condition_summary(&g);
                 let it: Vec<f64> = g.iter().map(|r| r.iterations as f64).collect();
                 let rate = mean(&g.iter().map(|r| f64::from(u8::from(r.success))).collect::<Vec<_>>());
-                bars.push(Bar { label: success_label(c.name(), rate), mean: mean(&it), spread: std_dev(&it) });
+                bars.push(Bar {
+                    label: success_label(c.name(), rate),
+                    mean: mean(&it),
+                    spread: std_dev(&it),
+                });
             }
-            let changed = group(t, Condition::Exploratory).iter().filter_map(|r| r.exploratory_motions_changed).min();
+            let changed =
+                group(t, Condition::Exploratory).iter().filter_map(|r| r.exploratory_motions_changed).min();
             summary[t]["exploratory_motions_changed_min"] = json!(changed);
             changed_min = match (changed_min, changed) {
                 (Some(a), Some(b)) => Some(a.min(b)),
@@ -1165,7 +1175,12 @@ mod tests {
     use super::*;
 
     /// A fake training: the state is the iteration count; `succeeds(i)` is the task's outcome.
-    fn search(cap: usize, coarse: usize, resolution: usize, succeeds: impl Fn(usize) -> bool) -> (Search, Vec<usize>) {
+    fn search(
+        cap: usize,
+        coarse: usize,
+        resolution: usize,
+        succeeds: impl Fn(usize) -> bool,
+    ) -> (Search, Vec<usize>) {
         let mut checked = Vec::new();
         let mut state = 0usize;
         let s = first_success(
@@ -1236,14 +1251,16 @@ mod tests {
 
     #[test]
     fn relative_weight_change_leaves_out_the_initial_states() {
-        let model = babble_nn::mtrnn::MtrnnSpec::preset("ch2-smtrnn").unwrap().with_io(11).validate().unwrap();
+        let model =
+            babble_nn::mtrnn::MtrnnSpec::preset("ch2-smtrnn").unwrap().with_io(11).validate().unwrap();
         let a = MtrnnParams::random(&model, 2, &babble_nn::mtrnn::InitConfig::default());
         let mut b = a.clone();
         b.init.as_mut_slice().iter_mut().for_each(|v| *v += 1.0);
         assert_eq!(relative_weight_change(&b, &a), 0.0);
         b.b_out.iter_mut().for_each(|v| *v = 0.0);
         let out_sq: f64 = a.b_out.iter().map(|v| v * v).sum();
-        let all_sq: f64 = a.tensors().iter().filter(|(n, _)| *n != "init").flat_map(|(_, t)| t.iter()).map(|v| v * v).sum();
+        let all_sq: f64 =
+            a.tensors().iter().filter(|(n, _)| *n != "init").flat_map(|(_, t)| t.iter()).map(|v| v * v).sum();
         assert!((relative_weight_change(&b, &a) - (out_sq / all_sq).sqrt()).abs() < 1e-12);
     }
 
@@ -1256,17 +1273,22 @@ mod tests {
         assert!(matches!(s.babbling_data, BabblingData::Fixed { .. }), "§2.5.3: only the network varies");
         let e = Setup::earlier();
         assert!(!e.planar.stiff_joints && e.teacher_ratio == 0.5 && e.babbling_data == BabblingData::PerSeed);
-        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/explore_earlier.toml"))
-            .unwrap();
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../configs/explore_earlier.toml"
+        ))
+        .unwrap();
         assert_eq!(crate::config::parse::<Setup>(&text, "explore_earlier.toml").unwrap(), e);
         let text =
-            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/explore.toml")).unwrap();
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/explore.toml"))
+                .unwrap();
         assert_eq!(crate::config::parse::<Setup>(&text, "explore.toml").unwrap(), s);
     }
 
     #[test]
     fn a_bad_setup_field_is_refused_by_name() {
-        let err = crate::configs::find(SETUP_KIND).unwrap().check("teacher_ratio = 1.5\n", "x.toml").unwrap_err();
+        let err =
+            crate::configs::find(SETUP_KIND).unwrap().check("teacher_ratio = 1.5\n", "x.toml").unwrap_err();
         assert_eq!(err.field.as_deref(), Some("teacher_ratio"), "{err}");
         let err = crate::configs::find(SETUP_KIND)
             .unwrap()

@@ -176,7 +176,9 @@ fn joint_variance_per_step(set: &SequenceSet, v: &Matrix, unit: Unit) -> Vec<f64
 /// trained on (sequence k uses learned initial state k).
 pub fn trained_variance(model: &TrainedModel, set: &SequenceSet, unit: Unit) -> Result<Vec<Vec<f64>>> {
     (0..set.sequences.len())
-        .map(|k| Ok(joint_variance_per_step(set, &variance_rows(model, set, k, InitialState::Sequence(k))?, unit)))
+        .map(|k| {
+            Ok(joint_variance_per_step(set, &variance_rows(model, set, k, InitialState::Sequence(k))?, unit))
+        })
         .collect()
 }
 
