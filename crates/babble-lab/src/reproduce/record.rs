@@ -142,7 +142,10 @@ fn read_run(registry: &[&dyn Experiment], run: &Path) -> Result<Vec<RecordedExpe
             match exp.reduce(&ctx, &results, &dir) {
                 Ok(reduced) => e.claims = reduced.claims,
                 Err(err) => {
-                    e.error = Some(err.to_string().replace(&scratch.path().display().to_string(), "…"))
+                    // Paths as seen from the run's folder: the text must not depend on where
+                    // the record was read from (docs/results.md is compared with it).
+                    let text = err.to_string().replace(&scratch.path().display().to_string(), "…");
+                    e.error = Some(text.replace(&format!("{}/", run.display()), &format!("{name}/")))
                 }
             }
         }
