@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::arm_channels::{ArmScalingConfig, push_row};
 use crate::config::ConfigError;
-use crate::configs::Validate;
+use crate::config::Validate;
 use crate::dataset::{Sequence, SequenceSet};
 use crate::error::Result;
 

@@ -20,6 +20,12 @@ use std::path::Path;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
+/// A config that can check its own values after parsing (linfa's `Params::check`).
+pub trait Validate {
+    /// Refuses impossible values, naming the field; `origin` names the file.
+    fn validate(&self, origin: &str) -> Result<(), ConfigError>;
+}
+
 /// A config that cannot be used: where it is and what is wrong.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{}", self.render())]

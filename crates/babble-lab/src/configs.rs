@@ -13,14 +13,8 @@
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::config::{self, ConfigError};
+use crate::config::{self, ConfigError, Validate};
 use crate::memory::MemoryEstimate;
-
-/// A config that can check its own values after parsing (linfa's `Params::check`).
-pub trait Validate {
-    /// Refuses impossible values, naming the field; `origin` names the file.
-    fn validate(&self, origin: &str) -> Result<(), ConfigError>;
-}
 
 /// One named config kind.
 #[derive(Debug, Clone, Copy)]

@@ -15,6 +15,7 @@ pub mod dataset;
 pub mod error;
 pub mod experiments;
 pub mod explore;
+pub mod features;
 pub mod memory;
 pub mod output;
 pub mod plot;

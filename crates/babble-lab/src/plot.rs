@@ -7,6 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
+use babble_table::picture::encode_rgb_png;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -110,27 +111,9 @@ fn save(stem: &Path, fig: &impl Figure) -> Result<[PathBuf; 2]> {
     }
     write_atomic(
         &png_path,
-        &encode_png(&rgb, SIZE.0, SIZE.1, png::ColorType::Rgb).map_err(|e| plot_err(&png_path, e))?,
+        &encode_rgb_png(&rgb, SIZE.0 as usize, SIZE.1 as usize).map_err(|e| plot_err(&png_path, e))?,
     )?;
     Ok([svg_path, png_path])
-}
-
-/// Encodes 8-bit pixels (`Rgb` or `Grayscale`, row-major) as a PNG file in memory.
-pub fn encode_png(
-    pixels: &[u8],
-    width: u32,
-    height: u32,
-    color: png::ColorType,
-) -> std::result::Result<Vec<u8>, String> {
-    let mut out = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut out, width, height);
-        enc.set_color(color);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut w = enc.write_header().map_err(|e| e.to_string())?;
-        w.write_image_data(pixels).map_err(|e| e.to_string())?;
-    }
-    Ok(out)
 }
 
 fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {

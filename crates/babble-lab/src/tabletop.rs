@@ -8,8 +8,8 @@ use std::path::Path;
 use babble_nn::matrix::Matrix;
 use babble_table::{Dataset, ToolKind, WorldParams, generate_dataset};
 
+use crate::config::Validate;
 use crate::config::{self, ConfigError};
-use crate::configs::Validate;
 use crate::error::Result;
 use crate::memory::{self, TableRun};
 

@@ -4,7 +4,8 @@
 //! the motions generated from an initial state and a target image (eq. 3.4), executed in the
 //! tabletop world, bring the object toward the target more often than motions from a random
 //! training code (fig3.12); the twins of the teaching data branch in Cs only after a few steps
-//! (fig3.8); Ce(0) separates pulling from swinging (fig3.9); every figure and GIF is written.
+//! (fig3.8); Ce(0) separates pulling from swinging (fig3.9); every figure and GIF is written;
+//! Figure 3.13 scores the one autoencoder the other figures encode with.
 
 use std::path::Path;
 use std::sync::OnceLock;
@@ -21,8 +22,10 @@ fn run() -> &'static Path {
     static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
     DIR.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
-        let ids: Vec<String> =
-            ["fig3.6", "fig3.8", "fig3.9", "fig3.11", "fig3.12"].iter().map(|s| s.to_string()).collect();
+        let ids: Vec<String> = ["fig3.6", "fig3.8", "fig3.9", "fig3.11", "fig3.12", "fig3.13"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
         run_experiments(&registry(), &Settings::new(true, None, ids.clone()), dir.path(), 2, &Silent)
             .unwrap();
         dir
@@ -36,6 +39,22 @@ fn summary(id: &str) -> Value {
 
 fn num(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+#[test]
+fn figure_3_13_scores_the_autoencoder_that_figure_3_12_encodes_with() {
+    let cache = run().join("cache");
+    let autoencoders: Vec<String> = std::fs::read_dir(&cache)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|name| name.contains("autoencoder"))
+        .collect();
+    assert_eq!(autoencoders.len(), 1, "one trained autoencoder in the run's cache: {autoencoders:?}");
+    assert!(autoencoders[0].starts_with("ch3-autoencoder-"), "{autoencoders:?}");
+    let training: Value = read_json(&cache.join(&autoencoders[0]).join("training.json")).unwrap();
+    let s = summary("fig3.13");
+    assert_eq!(s["training_seconds"], training["seconds"], "fig3.13 reports that artefact's training");
+    assert!(num(&s["trained_mse"]) < num(&s["mean_image_baseline"]["trained_mse"]));
 }
 
 #[test]

@@ -464,6 +464,24 @@ fn column_block<const W: usize>(out: &mut [f64], x: &[f64], m: &[f64], c0: usize
     out[c0..c0 + W].copy_from_slice(&acc);
 }
 
+/// `sum_{i < n} f(i)` accumulated in 8 interleaved partial sums (`i mod 8`), added at the end:
+/// a fixed order, so deterministic, and one the compiler can vectorise (a single running sum
+/// is a chain of dependent additions it may not reorder). Call inside [`simd`].
+#[inline(always)]
+pub(crate) fn lane_sum(n: usize, f: impl Fn(usize) -> f64) -> f64 {
+    let mut acc = [0.0; 8];
+    let whole = n - n % 8;
+    for i0 in (0..whole).step_by(8) {
+        for (k, a) in acc.iter_mut().enumerate() {
+            *a += f(i0 + k);
+        }
+    }
+    for (k, i) in (whole..n).enumerate() {
+        acc[k] += f(i);
+    }
+    acc.iter().sum()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -12,12 +12,15 @@
 //! clipping:          g <- g * min(1, c / ||g||)   over all tensors together
 //! ```
 //!
+//! The optimiser owns its learning rates: each [`Tensor`] names which of the config's two rates
+//! it takes ([`Rate`]), and the config is checked once, when the [`Optimiser`] is made.
+//!
 //! ```
-//! use babble_nn::optim::{Method, Optimiser, OptimiserConfig, Tensor};
+//! use babble_nn::optim::{Method, Optimiser, OptimiserConfig, Rate, Tensor};
 //! let config = OptimiserConfig { method: Method::GradientDescent, learning_rate: 0.1, ..Default::default() };
 //! let mut opt = Optimiser::new(config).unwrap();
 //! let mut w = vec![1.0];
-//! opt.step(&mut [Tensor { values: &mut w, grad: &[2.0], learning_rate: 0.1 }]);
+//! opt.step(&mut [Tensor { values: &mut w, grad: &[2.0], rate: Rate::Weights }]);
 //! assert!((w[0] - 0.8).abs() < 1e-15);
 //! ```
 
@@ -105,15 +108,24 @@ impl OptimiserConfig {
     }
 }
 
-/// One parameter tensor with its gradient and learning rate.
+/// Which of the config's learning rates a tensor is updated with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rate {
+    /// [`OptimiserConfig::learning_rate`]: weights and biases (eq. 2.5).
+    Weights,
+    /// [`OptimiserConfig::init_learning_rate`]: per-sequence initial states (eq. 2.6).
+    InitialStates,
+}
+
+/// One parameter tensor with its gradient.
 #[derive(Debug)]
 pub struct Tensor<'a> {
     /// The values, updated in place.
     pub values: &'a mut [f64],
     /// `dE/dvalues`, same length.
     pub grad: &'a [f64],
-    /// Learning rate for this tensor.
-    pub learning_rate: f64,
+    /// Which learning rate of the optimiser's config this tensor takes.
+    pub rate: Rate,
 }
 
 /// Optimiser state (moments per tensor, by position in the slice passed to [`Optimiser::step`]).
@@ -165,7 +177,10 @@ impl Optimiser {
     }
 
     fn update(&mut self, k: usize, t: &mut Tensor<'_>) {
-        let alpha = t.learning_rate;
+        let alpha = match t.rate {
+            Rate::Weights => self.config.learning_rate,
+            Rate::InitialStates => self.config.init_learning_rate,
+        };
         match self.config.method {
             Method::GradientDescent => t.values.iter_mut().zip(t.grad).for_each(|(w, g)| *w -= alpha * g),
             Method::Momentum { momentum } => {
@@ -216,7 +231,7 @@ mod tests {
         let mut w = vec![1.0, 1.0];
         for _ in 0..iters {
             let g: Vec<f64> = w.iter().zip(&c).map(|(w, c)| c * w).collect();
-            opt.step(&mut [Tensor { values: &mut w, grad: &g, learning_rate: lr }]);
+            opt.step(&mut [Tensor { values: &mut w, grad: &g, rate: Rate::Weights }]);
         }
         w.iter().map(|w| w.abs()).fold(0.0, f64::max)
     }
@@ -231,10 +246,27 @@ mod tests {
     #[test]
     fn first_adam_step_moves_each_weight_by_the_learning_rate() {
         // Bias-corrected first step: m/c1 = g, s/c2 = g^2, so the step is alpha * sign(g).
-        let mut opt = Optimiser::new(OptimiserConfig::default()).unwrap();
+        let mut opt = Optimiser::new(OptimiserConfig { learning_rate: 0.5, ..Default::default() }).unwrap();
         let mut w = vec![0.0, 0.0];
-        opt.step(&mut [Tensor { values: &mut w, grad: &[3.0, -0.01], learning_rate: 0.5 }]);
+        opt.step(&mut [Tensor { values: &mut w, grad: &[3.0, -0.01], rate: Rate::Weights }]);
         assert!((w[0] + 0.5).abs() < 1e-6 && (w[1] - 0.5).abs() < 1e-3, "{w:?}");
+    }
+
+    #[test]
+    fn each_tensor_takes_the_rate_it_names() {
+        let config = OptimiserConfig {
+            method: Method::GradientDescent,
+            learning_rate: 0.5,
+            init_learning_rate: 0.25,
+            ..Default::default()
+        };
+        let mut opt = Optimiser::new(config).unwrap();
+        let (mut w, mut x) = (vec![1.0], vec![1.0]);
+        opt.step(&mut [
+            Tensor { values: &mut w, grad: &[1.0], rate: Rate::Weights },
+            Tensor { values: &mut x, grad: &[1.0], rate: Rate::InitialStates },
+        ]);
+        assert_eq!((w[0], x[0]), (0.5, 0.75));
     }
 
     #[test]

@@ -11,6 +11,7 @@
 
 pub mod arm;
 pub mod camera;
+pub mod dataset;
 pub mod error;
 pub mod geometry;
 pub mod outcome;
@@ -23,10 +24,11 @@ pub mod world;
 
 pub use arm::ArmModel;
 pub use camera::{Camera, GreyImage, SceneState};
+pub use dataset::{ArrayValues, Dataset, DatasetArray, generate_dataset};
 pub use error::{Result, TableError};
 pub use geometry::{PlanarPose, Rect};
 pub use outcome::Outcome;
 pub use params::{ArmParams, CameraParams, ProtocolParams, TableParams, WorldParams};
-pub use protocol::{ArrayValues, Dataset, DatasetArray, Motion, generate_dataset};
+pub use protocol::Motion;
 pub use tools::ToolKind;
 pub use world::{Episode, GraspCommand, Recording, Scene, TableModel};

@@ -1,6 +1,7 @@
 //! Pictures for people, in one place: one pixel type ([`Picture`], 8-bit palette indices), one
 //! way to lay pictures out ([`stacked`], [`side_by_side`]) and one encoder each for PNG and
-//! looping GIF, both written with the picture's palette. The tabletop renderer
+//! looping GIF, both written with the picture's palette (plots' RGB bitmaps go through the same
+//! PNG writer, [`encode_rgb_png`]). The tabletop renderer
 //! ([`crate::render`]), chapter 3's episode pictures and the arm renderer of `babble render`
 //! all draw through it (it lives in the lowest crate that draws).
 
@@ -94,20 +95,39 @@ fn encode_error(format: &'static str) -> impl Fn(String) -> TableError {
 
 /// `picture` as an indexed 8-bit PNG with `palette` (at most 256 colours).
 pub fn encode_png(picture: &Picture, palette: &[[u8; 3]]) -> Result<Vec<u8>> {
-    let err = encode_error("png");
     check_palette(palette, "png")?;
-    let (w, h) = (u32::try_from(picture.width), u32::try_from(picture.height));
-    let (Ok(w), Ok(h)) = (w, h) else {
-        return Err(err(format!("{} x {} px is too large", picture.width, picture.height)));
+    let flat = palette.iter().flatten().copied().collect();
+    png_bytes(picture.width, picture.height, Some(flat), &picture.pixels)
+}
+
+/// 8-bit RGB triples (`width * height * 3` bytes, row-major: a plot's bitmap) as a PNG.
+pub fn encode_rgb_png(rgb: &[u8], width: usize, height: usize) -> Result<Vec<u8>> {
+    if rgb.len() != width * height * 3 {
+        let message = format!("{} bytes are not {width} x {height} RGB pixels", rgb.len());
+        return Err(encode_error("png")(message));
+    }
+    png_bytes(width, height, None, rgb)
+}
+
+/// The one PNG writer: indexed with `palette`, or RGB without one.
+fn png_bytes(width: usize, height: usize, palette: Option<Vec<u8>>, data: &[u8]) -> Result<Vec<u8>> {
+    let err = encode_error("png");
+    let (Ok(w), Ok(h)) = (u32::try_from(width), u32::try_from(height)) else {
+        return Err(err(format!("{width} x {height} px is too large")));
     };
     let mut bytes = Vec::new();
     {
         let mut enc = png::Encoder::new(Cursor::new(&mut bytes), w, h);
-        enc.set_color(png::ColorType::Indexed);
         enc.set_depth(png::BitDepth::Eight);
-        enc.set_palette(palette.iter().flatten().copied().collect::<Vec<u8>>());
+        match palette {
+            Some(palette) => {
+                enc.set_color(png::ColorType::Indexed);
+                enc.set_palette(palette);
+            }
+            None => enc.set_color(png::ColorType::Rgb),
+        }
         let mut writer = enc.write_header().map_err(|e| err(e.to_string()))?;
-        writer.write_image_data(&picture.pixels).map_err(|e| err(e.to_string()))?;
+        writer.write_image_data(data).map_err(|e| err(e.to_string()))?;
         writer.finish().map_err(|e| err(e.to_string()))?;
     }
     Ok(bytes)
@@ -175,18 +195,23 @@ mod tests {
         assert_eq!((s.width, s.height, s.pixels), (6, 1, vec![1, 2, 9, 9, 3, 4]));
     }
 
-    #[test]
-    fn the_png_and_gif_decode_to_the_palette_colours_of_the_pixels() {
-        let palette = [[10, 20, 30], [200, 100, 0], [1, 2, 3]];
-        let pic = Picture { width: 3, height: 2, pixels: vec![0, 1, 2, 2, 1, 0] };
-        let png = encode_png(&pic, &palette).unwrap();
+    /// Width, height and RGB bytes of a PNG.
+    fn decode_png(png: Vec<u8>) -> (u32, u32, Vec<u8>) {
         let mut decoder = png::Decoder::new(Cursor::new(png));
         decoder.set_transformations(png::Transformations::EXPAND);
         let mut reader = decoder.read_info().unwrap();
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         let info = reader.next_frame(&mut buf).unwrap();
-        assert_eq!((info.width, info.height), (3, 2));
-        assert_eq!(&buf[..info.buffer_size()], pic.rgb(&palette).as_slice());
+        (info.width, info.height, buf[..info.buffer_size()].to_vec())
+    }
+
+    #[test]
+    fn the_png_and_gif_decode_to_the_palette_colours_of_the_pixels() {
+        let palette = [[10, 20, 30], [200, 100, 0], [1, 2, 3]];
+        let pic = Picture { width: 3, height: 2, pixels: vec![0, 1, 2, 2, 1, 0] };
+        assert_eq!(decode_png(encode_png(&pic, &palette).unwrap()), (3, 2, pic.rgb(&palette)));
+        let rgb = pic.rgb(&palette);
+        assert_eq!(decode_png(encode_rgb_png(&rgb, 3, 2).unwrap()), (3, 2, rgb), "an RGB bitmap's PNG");
         let gif = encode_gif(&[pic.clone(), pic.clone()], &palette, 0.05).unwrap();
         let mut options = gif::DecodeOptions::new();
         options.set_color_output(gif::ColorOutput::Indexed);
@@ -208,5 +233,7 @@ mod tests {
         let too_many = vec![[0, 0, 0]; 257];
         assert!(encode_png(&two_by_one(0, 0), &too_many).is_err());
         assert!(encode_gif(&[], &grey_palette(), 0.1).is_err());
+        let err = encode_rgb_png(&[0; 5], 1, 2).unwrap_err();
+        assert!(err.to_string().contains("5 bytes are not 1 x 2 RGB pixels"), "{err}");
     }
 }

@@ -23,9 +23,8 @@ use crate::error::{Error, Result};
 use crate::plot::PALETTE;
 use crate::reproduce::{Cell, Claim, Evidence, QUALITATIVE_ALPHA, Settings, verdict, weakest};
 use crate::stats::{label_permutation_test, mcnemar_exact};
+use crate::toolbody::TOOLS;
 use crate::toolbody::artefacts::tool_slug;
-
-use super::fig3_12::TOOLS;
 
 /// Whether each point of `z` is nearest its own label's centroid (module doc).
 pub fn nearest_centroid_hits(z: &[[f64; 2]], labels: &[usize]) -> Vec<bool> {
@@ -197,7 +196,7 @@ pub fn scatter(path: &Path, plot: &Scatter<'_>) -> Result<PathBuf> {
         }
         root.present().map_err(|e| err(&e))?;
     }
-    let png = crate::plot::encode_png(&rgb, 640, 480, png::ColorType::Rgb).map_err(|e| err(&e))?;
+    let png = babble_table::picture::encode_rgb_png(&rgb, 640, 480).map_err(|e| err(&e))?;
     crate::output::write_atomic(path, &png)?;
     Ok(path.to_path_buf())
 }

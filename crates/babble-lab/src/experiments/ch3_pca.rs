@@ -110,7 +110,7 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
     let (zc, rc) = project(&codes, pc_code)?;
     let (zf, rf) = project(&feats, pc_feat)?;
     let (ac, af) = (nearest_centroid_accuracy(&zc, &labels), nearest_centroid_accuracy(&zf, &labels));
-    let trained: Vec<bool> = points.iter().map(|p| super::fig3_12::is_trained(p.tool)).collect();
+    let trained: Vec<bool> = points.iter().map(|p| crate::toolbody::is_trained(p.tool)).collect();
     let code_name = if which == Which::GraspPosition { "cs0" } else { "ce0" };
     let summary = json!({
         "points": points.len(),

@@ -37,7 +37,8 @@ use super::ch3_common::{
     Scatter, cell_tool, chance, cluster_claim, component, nearest_centroid_accuracy, pca_scores, project,
     relative, scatter, tool_cells,
 };
-use super::fig3_12::{config, is_trained};
+use super::fig3_12::config;
+use crate::toolbody::is_trained;
 
 /// Plotted components (0-based) of `Ce(0)` and of the features (Table 3.3).
 const CE_PCS: [usize; 2] = [2, 3];

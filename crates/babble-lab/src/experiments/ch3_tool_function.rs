@@ -21,7 +21,8 @@ use crate::reproduce::{
 use crate::stats::{compare_rates, outcomes_from_rate};
 use crate::toolbody::Pipeline;
 
-use super::fig3_12::{config, is_trained};
+use super::fig3_12::config;
+use crate::toolbody::is_trained;
 
 /// Figure 3.10.
 #[derive(Debug, Clone, Copy, Default)]

@@ -1,136 +1,54 @@
 //! Image features of chapter 3: the autoencoder's reconstructions (Figure 3.13, §3.5.1.2) and
 //! the self-organising-map baseline (§3.5.1.1, Figures 3.14-3.16).
 //!
-//! Both train on the camera images of the tabletop babbling with the trained tools I and T
-//! (256 motions, 7,680 images at full size) and are scored by the reconstruction mean squared
-//! error per pixel on every tool's babbling images: the trained ones and the untrained L,
-//! reverse L, J, "|-", C and the bare hand. The SOM reconstructs an image as the eq. 3.5
+//! The autoencoder is the chapter-3 pipeline's own ([`Pipeline::autoencoder`]): the one every
+//! chapter-3 figure encodes its images with, trained on the camera images of the tabletop
+//! babbling with the trained tools I and T (256 motions, 7,680 images at full size, by
+//! Hessian-free; Adam on every fourth image of a smaller network in quick runs). The SOM trains
+//! on the same images. Both are scored by the reconstruction mean squared error per pixel on
+//! every tool's babbling images ([`Pipeline::tool_images`]): the trained ones and the untrained
+//! L, reverse L, J, "|-", C and the bare hand. The SOM reconstructs an image as the eq. 3.5
 //! weighted mean of its reference vectors. The thesis states the comparison in words (the
 //! autoencoder recovers tools and object, even unknown tools; the SOM blurs the object); babble
 //! scores it by the numbers.
 
 use std::path::{Path, PathBuf};
 
-use babble_nn::autoencoder::hessian_free::{self, HfParams};
-use babble_nn::autoencoder::{Autoencoder, AutoencoderConfig, Control};
 use babble_nn::matrix::Matrix;
 use babble_nn::som::{Som, SomParams};
-use babble_table::{ToolKind, WorldParams, generate_dataset};
+use babble_table::ToolKind;
+use babble_table::picture::Picture;
+use babble_table::render::encode_png;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
-use crate::output::{Npz, NpzArray, read_json, write_atomic, write_csv_text, write_json, write_npz};
-use crate::plot::{LinePlot, Series, encode_png, line_plot};
+use crate::output::{read_json, write_atomic, write_csv_text, write_json};
+use crate::plot::{LinePlot, Series, line_plot};
 use crate::reproduce::{
-    Cell, Claim, Context, Event, Experiment, Reduced, Settings, Verdict, to_result, typed_results,
+    Cell, Claim, Context, Experiment, Reduced, Settings, Verdict, to_result, typed_results,
 };
+use crate::toolbody::{AeTrainer, Pipeline, is_trained};
 
-/// Seed of the tabletop babbling behind the image sets.
-const DATA_SEED: u64 = 0;
+use super::fig3_12::config;
 
-/// Everything the trained autoencoder depends on (its cache key).
-#[derive(Debug, Clone, Serialize)]
-struct AutoencoderArtefact {
-    world: WorldParams,
-    data_seed: u64,
-    image_stride: usize,
-    autoencoder: AutoencoderConfig,
-    hf: HfParams,
-}
-
-/// Sizes of a run.
-fn artefact(settings: &Settings) -> AutoencoderArtefact {
-    let hf = if settings.quick {
-        HfParams { max_iterations: 40, curvature_batch: 256, max_cg_iterations: 60, ..HfParams::default() }
-    } else {
-        HfParams::default()
-    };
-    AutoencoderArtefact {
-        world: WorldParams::default(),
-        data_seed: DATA_SEED,
-        image_stride: if settings.quick { 8 } else { 1 },
-        autoencoder: AutoencoderConfig::default(),
-        hf,
-    }
-}
-
-/// The camera images of every protocol motion of `tool`, one image per row (every
-/// `stride`-th image), generated once per run and cached as npz.
-fn tool_images(ctx: &Context<'_>, tool: ToolKind, world: &WorldParams, stride: usize) -> Result<Matrix> {
-    let key = (world, DATA_SEED, stride, tool.name());
-    let (dir, _) = ctx.cache.get_or_compute(&format!("images-{}", tool_slug(tool)), &key, |dir| {
-        let data = generate_dataset(&[tool], world, DATA_SEED)?;
-        let images: Vec<f64> =
-            data.recordings.iter().flat_map(|r| r.images.iter()).step_by(stride).flatten().copied().collect();
-        let pixels = data.image_shape.0 * data.image_shape.1;
-        write_npz(
-            &dir.join("images.npz"),
-            &[NpzArray::f64("images", &[images.len() / pixels, pixels], &images)],
-        )
-    })?;
-    let a = Npz::read(&dir.join("images.npz"))?.get_rank("images", 2)?.clone();
-    Matrix::from_vec(a.shape[0], a.shape[1], a.data).ok_or_else(|| Error::data(&dir, "ragged images"))
-}
-
-/// A file-name-safe tool name.
-fn tool_slug(tool: ToolKind) -> &'static str {
-    if tool == ToolKind::SideBar { "sidebar" } else { tool.name() }
-}
-
-/// The training images: trained tools I and T (Table 3.1's 7,680 at stride 1).
-fn training_images(ctx: &Context<'_>, a: &AutoencoderArtefact) -> Result<Matrix> {
-    let i = tool_images(ctx, ToolKind::I, &a.world, a.image_stride)?;
-    let t = tool_images(ctx, ToolKind::T, &a.world, a.image_stride)?;
-    let mut data = i.into_vec();
-    let cols = t.cols();
-    data.extend_from_slice(t.as_slice());
-    Matrix::from_vec(data.len() / cols, cols, data)
-        .ok_or_else(|| Error::data("tabletop images", "ragged images"))
-}
-
-/// The trained autoencoder (computed once per config and cached) and its `training.json`
-/// (seconds, images, iterations, the progress history).
-fn trained_autoencoder(ctx: &Context<'_>) -> Result<(Autoencoder, Value)> {
-    let a = artefact(ctx.settings);
-    let (dir, cached) = ctx.cache.get_or_compute("autoencoder", &a, |dir| {
-        let images = training_images(ctx, &a)?;
-        let mut net = Autoencoder::new(a.autoencoder.clone())?;
-        let started = std::time::Instant::now();
-        let total = a.hf.max_iterations as f64;
-        let report = hessian_free::train(&mut net, &images, &a.hf, |p, _| {
-            let msg = format!("HF iteration {}, loss {:.4}", p.iteration, p.loss);
-            ctx.progress.event(Event::CellProgress { experiment: "fig3.13", cell: "autoencoder", fraction: p.iteration as f64 / total, message: &msg });
-            Control::Continue
-        })?;
-        net.fit_scaling(&images)?;
-        net.save(&dir.join("model"))?;
-        let seconds = started.elapsed().as_secs_f64();
-        write_json(&dir.join("training.json"), &json!({"seconds": seconds, "images": images.rows(), "iterations": report.iterations, "history": report.history}))
-    })?;
-    ctx.progress.event(Event::Artefact { name: "autoencoder", cached });
-    let net = Autoencoder::load(&dir.join("model"))?;
-    let info: Value = read_json(&dir.join("training.json"))?;
-    Ok((net, info))
+/// The chapter-3 pipeline of a run.
+fn pipeline<'a>(ctx: &Context<'a>) -> Pipeline<'a> {
+    Pipeline::new(config(ctx.settings), ctx.cache, ctx.progress)
 }
 
 /// Tools scored: every tool of the tabletop world (bare hand, I, T, L, reverse L, J, "|-", C).
 const TOOLS: [ToolKind; 8] = ToolKind::ALL;
 
-fn is_trained(t: ToolKind) -> bool {
-    matches!(t, ToolKind::I | ToolKind::T)
-}
-
 /// Per-tool reconstruction MSE with `reconstruct`.
 fn per_tool_mse(
-    ctx: &Context<'_>,
-    a: &AutoencoderArtefact,
+    p: &Pipeline<'_>,
     reconstruct: impl Fn(&Matrix) -> Result<Matrix>,
 ) -> Result<Vec<(ToolKind, f64)>> {
     TOOLS
         .iter()
         .map(|&t| {
-            let images = tool_images(ctx, t, &a.world, a.image_stride)?;
+            let images = p.tool_images(t)?;
             let rec = reconstruct(&images)?;
             Ok((t, babble_nn::autoencoder::mean_squared_error(&images, &rec)))
         })
@@ -163,7 +81,7 @@ pub struct AutoencoderResult {
     /// The autoencoder's reconstruction MSE.
     #[serde(flatten)]
     pub mse: Mse,
-    /// Hessian-free training wall time \[s\].
+    /// The autoencoder's training wall time \[s\] (Hessian-free at full size).
     pub training_seconds: f64,
     /// The mean-image baseline's MSE.
     pub mean_image_baseline: Mse,
@@ -183,13 +101,13 @@ pub struct SomResult {
 
 /// The MSE of "reconstructing" every image as the mean training image: what a network that
 /// learned nothing about the scene achieves, the floor any claim of recovery must beat.
-fn mean_image_baseline(ctx: &Context<'_>, a: &AutoencoderArtefact) -> Result<Mse> {
-    let train = training_images(ctx, a)?;
+fn mean_image_baseline(p: &Pipeline<'_>) -> Result<Mse> {
+    let train = p.training_images()?;
     let mut mean = vec![0.0; train.cols()];
     for r in 0..train.rows() {
         mean.iter_mut().zip(train.row(r)).for_each(|(m, v)| *m += v / train.rows() as f64);
     }
-    let per_tool = per_tool_mse(ctx, a, |x| {
+    let per_tool = per_tool_mse(p, |x| {
         let mut m = Matrix::zeros(x.rows(), x.cols());
         (0..x.rows()).for_each(|r| m.row_mut(r).copy_from_slice(&mean));
         Ok(m)
@@ -206,7 +124,7 @@ impl Experiment for Fig3_13 {
         "fig3.13"
     }
     fn title(&self) -> &'static str {
-        "autoencoder (Hessian-free) reconstructions of trained and untrained tools"
+        "the chapter-3 autoencoder's reconstructions of trained and untrained tools"
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
         // Full: 200 HF iterations, 476-530 s measured on this machine (158015d, `docs/results.md`).
@@ -216,13 +134,14 @@ impl Experiment for Fig3_13 {
         Ok(vec![Cell { id: "autoencoder".into(), params: json!({}) }])
     }
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
-        let (net, info) = trained_autoencoder(ctx)?;
+        let p = pipeline(ctx);
+        let net = p.autoencoder()?;
+        let info = p.autoencoder_training()?;
         let seconds = info["seconds"].as_f64().ok_or_else(|| Error::data("training.json", "no `seconds`"))?;
-        let a = artefact(ctx.settings);
         let result = AutoencoderResult {
-            mse: mse_of(&per_tool_mse(ctx, &a, |x| Ok(net.reconstruct(x)?))?),
+            mse: mse_of(&per_tool_mse(&p, |x| Ok(net.reconstruct(x)?))?),
             training_seconds: seconds,
-            mean_image_baseline: mean_image_baseline(ctx, &a)?,
+            mean_image_baseline: mean_image_baseline(&p)?,
         };
         to_result(cell, &result)
     }
@@ -231,18 +150,22 @@ impl Experiment for Fig3_13 {
         let r = &typed.first().ok_or_else(|| Error::data(dir, "no autoencoder cell"))?.1;
         write_json(&dir.join("summary.json"), r)?;
         write_tool_table(&dir.join("reconstruction_mse.csv"), &r.mse)?;
-        let (net, info) = trained_autoencoder(ctx)?;
-        let a = artefact(ctx.settings);
+        let p = pipeline(ctx);
+        let (net, info) = (p.autoencoder()?, p.autoencoder_training()?);
         let figure = dir.join("reconstructions.png");
-        draw_reconstructions(ctx, &figure, &a, |x| Ok(net.reconstruct(x)?))?;
-        let [_, loss_png] = draw_training_curve(&dir.join("training_loss"), &info)?;
+        draw_reconstructions(&p, &figure, |x| Ok(net.reconstruct(x)?))?;
+        let trainer = match p.config.autoencoder.trainer {
+            AeTrainer::HessianFree(_) => "Hessian-free",
+            AeTrainer::Adam(_) => "Adam",
+        };
+        let [_, loss_png] = draw_training_curve(&dir.join("training_loss"), &info, trainer)?;
         let (tr, un) = (r.mse.trained_mse, r.mse.untrained_mse);
         let (rt, ru) = (tr / r.mean_image_baseline.trained_mse, un / r.mean_image_baseline.untrained_mse);
         let recovers = |x: f64| x <= 0.5;
         let recovery = Claim {
             claim: "the autoencoder's 15 features recover the camera images".into(),
             thesis: "qualitative (Fig. 3.13: images recovered)".into(),
-            ours: format!("MSE / mean-image MSE: trained {rt:.2}, untrained {ru:.2}; HF training {:.0} s", r.training_seconds),
+            ours: format!("MSE / mean-image MSE: trained {rt:.2}, untrained {ru:.2}; {trainer} training {:.0} s", r.training_seconds),
             verdict: if recovers(rt) && recovers(ru) { Verdict::Reproduced } else if recovers(rt) { Verdict::Partly } else { Verdict::NotReproduced },
             rule: "reproduced if MSE <= 0.5 x the mean-image baseline on trained and untrained tools; partly if on trained only".into(),
             test: "none (a level against the mean-image baseline)".into(),
@@ -289,9 +212,9 @@ impl Experiment for SomBaseline {
             .as_u64()
             .ok_or_else(|| Error::data(&cell.id, format!("side is not a number: {}", cell.params["side"])))?
             as usize;
-        let a = artefact(ctx.settings);
-        let som = Som::train(&training_images(ctx, &a)?, &som_params(ctx.settings, side))?;
-        let mse = mse_of(&per_tool_mse(ctx, &a, |x| Ok(som.reconstruct(x)?))?);
+        let p = pipeline(ctx);
+        let som = Som::train(&p.training_images()?, &som_params(ctx.settings, side))?;
+        let mse = mse_of(&per_tool_mse(&p, |x| Ok(som.reconstruct(x)?))?);
         to_result(
             cell,
             &SomResult { mse, side, reference_vectors: som.reference_vectors().as_slice().to_vec() },
@@ -360,84 +283,75 @@ const W: usize = 32;
 const H: usize = 24;
 const ZOOM: usize = 4;
 
-/// A grey canvas of `cols x rows` images, each zoomed `ZOOM` times with a 2-pixel gap.
-struct Canvas {
-    width: usize,
-    pixels: Vec<u8>,
+/// A grey picture of `cols x rows` images, each zoomed `ZOOM` times with a 2-pixel gap.
+fn canvas(cols: usize, rows: usize) -> Picture {
+    Picture::filled(cols * (W * ZOOM + 2), rows * (H * ZOOM + 2), 128)
 }
 
-impl Canvas {
-    fn new(cols: usize, rows: usize) -> Self {
-        let width = cols * (W * ZOOM + 2);
-        Self { width, pixels: vec![128; width * rows * (H * ZOOM + 2)] }
-    }
-
-    fn put(&mut self, col: usize, row: usize, image: &[f64]) {
-        let (x0, y0) = (col * (W * ZOOM + 2), row * (H * ZOOM + 2));
-        for y in 0..H * ZOOM {
-            for x in 0..W * ZOOM {
-                let v = image[(y / ZOOM) * W + x / ZOOM].clamp(0.0, 1.0);
-                self.pixels[(y0 + y) * self.width + x0 + x] = (v * 255.0).round() as u8;
-            }
+/// Draws `image` (greys in [0, 1]) zoomed into cell `(col, row)` of a [`canvas`].
+fn put(canvas: &mut Picture, col: usize, row: usize, image: &[f64]) {
+    let (x0, y0) = (col * (W * ZOOM + 2), row * (H * ZOOM + 2));
+    for y in 0..H * ZOOM {
+        for x in 0..W * ZOOM {
+            let v = image[(y / ZOOM) * W + x / ZOOM].clamp(0.0, 1.0);
+            canvas.pixels[(y0 + y) * canvas.width + x0 + x] = (v * 255.0).round() as u8;
         }
     }
+}
 
-    fn save(&self, path: &Path) -> Result<()> {
-        let height = self.pixels.len() / self.width;
-        let png = encode_png(&self.pixels, self.width as u32, height as u32, png::ColorType::Grayscale)
-            .map_err(|e| Error::Plot { path: path.to_path_buf(), reason: e })?;
-        write_atomic(path, &png)
-    }
+fn save(canvas: &Picture, path: &Path) -> Result<()> {
+    write_atomic(path, &encode_png(canvas)?)
 }
 
 /// Rows: per tool, originals (top) and reconstructions (bottom) of 4 frames of one motion.
 fn draw_reconstructions(
-    ctx: &Context<'_>,
+    p: &Pipeline<'_>,
     path: &Path,
-    a: &AutoencoderArtefact,
     reconstruct: impl Fn(&Matrix) -> Result<Matrix>,
 ) -> Result<()> {
     let frames = 4;
-    let mut canvas = Canvas::new(frames, 2 * TOOLS.len());
+    let mut canvas = canvas(frames, 2 * TOOLS.len());
+    // Motion 37 of the protocol (non-grasping), frames 0, 9, 19, 29 (key poses, Figure 3.4).
+    let motion = 37;
     for (k, &tool) in TOOLS.iter().enumerate() {
-        let images = tool_images(ctx, tool, &a.world, 1)?;
-        // Motion 37 of the protocol, frames 0, 9, 19, 29 (key poses, Figure 3.4).
-        let rows: Vec<usize> = [0, 9, 19, 29].iter().map(|f| (37 * 30 + f) % images.rows()).collect();
-        let mut picked = Matrix::zeros(frames, images.cols());
-        for (i, &r) in rows.iter().enumerate() {
-            picked.row_mut(i).copy_from_slice(images.row(r));
+        let d = p.tool_data(tool, &[motion])?;
+        let mut picked = Matrix::zeros(frames, d.pixels);
+        for (i, f) in [0, 9, 19, 29].into_iter().enumerate() {
+            let at = f.min(d.steps - 1) * d.pixels;
+            picked.row_mut(i).copy_from_slice(&d.images[at..at + d.pixels]);
         }
         let rec = reconstruct(&picked)?;
         for i in 0..frames {
-            canvas.put(i, 2 * k, picked.row(i));
-            canvas.put(i, 2 * k + 1, rec.row(i));
+            put(&mut canvas, i, 2 * k, picked.row(i));
+            put(&mut canvas, i, 2 * k + 1, rec.row(i));
         }
     }
-    canvas.save(path)
+    save(&canvas, path)
 }
 
-/// The HF training objective against wall time, from `training.json`'s history.
-fn draw_training_curve(stem: &Path, info: &Value) -> Result<[PathBuf; 2]> {
+/// The autoencoder's training objective against wall time, from `training.json`'s history,
+/// labelled with the `trainer`'s name.
+fn draw_training_curve(stem: &Path, info: &Value, trainer: &str) -> Result<[PathBuf; 2]> {
     let points: Vec<(f64, f64)> = info["history"]
         .as_array()
         .map(|h| h.iter().filter_map(|p| Some((p["elapsed_s"].as_f64()?, p["loss"].as_f64()?))).collect())
         .unwrap_or_default();
     let plot = LinePlot {
-        title: "autoencoder training by Hessian-free".into(),
+        title: format!("autoencoder training by {trainer}"),
         x_label: "wall time [s]".into(),
         y_label: "objective (cross-entropy per image + weight cost)".into(),
-        series: vec![Series { label: "Hessian-free".into(), points }],
+        series: vec![Series { label: trainer.into(), points }],
     };
     line_plot(stem, &plot)
 }
 
 /// The SOM's reference vectors as images on its grid (Figure 3.14).
 fn draw_reference_vectors(path: &Path, refs: &[f64], side: usize) -> Result<()> {
-    let mut canvas = Canvas::new(side, side);
+    let mut canvas = canvas(side, side);
     for (u, image) in refs.chunks(W * H).enumerate().take(side * side) {
-        canvas.put(u % side, u / side, image);
+        put(&mut canvas, u % side, u / side, image);
     }
-    canvas.save(path)
+    save(&canvas, path)
 }
 
 #[cfg(test)]
@@ -464,7 +378,8 @@ mod tests {
             {"elapsed_s": 2.0, "loss": 60.0},
             {"elapsed_s": 3.5, "loss": 45.0},
         ]});
-        let [svg, png] = draw_training_curve(&dir.path().join("training_loss"), &info).unwrap();
+        let [svg, png] =
+            draw_training_curve(&dir.path().join("training_loss"), &info, "Hessian-free").unwrap();
         assert!(png.exists() && std::fs::metadata(&png).unwrap().len() > 0);
         let text = std::fs::read_to_string(svg).unwrap();
         assert!(text.contains("Hessian-free"), "the legend names the optimiser");

@@ -52,7 +52,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::config::ConfigError;
-use crate::configs::Validate;
+use crate::config::Validate;
 use crate::dataset::SequenceSet;
 use crate::error::{Error, Result};
 use crate::explore::babbling::{

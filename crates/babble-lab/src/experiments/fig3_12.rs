@@ -40,22 +40,15 @@ use crate::stats::{compare_rates, mcnemar_exact};
 use crate::toolbody::data::feature_dims;
 use crate::toolbody::pictures;
 use crate::toolbody::{
-    Ch3Config, Goal, Modulator, Pipeline, TargetImage, ToolData, TrialRecord, execute, random_code_motion,
+    Ch3Config, Goal, Modulator, Pipeline, TargetImage, ToolData, TrialRecord, execute, is_trained,
+    random_code_motion,
 };
 
 /// Object diameter `d` (m), §3.3.2.
 pub const DIAMETER: f64 = 0.08;
-/// The tools of Figure 3.12 in its order.
-pub const TOOLS: [ToolKind; 7] =
-    [ToolKind::I, ToolKind::T, ToolKind::L, ToolKind::ReverseL, ToolKind::J, ToolKind::SideBar, ToolKind::C];
 
 /// Targets closer than this to the start (m) do not count for "toward the target".
 pub const MOVED: f64 = 0.02;
-
-/// Whether `tool` is in the teaching data (§3.3.2).
-pub fn is_trained(tool: ToolKind) -> bool {
-    matches!(tool, ToolKind::I | ToolKind::T)
-}
 
 /// The pipeline config of a run.
 pub fn config(settings: &Settings) -> Ch3Config {

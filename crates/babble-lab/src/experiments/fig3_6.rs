@@ -39,7 +39,8 @@ use crate::toolbody::trials::toolless_state;
 use crate::toolbody::{Ch3Config, Pipeline, TargetImage, ToolData, TrialRecord};
 
 use super::ch3_common::{cell_tool, relative, tool_cells};
-use super::fig3_12::{config, is_trained};
+use super::fig3_12::config;
+use crate::toolbody::is_trained;
 
 /// One generated motion's grasp.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -119,7 +119,7 @@ fn run(ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
         })
         .collect::<Result<Vec<_>>>()?;
     // The teaching pairs cover every trained tool; the first trained tool's cell measures them.
-    let training = if c.trained_tools.first() == Some(&tool) {
+    let training = if crate::toolbody::TRAINED_TOOLS.first() == Some(&tool) {
         training_branches(&net.model, &net.params, &teaching)?
     } else {
         Vec::new()

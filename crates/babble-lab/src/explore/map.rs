@@ -4,12 +4,12 @@
 
 use std::path::{Path, PathBuf};
 
+use babble_table::picture::encode_rgb_png;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::output::write_atomic;
-use crate::plot::encode_png;
 
 const SIZE: (u32, u32) = (1000, 520);
 
@@ -33,7 +33,7 @@ pub fn heat_map(stem: &Path, title: &str, panels: &[Panel<'_>]) -> Result<PathBu
         draw(&area, title, panels, lo, hi).map_err(|e| plot_err(&png_path, e))?;
         area.present().map_err(|e| plot_err(&png_path, e))?;
     }
-    let png = encode_png(&rgb, SIZE.0, SIZE.1, png::ColorType::Rgb).map_err(|e| plot_err(&png_path, e))?;
+    let png = encode_rgb_png(&rgb, SIZE.0 as usize, SIZE.1 as usize).map_err(|e| plot_err(&png_path, e))?;
     write_atomic(&png_path, &png)?;
     Ok(png_path)
 }

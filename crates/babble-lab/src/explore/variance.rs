@@ -71,12 +71,7 @@ pub fn teacher_forced_mode(r: f64, n_io: usize) -> InputMode {
 
 /// Adam with the usual moments at learning rate `lr` (weights and initial states).
 pub fn adam(lr: f64) -> OptimiserConfig {
-    OptimiserConfig {
-        method: Method::Adam { beta1: 0.9, beta2: 0.999, epsilon: 1e-8 },
-        learning_rate: lr,
-        init_learning_rate: lr,
-        clip_norm: None,
-    }
+    OptimiserConfig { method: Method::ADAM, learning_rate: lr, init_learning_rate: lr, clip_norm: None }
 }
 
 /// Gradient descent with momentum `mu` at learning rate `lr` (weights and initial states), the

@@ -30,6 +30,18 @@ use crate::error::{Error, Result};
 use crate::output::{read_json, write_json};
 use crate::reproduce::{ArtefactCache, Event, Progress};
 
+/// The tools of the teaching data (§3.3.2): the one definition of "trained tool".
+pub const TRAINED_TOOLS: [ToolKind; 2] = [ToolKind::I, ToolKind::T];
+
+/// The tools of Figure 3.12 in its order (every tool but the bare hand).
+pub const TOOLS: [ToolKind; 7] =
+    [ToolKind::I, ToolKind::T, ToolKind::L, ToolKind::ReverseL, ToolKind::J, ToolKind::SideBar, ToolKind::C];
+
+/// Whether `tool` is in the teaching data ([`TRAINED_TOOLS`]).
+pub fn is_trained(tool: ToolKind) -> bool {
+    TRAINED_TOOLS.contains(&tool)
+}
+
 /// How the autoencoder is trained.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
@@ -75,10 +87,9 @@ pub struct AeSettings {
 pub struct Ch3Config {
     /// The tabletop world. Default: babble-table's (§3.3).
     pub world: WorldParams,
-    /// Seed of the babbling recordings. Default 0.
+    /// Seed of the babbling recordings. Default 0. (The teaching data's tools are
+    /// [`TRAINED_TOOLS`].)
     pub data_seed: u64,
-    /// Tools of the teaching data. Default I, T (§3.3.3).
-    pub trained_tools: Vec<ToolKind>,
     /// Autoencoder.
     pub autoencoder: AeSettings,
     /// Body-model training (§3.2.1).
@@ -103,7 +114,6 @@ impl Ch3Config {
         Self {
             world: WorldParams::default(),
             data_seed: 0,
-            trained_tools: vec![ToolKind::I, ToolKind::T],
             autoencoder: AeSettings {
                 network: AutoencoderConfig::default(),
                 trainer: AeTrainer::HessianFree(HfParams::default()),
@@ -234,28 +244,40 @@ impl<'a> Pipeline<'a> {
         self.tool_data(tool, &(0..128).collect::<Vec<_>>())
     }
 
-    /// The trained autoencoder with its feature scaling.
+    /// The trained autoencoder with its feature scaling: the one autoencoder of a run, which
+    /// every chapter-3 figure, Figure 3.13 and the SOM comparison included, uses.
     pub fn autoencoder(&self) -> Result<Autoencoder> {
+        Ok(Autoencoder::load(&self.autoencoder_dir()?.join("model"))?)
+    }
+
+    /// The autoencoder's `training.json`: `seconds`, `images`, `iterations`, `mse` and the
+    /// progress `history`.
+    pub fn autoencoder_training(&self) -> Result<serde_json::Value> {
+        read_json(&self.autoencoder_dir()?.join("training.json"))
+    }
+
+    /// The `ch3-autoencoder` artefact's folder, trained if missing.
+    fn autoencoder_dir(&self) -> Result<std::path::PathBuf> {
         let c = &self.config;
-        let key = (&c.world, c.data_seed, &c.trained_tools, &c.autoencoder);
+        let key = (&c.world, c.data_seed, &TRAINED_TOOLS, &c.autoencoder);
         let (dir, cached) = self.cache.get_or_compute("ch3-autoencoder", &key, |dir| {
             let images = self.training_images()?;
             let mut net = Autoencoder::new(c.autoencoder.network.clone())?;
             let started = std::time::Instant::now();
-            let iterations = self.train_autoencoder(&mut net, &images)?;
+            let report = self.train_autoencoder(&mut net, &images)?;
             net.fit_scaling(&images)?;
             net.save(&dir.join("model"))?;
             let info = serde_json::json!({"seconds": started.elapsed().as_secs_f64(), "images": images.rows(),
-                "iterations": iterations, "mse": net.reconstruction_mse(&images)?});
+                "iterations": report.iterations, "mse": net.reconstruction_mse(&images)?, "history": report.history});
             write_json(&dir.join("training.json"), &info)
         })?;
         self.announce("ch3-autoencoder", cached);
-        Ok(Autoencoder::load(&dir.join("model"))?)
+        Ok(dir)
     }
 
-    fn train_autoencoder(&self, net: &mut Autoencoder, images: &Matrix) -> Result<usize> {
+    fn train_autoencoder(&self, net: &mut Autoencoder, images: &Matrix) -> Result<TrainReport> {
         let trainer = &self.config.autoencoder.trainer;
-        let report = trainer.fit(net, images, |pr, _| {
+        trainer.fit(net, images, |pr, _| {
             let (fraction, message) = match trainer {
                 AeTrainer::HessianFree(p) => {
                     (pr.iteration as f64 / p.max_iterations.max(1) as f64, format!("HF loss {:.3}", pr.loss))
@@ -264,27 +286,41 @@ impl<'a> Pipeline<'a> {
             };
             self.report("autoencoder", fraction, &message);
             Control::Continue
-        })?;
-        Ok(report.iterations)
+        })
     }
 
-    fn training_images(&self) -> Result<Matrix> {
-        let stride = self.config.autoencoder.image_stride.max(1);
-        let mut data = Vec::new();
-        let mut px = 0;
-        for &t in &self.config.trained_tools {
-            let d = self.training_tool(t)?;
-            px = d.pixels;
-            data.extend(d.images.chunks(d.pixels).step_by(stride).flatten());
+    /// The autoencoder's training images: every `image_stride`-th image of the trained tools
+    /// (Table 3.1's 7,680 at stride 1).
+    pub fn training_images(&self) -> Result<Matrix> {
+        let mut rows = Vec::new();
+        for t in TRAINED_TOOLS {
+            rows.push(self.tool_images(t)?);
         }
-        Matrix::from_vec(data.len() / px.max(1), px, data)
+        let cols = rows.first().map_or(0, Matrix::cols);
+        let data: Vec<f64> = rows.iter().flat_map(|m| m.as_slice().iter().copied()).collect();
+        Matrix::from_vec(data.len() / cols.max(1), cols, data)
+            .ok_or_else(|| Error::data("ch3 images", "ragged images"))
+    }
+
+    /// The camera images `tool`'s reconstructions are scored on, one per row: every motion of a
+    /// trained tool, the test pairs ([`Ch3Config::test_pairs`]) of another (all 128 motions at
+    /// full size), every `image_stride`-th image.
+    pub fn tool_images(&self, tool: ToolKind) -> Result<Matrix> {
+        let d = if is_trained(tool) {
+            self.training_tool(tool)?
+        } else {
+            self.tool_data(tool, &self.config.test_pairs())?
+        };
+        let stride = self.config.autoencoder.image_stride.max(1);
+        let data: Vec<f64> = d.images.chunks(d.pixels).step_by(stride).flatten().copied().collect();
+        Matrix::from_vec(data.len() / d.pixels.max(1), d.pixels, data)
             .ok_or_else(|| Error::data("ch3 images", "ragged images"))
     }
 
     /// The teaching sequences of the trained tools.
     pub fn teaching(&self, ae: &Autoencoder) -> Result<Teaching> {
         let (mut motions, mut sequences) = (Vec::new(), Vec::new());
-        for &t in &self.config.trained_tools {
+        for t in TRAINED_TOOLS {
             let d = self.training_tool(t)?;
             let f = d.features(ae)?;
             motions.extend_from_slice(&d.motions);
@@ -296,7 +332,7 @@ impl<'a> Pipeline<'a> {
     /// The body model (§3.2.1) with the motions of its rows.
     pub fn body(&self, teaching: &Teaching) -> Result<(Trained, Vec<Motion>)> {
         let c = &self.config;
-        let key = (&c.world, c.data_seed, &c.trained_tools, &c.autoencoder, &c.body);
+        let key = (&c.world, c.data_seed, &TRAINED_TOOLS, &c.autoencoder, &c.body);
         let (motions, seqs) = teaching.non_grasping();
         let (dir, cached) = self.cache.get_or_compute("ch3-body", &key, |dir| {
             let total = c.body.iterations.max(1) as f64;
@@ -313,7 +349,7 @@ impl<'a> Pipeline<'a> {
     pub fn modulated(&self, teaching: &Teaching, modulator: Modulator, seed: u64) -> Result<Trained> {
         let c = &self.config;
         let settings = TrainSettings { seed, ..c.modulation.clone() };
-        let key = (&c.world, c.data_seed, &c.trained_tools, &c.autoencoder, &c.body, &settings, modulator);
+        let key = (&c.world, c.data_seed, &TRAINED_TOOLS, &c.autoencoder, &c.body, &settings, modulator);
         let name = format!("ch3-modulation-{}", modulator.group());
         let (body, body_motions) = self.body(teaching)?;
         let (dir, cached) = self.cache.get_or_compute(&name, &key, |dir| {
@@ -343,7 +379,7 @@ impl<'a> Pipeline<'a> {
         let generation = GenerationConfig { st, ..c.generation.clone() };
         let name = format!("ch3-trials-{}", tool_slug(tool));
         let key = (
-            (&c.world, c.data_seed, &c.trained_tools, &c.autoencoder, &c.body, &c.modulation),
+            (&c.world, c.data_seed, &TRAINED_TOOLS, &c.autoencoder, &c.body, &c.modulation),
             (&generation, tool.name(), indices, target),
         );
         let (dir, cached) = self.cache.get_or_compute(&name, &key, |dir| {

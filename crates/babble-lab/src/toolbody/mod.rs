@@ -33,7 +33,7 @@ pub mod model;
 pub mod pictures;
 pub mod trials;
 
-pub use artefacts::{Ch3Config, Pipeline};
+pub use artefacts::{AeTrainer, Ch3Config, Pipeline, TOOLS, TRAINED_TOOLS, is_trained};
 pub use data::{GRASP_DIM, IO_DIMS, JOINT_DIMS, ToolData, feature_dims};
 pub use generation::{GenerationConfig, Goal, Trial, execute, infer_motion, random_code_motion};
 pub use model::{Modulator, TrainSettings, body_model, embed_body, modulation, twin_index};

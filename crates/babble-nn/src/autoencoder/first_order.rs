@@ -1,12 +1,8 @@
 //! First-order training of the autoencoder: Adam (Kingma & Ba 2015), the baseline against
 //! which Hessian-free is compared, and full-batch gradient descent for "equal passes" tests.
 //!
-//! Adam, on the mini-batch gradient `g_t` of the objective of [`super::training`]:
-//!
-//! ```text
-//! m_t = b1 m_{t-1} + (1 - b1) g_t,    v_t = b2 v_{t-1} + (1 - b2) g_t^2
-//! theta_t = theta_{t-1} - eta (m_t / (1 - b1^t)) / (sqrt(v_t / (1 - b2^t)) + eps)
-//! ```
+//! Adam, on the mini-batch gradient `g_t` of the objective of [`super::training`], is the one
+//! optimiser of [`crate::optim`] (its update rule is written there), on one flat tensor.
 //!
 //! Gradient descent: `theta_t = theta_{t-1} - eta g_t` on the full batch.
 //!
@@ -28,20 +24,18 @@ use super::training::{
     Control, Evaluator, Outcome, Precision, Progress, TrainReport, all_finite, parallelism,
 };
 use crate::matrix::Matrix;
+use crate::optim::{Method, Optimiser, OptimiserConfig, Rate, Tensor};
 use crate::{Error, Result};
 
-/// Settings of Adam training.
+/// Settings of mini-batch first-order training (Adam by default).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AdamParams {
     /// Step size `eta`. Default 1e-3 (Kingma & Ba 2015).
     pub learning_rate: f64,
-    /// First-moment decay `b1`. Default 0.9 (Kingma & Ba 2015).
-    pub beta1: f64,
-    /// Second-moment decay `b2`. Default 0.999 (Kingma & Ba 2015).
-    pub beta2: f64,
-    /// `eps` of the denominator. Default 1e-8 (Kingma & Ba 2015).
-    pub epsilon: f64,
+    /// The update rule: [`Method::ADAM`] by default (Kingma & Ba's 0.9, 0.999, 1e-8, written
+    /// once in `babble_nn::optim`); momentum and plain gradient descent are accepted too.
+    pub method: Method,
     /// Images per mini-batch. Default 100.
     pub batch_size: usize,
     /// Passes over the data. Default 100.
@@ -63,9 +57,7 @@ impl Default for AdamParams {
     fn default() -> Self {
         Self {
             learning_rate: 1e-3,
-            beta1: 0.9,
-            beta2: 0.999,
-            epsilon: 1e-8,
+            method: Method::ADAM,
             batch_size: 100,
             epochs: 100,
             weight_cost: 2e-5,
@@ -78,14 +70,11 @@ impl Default for AdamParams {
 }
 
 impl AdamParams {
-    /// Checks the settings.
+    /// Checks the settings, the update rule's through [`OptimiserConfig::check`].
     pub fn check(&self) -> Result<()> {
         let bad = |field: &str, reason: String| Err(Error::InvalidParameter { field: field.into(), reason });
         if !(self.learning_rate > 0.0) {
             return bad("learning_rate", format!("must be > 0, got {}", self.learning_rate));
-        }
-        if !(0.0..1.0).contains(&self.beta1) || !(0.0..1.0).contains(&self.beta2) {
-            return bad("beta1", format!("beta1 {} and beta2 {} must lie in [0, 1)", self.beta1, self.beta2));
         }
         if self.batch_size == 0 || self.report_every == 0 {
             return bad(
@@ -93,33 +82,16 @@ impl AdamParams {
                 format!("batch_size {} and report_every {} must be >= 1", self.batch_size, self.report_every),
             );
         }
-        Ok(())
-    }
-}
-
-/// Adam's moment estimates (the mutable state of the optimiser).
-#[derive(Clone, Debug)]
-pub struct Adam {
-    m: Vec<f64>,
-    v: Vec<f64>,
-    t: i32,
-}
-
-impl Adam {
-    /// Zero moments for `n` parameters.
-    pub fn new(n: usize) -> Self {
-        Self { m: vec![0.0; n], v: vec![0.0; n], t: 0 }
+        self.optimiser_config().check()
     }
 
-    /// One Adam update of `theta` along `grad`.
-    pub fn step(&mut self, params: &AdamParams, theta: &mut [f64], grad: &[f64]) {
-        self.t += 1;
-        let (b1, b2) = (params.beta1, params.beta2);
-        let (c1, c2) = (1.0 - b1.powi(self.t), 1.0 - b2.powi(self.t));
-        for (((th, g), m), v) in theta.iter_mut().zip(grad).zip(&mut self.m).zip(&mut self.v) {
-            *m = b1 * *m + (1.0 - b1) * g;
-            *v = b2 * *v + (1.0 - b2) * g * g;
-            *th -= params.learning_rate * (*m / c1) / ((*v / c2).sqrt() + params.epsilon);
+    /// The optimiser these settings run: one tensor, all at `learning_rate`.
+    fn optimiser_config(&self) -> OptimiserConfig {
+        OptimiserConfig {
+            method: self.method.clone(),
+            learning_rate: self.learning_rate,
+            init_learning_rate: 0.0,
+            clip_norm: None,
         }
     }
 }
@@ -152,7 +124,7 @@ fn adam_in<S: Scalar>(
     let (layout, loss, par) = (model.layout().clone(), model.config().loss, parallelism(params.threads));
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
     let mut order: Vec<usize> = (0..images.rows()).collect();
-    let (mut adam, mut eval) = (Adam::new(layout.len()), Evaluator::<S>::default());
+    let (mut optimiser, mut eval) = (Optimiser::new(params.optimiser_config())?, Evaluator::<S>::default());
     let mut grad = vec![0.0; layout.len()];
     let mut last_good = model.parameters().to_vec();
     let (mut history, mut sweeps, mut step, mut period_loss, mut period_steps) =
@@ -179,7 +151,11 @@ fn adam_in<S: Scalar>(
                 });
             }
             last_good.copy_from_slice(model.parameters());
-            adam.step(params, model.parameters_mut(), &grad);
+            optimiser.step(&mut [Tensor {
+                values: model.parameters_mut(),
+                grad: &grad,
+                rate: Rate::Weights,
+            }]);
             (step, period_loss, period_steps) = (step + 1, period_loss + f, period_steps + 1);
             if step % params.report_every == 0 {
                 let progress = Progress {

@@ -61,9 +61,9 @@ use super::Autoencoder;
 use super::network::{self, Layout, Loss, Scalar};
 use super::training::{
     Control, Evaluator, HfDiagnostics, Outcome, Precision, Progress, TrainReport, all_finite, axpy, dot,
-    gather_rows, lane_sum, parallelism,
+    gather_rows, parallelism,
 };
-use crate::matrix::{Matrix, Parallelism, round_into, simd};
+use crate::matrix::{Matrix, Parallelism, lane_sum, round_into, simd};
 use crate::{Error, Result};
 
 /// Settings of Hessian-free training.

@@ -25,8 +25,7 @@
 //! (the optimisers' large products, [`super::Precision`]).
 
 pub use super::scalar::Scalar;
-use super::training::lane_sum;
-use crate::matrix::{Op, Parallelism, gemm, simd};
+use crate::matrix::{Op, Parallelism, gemm, lane_sum, simd};
 
 /// Where each layer's weights and bias sit in the flat parameter vector.
 #[derive(Clone, Debug, PartialEq, Eq)]

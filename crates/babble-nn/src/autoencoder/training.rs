@@ -7,7 +7,7 @@
 //! *case-sweeps*: one forward, backward or R-forward sweep of one image through the network
 //! counts 1, so optimisers can be compared "for equal passes".
 
-use crate::matrix::{Matrix, Parallelism, round_into, simd};
+use crate::matrix::{Matrix, Parallelism, lane_sum, round_into, simd};
 
 use super::network::{self, Activations, Layout, Loss, Scalar, Scratch};
 
@@ -243,24 +243,6 @@ pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
         #[inline(always)]
         || y.iter_mut().zip(x).for_each(|(y, x)| *y += alpha * x),
     );
-}
-
-/// `sum_{i < n} f(i)` accumulated in 8 interleaved partial sums (`i mod 8`), added at the end:
-/// a fixed order, so deterministic, and one the compiler can vectorise (a single running sum
-/// is a chain of dependent additions it may not reorder). Call inside [`simd`].
-#[inline(always)]
-pub(crate) fn lane_sum(n: usize, f: impl Fn(usize) -> f64) -> f64 {
-    let mut acc = [0.0; 8];
-    let whole = n - n % 8;
-    for i0 in (0..whole).step_by(8) {
-        for (k, a) in acc.iter_mut().enumerate() {
-            *a += f(i0 + k);
-        }
-    }
-    for (k, i) in (whole..n).enumerate() {
-        acc[k] += f(i);
-    }
-    acc.iter().sum()
 }
 
 /// The thread budget for `threads` (1 or less: sequential).

@@ -18,7 +18,7 @@ use super::forward::{Products, Workspace, forward};
 use super::params::{MtrnnParams, TrainMask, Trainable};
 use super::spec::MtrnnModel;
 use crate::error::{Error, Result};
-use crate::optim::{Optimiser, OptimiserConfig, Tensor, clip_global_norm};
+use crate::optim::{Optimiser, OptimiserConfig, Rate, Tensor, clip_global_norm};
 
 /// Everything a training run needs besides the data.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -106,8 +106,6 @@ impl Trainer {
     }
 
     fn update(&mut self) {
-        let cfg = self.optimiser.config();
-        let (lr, lr_init) = (cfg.learning_rate, cfg.init_learning_rate);
         let grads = self.grad.tensors();
         let mut tensors: Vec<Tensor<'_>> = self
             .params
@@ -115,8 +113,8 @@ impl Trainer {
             .into_iter()
             .zip(grads)
             .map(|((name, values), (_, grad))| {
-                let learning_rate = if name == "init" { lr_init } else { lr };
-                Tensor { values, grad, learning_rate }
+                let rate = if name == "init" { Rate::InitialStates } else { Rate::Weights };
+                Tensor { values, grad, rate }
             })
             .collect();
         self.optimiser.step(&mut tensors);
