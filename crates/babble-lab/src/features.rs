@@ -95,7 +95,7 @@ impl FeaturesTrainConfig {
         for (section, check) in checks {
             check.map_err(|e| ConfigError::field(origin, section, e.to_string()))?;
         }
-        if !(self.time_limit_s >= 0.0) {
+        if self.time_limit_s.is_nan() || self.time_limit_s < 0.0 {
             let message = format!("must be >= 0, got {}", self.time_limit_s);
             return Err(ConfigError::field(origin, "time_limit_s", message));
         }
@@ -337,7 +337,7 @@ pub fn compare(
     (seconds, eval_stride): (f64, usize),
     mut progress: impl FnMut(Optimizer, &CurvePoint),
 ) -> Result<Vec<CompareLine>> {
-    if !(seconds > 0.0) || eval_stride == 0 {
+    if seconds.is_nan() || seconds <= 0.0 || eval_stride == 0 {
         return Err(ConfigError::field(
             "command line",
             "seconds",

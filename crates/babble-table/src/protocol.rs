@@ -22,7 +22,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 use crate::geometry::PlanarPose;
-use crate::params::WorldParams;
 use crate::tools::{SHAFT_WIDTH, ToolKind};
 use crate::world::{Episode, GraspCommand, Recording, Scene, TableModel};
 

@@ -27,7 +27,7 @@ use crate::toolbody::TOOLS;
 use crate::toolbody::artefacts::tool_slug;
 
 /// Whether each point of `z` is nearest its own label's centroid (module doc).
-pub fn nearest_centroid_hits(z: &[[f64; 2]], labels: &[usize]) -> Vec<bool> {
+pub(crate) fn nearest_centroid_hits(z: &[[f64; 2]], labels: &[usize]) -> Vec<bool> {
     let classes = labels.iter().max().map_or(0, |m| m + 1);
     let mut sum = vec![[0.0; 2]; classes];
     let mut count = vec![0.0; classes];
@@ -48,19 +48,19 @@ pub fn nearest_centroid_hits(z: &[[f64; 2]], labels: &[usize]) -> Vec<bool> {
 }
 
 /// Nearest-centroid accuracy of `labels` for the points `z` (module doc).
-pub fn nearest_centroid_accuracy(z: &[[f64; 2]], labels: &[usize]) -> f64 {
+pub(crate) fn nearest_centroid_accuracy(z: &[[f64; 2]], labels: &[usize]) -> f64 {
     let hits = nearest_centroid_hits(z, labels).into_iter().filter(|&h| h).count();
     hits as f64 / z.len().max(1) as f64
 }
 
 /// Resamples of the cluster claims' label-permutation tests.
-pub const PERMUTATION_RESAMPLES: usize = 2000;
+pub(crate) const PERMUTATION_RESAMPLES: usize = 2000;
 /// Seed of the cluster claims' label-permutation tests.
-pub const PERMUTATION_SEED: u64 = 35;
+pub(crate) const PERMUTATION_SEED: u64 = 35;
 
 /// A cluster claim scored against the image features and chance (module doc): `code` and
 /// `features` are the plotted points of the same motions, `labels` their classes.
-pub fn cluster_claim(
+pub(crate) fn cluster_claim(
     (claim, thesis, ours): (String, String, String),
     code: &[[f64; 2]],
     features: &[[f64; 2]],
@@ -111,7 +111,7 @@ pub fn chance(labels: &[usize]) -> f64 {
 }
 
 /// A PCA fitted on `rows`: the projection on all components and the contribution ratios.
-pub fn pca_scores(rows: &[Vec<f64>]) -> Result<(Matrix, Vec<f64>)> {
+pub(crate) fn pca_scores(rows: &[Vec<f64>]) -> Result<(Matrix, Vec<f64>)> {
     let d = rows.first().map_or(0, Vec::len);
     let m =
         Matrix::from_vec(rows.len(), d, rows.concat()).ok_or_else(|| Error::data("pca", "ragged codes"))?;
@@ -135,7 +135,7 @@ pub fn project(rows: &[Vec<f64>], pcs: [usize; 2]) -> Result<(Vec<[f64; 2]>, [f6
 
 /// A scatter plot: colour = label, filled = trained tool, ring = untrained tool.
 #[derive(Debug, Clone, Default)]
-pub struct Scatter<'a> {
+pub(crate) struct Scatter<'a> {
     /// Title.
     pub title: String,
     /// Points.
@@ -151,7 +151,7 @@ pub struct Scatter<'a> {
 }
 
 /// Writes `plot` as a 640 x 480 PNG at `path`.
-pub fn scatter(path: &Path, plot: &Scatter<'_>) -> Result<PathBuf> {
+pub(crate) fn scatter(path: &Path, plot: &Scatter<'_>) -> Result<PathBuf> {
     let err = |e: &dyn std::fmt::Display| Error::Plot { path: path.to_path_buf(), reason: e.to_string() };
     let (x, y) = (bounds(plot.points.iter().map(|p| p[0])), bounds(plot.points.iter().map(|p| p[1])));
     crate::plot::register_font();
@@ -213,12 +213,12 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// One cell per tool of Figure 3.12, `tool/<slug>`.
-pub fn tool_cells() -> Vec<Cell> {
+pub(crate) fn tool_cells() -> Vec<Cell> {
     TOOLS.iter().map(|t| Cell { id: format!("tool/{}", tool_slug(*t)), params: json!({"tool": t}) }).collect()
 }
 
 /// The tool of a [`tool_cells`] cell.
-pub fn cell_tool(cell: &Cell) -> Result<ToolKind> {
+pub(crate) fn cell_tool(cell: &Cell) -> Result<ToolKind> {
     serde_json::from_value(cell.params["tool"].clone())
         .map_err(|e| Error::data(&cell.id, format!("tool: {e}")))
 }
@@ -235,8 +235,8 @@ pub fn relative(dir: &Path, path: &Path) -> PathBuf {
 /// `babble reproduce fig3.5 ... fig3.17 --jobs 2`, `docs/results.md`). Quick runs count it in
 /// each experiment's own estimate.
 /// The name of chapter 3's shared pipeline in the estimates.
-pub const PIPELINE: &str = "chapter-3 pipeline";
+pub(crate) const PIPELINE: &str = "chapter-3 pipeline";
 
-pub fn pipeline_seconds(settings: &Settings) -> Vec<(&'static str, f64)> {
+pub(crate) fn pipeline_seconds(settings: &Settings) -> Vec<(&'static str, f64)> {
     if settings.quick { Vec::new() } else { vec![(PIPELINE, 750.0)] }
 }

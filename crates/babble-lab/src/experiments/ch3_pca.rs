@@ -187,7 +187,7 @@ fn run(ctx: &Context<'_>, which: Which, cell: &Cell) -> Result<Value> {
 
 /// Figure 3.5: `Cs(0)` by grasping position.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Fig3_5;
+pub(crate) struct Fig3_5;
 
 impl Experiment for Fig3_5 {
     fn id(&self) -> &'static str {
@@ -215,7 +215,7 @@ impl Experiment for Fig3_5 {
 
 /// Figure 3.7: `Ce(0)` by grasp state.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Fig3_7;
+pub(crate) struct Fig3_7;
 
 impl Experiment for Fig3_7 {
     fn id(&self) -> &'static str {

@@ -46,7 +46,7 @@ const FEATURE_PCS: [usize; 2] = [7, 8];
 
 /// One grasping test motion's code and labels.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct FunctionPoint {
+pub(crate) struct FunctionPoint {
     /// The tool.
     pub tool: ToolKind,
     /// Index in the tool's `Motion::all_for`.
@@ -95,7 +95,7 @@ fn moved(a: [f64; 2], b: [f64; 2]) -> f64 {
 
 /// A cell's result (`cells/tool__<tool>.json`) for Figures 3.9 and 3.11, read back typed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CellResult {
+pub(crate) struct CellResult {
     /// The cell's tool.
     pub tool: ToolKind,
     /// Its grasping test motions.
@@ -235,7 +235,7 @@ fn write_points_csv(path: &Path, pts: &[FunctionPoint], zc: &[[f64; 2]], zf: &[[
 
 /// Figure 3.9.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Fig3_9;
+pub(crate) struct Fig3_9;
 
 impl Experiment for Fig3_9 {
     fn id(&self) -> &'static str {
@@ -339,7 +339,7 @@ fn reduce_fig3_11(results: &[(Cell, Value)], dir: &Path, quick: bool) -> Result<
 }
 
 /// Resamples and seed of Figure 3.11's label-permutation test.
-pub const FIG3_11_RESAMPLES: usize = 2000;
+pub(crate) const FIG3_11_RESAMPLES: usize = 2000;
 const FIG3_11_SEED: u64 = 311;
 
 /// `d(C, T) - d(C, I)` in PC3-PC4 of the PCA of every tool's `Ce(0)` centre, with the I and T
@@ -375,7 +375,7 @@ fn c_side_statistic(pts: &[FunctionPoint], it_tags: &[bool]) -> f64 {
 /// Figure 3.11's evidence: the effect is `d(C, T) - d(C, I)` (positive: C on I's side, the
 /// thesis's reading), tested one-sided by permuting the tool labels among the I and T motions
 /// (the null: I and T are exchangeable as seen from C), `n` the fewest motions of C, I or T.
-pub fn c_side_evidence(pts: &[FunctionPoint]) -> Evidence {
+pub(crate) fn c_side_evidence(pts: &[FunctionPoint]) -> Evidence {
     let it: Vec<bool> = pts
         .iter()
         .filter(|p| matches!(p.tool, ToolKind::I | ToolKind::T))
@@ -391,7 +391,7 @@ pub fn c_side_evidence(pts: &[FunctionPoint]) -> Evidence {
 
 /// Figure 3.11.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Fig3_11;
+pub(crate) struct Fig3_11;
 
 impl Experiment for Fig3_11 {
     fn id(&self) -> &'static str {

@@ -26,7 +26,7 @@ use crate::toolbody::is_trained;
 
 /// Figure 3.10.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Fig3_10;
+pub(crate) struct Fig3_10;
 
 fn rate(ctx: &Context<'_>, tool: ToolKind) -> Result<Value> {
     let c = config(ctx.settings);
@@ -94,7 +94,7 @@ impl Experiment for Fig3_10 {
 
 /// One cell's result (one tool's rates), read back typed by `reduce`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct ToolRates {
+pub(crate) struct ToolRates {
     /// The tool.
     pub tool: ToolKind,
     /// Success rate of the swinging motions.

@@ -44,18 +44,18 @@ use super::fig2_9::{drawer_sizes, drawer_task, drawer_teaching, fine_tuned_drawe
 use super::pd_compare::replay_targets;
 
 /// The situations of §2.4.3.2.
-pub const SITUATIONS: [&str; 5] = ["repeat4", "ee_only", "ee_noise25", "ee_delay50", "joint_noise10"];
+pub(crate) const SITUATIONS: [&str; 5] = ["repeat4", "ee_only", "ee_noise25", "ee_delay50", "joint_noise10"];
 /// End-effector noise of `ee_noise25` \[m\] (§2.4.3.2).
-pub const EE_NOISE_M: f64 = 0.025;
+pub(crate) const EE_NOISE_M: f64 = 0.025;
 /// End-effector delay of `ee_delay50` \[samples\] (§2.4.3.2).
-pub const EE_DELAY: usize = 50;
+pub(crate) const EE_DELAY: usize = 50;
 /// Joint-angle noise of `joint_noise10` \[deg\] (§2.4.3.2).
-pub const JOINT_NOISE_DEG: f64 = 10.0;
+pub(crate) const JOINT_NOISE_DEG: f64 = 10.0;
 /// Methods compared.
-pub const METHODS: [&str; 3] = ["none", "ap1", "pd"];
+pub(crate) const METHODS: [&str; 3] = ["none", "ap1", "pd"];
 
 /// `Cs(0)` fitted to the end-effector rows of `teaching` alone (module docs).
-pub fn infer_from_ee(model: &TrainedModel, teaching: &SequenceSet) -> Result<Vec<f64>> {
+pub(crate) fn infer_from_ee(model: &TrainedModel, teaching: &SequenceSet) -> Result<Vec<f64>> {
     let seq = teaching.sequences.first().ok_or_else(|| Error::data("drawer", "empty teaching set"))?;
     let scaled = teaching.scaled().remove(0);
     let targets = Matrix::from_vec(seq.steps, teaching.scaling.dims(), scaled)
@@ -119,11 +119,11 @@ fn needed(situation: &str) -> usize {
 
 /// Drawer generalisation of §2.4.3.2.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct DrawerGen;
+pub(crate) struct DrawerGen;
 
 /// One situation's run of a cell.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SituationRun {
+pub(crate) struct SituationRun {
     /// Whether the drawer completed the situation's cycles.
     pub success: bool,
     /// The drawer's progress.
@@ -136,7 +136,7 @@ pub struct SituationRun {
 /// A cell's result (`cells/<method>__seed<k>.json`), read back typed by `reduce`: the method,
 /// the seed and one entry per situation it ran, keyed by the situation's name.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CellResult {
+pub(crate) struct CellResult {
     /// `none`, `ap1` or `pd`.
     pub method: String,
     /// Seed.

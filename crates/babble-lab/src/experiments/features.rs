@@ -57,7 +57,7 @@ fn per_tool_mse(
 
 /// Reconstruction MSE per tool and its means over trained and untrained tools.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Mse {
+pub(crate) struct Mse {
     /// MSE per pixel, by tool name.
     pub per_tool: std::collections::BTreeMap<String, f64>,
     /// Mean over the trained tools.
@@ -77,7 +77,7 @@ fn mse_of(per_tool: &[(ToolKind, f64)]) -> Mse {
 
 /// Figure 3.13's cell result (`cells/autoencoder.json`, also its `summary.json`), read back typed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct AutoencoderResult {
+pub(crate) struct AutoencoderResult {
     /// The autoencoder's reconstruction MSE.
     #[serde(flatten)]
     pub mse: Mse,
@@ -89,7 +89,7 @@ pub struct AutoencoderResult {
 
 /// A SOM cell's result (`cells/som<side>x<side>.json`), read back typed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SomResult {
+pub(crate) struct SomResult {
     /// The SOM's reconstruction MSE.
     #[serde(flatten)]
     pub mse: Mse,
@@ -117,7 +117,7 @@ fn mean_image_baseline(p: &Pipeline<'_>) -> Result<Mse> {
 
 /// Figure 3.13: the autoencoder's reconstructions of trained and untrained tools.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Fig3_13;
+pub(crate) struct Fig3_13;
 
 impl Experiment for Fig3_13 {
     fn id(&self) -> &'static str {
@@ -185,7 +185,7 @@ impl Experiment for Fig3_13 {
 
 /// The SOM baseline (§3.5.1.1): 5 x 5 and 10 x 10 maps against the autoencoder.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct SomBaseline;
+pub(crate) struct SomBaseline;
 
 fn som_params(settings: &Settings, side: usize) -> SomParams {
     SomParams { rows: side, cols: side, epochs: if settings.quick { 5 } else { 20 }, ..SomParams::default() }

@@ -120,7 +120,7 @@ impl Condition {
 }
 
 /// The two tasks, in the figure's order.
-pub const TASKS: [PlanarTaskKind; 2] = [PlanarTaskKind::Crank, PlanarTaskKind::Door];
+pub(crate) const TASKS: [PlanarTaskKind; 2] = [PlanarTaskKind::Crank, PlanarTaskKind::Door];
 
 fn task_name(kind: PlanarTaskKind) -> &'static str {
     match kind {
@@ -261,7 +261,7 @@ impl MemoryEstimate for Setup {
 }
 
 /// The config kind of [`Setup`] in a run's settings (`--config explore.toml`).
-pub const SETUP_KIND: &str = "explore";
+pub(crate) const SETUP_KIND: &str = "explore";
 
 /// Sizes of a run. [`Sizes::full`] is the thesis protocol; [`Sizes::quick`] is CI-sized.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -425,7 +425,7 @@ fn union(a: &SequenceSet, b: &SequenceSet) -> SequenceSet {
 
 /// What the exploratory artefact records about the variance (for the map and the tests).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct VarianceRecord {
+pub(crate) struct VarianceRecord {
     /// Per-step mean joint-angle variance \[deg²\] of the 15 random motions under the
     /// first-phase network (learned `Cs(0)`).
     pub random_before: Vec<Vec<f64>>,
@@ -437,7 +437,7 @@ pub struct VarianceRecord {
 
 /// What a noisy second phase (`exploratory`, `uniform`) did to the random motions.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct NoiseRecord {
+pub(crate) struct NoiseRecord {
     /// Per-sequence mean predicted joint-angle variance v_i, in the units of eq. 2.17's reading
     /// (`ExplorationConfig::units`), under the first-phase network.
     pub variances: Vec<f64>,
@@ -537,7 +537,7 @@ fn variance_map_record(
 }
 
 /// The exploratory artefact's variance record for `seed` (computes it if needed).
-pub fn variance_record(ctx: &Context<'_>, sizes: &Sizes, seed: u64) -> Result<VarianceRecord> {
+pub(crate) fn variance_record(ctx: &Context<'_>, sizes: &Sizes, seed: u64) -> Result<VarianceRecord> {
     second_phase(ctx, sizes, Condition::Exploratory, seed)?;
     let name = "fig2_12-exploratory-union";
     let key = second_phase_key(sizes, Condition::Exploratory, seed);
@@ -629,7 +629,7 @@ pub struct Transfer {
 
 /// Where a search for the first success ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Search {
+pub(crate) struct Search {
     /// First fine success after the last failed coarse check; `None` if no check succeeded.
     pub success: Option<usize>,
     /// The first coarse check that succeeded.
@@ -643,7 +643,7 @@ pub struct Search {
 /// loss)` says whether the task succeeds. On return `state` is at the success (or the cap).
 /// The replay must reproduce the coarse success (training is deterministic): if it does not,
 /// this is an error naming the iterations.
-pub fn first_success<S: Clone>(
+pub(crate) fn first_success<S: Clone>(
     state: &mut S,
     cap: usize,
     coarse: usize,
@@ -683,7 +683,7 @@ pub fn first_success<S: Clone>(
 }
 
 /// `‖a − b‖ / ‖b‖` over the weights and biases of two parameter sets (initial states excluded).
-pub fn relative_weight_change(a: &MtrnnParams, b: &MtrnnParams) -> f64 {
+pub(crate) fn relative_weight_change(a: &MtrnnParams, b: &MtrnnParams) -> f64 {
     let (mut diff, mut norm) = (0.0, 0.0);
     for ((name, x), (_, y)) in a.tensors().iter().zip(b.tensors().iter()) {
         if *name == "init" {
@@ -961,7 +961,7 @@ fn comparisons<'a>(out: &mut Value, group: &dyn Fn(Condition) -> Vec<&'a CellRes
 /// not read here (the angle plot reads the latter from seed 0's result). The transfer fields
 /// are optional so that cells of the earlier set-up still reduce.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CellResult {
+pub(crate) struct CellResult {
     /// `crank` or `door`.
     pub task: String,
     /// Babbling condition.

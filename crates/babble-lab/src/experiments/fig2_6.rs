@@ -163,7 +163,7 @@ impl Experiment for Fig2_6 {
 /// ([`typed_results`]): a missing or mistyped field is an error naming the cell. The stored
 /// `checks` are not read (a diverged check's NaN is stored as `null`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CellResult {
+pub(crate) struct CellResult {
     /// `door` for the door's cells; absent for the crank's (they predate the door).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub task: Option<TaskKind>,

@@ -39,15 +39,15 @@ use crate::training::TrainedModel;
 use super::fig2_6;
 
 /// Joint-angle channels (0..7) of the 24 IO nodes (Table 2.3).
-pub const ANGLE_DIMS: std::ops::Range<usize> = 0..7;
+pub(crate) const ANGLE_DIMS: std::ops::Range<usize> = 0..7;
 /// End-effector channels (21..24) of the 24 IO nodes (Table 2.3).
-pub const EE_DIMS: std::ops::Range<usize> = 21..24;
+pub(crate) const EE_DIMS: std::ops::Range<usize> = 21..24;
 
 /// Crank diameters of Figure 2.8 \[m\] (§2.3.4.2): the trained one first.
-pub const DIAMETERS: [f64; 3] = [0.30, 0.18, 0.14];
+pub(crate) const DIAMETERS: [f64; 3] = [0.30, 0.18, 0.14];
 
 /// Conditions of Figure 2.8 (§2.3.4.2, caption): name and babbling (mode, thesis count).
-pub const CONDITIONS: [(&str, Option<(BabblingMode, usize)>); 5] = [
+pub(crate) const CONDITIONS: [(&str, Option<(BabblingMode, usize)>); 5] = [
     ("none", None),
     ("active1", Some((BabblingMode::Active, 1))),
     ("ap1", Some((BabblingMode::ActivePassive, 1))),
@@ -121,7 +121,7 @@ pub fn mtrnn_online(
 /// Figure 2.6; the thesis gives none for Figure 2.8), 1 quick (to keep `reproduce --quick`
 /// short). The crank's fine-tunings are Figure 2.6's ([`fine_tuned`]): in one run folder
 /// Figure 2.8 and the PD comparison reuse them.
-pub fn generalization_sizes(settings: &Settings) -> Sizes {
+pub(crate) fn generalization_sizes(settings: &Settings) -> Sizes {
     let seeds = settings.seeds_or(if settings.quick { 1 } else { 10 });
     Sizes { seeds, ..Sizes::for_settings(settings) }
 }
@@ -134,7 +134,7 @@ pub fn crank_with_diameter(sizes: &Sizes, d: f64) -> Task {
 }
 
 /// The babbling set of condition `name` for `seed` (`None` for direct learning).
-pub fn babbling_of(sizes: &Sizes, name: &str, seed: u64) -> Result<Option<BabblingConfig>> {
+pub(crate) fn babbling_of(sizes: &Sizes, name: &str, seed: u64) -> Result<Option<BabblingConfig>> {
     let (_, b) = CONDITIONS
         .iter()
         .find(|(n, _)| *n == name)
@@ -147,7 +147,7 @@ pub fn babbling_of(sizes: &Sizes, name: &str, seed: u64) -> Result<Option<Babbli
 
 /// Figure 2.8: online crank turning at three diameters.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Fig2_8;
+pub(crate) struct Fig2_8;
 
 fn diameter_key(d: f64) -> String {
     format!("{d:.2}")
@@ -287,7 +287,7 @@ impl Experiment for Fig2_8 {
 
 /// One online run of a Figure 2.8 cell.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct OnlineRun {
+pub(crate) struct OnlineRun {
     /// Whether the crank completed every turn.
     pub success: bool,
     /// Turns (max displacement / 2π).
@@ -297,7 +297,7 @@ pub struct OnlineRun {
 /// A Figure 2.8 cell's result (`cells/<cell>.json`), read back typed by `reduce`
 /// ([`typed_results`]): a missing or mistyped field is an error naming the cell.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CellResult {
+pub(crate) struct CellResult {
     /// Babbling condition ([`CONDITIONS`]).
     pub condition: String,
     /// Seed.

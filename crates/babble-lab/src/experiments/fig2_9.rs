@@ -31,7 +31,7 @@ use crate::taskbody::{PretrainBudget, Resume, Sizes, fine_tune_to_model, pretrai
 
 /// One cell's result as stored, read back typed by `reduce`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct DrawerCell {
+pub(crate) struct DrawerCell {
     /// `none` or `ap1`.
     pub condition: String,
     /// Seed.
@@ -45,12 +45,12 @@ pub struct DrawerCell {
 }
 
 /// Conditions of Figure 2.9.
-pub const CONDITIONS: [&str; 2] = ["none", "ap1"];
+pub(crate) const CONDITIONS: [&str; 2] = ["none", "ap1"];
 
 /// Sizes of the drawer runs: Figure 2.6's training sizes with the drawer's seed count (5
 /// full, §2.4.3.1; 1 quick), a quick cap of 4000 (measured: direct learning succeeds at 1000,
 /// ap1 not by 10,000), and the drawer at its thesis length (2 cycles, 400 samples) in both.
-pub fn drawer_sizes(settings: &Settings) -> Sizes {
+pub(crate) fn drawer_sizes(settings: &Settings) -> Sizes {
     let base = if settings.quick { Sizes::quick() } else { Sizes::full() };
     let seeds = settings.seeds_or(if settings.quick { 1 } else { 5 });
     // The PR2 body model: "the average of number of training iterations for motion
@@ -66,12 +66,12 @@ pub fn drawer_sizes(settings: &Settings) -> Sizes {
 }
 
 /// The drawer task (thesis defaults: 2 cycles, 400 samples).
-pub fn drawer_task() -> Task {
+pub(crate) fn drawer_task() -> Task {
     Task::Drawer(DrawerTask::default())
 }
 
 /// The babbling of `condition` (PR2 protocol) for `seed`.
-pub fn drawer_babbling(condition: &str, seed: u64) -> Result<Option<BabblingConfig>> {
+pub(crate) fn drawer_babbling(condition: &str, seed: u64) -> Result<Option<BabblingConfig>> {
     match condition {
         "none" => Ok(None),
         "ap1" => Ok(Some(BabblingConfig { seed, ..BabblingConfig::pr2_like() })),
@@ -91,7 +91,7 @@ pub fn drawer_teaching(ctx: &Context<'_>, task: &Task) -> Result<SequenceSet> {
 
 /// How a drawer fine-tuning ended.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct DrawerOutcome {
+pub(crate) struct DrawerOutcome {
     /// First successful check; `None` = not by the cap.
     pub success_iteration: Option<usize>,
     /// Pre-training iterations (0 for direct learning).
@@ -100,7 +100,7 @@ pub struct DrawerOutcome {
 
 /// The model fine-tuned on the drawer after `condition`'s babbling, cached per (condition,
 /// seed, sizes).
-pub fn fine_tuned_drawer(
+pub(crate) fn fine_tuned_drawer(
     ctx: &Context<'_>,
     cell: &str,
     sizes: &Sizes,
@@ -147,7 +147,7 @@ fn fine_tune_drawer(
 
 /// Figure 2.9.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Fig2_9;
+pub(crate) struct Fig2_9;
 
 impl Experiment for Fig2_9 {
     fn id(&self) -> &'static str {

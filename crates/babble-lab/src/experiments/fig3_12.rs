@@ -45,10 +45,10 @@ use crate::toolbody::{
 };
 
 /// Object diameter `d` (m), §3.3.2.
-pub const DIAMETER: f64 = 0.08;
+pub(crate) const DIAMETER: f64 = 0.08;
 
 /// Targets closer than this to the start (m) do not count for "toward the target".
-pub const MOVED: f64 = 0.02;
+pub(crate) const MOVED: f64 = 0.02;
 
 /// The pipeline config of a run.
 pub fn config(settings: &Settings) -> Ch3Config {
@@ -57,7 +57,7 @@ pub fn config(settings: &Settings) -> Ch3Config {
 
 /// One tested motion.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct MotionResult {
+pub(crate) struct MotionResult {
     /// Index in the tool's `Motion::all_for`.
     pub motion: usize,
     /// Object start to target (m).
@@ -74,7 +74,7 @@ pub struct MotionResult {
 
 /// Runs the Figure 3.12 test of `tool` on the modulated network (the pipeline's artefacts):
 /// the grasping test motions' cached [`Pipeline::trials`] and their random-code baselines.
-pub fn test_tool(
+pub(crate) fn test_tool(
     pipeline: &Pipeline<'_>,
     model: &MtrnnModel,
     params: &MtrnnParams,
@@ -141,7 +141,7 @@ pub fn within(distances: &[f64], n: f64) -> f64 {
 
 /// Figure 3.12.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Fig3_12;
+pub(crate) struct Fig3_12;
 
 impl Experiment for Fig3_12 {
     fn id(&self) -> &'static str {
@@ -183,7 +183,7 @@ impl Experiment for Fig3_12 {
 }
 
 /// Episode GIFs written per tool by `fig3.12` (the first tested motions).
-pub const GIFS_PER_TOOL: usize = 2;
+pub(crate) const GIFS_PER_TOOL: usize = 2;
 
 /// `episodes/<tool>-<motion>.gif` for the first [`GIFS_PER_TOOL`] tested motions of each tool:
 /// the initial image, the target image and the executed generated motion
@@ -211,7 +211,7 @@ fn write_gifs(ctx: &Context<'_>, dir: &Path, per_tool: &[(ToolKind, Vec<MotionRe
 
 /// A cell's result (`cells/tool__<tool>.json`), read back typed by `reduce`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CellResult {
+pub(crate) struct CellResult {
     /// The cell's tool.
     pub tool: ToolKind,
     /// Its tested motions.
@@ -235,7 +235,7 @@ fn pooled(
 }
 
 /// `summary.json`: per tool `within_1d`..`within_5d` (and the baseline's), the pooled means.
-pub fn summarise(per_tool: &[(ToolKind, Vec<MotionResult>)], config: &Ch3Config) -> Value {
+pub(crate) fn summarise(per_tool: &[(ToolKind, Vec<MotionResult>)], config: &Ch3Config) -> Value {
     let mut tools = serde_json::Map::new();
     for (t, ms) in per_tool {
         let (d, b) = (field(ms, |m| m.distance), field(ms, |m| m.baseline_distance));
@@ -276,7 +276,7 @@ pub fn summarise(per_tool: &[(ToolKind, Vec<MotionResult>)], config: &Ch3Config)
 
 /// Among motions whose target moved more than [`MOVED`], the fraction for which `distance`
 /// ends below the starting distance.
-pub fn toward(ms: &[MotionResult], distance: fn(&MotionResult) -> f64) -> f64 {
+pub(crate) fn toward(ms: &[MotionResult], distance: fn(&MotionResult) -> f64) -> f64 {
     let moved: Vec<&MotionResult> = ms.iter().filter(|m| m.initial_distance > MOVED).collect();
     if moved.is_empty() {
         return f64::NAN;

@@ -38,11 +38,11 @@ pub fn config(settings: &Settings) -> Ch3Config {
 }
 
 /// Seeds per variant (§3.5.2: three runs).
-pub const SEEDS: usize = 3;
+pub(crate) const SEEDS: usize = 3;
 
 /// Figure 3.17.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Fig3_17;
+pub(crate) struct Fig3_17;
 
 fn modulator_of(cell: &Cell) -> Result<(Modulator, u64)> {
     let m = serde_json::from_value(cell.params["modulator"].clone())
@@ -130,7 +130,7 @@ type Curve = (Modulator, Vec<(f64, f64)>);
 
 /// A cell's result (`cells/<modulator>__seed<k>.json`), read back typed by `reduce`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CellResult {
+pub(crate) struct CellResult {
     /// Ce or PB.
     pub modulator: Modulator,
     /// The modulation's seed.

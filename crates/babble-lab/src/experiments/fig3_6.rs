@@ -44,7 +44,7 @@ use crate::toolbody::is_trained;
 
 /// One generated motion's grasp.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct GraspCase {
+pub(crate) struct GraspCase {
     /// The tool.
     pub tool: ToolKind,
     /// The target motion's index in `Motion::all_for`.
@@ -58,7 +58,7 @@ pub struct GraspCase {
 }
 
 /// Whether an object starting at `y` is close to the robot (module doc).
-pub fn is_close(c: &Ch3Config, y: f64) -> bool {
+pub(crate) fn is_close(c: &Ch3Config, y: f64) -> bool {
     let locs = &c.world.protocol.object_locations;
     y < locs.iter().map(|l| l[1]).sum::<f64>() / locs.len() as f64
 }
@@ -93,7 +93,7 @@ fn run(ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
 
 /// A cell's result (`cells/tool__<tool>.json`), read back typed by `reduce`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CellResult {
+pub(crate) struct CellResult {
     /// The cell's tool.
     pub tool: ToolKind,
     /// Every tested grasping motion's grasp.
@@ -103,7 +103,7 @@ pub struct CellResult {
 /// Fractions of the generated motions of one object position grasping the top, the bottom or
 /// nothing, and of their targets grasping the top.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Fractions {
+pub(crate) struct Fractions {
     /// Generated motions.
     pub motions: usize,
     /// Grasping touch 2 or 3.
@@ -193,7 +193,7 @@ fn summarise(cases: &[GraspCase]) -> Value {
 /// grasp, the share grasping the top for close objects minus that for away objects (the
 /// thesis's direction is positive), Fisher's exact test of the 2 x 2 table position x grasped
 /// part, and the smaller of the close and away grasp counts as `n`.
-pub fn grasp_evidence(close: &Fractions, away: &Fractions) -> Evidence {
+pub(crate) fn grasp_evidence(close: &Fractions, away: &Fractions) -> Evidence {
     let share = |f: &Fractions| {
         let n = f.top_count + f.bottom_count;
         if n == 0 { f64::NAN } else { f.top_count as f64 / n as f64 }
@@ -213,7 +213,7 @@ pub fn grasp_evidence(close: &Fractions, away: &Fractions) -> Evidence {
 
 /// The verdict of one group: [`grasp_evidence`] by the one rule, and "reproduced" only when the
 /// thesis's majorities hold too (close: top > bottom; away: bottom > top), else at most partly.
-pub fn grasp_verdict(close: &Fractions, away: &Fractions) -> Verdict {
+pub(crate) fn grasp_verdict(close: &Fractions, away: &Fractions) -> Verdict {
     let v = verdict(&grasp_evidence(close, away));
     if v == Verdict::Reproduced && !rule_holds(close, away) { Verdict::Partly } else { v }
 }
@@ -335,7 +335,7 @@ fn reduce(ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Re
 
 /// Figure 3.6.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Fig3_6;
+pub(crate) struct Fig3_6;
 
 impl Experiment for Fig3_6 {
     fn id(&self) -> &'static str {

@@ -38,13 +38,13 @@ use super::ch3_common::{cell_tool, component, pca_scores, relative, tool_cells};
 use super::fig3_12::config;
 
 /// Rise of the twins' `Cs` distance over its start that counts as branching (module doc).
-pub const BRANCH_DELTA: f64 = 0.05;
+pub(crate) const BRANCH_DELTA: f64 = 0.05;
 /// The thesis's branching step (§3.4.3, "approximately 8 steps").
-pub const THESIS_BRANCH_STEP: f64 = 8.0;
+pub(crate) const THESIS_BRANCH_STEP: f64 = 8.0;
 
 /// A grasping motion and its twin: their `Cs(t)` trajectories (`steps x 5`, row-major).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Pair {
+pub(crate) struct Pair {
     /// The tool.
     pub tool: ToolKind,
     /// The grasping motion's index in `Motion::all_for`.
@@ -69,7 +69,7 @@ fn euclid(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// The branching step of distances `d` (module doc); `None` if they never rise by `delta`.
-pub fn branch_step(d: &[f64], delta: f64) -> Option<usize> {
+pub(crate) fn branch_step(d: &[f64], delta: f64) -> Option<usize> {
     let d0 = *d.first()?;
     (1..d.len()).find(|&t| d[t] > d0 + delta)
 }
@@ -129,7 +129,7 @@ fn run(ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
 
 /// A cell's result (`cells/tool__<tool>.json`), read back typed by `reduce`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CellResult {
+pub(crate) struct CellResult {
     /// The cell's tool.
     pub tool: ToolKind,
     /// Its inferred grasping / non-grasping pairs.
@@ -220,11 +220,11 @@ fn reduce(results: &[(Cell, Value)], dir: &Path, quick: bool) -> Result<Reduced>
 
 /// Steps around the thesis's 8 within which the median branching step counts as "approximately 8"
 /// (babble's reading of "approximately").
-pub const BRANCH_STEP_TOLERANCE: f64 = 3.0;
+pub(crate) const BRANCH_STEP_TOLERANCE: f64 = 3.0;
 
 /// Per inferred pair that grasped at `g`: `mean d(t), t > g` minus `mean d(t), t <= g`, the rise
 /// of the twins' `Cs` distance after contact (none when the pair never grasped or grasped last).
-pub fn rise_after_contact(p: &Pair) -> Option<f64> {
+pub(crate) fn rise_after_contact(p: &Pair) -> Option<f64> {
     let d = p.distances();
     let g = p.grasped_at?;
     if g + 1 >= d.len() {
@@ -237,7 +237,7 @@ pub fn rise_after_contact(p: &Pair) -> Option<f64> {
 /// direction (positive) of at least [`BRANCH_DELTA`] (the rise that counts as branching), tested
 /// by the exact sign test of rising against falling pairs (binomial, two-sided), `n` the pairs
 /// that grasped.
-pub fn branch_evidence(rises: &[f64]) -> Evidence {
+pub(crate) fn branch_evidence(rises: &[f64]) -> Evidence {
     let up = rises.iter().filter(|&&r| r > 0.0).count() as u64;
     let down = rises.iter().filter(|&&r| r < 0.0).count() as u64;
     let effect = if rises.is_empty() { f64::NAN } else { crate::stats::mean(rises) };
@@ -254,7 +254,7 @@ pub fn branch_evidence(rises: &[f64]) -> Evidence {
 /// The verdict of [`branch_evidence`] by the one rule, "reproduced" only when the median
 /// branching step of the pairs that branch is also within [`BRANCH_STEP_TOLERANCE`] of the
 /// thesis's 8 (else at most partly).
-pub fn branch_verdict(rises: &[f64], steps: &[usize]) -> Verdict {
+pub(crate) fn branch_verdict(rises: &[f64], steps: &[usize]) -> Verdict {
     let v = verdict(&branch_evidence(rises));
     let s: Vec<f64> = steps.iter().map(|&t| t as f64).collect();
     let near =
@@ -342,7 +342,7 @@ fn write_trajectories_csv(path: &Path, pairs: &[Pair], z: &Matrix, steps: usize)
 
 /// Figure 3.8.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Fig3_8;
+pub(crate) struct Fig3_8;
 
 impl Experiment for Fig3_8 {
     fn id(&self) -> &'static str {

@@ -44,14 +44,14 @@ use crate::taskbody::{
 };
 
 /// Joint-angle noise amplitude of `noise5` \[deg\] (§2.3.4.3).
-pub const NOISE_DEG: f64 = 5.0;
+pub(crate) const NOISE_DEG: f64 = 5.0;
 /// Crank Coulomb friction of `friction2` [N m] (§2.3.4.3).
-pub const CRANK_FRICTION: f64 = 2.0;
+pub(crate) const CRANK_FRICTION: f64 = 2.0;
 /// Resisting torque of `torque2` [N m] (§2.3.4.3).
-pub const RESISTING_TORQUE: f64 = 2.0;
+pub(crate) const RESISTING_TORQUE: f64 = 2.0;
 
 /// The situations of the comparison, the reference first.
-pub const DISTURBANCES: [&str; 4] = ["nominal", "noise5", "friction2", "torque2"];
+pub(crate) const DISTURBANCES: [&str; 4] = ["nominal", "noise5", "friction2", "torque2"];
 
 /// The crank of `sizes` under `disturbance`, and the sensor noise of the run (seed `seed`).
 pub fn disturbed(sizes: &Sizes, disturbance: &str, seed: u64) -> Result<(Task, SensorNoise)> {
@@ -217,7 +217,7 @@ impl Experiment for PdCompare {
 /// ([`typed_results`]): the method, the seed and one run per disturbance
 /// ([`DISTURBANCES`], stored as top-level keys).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CellResult {
+pub(crate) struct CellResult {
     /// `mtrnn` or `pd`.
     pub method: String,
     /// Seed.
