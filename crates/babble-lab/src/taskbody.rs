@@ -77,11 +77,12 @@ impl TaskKind {
         Self::ALL.into_iter().find(|c| c.name() == name)
     }
 
-    /// Thesis reduction of ap150 vs none (§2.3.4.1, Fig. 2.6).
-    pub(crate) fn thesis_reduction(self) -> &'static str {
+    /// Thesis reduction of ap150's fine-tuning iterations against none's (§2.3.4.1, Fig. 2.6:
+    /// 60.7 % crank, 66.0 % door), as a fraction.
+    pub(crate) fn thesis_reduction(self) -> f64 {
         match self {
-            Self::Crank => "60.7 %",
-            Self::Door => "66.0 %",
+            Self::Crank => 0.607,
+            Self::Door => 0.660,
         }
     }
 }

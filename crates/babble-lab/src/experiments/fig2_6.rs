@@ -32,8 +32,8 @@ use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot, success_label};
 use crate::reproduce::{
-    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, p_text, typed_results,
-    verdict, weakest,
+    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, p_text,
+    typed_results, verdict, weakest,
 };
 use crate::stats::{Observation, compare_censored, compare_rates, kaplan_meier, mean, std_dev};
 use crate::taskbody::{Condition, FineTuning, Sizes, TaskKind, fine_tuned, shared_crank_name};
@@ -301,6 +301,7 @@ fn thesis_ap150_rate(kind: TaskKind) -> f64 {
 fn claims(kind: TaskKind, sizes: &Sizes, results: &[&CellResult], quick: bool) -> Vec<Claim> {
     vec![
         reduction_claim(kind, sizes, results, quick),
+        active_only_reduction_claim(kind, results),
         small_babbling_claim(kind, results),
         trade_off_claim(kind, results),
         active_only_claim(kind, results),
@@ -308,8 +309,9 @@ fn claims(kind: TaskKind, sizes: &Sizes, results: &[&CellResult], quick: bool) -
     ]
 }
 
-/// ap150 needs >= 40 % fewer fine-tuning iterations than direct learning (thesis 60.7 % /
-/// 66.0 %, t-test p < 0.01): log-rank on the censored counts, the reduction of the capped mean.
+/// ap150 needs at least the thesis's 60.7 % (crank) / 66.0 % (door) fewer fine-tuning
+/// iterations than direct learning at its p < 0.01: log-rank on the censored counts, the
+/// reduction of the capped mean.
 fn reduction_claim(kind: TaskKind, sizes: &Sizes, results: &[&CellResult], quick: bool) -> Claim {
     let (ap, none) = (group(results, Condition::Ap150), group(results, Condition::None));
     let cmp = compare_censored(&observations(&ap, false), &observations(&none, false));
@@ -318,13 +320,11 @@ fn reduction_claim(kind: TaskKind, sizes: &Sizes, results: &[&CellResult], quick
         g.iter().filter(|r| r.success).map(|r| r.iterations as f64).collect()
     };
     let thesis_way = 1.0 - mean(&ok(&ap)) / mean(&ok(&none));
-    let evidence = Evidence::new(cmp.reduction, 0.40, "log-rank", cmp.p(), 0.01, cmp.n).with_ci(cmp.ci);
+    let size = kind.thesis_reduction();
+    let evidence = Evidence::new(cmp.reduction, size, "log-rank", cmp.p(), 0.01, cmp.n).with_ci(cmp.ci);
     Claim::scored(
         format!("active-passive babbling (150 motions) cuts the {}'s fine-tuning iterations", kind.name()),
-        format!(
-            "{} fewer iterations (ap150 vs none), p < 0.01 (§2.3.4.1, Fig. 2.6)",
-            kind.thesis_reduction()
-        ),
+        format!("{:.1} % fewer iterations (ap150 vs none), p < 0.01 (§2.3.4.1, Fig. 2.6)", 100.0 * size),
         format!(
             "{:.1} % fewer (failures at the cap); Kaplan–Meier medians {} vs {}; success {:.0} % vs {:.0} % \
              (Fisher p = {}){} ({})",
@@ -342,7 +342,33 @@ fn reduction_claim(kind: TaskKind, sizes: &Sizes, results: &[&CellResult], quick
             setting(kind, sizes, quick)
         ),
         &evidence,
-        ">= 40 % fewer iterations (capped mean; failures censored at the cap in the test)",
+        &format!(
+            ">= {:.1} % fewer iterations, the thesis's reduction (capped mean; failures censored at the cap in \
+             the test)",
+            100.0 * size
+        ),
+    )
+}
+
+/// Active-only babbling also cuts the fine-tuning iterations against direct learning
+/// (§2.3.4.1: "although a reduction in the training iterations can be observed"; no size
+/// given): log-rank on the censored counts, active150 against none, p < 0.05.
+fn active_only_reduction_claim(kind: TaskKind, results: &[&CellResult]) -> Claim {
+    let (active, none) = (group(results, Condition::Active150), group(results, Condition::None));
+    let cmp = compare_censored(&observations(&active, false), &observations(&none, false));
+    let evidence =
+        Evidence::new(cmp.reduction, 0.0, "log-rank", cmp.p(), QUALITATIVE_ALPHA, cmp.n).with_ci(cmp.ci);
+    Claim::scored(
+        format!("{}: active-only babbling (150 motions) also cuts the fine-tuning iterations", kind.name()),
+        "a reduction against direct learning \"can be observed\", no size given (§2.3.4.1, Fig. 2.6)".into(),
+        format!(
+            "active150 {:.1} % fewer than none (failures at the cap); Kaplan–Meier medians {} vs {}",
+            100.0 * cmp.reduction,
+            median_text(cmp.medians.0),
+            median_text(cmp.medians.1)
+        ),
+        &evidence,
+        "active150 needs fewer iterations than none (capped mean; log-rank, failures censored at the cap)",
     )
 }
 
@@ -351,7 +377,10 @@ fn small_sets<'a>(results: &[&'a CellResult]) -> Vec<&'a CellResult> {
     [Condition::Ap1, Condition::Ap2].into_iter().flat_map(|c| group(results, c)).collect()
 }
 
-/// ap1 and ap2 succeed 100 %, more often than ap150 (60 % / 80 %): Fisher on the success rates.
+/// ap1 and ap2 succeed 100 %, more often than ap150 (60 % / 80 %): Fisher on the success rates
+/// for the gap, and at most partly unless ap1 and ap2 each succeed in every run. (At 10 seeds
+/// the door's Fisher test cannot reach p < 0.05 even on the thesis's own rates: 20 of 20
+/// against 8 of 10 gives one-sided p = C(10,2)/C(30,2) = 0.103.)
 fn small_babbling_claim(kind: TaskKind, results: &[&CellResult]) -> Claim {
     let (small, ap) = (small_sets(results), group(results, Condition::Ap150));
     let rates = compare_rates(&successes(&small), &successes(&ap));
@@ -361,7 +390,8 @@ fn small_babbling_claim(kind: TaskKind, results: &[&CellResult]) -> Claim {
     let per = |c: Condition| {
         mean(&successes(&group(results, c)).iter().map(|&s| f64::from(u8::from(s))).collect::<Vec<_>>())
     };
-    Claim::scored(
+    let every_time = per(Condition::Ap1) == 1.0 && per(Condition::Ap2) == 1.0;
+    let mut c = Claim::scored(
         format!(
             "{}: 1 or 2 active-passive babbling motions succeed every time, more often than 150",
             kind.name()
@@ -378,10 +408,15 @@ fn small_babbling_claim(kind: TaskKind, results: &[&CellResult]) -> Claim {
         ),
         &evidence,
         &format!(
-            "ap1/ap2's success rate >= {:.0} points above ap150's (the thesis's gap)",
+            "ap1/ap2's success rate >= {:.0} points above ap150's (the thesis's gap), and ap1 and ap2 succeed \
+             in every run (else at most partly)",
             100.0 * thesis_gap
         ),
-    )
+    );
+    if c.verdict == Verdict::Reproduced && !every_time {
+        c.verdict = Verdict::Partly;
+    }
+    c
 }
 
 /// The trade-off: 150 motions need fewer fine-tuning iterations than 1 or 2 but succeed less
@@ -506,7 +541,6 @@ pub(crate) fn relative(dir: &Path, path: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reproduce::Verdict;
 
     fn cell(c: &str, seed: u64, success: bool, it: f64) -> (Cell, Value) {
         let r = json!({"condition": c, "seed": seed, "success": success, "iterations": it as u64, "babbling_iterations": 0, "babbling_mse": null, "checks": []});
@@ -572,5 +606,56 @@ mod tests {
         assert!(c.test.starts_with("log-rank p = 0.0"), "{}", c.test);
         let one_seed: Vec<&CellResult> = refs.iter().copied().filter(|r| r.seed == 0).collect();
         assert_eq!(reduction_claim(TaskKind::Crank, &sizes, &one_seed, false).verdict, Verdict::Inconclusive);
+    }
+
+    /// Ten seeds of `condition`, succeeding at `iterations` (`None`: failing at the cap).
+    fn seeds(condition: &str, successes: usize, iterations: f64) -> Vec<(Cell, Value)> {
+        (0..10)
+            .map(|s| {
+                let ok = (s as usize) < successes;
+                cell(condition, s, ok, if ok { iterations } else { 160_000.0 })
+            })
+            .collect()
+    }
+
+    fn scored(results: &[(Cell, Value)], claim: impl Fn(&[&CellResult]) -> Claim) -> Verdict {
+        let cells = typed(results);
+        let refs: Vec<&CellResult> = cells.iter().collect();
+        claim(&refs).verdict
+    }
+
+    #[test]
+    fn the_reduction_must_reach_the_thesis_size() {
+        let sizes = Sizes::full();
+        let reduction = |r: &[&CellResult]| reduction_claim(TaskKind::Crank, &sizes, r, false);
+        // Direct learning fails all ten; ap150 succeeds in all ten at 70,000: 1 - 70/160 =
+        // 56 % fewer, far beyond p < 0.01 but below the thesis's 60.7 %.
+        let short = [seeds("none", 0, 0.0), seeds("ap150", 10, 70_000.0)].concat();
+        assert_eq!(scored(&short, reduction), Verdict::Partly, "the old 40 % rule said reproduced");
+        let enough = [seeds("none", 0, 0.0), seeds("ap150", 10, 50_000.0)].concat();
+        assert_eq!(scored(&enough, reduction), Verdict::Reproduced, "69 % fewer");
+    }
+
+    #[test]
+    fn small_babbling_that_fails_once_is_at_most_partly() {
+        let small = |r: &[&CellResult]| small_babbling_claim(TaskKind::Crank, r);
+        let all = [seeds("ap150", 0, 0.0), seeds("ap1", 10, 90_000.0), seeds("ap2", 10, 90_000.0)].concat();
+        assert_eq!(scored(&all, small), Verdict::Reproduced);
+        let one_miss =
+            [seeds("ap150", 0, 0.0), seeds("ap1", 10, 90_000.0), seeds("ap2", 9, 90_000.0)].concat();
+        assert_eq!(scored(&one_miss, small), Verdict::Partly, "ap2 9 of 10 is not every time");
+        let none_better =
+            [seeds("ap150", 6, 50_000.0), seeds("ap1", 5, 90_000.0), seeds("ap2", 5, 90_000.0)].concat();
+        assert_eq!(scored(&none_better, small), Verdict::NotReproduced);
+        assert_eq!(scored(&one_miss[..11], small), Verdict::Inconclusive, "one ap1 seed");
+    }
+
+    #[test]
+    fn active_only_babbling_is_scored_against_direct_learning() {
+        let active = |r: &[&CellResult]| active_only_reduction_claim(TaskKind::Crank, r);
+        let cuts = [seeds("none", 0, 0.0), seeds("active150", 10, 80_000.0)].concat();
+        assert_eq!(scored(&cuts, active), Verdict::Reproduced);
+        let same = [seeds("none", 5, 100_000.0), seeds("active150", 5, 100_000.0)].concat();
+        assert_eq!(scored(&same, active), Verdict::NotReproduced);
     }
 }
