@@ -30,6 +30,7 @@
 pub mod crank;
 pub mod door;
 pub mod drawer;
+pub mod episode;
 pub mod online;
 pub mod pr2;
 mod rig;

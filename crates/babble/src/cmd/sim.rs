@@ -6,7 +6,8 @@
 //! `episode.npz` (every channel of `Recording::channels()` under its name: `time` and
 //! `mechanism` as 1-D arrays of T samples, the others T × width), `metrics.json`,
 //! `channels.{svg,png}` (joint angles) and `mechanism.{svg,png}` (the mechanism coordinate, or
-//! the end-effector position without a mechanism).
+//! the end-effector position without a mechanism). The metrics are
+//! `babble_lab::tasks::episode`'s, counted with the tasks' own success windows.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -14,17 +15,12 @@ use std::time::Instant;
 use anyhow::Context;
 use babble_lab::output::{NpzArray, RunDir, write_json, write_npz};
 use babble_lab::plot::{LinePlot, Series, line_plot};
+use babble_lab::tasks::episode::episode_metrics;
 use babble_sim::episode::{EpisodeConfig, Recording, run_episode};
-use babble_sim::{ArmModel, MechanismConfig, MechanismKind, metrics};
+use babble_sim::{ArmModel, MechanismConfig};
 use clap::Args;
-use serde::Serialize;
 
 use crate::exit::UsageError;
-
-/// Door cycle thresholds (deg): a cycle goes from at most 8° to at least 138° and back (§2.3.4.1).
-const DOOR_CYCLE_DEG: (f64, f64) = (8.0, 138.0);
-/// Drawer cycle length (m): out and back by at least 0.36 m (§2.4.3.1).
-const DRAWER_CYCLE_M: f64 = 0.36;
 
 /// Arguments of `babble sim`.
 #[derive(Debug, Args)]
@@ -42,31 +38,6 @@ pub struct SimArgs {
     /// Output folder (default results/sim-<UTC timestamp>).
     #[arg(long)]
     pub out: Option<PathBuf>,
-}
-
-/// Task measures of one episode (`metrics.json`); `null` where they do not apply.
-#[derive(Debug, Serialize)]
-struct SimMetrics {
-    /// Recorded samples.
-    samples: usize,
-    /// Simulated duration (s).
-    duration_s: f64,
-    /// The mechanism held, if any.
-    mechanism: Option<MechanismKind>,
-    /// Full crank revolutions in the task direction (§2.3.3).
-    crank_revolutions: Option<usize>,
-    /// Door open–close cycles from ≤ 8° to ≥ 138° and back (§2.3.4.1).
-    door_cycles: Option<usize>,
-    /// Drawer out-and-back cycles of ≥ 0.36 m (§2.4.3.1).
-    drawer_cycles: Option<usize>,
-    /// Mechanism coordinate at the first sample (rad or m).
-    mechanism_start: Option<f64>,
-    /// Mechanism coordinate at the last sample (rad or m).
-    mechanism_end: Option<f64>,
-    /// Largest |p_ee − h(s)| over the samples (m).
-    max_loop_closure_violation_m: Option<f64>,
-    /// Wall-clock time of the simulation (s).
-    wall_time_s: f64,
 }
 
 /// Loads and validates the config; every failure is a usage error naming file, line and field.
@@ -124,7 +95,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let rec = run_episode(&model, &config).context("simulating the episode")?;
     let wall = started.elapsed().as_secs_f64();
     write_episode(&run.join("episode.npz"), &rec)?;
-    let m = task_metrics(&config, &rec, wall)?;
+    let m = episode_metrics(&config, &rec, wall).context("measuring the episode")?;
     write_json(&run.join("metrics.json"), &m)?;
     plot_channels(&run, &rec, config.mechanism.as_ref())?;
     eprintln!(
@@ -157,36 +128,6 @@ fn write_episode(path: &Path, rec: &Recording) -> anyhow::Result<()> {
         .collect();
     write_npz(path, &arrays)?;
     Ok(())
-}
-
-/// Revolutions / cycles for the mechanism held and the loop-closure residual.
-fn task_metrics(config: &EpisodeConfig, rec: &Recording, wall: f64) -> anyhow::Result<SimMetrics> {
-    let s = &rec.mechanism;
-    let mut m = SimMetrics {
-        samples: rec.time.len(),
-        duration_s: rec.time.last().copied().unwrap_or(0.0),
-        mechanism: None,
-        crank_revolutions: None,
-        door_cycles: None,
-        drawer_cycles: None,
-        mechanism_start: s.first().copied(),
-        mechanism_end: s.last().copied(),
-        max_loop_closure_violation_m: None,
-        wall_time_s: wall,
-    };
-    let Some(mc) = &config.mechanism else { return Ok(m) };
-    let mechanism = mc.build().context("building the mechanism")?;
-    m.mechanism = Some(mechanism.kind);
-    match mc {
-        MechanismConfig::Crank(p) => m.crank_revolutions = Some(metrics::crank_revolutions(s, p.direction)),
-        MechanismConfig::Door(_) => {
-            let (lo, hi) = DOOR_CYCLE_DEG;
-            m.door_cycles = Some(metrics::range_cycles(s, lo.to_radians(), hi.to_radians()));
-        }
-        MechanismConfig::Drawer(_) => m.drawer_cycles = Some(metrics::excursion_cycles(s, DRAWER_CYCLE_M)),
-    }
-    m.max_loop_closure_violation_m = rec.loop_closure_violation(&mechanism).into_iter().reduce(f64::max);
-    Ok(m)
 }
 
 /// Column `j` of a row-major channel of `width` columns against time.
