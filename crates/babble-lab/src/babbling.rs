@@ -156,6 +156,9 @@ impl Validate for BabblingConfig {
                 return bad(field, format!("must be a positive number of seconds, got {v}"));
             }
         }
+        if let Err(e) = babble_sim::SampleHold::new(self.sample_interval, self.sim.dt) {
+            return bad("sample_interval", e.to_string());
+        }
         if self.window_steps == 0 {
             return bad("window_steps", "must be at least 1, got 0".into());
         }
@@ -238,10 +241,12 @@ fn babble_once(config: &BabblingConfig, model: &ArmModel, index: u64) -> Result<
     let (start, targets) = draw_motion(config, model, index);
     let mut sim = Simulator::new(model.clone(), None, config.sim.clone())?;
     sim.set_gains(config.gains.clone())?;
-    let counterbalance = config.is_pr2_like().then(crate::tasks::pr2::Counterbalance::pr2);
-    let mut data = babble_sim::ArmData::new(model);
+    if config.is_pr2_like() {
+        sim.set_passive_torque(Some(std::sync::Arc::new(crate::tasks::pr2::pr2_counterbalance())));
+    }
     sim.set_state(&start, &vec![0.0; model.dof()])?;
     let dt = config.sample_interval;
+    let hold = babble_sim::SampleHold::new(dt, config.sim.dt)?;
     let first = (config.window_start / dt).round() as usize;
     let total = (config.duration() / dt).round() as usize;
     let mut values = Vec::with_capacity(config.window_steps * 24);
@@ -255,10 +260,7 @@ fn babble_once(config: &BabblingConfig, model: &ArmModel, index: u64) -> Result<
             Control::Pd { target: target.clone(), target_velocity: vec![] }
         };
         sim.set_control(control)?;
-        match &counterbalance {
-            Some(cb) => step_with_counterbalance(&mut sim, cb, &mut data, dt / config.sim.dt)?,
-            None => sim.step_for(dt)?,
-        }
+        hold.advance(&mut sim)?;
         if (first..first + config.window_steps).contains(&k) {
             push_row(&mut values, &sim.sensors());
         }
@@ -333,22 +335,6 @@ pub fn passive_motion(config: &BabblingConfig) -> Result<PassiveMotion> {
         active_per_joint: a,
         moving_fraction: moving as f64 / ap.sequences.len().max(1) as f64,
     })
-}
-
-/// `steps` simulator steps with the counterbalance torque re-evaluated before each.
-fn step_with_counterbalance(
-    sim: &mut Simulator,
-    cb: &crate::tasks::pr2::Counterbalance,
-    data: &mut babble_sim::ArmData,
-    steps: f64,
-) -> Result<()> {
-    let mut torque = vec![0.0; sim.model().dof()];
-    for _ in 0..steps.round() as usize {
-        cb.torque(sim.model(), data, sim.q(), &mut torque)?;
-        sim.set_disturbance(babble_sim::Disturbance { joint_torque: torque.clone(), ..Default::default() })?;
-        sim.step()?;
-    }
-    Ok(())
 }
 
 #[cfg(test)]

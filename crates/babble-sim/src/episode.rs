@@ -106,8 +106,7 @@ impl EpisodeConfig {
         if !(self.duration >= 0.0 && self.duration.is_finite()) {
             return bad("duration", self.duration, "must be finite and >= 0");
         }
-        let ratio = self.sample_interval / self.sim.dt;
-        if !(self.sample_interval > 0.0 && (ratio - ratio.round()).abs() < 1e-9 && ratio.round() >= 1.0) {
+        if crate::stepper::SampleHold::new(self.sample_interval, self.sim.dt).is_err() {
             return bad(
                 "sample_interval",
                 self.sample_interval,
@@ -226,7 +225,7 @@ pub fn run_episode(model: &ArmModel, cfg: &EpisodeConfig) -> Result<Recording> {
     let mut sensors = SensorModel::new(cfg.noise.clone())?;
     let mut rec = Recording { dof: model.dof(), ..Recording::default() };
     let dt = cfg.sim.dt;
-    let per_sample = (cfg.sample_interval / dt).round() as u64;
+    let per_sample = crate::stepper::SampleHold::new(cfg.sample_interval, dt)?.steps() as u64;
     let total = (cfg.duration / dt + 1e-9).floor() as u64;
     let (mut next_control, mut next_dist) = (0, 0);
     for step in 0..=total {

@@ -31,6 +31,8 @@
 //! hand off its plane): it is inverted on its range only (Moore–Penrose), and the projection
 //! stops when the correction it can make is below tolerance.
 
+use std::sync::Arc;
+
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -38,6 +40,7 @@ use crate::control::{Control, Disturbance, PdGains, actuator_torque};
 use crate::drive::Trajectory;
 use crate::dynamics::{crba_pass, potential_energy, rnea_pass};
 use crate::error::{Result, SimError, check_len};
+use crate::hooks::PassiveTorque;
 use crate::kinematics::{ArmData, ee_jacobian, ee_position, fk_unchecked};
 use crate::linalg::{cholesky_in_place, cholesky_solve};
 use crate::mechanisms::Mechanism;
@@ -216,6 +219,11 @@ pub struct Simulator {
     sd: f64,
     tau: Vec<f64>,
     handle_force: Vector3<f64>,
+    /// The joint-space term added every step ([`Simulator::set_passive_torque`]), its scratch
+    /// kinematics and its last torque.
+    passive_torque: Option<Arc<dyn PassiveTorque>>,
+    passive_data: ArmData,
+    passive_tau: Vec<f64>,
     scratch: Scratch,
 }
 
@@ -250,6 +258,9 @@ impl Simulator {
             sd: 0.0,
             tau: vec![0.0; n],
             handle_force: Vector3::zeros(),
+            passive_torque: None,
+            passive_data: ArmData::new(&model),
+            passive_tau: vec![0.0; n],
             scratch: Scratch::new(nc),
             model,
         };
@@ -459,9 +470,19 @@ impl Simulator {
         Ok(())
     }
 
+    /// Adds `hook`'s torque at every inner step from now on (evaluated at the state the step
+    /// starts from, applied as an external joint torque beside the disturbance's), or none.
+    pub fn set_passive_torque(&mut self, hook: Option<Arc<dyn PassiveTorque>>) {
+        self.passive_torque = hook;
+        self.passive_tau.fill(0.0);
+    }
+
     /// One inner step of length h.
     pub fn step(&mut self) -> Result<()> {
         let h = self.params.dt;
+        if let Some(hook) = &self.passive_torque {
+            hook.torque(&self.model, &mut self.passive_data, &self.q, &self.v, &mut self.passive_tau)?;
+        }
         self.assemble_dynamics();
         self.factor_and_free_velocity()?;
         self.build_rows();
@@ -487,8 +508,11 @@ impl Simulator {
             let j = &model.joints()[i];
             self.tau[i] =
                 actuator_torque(&self.control, &self.gains, i, self.q[i], self.v[i], self.limits[i]);
-            let ext = self.disturbance.joint_torque.get(i).copied().unwrap_or(0.0)
-                + (0..3).map(|r| data.jac[(r, i)] * f_ee[r]).sum::<f64>();
+            let mut ext = self.disturbance.joint_torque.get(i).copied().unwrap_or(0.0);
+            if self.passive_torque.is_some() {
+                ext += self.passive_tau[i];
+            }
+            let ext = ext + (0..3).map(|r| data.jac[(r, i)] * f_ee[r]).sum::<f64>();
             let spring = j.passive.stiffness * (self.q[i] - j.passive.rest);
             self.scratch.force[i] = self.tau[i] + ext - data.tau[i] - spring - j.passive.damping * self.v[i];
         }

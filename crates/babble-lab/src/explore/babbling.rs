@@ -97,8 +97,7 @@ impl PlanarBabblingConfig {
                 return Err(ConfigError::field(origin, field, "must be at least 1, got 0"));
             }
         }
-        let per = self.sample_interval() / self.planar.sim.dt;
-        if !(per.is_finite() && per >= 1.0 && (per - per.round()).abs() < 1e-6) {
+        if babble_sim::SampleHold::new(self.sample_interval(), self.planar.sim.dt).is_err() {
             return Err(ConfigError::field(
                 origin,
                 "duration",
@@ -158,13 +157,13 @@ pub fn simulate_plan(config: &PlanarBabblingConfig, plan: &MotionPlan) -> Result
     let p = &config.planar;
     let mut sim = p.simulator(None)?;
     sim.set_state(&p.full_pose(&plan.start), &[0.0; 7])?;
-    let dt = config.sample_interval();
+    let hold = babble_sim::SampleHold::new(config.sample_interval(), p.sim.dt)?;
     let per_target = config.steps.div_ceil(plan.targets.len().max(1));
     let mut values = Vec::with_capacity(config.steps * CHANNELS);
     for k in 0..config.steps {
         let target = plan.targets[(k / per_target).min(plan.targets.len() - 1)];
         sim.set_control(Control::Pd { target: p.full_pose(&target), target_velocity: vec![] })?;
-        sim.step_for(dt)?;
+        hold.advance(&mut sim)?;
         push_planar_row(&mut values, &sim.sensors());
     }
     Ok(Sequence { values, steps: config.steps })

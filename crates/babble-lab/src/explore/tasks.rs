@@ -221,6 +221,7 @@ fn record(
     dt: f64,
     mut control: impl FnMut(usize) -> Result<Control>,
 ) -> Result<PlanarRecording> {
+    let hold = babble_sim::SampleHold::new(dt, sim.params().dt)?;
     let mut rec =
         PlanarRecording { steps, rows: Vec::with_capacity(steps * CHANNELS), mechanism: Vec::new() };
     let push = |rec: &mut PlanarRecording, sim: &mut Simulator| {
@@ -231,7 +232,7 @@ fn record(
     push(&mut rec, sim);
     for k in 0..steps.saturating_sub(1) {
         sim.set_control(control(k)?)?;
-        sim.step_for(dt)?;
+        hold.advance(sim)?;
         push(&mut rec, sim);
     }
     Ok(rec)

@@ -21,7 +21,7 @@ use babble_sim::mechanisms::{DrawerParams, MechanismConfig};
 use babble_sim::{ArmData, ArmModel, PdGains};
 use serde::{Deserialize, Serialize};
 
-use super::pr2::{Counterbalance, PR2_REACH_POSTURE, pr2_like_arm, pr2_scaling};
+use super::pr2::{PR2_REACH_POSTURE, pr2_counterbalance, pr2_like_arm, pr2_scaling};
 use super::rig::Setup;
 use super::{TaskScore, check_count, check_in_range};
 use crate::arm_channels::ArmScalingConfig;
@@ -123,7 +123,7 @@ impl DrawerTask {
             s0: 0.0,
             q_guess: self.initial_q.clone(),
             gains: self.gains.clone(),
-            counterbalance: self.counterbalance.then(Counterbalance::pr2),
+            counterbalance: self.counterbalance.then(pr2_counterbalance),
         })
     }
 }

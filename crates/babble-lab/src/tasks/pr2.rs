@@ -16,10 +16,10 @@
 //! like a spring) and, with the distal joints at zero, cancels gravity on those three joints
 //! exactly. It is *not* an actuator: it is applied as an external torque and the recorded
 //! torque channels do not contain it (as on the PR2, whose joint torque readings are the
-//! motors').
+//! motors'). The spring itself is babble-sim's [`GravityCounterbalance`], a passive-torque hook
+//! of the simulator.
 
-use babble_sim::dynamics::bias_forces;
-use babble_sim::{ArmData, ArmModel};
+use babble_sim::{ArmModel, GravityCounterbalance};
 
 use crate::arm_channels::ArmScalingConfig;
 use crate::error::Result;
@@ -59,38 +59,9 @@ pub fn pr2_scaling() -> ArmScalingConfig {
     }
 }
 
-/// The ideal spring counterbalance of the module docs.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Counterbalance {
-    /// Joints the spring acts on (indices). PR2: 1, 2, 3 (shoulder lift, upper-arm roll,
-    /// elbow flex; §2.4.1).
-    pub joints: Vec<usize>,
-    /// Joints held at 0 in the spring's potential (indices). PR2: 4, 5, 6.
-    pub distal: Vec<usize>,
-}
-
-impl Counterbalance {
-    /// The PR2's: shoulder lift, upper-arm roll and elbow flex, distal joints 4–6 at zero.
-    pub fn pr2() -> Self {
-        Self { joints: vec![1, 2, 3], distal: vec![4, 5, 6] }
-    }
-
-    /// Torque of the spring at `q` into `out` (N m, one per joint).
-    pub fn torque(&self, model: &ArmModel, data: &mut ArmData, q: &[f64], out: &mut [f64]) -> Result<()> {
-        let mut q_ref = q.to_vec();
-        for &j in &self.distal {
-            if let Some(v) = q_ref.get_mut(j) {
-                *v = 0.0;
-            }
-        }
-        let zeros = vec![0.0; q.len()];
-        let g = bias_forces(model, data, &q_ref, &zeros)?;
-        out.iter_mut().for_each(|t| *t = 0.0);
-        for &j in &self.joints {
-            if let (Some(o), Some(gj)) = (out.get_mut(j), g.get(j)) {
-                *o = *gj;
-            }
-        }
-        Ok(())
-    }
+/// The PR2's counterbalance (module docs): shoulder lift, upper-arm roll and elbow flex (joints
+/// 1, 2, 3), the distal joints 4-6 at zero in the spring's potential; the simulator's
+/// passive-torque hook ([`babble_sim::hooks`]).
+pub fn pr2_counterbalance() -> GravityCounterbalance {
+    GravityCounterbalance { joints: vec![1, 2, 3], distal: vec![4, 5, 6] }
 }

@@ -5,15 +5,18 @@
 //! (h = 1 ms). The controller chosen for interval k (PD of eq. 2.7, or passive τ = 0) is held
 //! for the whole interval. Row 0 of a recording is the attached arm at rest at t = 0; row k + 1
 //! is the state at the end of interval k, so a recording of `steps` rows has `steps − 1`
-//! controlled intervals. A [`Counterbalance`] (PR2-like arm) is re-evaluated at every inner
-//! step and applied as an external joint torque; it is part of the robot, not of the actuator,
-//! so the recorded torque channels never contain it.
+//! controlled intervals ([`SampleHold`]). A counterbalance (PR2-like arm,
+//! [`GravityCounterbalance`]) is the simulator's passive-torque hook, re-evaluated at every
+//! inner step and applied as an external joint torque; it is part of the robot, not of the
+//! actuator, so the recorded torque channels never contain it.
+
+use std::sync::Arc;
 
 use babble_sim::{
-    ArmData, ArmModel, Control, Disturbance, Mechanism, PdGains, Sensors, SimParams, Simulator, Trajectory,
+    ArmModel, Control, GravityCounterbalance, Mechanism, PdGains, SampleHold, Sensors, SimParams, Simulator,
+    Trajectory,
 };
 
-use super::pr2::Counterbalance;
 use crate::arm_channels::push_row;
 use crate::config::ConfigError;
 use crate::error::Result;
@@ -28,7 +31,7 @@ pub(crate) struct Setup {
     /// IK starting guess for the attachment (rad).
     pub q_guess: Vec<f64>,
     pub gains: PdGains,
-    pub counterbalance: Option<Counterbalance>,
+    pub counterbalance: Option<GravityCounterbalance>,
 }
 
 /// One recorded run: the 24 channels per row plus the mechanism coordinate.
@@ -71,10 +74,7 @@ impl TaskRecording {
 #[derive(Debug)]
 pub(crate) struct Rig {
     sim: Simulator,
-    data: ArmData,
-    counterbalance: Option<Counterbalance>,
-    per_sample: usize,
-    cb_torque: Vec<f64>,
+    hold: SampleHold,
 }
 
 impl Rig {
@@ -86,19 +86,14 @@ impl Rig {
         sample_interval: f64,
         drive: Option<Trajectory>,
     ) -> Result<Self> {
-        let per_sample = samples_per_interval(sample_interval, sim.dt)?;
+        let hold = SampleHold::new(sample_interval, sim.dt)
+            .map_err(|e| ConfigError::field("task parameters", "sample_interval", e.to_string()))?;
         let mut simulator = Simulator::new(setup.model.clone(), Some(setup.mechanism), sim.clone())?;
         simulator.set_gains(setup.gains.clone())?;
         simulator.attach(setup.s0, &setup.q_guess)?;
         simulator.set_drive(drive)?;
-        let n = setup.model.dof();
-        Ok(Self {
-            data: ArmData::new(&setup.model),
-            sim: simulator,
-            counterbalance: setup.counterbalance.clone(),
-            per_sample,
-            cb_torque: vec![0.0; n],
-        })
+        simulator.set_passive_torque(setup.counterbalance.clone().map(|c| Arc::new(c) as _));
+        Ok(Self { sim: simulator, hold })
     }
 
     /// True readings now.
@@ -109,34 +104,8 @@ impl Rig {
     /// One sample interval under `control`.
     pub fn advance(&mut self, control: Control) -> Result<()> {
         self.sim.set_control(control)?;
-        for _ in 0..self.per_sample {
-            self.apply_counterbalance()?;
-            self.sim.step()?;
-        }
-        Ok(())
+        Ok(self.hold.advance(&mut self.sim)?)
     }
-
-    fn apply_counterbalance(&mut self) -> Result<()> {
-        let Some(cb) = &self.counterbalance else { return Ok(()) };
-        cb.torque(self.sim.model(), &mut self.data, self.sim.q(), &mut self.cb_torque)?;
-        let d = Disturbance { joint_torque: self.cb_torque.clone(), ..Disturbance::default() };
-        self.sim.set_disturbance(d)?;
-        Ok(())
-    }
-}
-
-/// Inner steps per sample interval; the interval must be a whole number of steps.
-fn samples_per_interval(sample_interval: f64, dt: f64) -> Result<usize> {
-    let ratio = sample_interval / dt;
-    if !(ratio.is_finite() && ratio >= 1.0 && (ratio - ratio.round()).abs() < 1e-9) {
-        return Err(ConfigError::field(
-            "task parameters",
-            "sample_interval",
-            format!("{sample_interval} s is not a whole number of {dt} s simulator steps"),
-        )
-        .into());
-    }
-    Ok(ratio.round() as usize)
 }
 
 /// Runs `steps` rows: `control(k, sensors)` gives interval k's controller and whether it is active.
