@@ -1,11 +1,12 @@
 //! The quick chapter-3 generation figures end to end, sharing one pipeline run (fig3.12 alone
-//! took 21 s on 2 idle cores; the other figures reuse its cached trials and add about 10 s; all
-//! six tests took 61 s on 2 cores shared with a background run):
+//! took 21 s on 2 idle cores; the other figures reuse its cached trials, fig3.5 adds its own
+//! st = 8 trials; the nine tests took 47-72 s on 2 cores busy with other runs):
 //! the motions generated from an initial state and a target image (eq. 3.4), executed in the
 //! tabletop world, bring the object toward the target more often than motions from a random
 //! training code (fig3.12); the twins of the teaching data branch in Cs only after a few steps
-//! (fig3.8); Ce(0) separates pulling from swinging (fig3.9); every figure and GIF is written;
-//! Figure 3.13 scores the one autoencoder the other figures encode with.
+//! (fig3.8); Ce(0) separates pulling from swinging (fig3.9); the cluster rows of Figures 3.5, 3.7
+//! and 3.9 score trained and untrained tools apart; every figure and GIF is written; Figure 3.13
+//! scores the one autoencoder the other figures encode with.
 
 use std::path::Path;
 use std::sync::OnceLock;
@@ -22,10 +23,11 @@ fn run() -> &'static Path {
     static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
     DIR.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
-        let ids: Vec<String> = ["fig3.6", "fig3.8", "fig3.9", "fig3.11", "fig3.12", "fig3.13"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
+        let ids: Vec<String> =
+            ["fig3.5", "fig3.6", "fig3.7", "fig3.8", "fig3.9", "fig3.11", "fig3.12", "fig3.13"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
         run_experiments(&registry(), &Settings::new(true, None, ids.clone()), dir.path(), 2, &Silent)
             .unwrap();
         dir
@@ -132,6 +134,31 @@ fn ce0_separates_pulling_from_swinging_better_than_chance() {
 }
 
 #[test]
+fn the_cluster_figures_score_trained_and_untrained_tools_apart() {
+    for (id, rows) in [("fig3.5", 2), ("fig3.7", 2), ("fig3.9", 2)] {
+        let o: babble_lab::reproduce::ExperimentOutcome =
+            read_json(&run().join(id).join("outcome.json")).unwrap();
+        assert_eq!(o.reduced.claims.len(), rows, "{id}: {:?}", o.reduced.claims);
+        let code = &o.reduced.claims[0];
+        assert!(
+            code.test.starts_with("trained: ") && code.test.contains("; untrained: "),
+            "{id}: {}",
+            code.test
+        );
+        assert!(code.ours.contains("trained: ") && code.ours.contains("untrained: "), "{id}: {}", code.ours);
+    }
+    for id in ["fig3.5", "fig3.7"] {
+        let s = summary(id);
+        let (t, u) = (&s["trained"], &s["untrained"]);
+        assert_eq!(
+            t["motions"].as_u64().unwrap() + u["motions"].as_u64().unwrap(),
+            s["points"].as_u64().unwrap()
+        );
+        assert!((0.0..=1.0).contains(&num(&t["features"])) && (0.0..=1.0).contains(&num(&u["code"])), "{s}");
+    }
+}
+
+#[test]
 fn every_tool_has_a_ce0_centre_in_the_pca() {
     let s = summary("fig3.11");
     let ratios: Vec<f64> = s["contribution_ratios"].as_array().unwrap().iter().map(num).collect();
@@ -144,9 +171,10 @@ fn every_tool_has_a_ce0_centre_in_the_pca() {
 
 #[test]
 fn every_generation_figure_row_names_its_test_and_p() {
-    for id in ["fig3.6", "fig3.8", "fig3.9", "fig3.11", "fig3.12"] {
+    for id in ["fig3.5", "fig3.6", "fig3.7", "fig3.8", "fig3.9", "fig3.11", "fig3.12"] {
         let o: babble_lab::reproduce::ExperimentOutcome =
             read_json(&run().join(id).join("outcome.json")).unwrap();
+
         assert!(!o.reduced.claims.is_empty(), "{id}: no claim");
         for c in &o.reduced.claims {
             assert!(!c.test.starts_with("none"), "{id}: `{}` has no test: {}", c.claim, c.test);

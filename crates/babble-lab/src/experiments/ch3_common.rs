@@ -9,7 +9,16 @@
 //! A cluster claim is scored by [`cluster_claim`]: the code must beat the image features on the
 //! same motions (exact McNemar test on the per-motion hits) and chance (a label-permutation
 //! test of the code's accuracy, fixed seed: the null is a code unrelated to the labels), each
-//! at p < 0.05, the weaker deciding ([`crate::reproduce::verdict`]).
+//! at p < 0.05, the weaker deciding ([`crate::reproduce::verdict`]). Where the thesis claims
+//! clusters "for the trained and untrained tools", [`cluster_claim_by_group`] scores the trained
+//! tools (I, T) and the untrained ones each by [`cluster_claim`], in the projection of all
+//! points, with each group's own centroids, the weaker group deciding.
+//!
+//! A claim that points do *not* cluster (Figure 3.7's image features) is scored by
+//! [`no_cluster_verdict`], the shape of Figure 3.12's "no gap" row: not reproduced if the
+//! accuracy is significantly above chance (label permutation p < 0.05) *and* more than
+//! [`NO_CLUSTER_MARGIN`] above it; reproduced if at most that margin above chance; partly
+//! otherwise (far above chance, but not significantly).
 
 use std::path::{Path, PathBuf};
 
@@ -21,7 +30,9 @@ use serde_json::json;
 
 use crate::error::{Error, Result};
 use crate::plot::PALETTE;
-use crate::reproduce::{Cell, Claim, Evidence, QUALITATIVE_ALPHA, Settings, verdict, weakest};
+use crate::reproduce::{
+    Cell, Claim, Evidence, MIN_PER_GROUP, QUALITATIVE_ALPHA, Settings, Verdict, verdict, weakest,
+};
 use crate::stats::{label_permutation_test, mcnemar_exact};
 use crate::toolbody::TOOLS;
 use crate::toolbody::artefacts::tool_slug;
@@ -58,14 +69,35 @@ pub(crate) const PERMUTATION_RESAMPLES: usize = 2000;
 /// Seed of the cluster claims' label-permutation tests.
 pub(crate) const PERMUTATION_SEED: u64 = 35;
 
-/// A cluster claim scored against the image features and chance (module doc): `code` and
-/// `features` are the plotted points of the same motions, `labels` their classes.
-pub(crate) fn cluster_claim(
-    (claim, thesis, ours): (String, String, String),
-    code: &[[f64; 2]],
-    features: &[[f64; 2]],
-    labels: &[usize],
-) -> Claim {
+/// The fewest points of any class of `labels`, 0 with fewer than two classes (nothing to
+/// separate): the `n` of a cluster claim, so that a class of one point is inconclusive.
+pub(crate) fn smallest_class(labels: &[usize]) -> usize {
+    let classes = labels.iter().max().map_or(0, |m| m + 1);
+    let counts: Vec<usize> =
+        (0..classes).map(|c| labels.iter().filter(|&&l| l == c).count()).filter(|&n| n > 0).collect();
+    if counts.len() < 2 { 0 } else { counts.into_iter().min().unwrap_or(0) }
+}
+
+/// Evidence that the points `z` cluster `labels` beyond chance: the effect is the
+/// nearest-centroid accuracy minus [`chance`], tested one-sided by permuting the labels
+/// (`test` names it in the report), `n` the [`smallest_class`].
+pub(crate) fn chance_evidence(z: &[[f64; 2]], labels: &[usize], test: &str) -> Evidence {
+    let permuted = label_permutation_test(labels, PERMUTATION_RESAMPLES, PERMUTATION_SEED, |l| {
+        nearest_centroid_accuracy(z, l)
+    });
+    Evidence::new(
+        nearest_centroid_accuracy(z, labels) - chance(labels),
+        0.0,
+        test,
+        permuted.map_or(f64::NAN, |t| t.p),
+        QUALITATIVE_ALPHA,
+        smallest_class(labels),
+    )
+}
+
+/// The two parts of a cluster claim (module doc): the code beats the features (McNemar on the
+/// per-motion hits) and chance (label permutation).
+fn cluster_evidence(code: &[[f64; 2]], features: &[[f64; 2]], labels: &[usize]) -> [Evidence; 2] {
     let (hc, hf) = (nearest_centroid_hits(code, labels), nearest_centroid_hits(features, labels));
     let discordant =
         |a: bool, b: bool| hc.iter().zip(&hf).filter(|&(&x, &y)| x == a && y == b).count() as u64;
@@ -77,30 +109,95 @@ pub(crate) fn cluster_claim(
         "McNemar (code vs features)",
         mcnemar_exact(b, c),
         QUALITATIVE_ALPHA,
-        labels.len(),
+        smallest_class(labels),
     );
-    let chance_level = chance(labels);
-    let permuted = label_permutation_test(labels, PERMUTATION_RESAMPLES, PERMUTATION_SEED, |l| {
-        nearest_centroid_accuracy(code, l)
-    });
-    let beats_chance = Evidence::new(
-        ac - chance_level,
-        0.0,
-        "label permutation (code vs chance)",
-        permuted.map_or(f64::NAN, |t| t.p),
-        QUALITATIVE_ALPHA,
-        labels.len(),
-    );
-    let mut row = Claim::scored(
-        claim,
-        thesis,
-        ours,
-        &beats_features,
-        "the code's accuracy beats the features' (McNemar) and chance (label permutation)",
-    );
+    [beats_features, chance_evidence(code, labels, "label permutation (code vs chance)")]
+}
+
+/// What "reproduced" asks of a [`cluster_claim`].
+const CLUSTER_CONDITION: &str =
+    "the code's accuracy beats the features' (McNemar) and chance (label permutation)";
+
+/// A cluster claim scored against the image features and chance (module doc): `code` and
+/// `features` are the plotted points of the same motions, `labels` their classes.
+pub(crate) fn cluster_claim(
+    (claim, thesis, ours): (String, String, String),
+    code: &[[f64; 2]],
+    features: &[[f64; 2]],
+    labels: &[usize],
+) -> Claim {
+    let [beats_features, beats_chance] = cluster_evidence(code, features, labels);
+    let mut row = Claim::scored(claim, thesis, ours, &beats_features, CLUSTER_CONDITION);
     row.verdict = weakest([verdict(&beats_features), verdict(&beats_chance)]);
     row.test = format!("{}; {}", beats_features.summary(), beats_chance.summary());
     row
+}
+
+/// The items of `v` where `keep` holds.
+pub(crate) fn pick<T: Copy>(v: &[T], keep: &[bool]) -> Vec<T> {
+    v.iter().zip(keep).filter(|(_, k)| **k).map(|(x, _)| *x).collect()
+}
+
+/// A cluster claim "for the trained and untrained tools" (module doc): [`cluster_claim`] on the
+/// points of trained tools (`trained[k]`) and on those of untrained tools, the weaker deciding;
+/// the test column shows both groups.
+pub(crate) fn cluster_claim_by_group(
+    texts: (String, String, String),
+    code: &[[f64; 2]],
+    features: &[[f64; 2]],
+    labels: &[usize],
+    trained: &[bool],
+) -> Claim {
+    let group = |t: bool| {
+        let keep: Vec<bool> = trained.iter().map(|&x| x == t).collect();
+        cluster_claim(texts.clone(), &pick(code, &keep), &pick(features, &keep), &pick(labels, &keep))
+    };
+    let (tr, un) = (group(true), group(false));
+    Claim {
+        verdict: weakest([tr.verdict, un.verdict]),
+        rule: format!(
+            "for trained tools (I, T) and for untrained tools each, in the PCA of all points with the \
+             group's own centroids: {}; the weaker group deciding",
+            tr.rule
+        ),
+        test: format!("trained: {}; untrained: {}", tr.test, un.test),
+        ..tr
+    }
+}
+
+/// Points above chance that a claim of no clusters tolerates (babble's margin, as Figure 3.12's
+/// 15-point "no gap" margin: the thesis gives none).
+pub(crate) const NO_CLUSTER_MARGIN: f64 = 0.10;
+
+/// The verdict of a claim that points do *not* cluster, on their [`chance_evidence`] (module
+/// doc): inconclusive with a class of fewer than [`MIN_PER_GROUP`] points; not reproduced if
+/// significantly (p < 0.05) and more than [`NO_CLUSTER_MARGIN`] above chance; reproduced if at
+/// most the margin above chance (below chance counts as no clusters: resubstituted
+/// nearest-centroid accuracy falls below the larger class's share when classes overlap);
+/// partly otherwise.
+pub(crate) fn no_cluster_verdict(e: &Evidence) -> Verdict {
+    let p = if e.p.is_nan() { 1.0 } else { e.p };
+    if e.n < MIN_PER_GROUP || e.effect.is_nan() {
+        Verdict::Inconclusive
+    } else if e.effect > NO_CLUSTER_MARGIN && p < e.alpha {
+        Verdict::NotReproduced
+    } else if e.effect <= NO_CLUSTER_MARGIN {
+        Verdict::Reproduced
+    } else {
+        Verdict::Partly
+    }
+}
+
+/// The rule text of [`no_cluster_verdict`].
+pub(crate) fn no_cluster_rule() -> String {
+    format!(
+        "a claim of no clusters: not reproduced if the accuracy is above chance by label permutation \
+         (p < {QUALITATIVE_ALPHA}) and by more than {:.0} points; reproduced if at most {:.0} points above \
+         chance; partly if further above but not significant; inconclusive with fewer than \
+         {MIN_PER_GROUP} points in a class",
+        100.0 * NO_CLUSTER_MARGIN,
+        100.0 * NO_CLUSTER_MARGIN
+    )
 }
 
 /// The largest class's share of `labels` (the score of always guessing it).
@@ -239,4 +336,75 @@ pub(crate) const PIPELINE: &str = "chapter-3 pipeline";
 
 pub(crate) fn pipeline_seconds(settings: &Settings) -> Vec<(&'static str, f64)> {
     if settings.quick { Vec::new() } else { vec![(PIPELINE, 750.0)] }
+}
+
+/// Points whose nearest-centroid hits are known exactly, for the cluster rules' tests.
+#[cfg(test)]
+pub(crate) mod fixtures {
+    /// `n` points of class 0 at (0, 0), `misplaced` of them at class 1's centre instead, then
+    /// `n` points of class 1 at (10, 0): with `misplaced < n`, exactly the misplaced points miss
+    /// (class 0's centroid, `10 misplaced / n`, stays nearer (0, 0) than (10, 0) is).
+    pub(crate) fn two_clusters(n: usize, misplaced: usize) -> (Vec<[f64; 2]>, Vec<usize>) {
+        assert!(misplaced < n.max(1));
+        let class0 = (0..n).map(|k| if k < misplaced { [10.0, 0.0] } else { [0.0, 0.0] });
+        let points = class0.chain((0..n).map(|_| [10.0, 0.0])).collect();
+        (points, [vec![0; n], vec![1; n]].concat())
+    }
+
+    /// `n` points that carry nothing: all at one place, so every centroid coincides and class 0
+    /// wins every tie (every other class misses).
+    pub(crate) fn nothing(n: usize) -> Vec<[f64; 2]> {
+        vec![[0.0, 0.0]; n]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fixtures::*;
+    use super::*;
+
+    #[test]
+    fn the_fixtures_miss_exactly_where_they_say() {
+        let (z, l) = two_clusters(6, 4);
+        assert_eq!(nearest_centroid_hits(&z, &l).iter().filter(|&&h| !h).count(), 4);
+        assert_eq!(nearest_centroid_accuracy(&nothing(12), &l), 0.5);
+    }
+
+    #[test]
+    fn a_cluster_claim_rests_on_its_rarest_class() {
+        assert_eq!(smallest_class(&[0, 0, 1, 1, 1, 2, 2]), 2);
+        assert_eq!(smallest_class(&[0, 0, 2, 2, 2]), 2, "an absent class does not count");
+        assert_eq!(smallest_class(&[1, 1, 1]), 0, "one class: nothing to separate");
+        let (z, _) = two_clusters(4, 0);
+        let row = cluster_claim(Default::default(), &z, &nothing(8), &[0, 0, 0, 0, 0, 0, 0, 1]);
+        assert_eq!(row.verdict, Verdict::Inconclusive, "one point of class 1: {}", row.test);
+    }
+
+    fn chance_at(effect: f64, p: f64, n: usize) -> Evidence {
+        Evidence::new(effect, 0.0, "label permutation", p, QUALITATIVE_ALPHA, n)
+    }
+
+    #[test]
+    fn the_no_cluster_rule_gives_each_of_its_four_answers() {
+        assert_eq!(
+            no_cluster_verdict(&chance_at(0.05, 0.001, 10)),
+            Verdict::Reproduced,
+            "significant but small"
+        );
+        assert_eq!(no_cluster_verdict(&chance_at(0.10, 0.001, 10)), Verdict::Reproduced, "at the margin");
+        assert_eq!(no_cluster_verdict(&chance_at(-0.2, 0.9, 10)), Verdict::Reproduced, "below chance");
+        assert_eq!(no_cluster_verdict(&chance_at(0.3, 0.001, 10)), Verdict::NotReproduced);
+        assert_eq!(
+            no_cluster_verdict(&chance_at(0.3, 0.2, 10)),
+            Verdict::Partly,
+            "far above, not significant"
+        );
+        assert_eq!(
+            no_cluster_verdict(&chance_at(0.3, f64::NAN, 10)),
+            Verdict::Partly,
+            "no test: p read as 1"
+        );
+        assert_eq!(no_cluster_verdict(&chance_at(0.0, 0.9, 1)), Verdict::Inconclusive);
+        assert!(no_cluster_rule().contains("10 points") && no_cluster_rule().contains("partly"));
+    }
 }

@@ -9,9 +9,19 @@
 //!   state; plotted PC1-PC4 of `Ce(0)` and PC1-PC6 of the features (Table 3.3).
 //!
 //! Cluster score ([`super::ch3_common`], labels used only to score): nearest-centroid accuracy
-//! in the two plotted components, for the network's codes and for the raw image features; the
-//! thesis claims the recurrent codes separate better. The codes are the cached
-//! [`Pipeline::trials`] of the test motions (shared with Figures 3.8-3.12).
+//! in the two plotted components, for the network's codes and for the raw image features. The
+//! codes are the cached [`Pipeline::trials`] of the test motions (shared with Figures 3.8-3.12).
+//! Each figure has two rows, every group (trained tools I and T; untrained tools) scored in the
+//! PCA of all points with its own centroids:
+//!
+//! * both: the code separates the labels better than the features and than chance, for the
+//!   trained and for the untrained tools, the weaker group deciding
+//!   ([`super::ch3_common::cluster_claim_by_group`]);
+//! * `fig3.5`: the features cluster grasping positions for trained tools but not for untrained
+//!   ones: the trained tools' features beat chance (label permutation) and hit more often than
+//!   the untrained tools' (Fisher), the weaker deciding;
+//! * `fig3.7`: the features do not cluster the grasping state, trained or untrained
+//!   ([`super::ch3_common::no_cluster_verdict`] per group, the weaker deciding).
 
 use std::path::Path;
 
@@ -21,12 +31,17 @@ use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::output::write_json;
-use crate::reproduce::{Cell, Context, Experiment, Reduced, Settings, to_result, typed_results};
+use crate::reproduce::{
+    Cell, Claim, Context, Evidence, Experiment, MIN_PER_GROUP, PARTLY_P, QUALITATIVE_ALPHA, Reduced,
+    Settings, to_result, typed_results, verdict, weakest,
+};
+use crate::stats::compare_rates;
 use crate::toolbody::{Pipeline, TargetImage};
 
 use super::ch3_common::{
-    Scatter, cell_tool, chance, cluster_claim, nearest_centroid_accuracy, project, relative, scatter,
-    tool_cells,
+    Scatter, cell_tool, chance, chance_evidence, cluster_claim_by_group, nearest_centroid_accuracy,
+    nearest_centroid_hits, no_cluster_rule, no_cluster_verdict, pick, project, relative, scatter,
+    smallest_class, tool_cells,
 };
 use super::fig3_12::config;
 
@@ -94,6 +109,44 @@ fn run_tool(ctx: &Context<'_>, which: Which, tool: ToolKind) -> Result<Vec<Point
         .collect()
 }
 
+/// Nearest-centroid accuracies of one tool group in the projections of all points, with the
+/// group's own centroids.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+struct GroupScores {
+    motions: usize,
+    code: f64,
+    features: f64,
+    chance: f64,
+}
+
+fn group_scores(zc: &[[f64; 2]], zf: &[[f64; 2]], labels: &[usize], keep: &[bool]) -> GroupScores {
+    let l = pick(labels, keep);
+    GroupScores {
+        motions: l.len(),
+        code: nearest_centroid_accuracy(&pick(zc, keep), &l),
+        features: nearest_centroid_accuracy(&pick(zf, keep), &l),
+        chance: chance(&l),
+    }
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.0} %", 100.0 * x)
+}
+
+/// "ours" of the features' rows: each group's accuracy and chance.
+fn features_by_group(pcs: &str, [t, u]: &[GroupScores; 2], size: &str) -> String {
+    format!(
+        "features' nearest-centroid accuracy ({pcs}): trained {} (chance {}, {} motions), untrained {} \
+         (chance {}, {} motions) [{size}]",
+        pct(t.features),
+        pct(t.chance),
+        t.motions,
+        pct(u.features),
+        pct(u.chance),
+        u.motions
+    )
+}
+
 fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> Result<Reduced> {
     let points: Vec<Point> =
         typed_results::<CellResult>(results)?.into_iter().flat_map(|(_, r)| r.points).collect();
@@ -111,6 +164,8 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
     let (zf, rf) = project(&feats, pc_feat)?;
     let (ac, af) = (nearest_centroid_accuracy(&zc, &labels), nearest_centroid_accuracy(&zf, &labels));
     let trained: Vec<bool> = points.iter().map(|p| crate::toolbody::is_trained(p.tool)).collect();
+    let untrained: Vec<bool> = trained.iter().map(|t| !t).collect();
+    let groups = [group_scores(&zc, &zf, &labels, &trained), group_scores(&zc, &zf, &labels, &untrained)];
     let code_name = if which == Which::GraspPosition { "cs0" } else { "ce0" };
     let summary = json!({
         "points": points.len(),
@@ -123,6 +178,9 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
         "features_contribution": rf,
         "features_nearest_centroid_accuracy": af,
         "chance": chance(&labels),
+        "groups": "accuracies in the PCA of all points with each group's own centroids",
+        "trained": groups[0],
+        "untrained": groups[1],
     });
     write_json(&dir.join("summary.json"), &summary)?;
     let a = dir.join(format!("{}_{code_name}.png", which.id().replace('.', "_")));
@@ -146,29 +204,126 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
     plot.title = title("AE features", pc_feat);
     plot.points = &zf;
     scatter(&b, &plot)?;
+    let size = if quick { "quick" } else { "full" };
     let what = if which == Which::GraspPosition { "grasping positions" } else { "grasp states" };
-    let claim = cluster_claim(
+    let show = |g: &GroupScores| {
+        format!(
+            "{code_name} {}, features {}, chance {} ({} motions)",
+            pct(g.code),
+            pct(g.features),
+            pct(g.chance),
+            g.motions
+        )
+    };
+    let code_row = cluster_claim_by_group(
         (
-            format!("the network's {code_name} separates {what} better than the image features"),
-            format!("qualitative ({}: clusters in the RNN code, mixed in the DNN features)", which.id()),
             format!(
-                "nearest-centroid accuracy: {code_name} {:.0} %, features {:.0} %, chance {:.0} % ({} motions) [{}]",
-                100.0 * ac,
-                100.0 * af,
-                100.0 * chance(&labels),
-                points.len(),
-                if quick { "quick" } else { "full" }
+                "the network's {code_name} separates {what} better than the image features, untrained tools too"
+            ),
+            format!(
+                "qualitative ({}: clusters in the RNN code for trained and untrained tools, mixed in the DNN features)",
+                which.id()
+            ),
+            format!(
+                "nearest-centroid accuracy, trained: {}; untrained: {}; all: {code_name} {}, features {} [{size}]",
+                show(&groups[0]),
+                show(&groups[1]),
+                pct(ac),
+                pct(af)
             ),
         ),
         &zc,
         &zf,
         &labels,
+        &trained,
     );
+    let features_row = match which {
+        Which::GraspPosition => trained_only_row(&zf, &labels, &trained, &groups, size),
+        Which::GraspState => no_state_clusters_row(&zf, &labels, &trained, &groups, size),
+    };
     Ok(Reduced {
-        claims: vec![claim],
+        claims: vec![code_row, features_row],
         figures: vec![relative(dir, &a), relative(dir, &b)],
         ..Reduced::default()
     })
+}
+
+/// Figure 3.5-(b)'s contrast (audit M10): the features' accuracy on trained-tool points beats
+/// chance (label permutation), and their per-point hit rate on trained points exceeds that on
+/// untrained points (Fisher), each group in the features' PCA of all points with its own
+/// centroids. `n` of the second part is the smaller group or class.
+fn trained_only_evidence(zf: &[[f64; 2]], labels: &[usize], trained: &[bool]) -> [Evidence; 2] {
+    let untrained: Vec<bool> = trained.iter().map(|t| !t).collect();
+    let (zt, lt) = (pick(zf, trained), pick(labels, trained));
+    let (zu, lu) = (pick(zf, &untrained), pick(labels, &untrained));
+    let beats_chance = chance_evidence(&zt, &lt, "label permutation (trained tools' features vs chance)");
+    let r = compare_rates(&nearest_centroid_hits(&zt, &lt), &nearest_centroid_hits(&zu, &lu));
+    let gap = Evidence::new(
+        r.difference,
+        0.0,
+        "Fisher (trained vs untrained hits)",
+        r.fisher.p,
+        QUALITATIVE_ALPHA,
+        r.n.min(smallest_class(&lt)).min(smallest_class(&lu)),
+    );
+    [beats_chance, gap]
+}
+
+fn trained_only_row(
+    zf: &[[f64; 2]],
+    labels: &[usize],
+    trained: &[bool],
+    groups: &[GroupScores; 2],
+    size: &str,
+) -> Claim {
+    let evidence = trained_only_evidence(zf, labels, trained);
+    Claim {
+        claim: "the image features cluster grasping positions for trained tools but not for untrained ones"
+            .into(),
+        thesis: "Fig. 3.5b: clustered for trained data, mixed for untrained data (§3.4.1.1)".into(),
+        ours: features_by_group("PC1-PC3", groups, size),
+        verdict: weakest(evidence.iter().map(verdict)),
+        rule: format!(
+            "reproduced if the features' accuracy on trained-tool points beats chance (label permutation) and \
+             their hit rate on trained points exceeds that on untrained points (Fisher), each group with its \
+             own centroids in the features' PCA of all points, p < {QUALITATIVE_ALPHA} each, the weaker \
+             deciding; partly if in the thesis's direction with p < {PARTLY_P}; not reproduced otherwise; \
+             inconclusive with fewer than {MIN_PER_GROUP} points in a group or class"
+        ),
+        test: format!("{}; {}", evidence[0].summary(), evidence[1].summary()),
+    }
+}
+
+/// Figure 3.7-(b)'s absence claim (audit W5): the features' [`chance_evidence`] of trained and
+/// of untrained tools, each by [`no_cluster_verdict`].
+fn no_state_clusters_evidence(zf: &[[f64; 2]], labels: &[usize], trained: &[bool]) -> [Evidence; 2] {
+    [true, false].map(|t| {
+        let keep: Vec<bool> = trained.iter().map(|&x| x == t).collect();
+        chance_evidence(&pick(zf, &keep), &pick(labels, &keep), "label permutation (features vs chance)")
+    })
+}
+
+fn no_state_clusters_row(
+    zf: &[[f64; 2]],
+    labels: &[usize],
+    trained: &[bool],
+    groups: &[GroupScores; 2],
+    size: &str,
+) -> Claim {
+    let evidence = no_state_clusters_evidence(zf, labels, trained);
+    Claim {
+        claim: "the image features do not cluster the grasping state (trained or untrained)".into(),
+        thesis: "Fig. 3.7b: the grasping state is not clustered for trained and untrained data (§3.4.2)"
+            .into(),
+        ours: features_by_group("PC1-PC6", groups, size),
+        verdict: weakest(evidence.iter().map(no_cluster_verdict)),
+        rule: format!(
+            "for trained tools (I, T) and for untrained tools each, with the group's own centroids in the \
+             features' PCA of all points: {}; the weaker group deciding",
+            no_cluster_rule()
+        ),
+        test: format!("trained: {}; untrained: {}", evidence[0].summary(), evidence[1].summary()),
+    }
 }
 
 /// A cell's result (`cells/tool__<tool>.json`) for Figures 3.5 and 3.7, read back typed.
@@ -238,5 +393,133 @@ impl Experiment for Fig3_7 {
     }
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
         reduce(Which::GraspState, results, dir, ctx.settings.quick)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::ch3_common::cluster_claim;
+    use super::super::ch3_common::fixtures::{nothing, two_clusters};
+    use super::*;
+    use crate::reproduce::Verdict;
+
+    /// The trained group's points, then the untrained group's: points, labels and trained flags.
+    fn groups(
+        trained: (Vec<[f64; 2]>, Vec<usize>),
+        untrained: (Vec<[f64; 2]>, Vec<usize>),
+    ) -> (Vec<[f64; 2]>, Vec<usize>, Vec<bool>) {
+        let flags = [vec![true; trained.1.len()], vec![false; untrained.1.len()]].concat();
+        ([trained.0, untrained.0].concat(), [trained.1, untrained.1].concat(), flags)
+    }
+
+    fn code_row(code: &[[f64; 2]], features: &[[f64; 2]], labels: &[usize], trained: &[bool]) -> Claim {
+        cluster_claim_by_group(Default::default(), code, features, labels, trained)
+    }
+
+    #[test]
+    fn cs0_separates_grasping_positions_better_than_the_features_for_trained_and_untrained_tools() {
+        // Clustered codes against features that carry nothing, 8 per class in each group: the
+        // features miss the 8 class-1 points (McNemar 8 : 0, p = 2 / 2^8 = 0.0078).
+        let (code, labels, trained) = groups(two_clusters(8, 0), two_clusters(8, 0));
+        let row = code_row(&code, &nothing(32), &labels, &trained);
+        assert_eq!(row.verdict, Verdict::Reproduced, "{}", row.test);
+        assert!(row.test.starts_with("trained: McNemar") && row.test.contains("; untrained: McNemar"));
+        assert!(row.rule.contains("trained tools (I, T) and for untrained tools each"), "{}", row.rule);
+        // 5 per class in the trained group: 5 : 0 discordant, p = 2 / 2^5 = 0.0625, partly.
+        let (code, labels, trained) = groups(two_clusters(5, 0), two_clusters(8, 0));
+        let row = code_row(&code, &nothing(26), &labels, &trained);
+        assert_eq!(row.verdict, Verdict::Partly, "{}", row.test);
+        // Untrained tools whose codes carry nothing either: not reproduced.
+        let (code, labels, trained) =
+            groups(two_clusters(8, 0), (nothing(16), [vec![0; 8], vec![1; 8]].concat()));
+        let row = code_row(&code, &nothing(32), &labels, &trained);
+        assert_eq!(row.verdict, Verdict::NotReproduced, "{}", row.test);
+        // One untrained motion of class 1: inconclusive.
+        let (code, labels, trained) = groups(two_clusters(8, 0), (vec![[0.0, 0.0], [10.0, 0.0]], vec![0, 1]));
+        let row = code_row(&code, &nothing(18), &labels, &trained);
+        assert_eq!(row.verdict, Verdict::Inconclusive, "{}", row.test);
+    }
+
+    #[test]
+    fn pooled_clusters_do_not_carry_the_cs0_and_ce0_rows_without_the_untrained_tools() {
+        // 12 per class of trained tools clustered; 4 per class of untrained tools whose codes are
+        // the features (nothing). Pooled, the trained points carry the row (McNemar 12 : 0); the
+        // old pooled rule said reproduced, the untrained group alone does not cluster.
+        let untrained = (nothing(8), [vec![0; 4], vec![1; 4]].concat());
+        let (code, labels, trained) = groups(two_clusters(12, 0), untrained);
+        let features = nothing(32);
+        let pooled = cluster_claim(Default::default(), &code, &features, &labels);
+        assert_eq!(pooled.verdict, Verdict::Reproduced, "{}", pooled.test);
+        let row = code_row(&code, &features, &labels, &trained);
+        assert_eq!(row.verdict, Verdict::NotReproduced, "{}", row.test);
+    }
+
+    #[test]
+    fn the_features_cluster_grasping_positions_for_trained_tools_but_not_for_untrained_ones() {
+        let scores = |z: &[[f64; 2]], labels: &[usize], trained: &[bool]| {
+            let untrained: Vec<bool> = trained.iter().map(|t| !t).collect();
+            [group_scores(z, z, labels, trained), group_scores(z, z, labels, &untrained)]
+        };
+        let row = |(z, labels, trained): (Vec<[f64; 2]>, Vec<usize>, Vec<bool>)| {
+            trained_only_row(&z, &labels, &trained, &scores(&z, &labels, &trained), "quick")
+        };
+        // Trained 16 of 16 hits, untrained (nothing) 8 of 16: Fisher p = 0.0024, and 12 of 12
+        // against 8 of 12 below: p = 0.093 (two-sided, the sum of the hypergeometric
+        // probabilities no larger than the observed, by hand with Python's math.comb, as
+        // scipy.stats.fisher_exact).
+        let mixed = (nothing(16), [vec![0; 8], vec![1; 8]].concat());
+        let r = row(groups(two_clusters(8, 0), mixed.clone()));
+        assert_eq!(r.verdict, Verdict::Reproduced, "{}", r.test);
+        assert!(r.ours.contains("trained 100 %") && r.ours.contains("untrained 50 %"), "{}", r.ours);
+        // Trained 12 of 12, untrained 8 of 12: Fisher p = 0.093, partly.
+        let r = row(groups(two_clusters(6, 0), two_clusters(6, 4)));
+        assert_eq!(r.verdict, Verdict::Partly, "{}", r.test);
+        // The untrained tools cluster as well: no gap, not reproduced.
+        let r = row(groups(two_clusters(8, 0), two_clusters(8, 0)));
+        assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
+        // Nor when the trained tools' features carry nothing (they cannot beat chance).
+        let r = row(groups(mixed.clone(), mixed));
+        assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
+        // One untrained motion: inconclusive.
+        let r = row(groups(two_clusters(8, 0), (vec![[0.0, 0.0]], vec![0])));
+        assert_eq!(r.verdict, Verdict::Inconclusive, "{}", r.test);
+    }
+
+    fn state_row((z, labels, trained): (Vec<[f64; 2]>, Vec<usize>, Vec<bool>)) -> Claim {
+        let untrained: Vec<bool> = trained.iter().map(|t| !t).collect();
+        let scores = [group_scores(&z, &z, &labels, &trained), group_scores(&z, &z, &labels, &untrained)];
+        no_state_clusters_row(&z, &labels, &trained, &scores, "quick")
+    }
+
+    #[test]
+    fn the_features_do_not_cluster_the_grasping_state_trained_or_untrained() {
+        // 7 of 12 hits in each group (chance 50 %): 8 points above chance, within the margin.
+        let r = state_row(groups(two_clusters(6, 5), two_clusters(6, 5)));
+        assert_eq!(r.verdict, Verdict::Reproduced, "{}", r.test);
+        assert!(r.ours.contains("trained 58 % (chance 50 %"), "{}", r.ours);
+        // The trained tools' features cluster (16 of 16, permutation p < 0.05): not reproduced.
+        let r = state_row(groups(two_clusters(8, 0), two_clusters(6, 5)));
+        assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
+        // 4 of 4 on 2 + 2 trained motions: 50 points above chance, but a third of the
+        // relabellings do as well (p ~ 1/3): partly.
+        let r = state_row(groups(two_clusters(2, 0), two_clusters(6, 5)));
+        assert_eq!(r.verdict, Verdict::Partly, "{}", r.test);
+        // Untrained motions of one grasp state only: inconclusive.
+        let r = state_row(groups(two_clusters(6, 5), (nothing(6), vec![1; 6])));
+        assert_eq!(r.verdict, Verdict::Inconclusive, "{}", r.test);
+    }
+
+    #[test]
+    fn ce0_beating_the_features_does_not_show_the_features_fail_to_cluster() {
+        // The old rows asked only that Ce(0) beat the features: codes 40 of 40, features 32 of
+        // 40 (McNemar 8 : 0, p = 0.0078) is reproduced there, yet the features are 30 points
+        // above chance.
+        let (code, labels) = two_clusters(20, 0);
+        let (features, _) = two_clusters(20, 8);
+        let old = cluster_claim(Default::default(), &code, &features, &labels);
+        assert_eq!(old.verdict, Verdict::Reproduced, "{}", old.test);
+        let trained: Vec<bool> = (0..40usize).map(|k| k.is_multiple_of(2)).collect();
+        let r = state_row((features, labels, trained));
+        assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
     }
 }

@@ -11,7 +11,12 @@
 //!   recording the object travelled `‖p(st) − p(0)‖ ≥ toward_threshold` (0.04 m). The thesis's
 //!   failures are motions where "the object is away from the tool"; Figure 3.10's "toward the
 //!   robot" would count every swing as failed, leaving one class. Scores: nearest-centroid accuracy
-//!   ([`super::ch3_common`]) of codes and features, all and successful.
+//!   ([`super::ch3_common`]) of codes and features, all and successful. Rows: among the
+//!   successful motions, Ce(0) separates the functions better than the features and than
+//!   chance, for the trained and for the untrained tools
+//!   ([`super::ch3_common::cluster_claim_by_group`]); and the failed motions blur the clusters:
+//!   with the PCA and the centroids of all motions, Ce(0) hits more often on the successful
+//!   motions than on the failed ones (Fisher).
 //! * `fig3.11`: the centre of gravity of each tool's `Ce(0)` (mean over the same motions), a
 //!   PCA of the seven centres, plotted PC3-PC4 with the tools named. The thesis reads T at
 //!   large PC3 / small PC4, I opposite, and C (a small protrusion) on I's side; the claim
@@ -30,12 +35,12 @@ use crate::reproduce::{
     Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, to_result,
     typed_results,
 };
-use crate::stats::label_permutation_test;
+use crate::stats::{compare_rates, label_permutation_test};
 use crate::toolbody::{Pipeline, TargetImage};
 
 use super::ch3_common::{
-    Scatter, cell_tool, chance, cluster_claim, component, nearest_centroid_accuracy, pca_scores, project,
-    relative, scatter, tool_cells,
+    Scatter, cell_tool, chance, cluster_claim_by_group, component, nearest_centroid_accuracy,
+    nearest_centroid_hits, pca_scores, pick, project, relative, scatter, smallest_class, tool_cells,
 };
 use super::fig3_12::config;
 use crate::toolbody::is_trained;
@@ -122,10 +127,6 @@ fn scores(z: &[[f64; 2]], labels: &[usize], success: &[bool]) -> (f64, f64) {
     )
 }
 
-fn pick<T: Copy>(v: &[T], keep: &[bool]) -> Vec<T> {
-    v.iter().zip(keep).filter(|(_, k)| **k).map(|(x, _)| *x).collect()
-}
-
 /// Writes the left (all) and right (successful) scatter plots of one representation.
 fn plots(
     dir: &Path,
@@ -182,26 +183,110 @@ fn reduce_fig3_9(results: &[(Cell, Value)], dir: &Path, quick: bool) -> Result<R
     write_points_csv(&dir.join("points.csv"), &pts, &zc, &zf)?;
     let mut figures = plots(dir, "fig3_9a_ce0", "Fig. 3.9a: Ce(0) PC3-PC4", &zc, &labels, &pts)?;
     figures.extend(plots(dir, "fig3_9b_features", "Fig. 3.9b: AE features PC8-PC9", &zf, &labels, &pts)?);
-    let pct = |x: f64| format!("{:.0} %", 100.0 * x);
-    let claim = cluster_claim(
+    let size = if quick { "quick" } else { "full" };
+    let claims = vec![
+        function_row(&pts, (&zc, &zf), &labels, (ca, fa), size),
+        blur_row(&zc, &labels, &success, ca, size),
+    ];
+    Ok(Reduced { claims, figures: figures.iter().map(|f| relative(dir, f)).collect(), ..Reduced::default() })
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.0} %", 100.0 * x)
+}
+
+/// Figure 3.9-(a)-right against (b)-right (audit W4): [`cluster_claim_by_group`] on the
+/// successful motions of `pts`, projected (`zc`, `zf`) with every motion; `all` are the
+/// accuracies over every motion, for "ours".
+fn function_row(
+    pts: &[FunctionPoint],
+    (zc, zf): (&[[f64; 2]], &[[f64; 2]]),
+    labels: &[usize],
+    all: (f64, f64),
+    size: &str,
+) -> Claim {
+    let success: Vec<bool> = pts.iter().map(|p| p.target_success).collect();
+    let trained: Vec<bool> = pts.iter().map(|p| is_trained(p.tool)).collect();
+    let show = |keep: &[bool]| {
+        let l = pick(labels, keep);
+        format!(
+            "Ce(0) {}, features {}, chance {} ({} motions)",
+            pct(nearest_centroid_accuracy(&pick(zc, keep), &l)),
+            pct(nearest_centroid_accuracy(&pick(zf, keep), &l)),
+            pct(chance(&l)),
+            l.len()
+        )
+    };
+    let of_group =
+        |t: bool| -> Vec<bool> { trained.iter().zip(&success).map(|(&x, &s)| x == t && s).collect() };
+    cluster_claim_by_group(
         (
-            "Ce(0) separates pulling from swinging among the successful motions, better than the image features".into(),
-            "qualitative (Fig. 3.9: clustered once failed motions are removed; DNN features weaker)".into(),
+            "Ce(0) separates pulling from swinging among the successful motions, better than the image \
+             features, untrained tools too"
+                .into(),
+            "qualitative (Fig. 3.9: clustered once failed motions are removed, untrained tools included; DNN \
+             features weaker)"
+                .into(),
             format!(
-                "nearest-centroid accuracy, successful: Ce(0) {}, features {}, chance {} ({n_success} of {} motions); all: Ce(0) {}, features {} [{}]",
-                pct(cs), pct(fs), pct(chance(&pick(&labels, &success))), pts.len(), pct(ca), pct(fa),
-                if quick { "quick" } else { "full" }
+                "nearest-centroid accuracy on the successful motions, trained: {}; untrained: {}; pooled: {}; \
+                 all {} motions: Ce(0) {}, features {} [{size}]",
+                show(&of_group(true)),
+                show(&of_group(false)),
+                show(&success),
+                pts.len(),
+                pct(all.0),
+                pct(all.1)
             ),
         ),
-        &pick(&zc, &success),
-        &pick(&zf, &success),
-        &pick(&labels, &success),
-    );
-    Ok(Reduced {
-        claims: vec![claim],
-        figures: figures.iter().map(|f| relative(dir, f)).collect(),
-        ..Reduced::default()
-    })
+        &pick(zc, &success),
+        &pick(zf, &success),
+        &pick(labels, &success),
+        &pick(&trained, &success),
+    )
+}
+
+/// Figure 3.9-(a)-left against -right (audit M12) by [`failure_blur_evidence`]; `all` is the
+/// accuracy over every motion, for "ours".
+fn blur_row(zc: &[[f64; 2]], labels: &[usize], success: &[bool], all: f64, size: &str) -> Claim {
+    let hits = nearest_centroid_hits(zc, labels);
+    let failed: Vec<bool> = success.iter().map(|s| !s).collect();
+    let rate = |keep: &[bool]| {
+        let h = pick(&hits, keep);
+        (h.iter().filter(|&&x| x).count() as f64 / h.len().max(1) as f64, h.len())
+    };
+    let ((rs, ns), (rf, nf)) = (rate(success), rate(&failed));
+    Claim::scored(
+        "failed motions blur Ce(0)'s tool-function clusters".into(),
+        "Fig. 3.9a: not clustered with the failed motions, clustered once they are removed (§3.4.4)".into(),
+        format!(
+            "Ce(0) PC3-PC4 nearest-centroid hits (PCA and centroids of all motions): successful {} of {ns}, \
+             failed {} of {nf}, all {} [{size}]",
+            pct(rs),
+            pct(rf),
+            pct(all)
+        ),
+        &failure_blur_evidence(zc, labels, success),
+        "Ce(0)'s nearest-centroid hit rate (PCA and centroids of all motions) is higher on the successful \
+         motions than on the failed ones",
+    )
+}
+
+/// Figure 3.9-(a)'s contrast (audit M12): with the PCA and the centroids of every motion, the
+/// share of successful motions nearest their own function's centroid minus that of the failed
+/// ones (positive: the failed motions are the ones off their cluster), Fisher's exact test of
+/// success x hit, `n` the fewer of the successful and failed motions (or of a class).
+pub(crate) fn failure_blur_evidence(zc: &[[f64; 2]], labels: &[usize], success: &[bool]) -> Evidence {
+    let hits = nearest_centroid_hits(zc, labels);
+    let failed: Vec<bool> = success.iter().map(|s| !s).collect();
+    let r = compare_rates(&pick(&hits, success), &pick(&hits, &failed));
+    Evidence::new(
+        r.difference,
+        0.0,
+        "Fisher (successful vs failed hits)",
+        r.fisher.p,
+        QUALITATIVE_ALPHA,
+        r.n.min(smallest_class(labels)),
+    )
 }
 
 fn write_points_csv(path: &Path, pts: &[FunctionPoint], zc: &[[f64; 2]], zf: &[[f64; 2]]) -> Result<()> {
@@ -481,6 +566,127 @@ mod tests {
     fn a_partly_answer_needs_p_below_010_in_the_right_direction() {
         let e = Evidence { p: 0.07, ..c_side_evidence(&scene([0.0, 0.0, 0.75, 0.12, 0.0], 12, 0.02)) };
         assert_eq!(verdict(&e), Verdict::Partly);
+    }
+
+    fn motion(tool: ToolKind, pull: bool, success: bool) -> FunctionPoint {
+        FunctionPoint {
+            tool,
+            motion: 0,
+            pull,
+            target_success: success,
+            executed_success: success,
+            ce0: Vec::new(),
+            features: Vec::new(),
+        }
+    }
+
+    /// Per function (swing at (0, 0), pull at (10, 0)): `own` successful motions at their
+    /// function's place, then `failed_own` failed ones there and `failed_other` failed ones at
+    /// the other function's place. Points, labels (pull = 1) and success.
+    fn functions(
+        own: usize,
+        failed_own: usize,
+        failed_other: usize,
+    ) -> (Vec<[f64; 2]>, Vec<usize>, Vec<bool>) {
+        let (mut z, mut labels, mut success) = (Vec::new(), Vec::new(), Vec::new());
+        for label in [0, 1] {
+            let (here, there) = ([10.0 * label as f64, 0.0], [10.0 * (1 - label) as f64, 0.0]);
+            for (at, ok, n) in [(here, true, own), (here, false, failed_own), (there, false, failed_other)] {
+                z.extend(vec![at; n]);
+                labels.extend(vec![label; n]);
+                success.extend(vec![ok; n]);
+            }
+        }
+        (z, labels, success)
+    }
+
+    #[test]
+    fn failed_motions_blur_ce0s_tool_function_clusters() {
+        // 20 of 20 successful motions hit, 0 of 6 failed ones (each 3 at the other function's
+        // place, which leaves the centroids nearer their own): Fisher p = 4.3e-6.
+        let (z, l, s) = functions(10, 0, 3);
+        let e = failure_blur_evidence(&z, &l, &s);
+        assert_eq!((e.effect, e.n), (1.0, 6));
+        assert_eq!(verdict(&e), Verdict::Reproduced, "{e:?}");
+        // 12 of 12 against 8 of 12 failed hits: Fisher p = 0.093 (by hand, math.comb), partly.
+        let (z, l, s) = functions(6, 4, 2);
+        let e = failure_blur_evidence(&z, &l, &s);
+        assert!((e.p - 0.0932).abs() < 1e-3, "{e:?}");
+        assert_eq!(verdict(&e), Verdict::Partly);
+        // The failed motions sit in their clusters as well: nothing blurred.
+        let (z, l, s) = functions(10, 3, 0);
+        assert_eq!(verdict(&failure_blur_evidence(&z, &l, &s)), Verdict::NotReproduced);
+        // One failed motion: inconclusive.
+        let (mut z, mut l, mut s) = functions(10, 0, 0);
+        z.push([10.0, 0.0]);
+        l.push(0);
+        s.push(false);
+        assert_eq!(verdict(&failure_blur_evidence(&z, &l, &s)), Verdict::Inconclusive);
+    }
+
+    /// Motions of one tool: their Ce(0) points, labels (pull = 1) and whether they succeeded.
+    type Motions = (ToolKind, Vec<[f64; 2]>, Vec<usize>, bool);
+
+    /// Motions of `tool` with labels `l` (pull = 1), successful or not.
+    fn of_tool(tool: ToolKind, l: &[usize], success: bool) -> Vec<FunctionPoint> {
+        l.iter().map(|&x| motion(tool, x == 1, success)).collect()
+    }
+
+    #[test]
+    fn ce0_separates_pulling_from_swinging_among_successful_motions_for_trained_and_untrained_tools() {
+        use super::super::ch3_common::cluster_claim;
+        use super::super::ch3_common::fixtures::{nothing, two_clusters};
+        let row = |groups: [Motions; 3]| {
+            let pts: Vec<FunctionPoint> = groups.iter().flat_map(|(t, _, l, s)| of_tool(*t, l, *s)).collect();
+            let zc: Vec<[f64; 2]> = groups.iter().flat_map(|g| g.1.clone()).collect();
+            let labels: Vec<usize> = groups.iter().flat_map(|g| g.2.clone()).collect();
+            let zf = nothing(zc.len());
+            (function_row(&pts, (&zc, &zf), &labels, (0.0, 0.0), "quick"), pts, zc, zf, labels)
+        };
+        // Trained I and untrained L each cluster against features that carry nothing; L's
+        // failed motions, at the wrong place, are left out.
+        let (ci, li) = two_clusters(8, 0);
+        let (cl, ll) = two_clusters(8, 0);
+        let (r, ..) = row([
+            (ToolKind::I, ci.clone(), li.clone(), true),
+            (ToolKind::L, cl, ll.clone(), true),
+            (ToolKind::L, vec![[0.0, 0.0]; 4], vec![1; 4], false),
+        ]);
+        assert_eq!(r.verdict, Verdict::Reproduced, "{}", r.test);
+        assert!(
+            r.ours.contains("untrained: Ce(0) 100 %, features 50 %, chance 50 % (16 motions)"),
+            "{}",
+            r.ours
+        );
+        // 5 swings and 5 pulls of I: McNemar 5 : 0, p = 2 / 2^5 = 0.0625, partly.
+        let (ci, li) = two_clusters(5, 0);
+        let (cl, ll) = two_clusters(8, 0);
+        let (r, ..) = row([
+            (ToolKind::I, ci, li, true),
+            (ToolKind::L, cl, ll, true),
+            (ToolKind::L, Vec::new(), Vec::new(), false),
+        ]);
+        assert_eq!(r.verdict, Verdict::Partly, "{}", r.test);
+        // The untrained tools' successful codes carry nothing: the pooled rule still said
+        // reproduced (the trained points carry it), the split one does not.
+        let (ci, li) = two_clusters(12, 0);
+        let ll = [vec![0; 4], vec![1; 4]].concat();
+        let (r, pts, zc, zf, labels) = row([
+            (ToolKind::I, ci, li, true),
+            (ToolKind::L, nothing(8), ll, true),
+            (ToolKind::L, Vec::new(), Vec::new(), false),
+        ]);
+        assert!(pts.iter().all(|p| p.target_success));
+        assert_eq!(cluster_claim(Default::default(), &zc, &zf, &labels).verdict, Verdict::Reproduced);
+        assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
+        // Untrained tools with successful swings only: inconclusive.
+        let (ci, li) = two_clusters(8, 0);
+        let (r, ..) = row([
+            (ToolKind::I, ci, li, true),
+            (ToolKind::L, nothing(6), vec![0; 6], true),
+            (ToolKind::L, vec![[10.0, 0.0]; 6], vec![1; 6], false),
+        ]);
+        assert_eq!(r.verdict, Verdict::Inconclusive, "{}", r.test);
     }
 
     #[test]
