@@ -29,9 +29,10 @@ use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{
-    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, typed_results,
+    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, typed_results,
+    verdict, weakest,
 };
-use crate::stats::{compare_rates, mean};
+use crate::stats::{RateComparison, compare_rates, mcnemar_exact, mean};
 use crate::taskbody::{Condition, FineTuning, Sizes, TaskKind, fine_tuned, shared_crank_name};
 use crate::tasks::{CrankTask, DemoParams, Execution, SensorNoise, Task, check_reachable, execute_measured};
 use crate::training::TrainedModel;
@@ -278,7 +279,7 @@ impl Experiment for Fig2_8 {
         };
         let [_, png] = bar_plot(&dir.join("fig2_8"), &plot)?;
         Ok(Reduced {
-            claims: vec![claim(&summary, &sizes)],
+            claims: claims(&typed, &sizes)?,
             figures: vec![fig2_6::relative(dir, &png)],
             ..Reduced::default()
         })
@@ -323,56 +324,165 @@ impl CellResult {
     }
 }
 
-/// Successes and runs of `condition` at `diameter`, from the summary's rate and seed count.
-fn counts(summary: &Value, condition: &str, d: f64) -> (u64, u64) {
-    let cell = &summary[condition][diameter_key(d)];
-    let n = cell["seeds"].as_u64().unwrap_or(0);
-    let rate = cell["success_rate"].as_f64().unwrap_or(0.0);
-    ((rate * n as f64).round() as u64, n)
+/// The online outcomes of `condition` at diameter `d`, one per seed, in seed order.
+fn online_wins(typed: &[(&Cell, CellResult)], condition: &str, d: f64) -> Result<Vec<(u64, bool)>> {
+    let key = diameter_key(d);
+    let mut wins: Vec<(u64, bool)> = typed
+        .iter()
+        .filter(|(_, r)| r.condition == condition)
+        .map(|(c, r)| r.online_at(c, &key).map(|run| (r.seed, run.success)))
+        .collect::<Result<_>>()?;
+    wins.sort_by_key(|&(seed, _)| seed);
+    Ok(wins)
 }
 
-/// The Figure 2.8 claim: no babbling fails on the smaller cranks, babbling does not always.
-/// Fisher's test on the smaller cranks' runs (each seed at 0.18 and 0.14 m), every babbling
-/// condition pooled against none.
-fn claim(summary: &Value, sizes: &Sizes) -> Claim {
-    let rate = |c: &str, d: f64| summary[c][diameter_key(d)]["success_rate"].as_f64().unwrap_or(0.0);
-    let small = [0.18, 0.14];
-    let pooled = |conditions: &[&str]| -> Vec<bool> {
-        let runs = conditions.iter().flat_map(|c| small.iter().map(move |&d| counts(summary, c, d)));
-        runs.flat_map(|(k, n)| (0..n).map(move |i| i < k)).collect()
-    };
-    let babbled: Vec<&str> = CONDITIONS[1..].iter().map(|(c, _)| *c).collect();
-    let cmp = compare_rates(&pooled(&babbled), &pooled(&["none"]));
-    let n = CONDITIONS.iter().map(|(c, _)| counts(summary, c, small[0]).1 as usize).min().unwrap_or(0);
-    let evidence =
-        Evidence { n, ..Evidence::new(cmp.difference, 0.0, "Fisher", cmp.fisher.p, QUALITATIVE_ALPHA, 0) };
-    let cells: Vec<String> = CONDITIONS
+/// The babbling conditions of Figure 2.8 (all but `none`).
+fn babbled() -> impl Iterator<Item = &'static str> {
+    CONDITIONS[1..].iter().map(|(c, _)| *c)
+}
+
+/// The unseen diameters \[m\].
+const UNSEEN: [f64; 2] = [0.18, 0.14];
+
+/// Offline success rate without babbling from which the thesis's "very high" counts as met
+/// (choice: the thesis gives no number).
+pub(crate) const VERY_HIGH: f64 = 0.8;
+
+/// The Figure 2.8 claims, from the typed cells.
+fn claims(typed: &[(&Cell, CellResult)], sizes: &Sizes) -> Result<Vec<Claim>> {
+    Ok(vec![generalisation_claim(typed, sizes)?, overfitting_claim(typed)?])
+}
+
+/// Outcomes of `conditions` at `diameters`, pooled.
+fn pooled(typed: &[(&Cell, CellResult)], conditions: &[&str], diameters: &[f64]) -> Result<Vec<bool>> {
+    let mut out = Vec::new();
+    for c in conditions {
+        for &d in diameters {
+            out.extend(online_wins(typed, c, d)?.into_iter().map(|(_, w)| w));
+        }
+    }
+    Ok(out)
+}
+
+/// Fisher's test of the babbling conditions (pooled) against none at `diameters` (pooled).
+fn babbled_vs_none(typed: &[(&Cell, CellResult)], diameters: &[f64]) -> Result<(RateComparison, Evidence)> {
+    let babbled: Vec<&str> = babbled().collect();
+    let cmp = compare_rates(&pooled(typed, &babbled, diameters)?, &pooled(typed, &["none"], diameters)?);
+    // n: the seeds of the smallest condition (a run count per diameter).
+    let n = CONDITIONS
         .iter()
-        .map(|(c, _)| {
-            let turns = |d: f64| summary[c][diameter_key(d)]["turns_mean"].as_f64().unwrap_or(f64::NAN);
-            let r: Vec<String> = DIAMETERS
+        .map(|(c, _)| online_wins(typed, c, diameters[0]).map(|w| w.len()))
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .min()
+        .unwrap_or(0);
+    let e = Evidence::new(cmp.difference, 0.0, "Fisher", cmp.fisher.p, QUALITATIVE_ALPHA, n);
+    Ok((cmp, e))
+}
+
+/// 2.8-a/c: without babbling online generation fails on the unseen cranks (0 % at 0.18 m and
+/// at 0.14 m), with babbling it succeeds, down to 0.14 m. Two Fisher tests of the babbling
+/// conditions pooled against none, the weaker deciding: the unseen diameters pooled, and 0.14 m
+/// alone (so 0.18 m cannot carry the claim); "reproduced" also needs none at 0 % on both.
+fn generalisation_claim(typed: &[(&Cell, CellResult)], sizes: &Sizes) -> Result<Claim> {
+    let (cmp, both) = babbled_vs_none(typed, &UNSEEN)?;
+    let (small, smallest) = babbled_vs_none(typed, &UNSEEN[1..])?;
+    let mut cells = Vec::new();
+    for (c, _) in CONDITIONS {
+        let mut per_d = Vec::new();
+        for d in DIAMETERS {
+            let runs: Vec<&OnlineRun> = typed
                 .iter()
-                .map(|d| format!("{:.0} ({:.3} turns)", 100.0 * rate(c, *d), turns(*d)))
-                .collect();
-            format!("{c} {}", r.join("/"))
-        })
-        .collect();
-    Claim::scored(
+                .filter(|(_, r)| r.condition == c)
+                .map(|(cell, r)| r.online_at(cell, &diameter_key(d)))
+                .collect::<Result<_>>()?;
+            let rate = runs.iter().filter(|r| r.success).count() as f64 / runs.len().max(1) as f64;
+            let turns: Vec<f64> = runs.iter().map(|r| r.turns).filter(|t| t.is_finite()).collect();
+            per_d.push(format!("{:.0} ({:.3} turns)", 100.0 * rate, mean(&turns)));
+        }
+        cells.push(format!("{c} {}", per_d.join("/")));
+    }
+    let none_fails = pooled(typed, &["none"], &UNSEEN)?.iter().all(|w| !w);
+    let mut c = Claim::scored(
         "after babbling, online generation turns cranks of unseen diameters".into(),
-        "none: 0 % at 0.18 and 0.14 m; with babbling above 0 % (§2.3.4.2, Fig. 2.8)".into(),
+        "none: 0 % at 0.18 and 0.14 m; with babbling above 0 %, down to 0.14 m (§2.3.4.2, Fig. 2.8)".into(),
         format!(
-            "success % (mean turns) at 0.30/0.18/0.14 m: {}; smaller cranks pooled: babbling {:.0} % vs none {:.0} % \
-             ({} seed(s), {} turn(s); a turn counts from 0.995; joint model {})",
+            "success % (mean turns) at 0.30/0.18/0.14 m: {}; unseen cranks pooled: babbling {:.0} % vs none {:.0} %; \
+             0.14 m: babbling {:.0} % vs none {:.0} % ({} seed(s), {} turn(s); a turn counts from 0.995; joint model {})",
             cells.join(", "),
             100.0 * cmp.rates.0,
             100.0 * cmp.rates.1,
+            100.0 * small.rates.0,
+            100.0 * small.rates.1,
             sizes.seeds,
             sizes.crank_turns,
             sizes.joint_model.name()
         ),
-        &evidence,
-        "the babbling conditions succeed more often than none on the smaller cranks (runs at 0.18 and 0.14 m pooled)",
-    )
+        &both,
+        "the babbling conditions (pooled) succeed more often than none on the unseen cranks (0.18 and 0.14 m \
+         pooled) and at 0.14 m alone, the weaker deciding, and none succeeds in no run at 0.18 or 0.14 m (else \
+         at most partly)",
+    );
+    c.verdict = weakest([verdict(&both), verdict(&smallest)]);
+    if c.verdict == Verdict::Reproduced && !none_fails {
+        c.verdict = Verdict::Partly;
+    }
+    c.test = format!("unseen pooled: {}; 0.14 m: {}", both.summary(), smallest.summary());
+    Ok(c)
+}
+
+/// 2.8-b: without babbling the network, over-fitted, turns the trained crank offline ("very
+/// high" success) but not the unseen cranks online. Per unseen diameter an exact McNemar test
+/// paired by seed (offline success on 0.30 m against online success at the diameter), the
+/// weaker deciding; "reproduced" also needs an offline rate of at least [`VERY_HIGH`].
+fn overfitting_claim(typed: &[(&Cell, CellResult)]) -> Result<Claim> {
+    let mut none: Vec<&CellResult> = typed.iter().map(|(_, r)| r).filter(|r| r.condition == "none").collect();
+    none.sort_by_key(|r| r.seed);
+    let n = none.len();
+    let offline = none.iter().filter(|r| r.offline_success).count() as f64 / n.max(1) as f64;
+    let mut parts = Vec::new();
+    let mut texts = Vec::new();
+    for d in UNSEEN {
+        let online = online_wins(typed, "none", d)?;
+        // Discordant pairs: offline success but online failure (b), and the reverse (c).
+        let (mut b, mut c) = (0u64, 0u64);
+        for (r, (_, won)) in none.iter().zip(&online) {
+            match (r.offline_success, *won) {
+                (true, false) => b += 1,
+                (false, true) => c += 1,
+                _ => {}
+            }
+        }
+        let rate = online.iter().filter(|(_, w)| *w).count() as f64 / online.len().max(1) as f64;
+        texts.push(format!("{:.0} % at {d:.2} m", 100.0 * rate));
+        parts.push(Evidence::new(
+            offline - rate,
+            0.0,
+            &format!("McNemar (paired by seed, {d:.2} m)"),
+            mcnemar_exact(b, c),
+            QUALITATIVE_ALPHA,
+            n,
+        ));
+    }
+    let mut c = Claim::scored(
+        "without babbling, the network turns the trained crank offline but not the unseen ones online (over-fitting)"
+            .into(),
+        "none: offline success \"very high\", online 0 % at 0.18 and 0.14 m (§2.3.4.2; Fig. 2.6 caption)".into(),
+        format!("none: offline {:.0} % on 0.30 m; online {}", 100.0 * offline, texts.join(", ")),
+        &parts[0],
+        &format!(
+            "none's offline rate on the trained crank exceeds its online rate at 0.18 m and at 0.14 m (McNemar each, \
+             the weaker deciding), and the offline rate is at least {:.0} % (choice: the thesis's \"very high\" \
+             has no number; else at most partly)",
+            100.0 * VERY_HIGH
+        ),
+    );
+    c.verdict = weakest(parts.iter().map(verdict));
+    if c.verdict == Verdict::Reproduced && offline < VERY_HIGH {
+        c.verdict = Verdict::Partly;
+    }
+    c.test = parts.iter().map(Evidence::summary).collect::<Vec<_>>().join("; ");
+    Ok(c)
 }
 
 #[cfg(test)]
@@ -405,6 +515,72 @@ mod tests {
 
     fn cell(id: &str) -> Cell {
         Cell { id: id.into(), params: json!({}) }
+    }
+
+    /// A cell of `condition`/`seed` with its offline outcome and its online outcomes at
+    /// 0.30, 0.18 and 0.14 m.
+    fn result(condition: &str, seed: u64, offline: bool, online: [bool; 3]) -> (Cell, CellResult) {
+        let online = DIAMETERS
+            .iter()
+            .zip(online)
+            .map(|(d, success)| (diameter_key(*d), OnlineRun { success, turns: if success { 10.0 } else { 2.0 } }))
+            .collect();
+        let r = CellResult { condition: condition.into(), seed, offline_success: offline, iterations: 1000, online };
+        (cell(&format!("{condition}/seed{seed}")), r)
+    }
+
+    /// `seeds` cells per condition: babbling conditions online at (0.30, 0.18, 0.14) m as
+    /// `babbled`; none offline as `none_offline(seed)` and online as `none_online(seed)`.
+    fn run(
+        seeds: u64,
+        babbled: [bool; 3],
+        none_offline: impl Fn(u64) -> bool,
+        none_online: impl Fn(u64) -> [bool; 3],
+    ) -> Vec<(Cell, CellResult)> {
+        let mut out = Vec::new();
+        for seed in 0..seeds {
+            out.push(result("none", seed, none_offline(seed), none_online(seed)));
+            for c in super::babbled() {
+                out.push(result(c, seed, true, babbled));
+            }
+        }
+        out
+    }
+
+    fn verdicts(cells: &[(Cell, CellResult)]) -> (Verdict, Verdict) {
+        let typed: Vec<(&Cell, CellResult)> = cells.iter().map(|(c, r)| (c, r.clone())).collect();
+        let sizes = generalization_sizes(&Settings::new(false, None, Vec::new()));
+        (generalisation_claim(&typed, &sizes).unwrap().verdict, overfitting_claim(&typed).unwrap().verdict)
+    }
+
+    #[test]
+    fn generalisation_needs_none_at_zero_and_the_smallest_crank_on_its_own() {
+        let fails = |_| [true, false, false];
+        // The thesis's picture: babbling turns both unseen cranks, none neither.
+        assert_eq!(verdicts(&run(10, [true, true, true], |_| true, fails)).0, Verdict::Reproduced);
+        // None turns the 0.18 m crank in 2 of 10 runs: the pooled test still passes (the old
+        // rule's only test said "reproduced"), but the thesis's 0 % does not hold.
+        let some = |s| [true, s < 2, false];
+        assert_eq!(verdicts(&run(10, [true, true, true], |_| true, some)).0, Verdict::Partly);
+        // Babbling turns only the 0.18 m crank: pooled over both diameters it beats none
+        // (40 of 80 runs against 0 of 20, which the old rule called reproduced), at 0.14 m
+        // alone it does not.
+        assert_eq!(verdicts(&run(10, [true, true, false], |_| true, fails)).0, Verdict::NotReproduced);
+        // One seed decides nothing.
+        assert_eq!(verdicts(&run(1, [true, true, true], |_| true, fails)).0, Verdict::Inconclusive);
+    }
+
+    #[test]
+    fn overfitting_needs_a_very_high_offline_rate_and_online_failure_on_each_unseen_crank() {
+        let fails = |_| [true, false, false];
+        assert_eq!(verdicts(&run(10, [true; 3], |_| true, fails)).1, Verdict::Reproduced);
+        // 7 of 10 offline (McNemar p = 0.016 at each diameter): significant, but not "very high".
+        assert_eq!(verdicts(&run(10, [true; 3], |s| s < 7, fails)).1, Verdict::Partly);
+        // 3 of 10 offline: p = 0.25.
+        assert_eq!(verdicts(&run(10, [true; 3], |s| s < 3, fails)).1, Verdict::NotReproduced);
+        // Online success at 0.14 m whenever offline succeeds: no discordant pairs there.
+        assert_eq!(verdicts(&run(10, [true; 3], |_| true, |_| [true, false, true])).1, Verdict::NotReproduced);
+        assert_eq!(verdicts(&run(1, [true; 3], |_| true, fails)).1, Verdict::Inconclusive);
     }
 
     #[test]
