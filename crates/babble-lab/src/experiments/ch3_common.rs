@@ -12,7 +12,9 @@
 //! at p < 0.05, the weaker deciding ([`crate::reproduce::verdict`]). Where the thesis claims
 //! clusters "for the trained and untrained tools", [`cluster_claim_by_group`] scores the trained
 //! tools (I, T) and the untrained ones each by [`cluster_claim`], in the projection of all
-//! points, with each group's own centroids, the weaker group deciding.
+//! points, with each group's own centroids, the weaker group deciding; where the thesis finds
+//! the features clustered for the trained tools too (Figure 3.5), the trained group must beat
+//! chance only ([`FeaturesBar`]).
 //!
 //! A claim that points do *not* cluster (Figure 3.7's image features) is scored by
 //! [`no_cluster_verdict`], the shape of Figure 3.12's "no gap" row: not reproduced if the
@@ -138,28 +140,60 @@ pub(crate) fn pick<T: Copy>(v: &[T], keep: &[bool]) -> Vec<T> {
     v.iter().zip(keep).filter(|(_, k)| **k).map(|(x, _)| *x).collect()
 }
 
+/// Which groups of a [`cluster_claim_by_group`] must beat the image features as well as chance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum FeaturesBar {
+    /// Trained and untrained tools (Figures 3.7 and 3.9: the thesis finds the features' clusters
+    /// mixed or weaker for all tools).
+    BothGroups,
+    /// Untrained tools only; the trained tools' code must beat chance (Figure 3.5: the thesis
+    /// finds the features cluster trained tools' grasping positions too, "irregularly located").
+    UntrainedOnly,
+}
+
+/// A cluster claim against chance alone (the [`cluster_claim`] shape without the features).
+fn chance_claim((claim, thesis, ours): (String, String, String), code: &[[f64; 2]], labels: &[usize]) -> Claim {
+    let beats_chance = chance_evidence(code, labels, "label permutation (code vs chance)");
+    Claim::scored(claim, thesis, ours, &beats_chance, "the code's accuracy beats chance (label permutation)")
+}
+
 /// A cluster claim "for the trained and untrained tools" (module doc): [`cluster_claim`] on the
 /// points of trained tools (`trained[k]`) and on those of untrained tools, the weaker deciding;
-/// the test column shows both groups.
+/// with [`FeaturesBar::UntrainedOnly`] the trained group is scored against chance alone. The
+/// test column shows both groups.
 pub(crate) fn cluster_claim_by_group(
     texts: (String, String, String),
     code: &[[f64; 2]],
     features: &[[f64; 2]],
     labels: &[usize],
     trained: &[bool],
+    bar: FeaturesBar,
 ) -> Claim {
     let group = |t: bool| {
         let keep: Vec<bool> = trained.iter().map(|&x| x == t).collect();
-        cluster_claim(texts.clone(), &pick(code, &keep), &pick(features, &keep), &pick(labels, &keep))
+        if t && bar == FeaturesBar::UntrainedOnly {
+            chance_claim(texts.clone(), &pick(code, &keep), &pick(labels, &keep))
+        } else {
+            cluster_claim(texts.clone(), &pick(code, &keep), &pick(features, &keep), &pick(labels, &keep))
+        }
     };
     let (tr, un) = (group(true), group(false));
-    Claim {
-        verdict: weakest([tr.verdict, un.verdict]),
-        rule: format!(
+    let rule = match bar {
+        FeaturesBar::BothGroups => format!(
             "for trained tools (I, T) and for untrained tools each, in the PCA of all points with the \
              group's own centroids: {}; the weaker group deciding",
-            tr.rule
+            un.rule
         ),
+        FeaturesBar::UntrainedOnly => format!(
+            "in the PCA of all points with each group's own centroids: for untrained tools, {}; for trained \
+             tools (I, T), where the thesis finds the features clustered too, the code beats chance (label \
+             permutation, p < {QUALITATIVE_ALPHA}); the weaker group deciding",
+            un.rule
+        ),
+    };
+    Claim {
+        verdict: weakest([tr.verdict, un.verdict]),
+        rule,
         test: format!("trained: {}; untrained: {}", tr.test, un.test),
         ..tr
     }

@@ -14,9 +14,12 @@
 //! Each figure has two rows, every group (trained tools I and T; untrained tools) scored in the
 //! PCA of all points with its own centroids:
 //!
-//! * both: the code separates the labels better than the features and than chance, for the
-//!   trained and for the untrained tools, the weaker group deciding
-//!   ([`super::ch3_common::cluster_claim_by_group`]);
+//! * both: the code separates the labels better than chance for the trained and for the
+//!   untrained tools, the weaker group deciding
+//!   ([`super::ch3_common::cluster_claim_by_group`]), and better than the features: for every
+//!   group in `fig3.7` (the thesis: not clustered in the features), for the untrained tools in
+//!   `fig3.5` (the thesis: the features cluster trained tools' positions too, "irregularly
+//!   located", and mix untrained ones);
 //! * `fig3.5`: the features cluster grasping positions for trained tools but not for untrained
 //!   ones: the trained tools' features beat chance (label permutation) and hit more often than
 //!   the untrained tools' (Fisher), the weaker deciding;
@@ -39,7 +42,7 @@ use crate::stats::compare_rates;
 use crate::toolbody::{Pipeline, TargetImage};
 
 use super::ch3_common::{
-    Scatter, cell_tool, chance, chance_evidence, cluster_claim_by_group, nearest_centroid_accuracy,
+    Scatter, cell_tool, chance, chance_evidence, cluster_claim_by_group, FeaturesBar, nearest_centroid_accuracy,
     nearest_centroid_hits, no_cluster_rule, no_cluster_verdict, pick, project, relative, scatter,
     smallest_class, tool_cells,
 };
@@ -217,13 +220,24 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
     };
     let code_row = cluster_claim_by_group(
         (
-            format!(
-                "the network's {code_name} separates {what} better than the image features, untrained tools too"
-            ),
-            format!(
-                "qualitative ({}: clusters in the RNN code for trained and untrained tools, mixed in the DNN features)",
-                which.id()
-            ),
+            match which {
+                Which::GraspPosition => format!(
+                    "the network's {code_name} clusters {what} for trained and untrained tools, and better than \
+                     the image features for untrained ones"
+                ),
+                Which::GraspState => format!(
+                    "the network's {code_name} separates {what} better than the image features, untrained tools too"
+                ),
+            },
+            match which {
+                Which::GraspPosition => "qualitative (Fig. 3.5: clusters in the RNN code for trained and untrained \
+                    tools; the DNN features cluster trained tools' positions, irregularly located, and mix untrained \
+                    ones)"
+                    .to_string(),
+                Which::GraspState => "qualitative (Fig. 3.7: clusters in the RNN code for trained and untrained \
+                    tools, not in the DNN features)"
+                    .to_string(),
+            },
             format!(
                 "nearest-centroid accuracy, trained: {}; untrained: {}; all: {code_name} {}, features {} [{size}]",
                 show(&groups[0]),
@@ -236,6 +250,10 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
         &zf,
         &labels,
         &trained,
+        match which {
+            Which::GraspPosition => FeaturesBar::UntrainedOnly,
+            Which::GraspState => FeaturesBar::BothGroups,
+        },
     );
     let features_row = match which {
         Which::GraspPosition => trained_only_row(&zf, &labels, &trained, &groups, size),
@@ -413,7 +431,39 @@ mod tests {
     }
 
     fn code_row(code: &[[f64; 2]], features: &[[f64; 2]], labels: &[usize], trained: &[bool]) -> Claim {
-        cluster_claim_by_group(Default::default(), code, features, labels, trained)
+        cluster_claim_by_group(Default::default(), code, features, labels, trained, FeaturesBar::BothGroups)
+    }
+
+    #[test]
+    fn cs0_need_not_beat_features_that_cluster_trained_tools_grasping_positions_as_the_thesis_finds() {
+        // Trained tools: the features cluster as well as Cs(0) (the thesis: "clustered", only
+        // "irregularly located"); untrained tools: Cs(0) clusters, the features carry nothing.
+        let (code, labels, trained) = groups(two_clusters(8, 0), two_clusters(8, 0));
+        let features = [two_clusters(8, 0).0, nothing(16)].concat();
+        let fig3_5 = cluster_claim_by_group(
+            Default::default(),
+            &code,
+            &features,
+            &labels,
+            &trained,
+            FeaturesBar::UntrainedOnly,
+        );
+        assert_eq!(fig3_5.verdict, Verdict::Reproduced, "{}", fig3_5.test);
+        assert!(fig3_5.test.starts_with("trained: label permutation"), "{}", fig3_5.test);
+        // Asking the trained group to beat the features too (no discordant pairs) fails it.
+        assert_eq!(code_row(&code, &features, &labels, &trained).verdict, Verdict::NotReproduced);
+        // Trained codes that carry nothing still fail the chance part.
+        let (code, labels, trained) =
+            groups((nothing(16), [vec![0; 8], vec![1; 8]].concat()), two_clusters(8, 0));
+        let row = cluster_claim_by_group(
+            Default::default(),
+            &code,
+            &nothing(32),
+            &labels,
+            &trained,
+            FeaturesBar::UntrainedOnly,
+        );
+        assert_eq!(row.verdict, Verdict::NotReproduced, "{}", row.test);
     }
 
     #[test]
