@@ -152,7 +152,11 @@ pub(crate) enum FeaturesBar {
 }
 
 /// A cluster claim against chance alone (the [`cluster_claim`] shape without the features).
-fn chance_claim((claim, thesis, ours): (String, String, String), code: &[[f64; 2]], labels: &[usize]) -> Claim {
+fn chance_claim(
+    (claim, thesis, ours): (String, String, String),
+    code: &[[f64; 2]],
+    labels: &[usize],
+) -> Claim {
     let beats_chance = chance_evidence(code, labels, "label permutation (code vs chance)");
     Claim::scored(claim, thesis, ours, &beats_chance, "the code's accuracy beats chance (label permutation)")
 }

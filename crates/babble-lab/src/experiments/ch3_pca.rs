@@ -42,9 +42,9 @@ use crate::stats::compare_rates;
 use crate::toolbody::{Pipeline, TargetImage};
 
 use super::ch3_common::{
-    Scatter, cell_tool, chance, chance_evidence, cluster_claim_by_group, FeaturesBar, nearest_centroid_accuracy,
-    nearest_centroid_hits, no_cluster_rule, no_cluster_verdict, pick, project, relative, scatter,
-    smallest_class, tool_cells,
+    FeaturesBar, Scatter, cell_tool, chance, chance_evidence, cluster_claim_by_group,
+    nearest_centroid_accuracy, nearest_centroid_hits, no_cluster_rule, no_cluster_verdict, pick, project,
+    relative, scatter, smallest_class, tool_cells,
 };
 use super::fig3_12::config;
 

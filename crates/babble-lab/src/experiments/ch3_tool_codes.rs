@@ -39,7 +39,7 @@ use crate::stats::{compare_rates, label_permutation_test};
 use crate::toolbody::{Pipeline, TargetImage};
 
 use super::ch3_common::{
-    Scatter, cell_tool, chance, cluster_claim_by_group, component, FeaturesBar, nearest_centroid_accuracy,
+    FeaturesBar, Scatter, cell_tool, chance, cluster_claim_by_group, component, nearest_centroid_accuracy,
     nearest_centroid_hits, pca_scores, pick, project, relative, scatter, smallest_class, tool_cells,
 };
 use super::fig3_12::config;

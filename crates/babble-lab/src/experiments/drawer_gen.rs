@@ -253,12 +253,20 @@ impl Experiment for DrawerGen {
     }
 }
 
-/// The §2.4.3.2 claim: ap1 beats none on 4 cycles and EE-only and beats PD under joint noise,
-/// each by the thesis's 100 points (Fisher); the weakest comparison decides. The thesis's
-/// other situations (EE noise, delay: ap1 100 %) have no baseline to test against and are shown.
+/// The §2.4.3.2 claim: ap1 beats none on 4 cycles, EE-only, EE-only with ±25 mm noise and
+/// EE-only with a 50-step delay, and beats PD under joint noise, each by the thesis's 100
+/// points (Fisher); the weakest comparison decides. The thesis gives ap1 100 % under EE noise
+/// and delay but no rate of none there; babble compares with none in the same situations, whose
+/// rate the thesis's 0 % for plain EE-only bounds (choice, audit M5).
 fn claim(summary: &Value, sizes: &crate::taskbody::Sizes) -> Claim {
     let rate = |m: &str, s: &str| summary[m][s]["success_rate"].as_f64().unwrap_or(0.0);
-    let pairs = [("repeat4", "none"), ("ee_only", "none"), ("joint_noise10", "pd")];
+    let pairs = [
+        ("repeat4", "none"),
+        ("ee_only", "none"),
+        ("ee_noise25", "none"),
+        ("ee_delay50", "none"),
+        ("joint_noise10", "pd"),
+    ];
     let parts: Vec<Evidence> = pairs
         .iter()
         .map(|(s, base)| {
@@ -277,7 +285,9 @@ fn claim(summary: &Value, sizes: &crate::taskbody::Sizes) -> Claim {
     let mut c = Claim::scored(
         "after babbling the drawer generalises (4 cycles, EE-only with noise and delay, joint noise); PD does not"
             .into(),
-        "ap1 100 % in all; none 0 % for 4 cycles and EE-only; PD fails under 10° joint noise (§2.4.3.2)".into(),
+        "ap1 100 % in all; none 0 % for 4 cycles and EE-only (with noise and delay: not given, taken as \
+         EE-only's); PD fails under 10° joint noise (§2.4.3.2)"
+            .into(),
         format!(
             "success %: ap1 {}; none {}; PD joint_noise10 {:.0} ({} seed(s))",
             show("ap1").join(", "),
@@ -286,8 +296,8 @@ fn claim(summary: &Value, sizes: &crate::taskbody::Sizes) -> Claim {
             sizes.seeds
         ),
         &worst,
-        "ap1's success rate is 100 points above none's (4 cycles, EE-only) and PD's (joint noise), Fisher \
-         each, the weakest deciding",
+        "ap1's success rate is 100 points above none's (4 cycles, EE-only, EE-only with noise, EE-only with \
+         delay) and PD's (joint noise), Fisher each, the weakest deciding",
     );
     c.verdict = weakest(parts.iter().map(verdict));
     c.test = pairs
@@ -302,9 +312,36 @@ fn claim(summary: &Value, sizes: &crate::taskbody::Sizes) -> Claim {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::reproduce::Verdict;
 
     fn run(success: bool) -> serde_json::Value {
         json!({"success": success, "opening": 0.3, "cycles": 2})
+    }
+
+    /// A summary with ap1 at 100 % everywhere, PD at `pd` under joint noise, none at `none(s)`,
+    /// `seeds` runs each.
+    fn summary(seeds: u64, none: impl Fn(&str) -> f64, pd: f64) -> Value {
+        let mut v = json!({});
+        for s in SITUATIONS {
+            v["ap1"][s] = json!({"success_rate": 1.0, "seeds": seeds});
+            v["none"][s] = json!({"success_rate": none(s), "seeds": seeds});
+        }
+        v["pd"]["joint_noise10"] = json!({"success_rate": pd, "seeds": seeds});
+        v
+    }
+
+    #[test]
+    fn the_drawer_generalises_only_if_ap1_beats_none_under_ee_noise_and_delay_as_well() {
+        let sizes = drawer_sizes(&Settings::new(false, None, Vec::new()));
+        let verdict_of = |v: &Value| claim(v, &sizes).verdict;
+        assert_eq!(verdict_of(&summary(5, |_| 0.0, 0.0)), Verdict::Reproduced);
+        // None copes with EE noise as well as ap1: the old three comparisons said reproduced.
+        let noisy = |s: &str| if s == "ee_noise25" { 1.0 } else { 0.0 };
+        assert_eq!(verdict_of(&summary(5, noisy, 0.0)), Verdict::NotReproduced);
+        // None succeeds in 1 of 5 delayed runs: 100 % vs 20 % (Fisher p = 0.048), short of 100 points.
+        let delayed = |s: &str| if s == "ee_delay50" { 0.2 } else { 0.0 };
+        assert_eq!(verdict_of(&summary(5, delayed, 0.0)), Verdict::Partly);
+        assert_eq!(verdict_of(&summary(1, |_| 0.0, 0.0)), Verdict::Inconclusive);
     }
 
     #[test]

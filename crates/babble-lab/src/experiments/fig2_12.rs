@@ -69,9 +69,12 @@ use crate::memory::MemoryEstimate;
 use crate::output::{read_json, write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, LinePlot, Series, bar_plot, line_plot, success_label};
 use crate::reproduce::{
-    Cell, Claim, Context, Event, Evidence, Experiment, Reduced, Settings, Verdict, typed_results,
+    Cell, Claim, Context, Event, Evidence, Experiment, Reduced, Settings, Verdict, typed_results, verdict,
+    weakest,
 };
-use crate::stats::{Observation, compare_censored, kaplan_meier, mean, median, std_dev};
+use crate::stats::{
+    Observation, RateComparison, compare_censored, compare_rates, kaplan_meier, mean, median, std_dev,
+};
 use crate::training::{
     Flow, Schedule, TrainedModel, TrainingConfig, fine_tune_start, run_loop, scored_values,
 };
@@ -1100,10 +1103,12 @@ fn claims_for(
             ">= {thesis_red} % fewer learning cycles (capped mean; failures censored at the cap in the test)"
         ),
     )];
+    claims.push(against_none_claim(kind, sizes, groups, quick));
     if quick {
-        // Quick runs are a different protocol (1 turn or cycle, small cap): no time claim.
+        // Quick runs are a different protocol (1 turn or cycle, small cap): no time claims.
         return (claims, Vec::new());
     }
+    claims.push(by_thesis_iterations_claim(kind, sizes, groups));
     let secs: Vec<f64> =
         groups[..3].iter().map(|g| mean(&g.iter().map(|r| r.seconds).collect::<Vec<_>>())).collect();
     let time = compare_censored(&time_observations(ex), &time_observations(ra));
@@ -1132,6 +1137,32 @@ fn claims_for(
             100.0 * thesis_time
         ),
     ));
+    let none_time = compare_censored(&time_observations(ex), &time_observations(&groups[0]));
+    let thesis_none_time = 1.0 - thesis_secs[2] / thesis_secs[0];
+    let evidence =
+        Evidence::new(none_time.reduction, thesis_none_time, "log-rank", none_time.p(), 0.05, none_time.n)
+            .with_ci(none_time.ci);
+    claims.push(Claim::scored(
+        format!("{t}: exploratory babbling learns in less wall time than no babbling"),
+        format!(
+            "{} s vs {} s, {:.1} % less (§2.5.3)",
+            thesis_secs[2],
+            thesis_secs[0],
+            100.0 * thesis_none_time
+        ),
+        format!(
+            "{:.1} s vs {:.1} s, {:.1} % less ({})",
+            secs[2],
+            secs[0],
+            100.0 * none_time.reduction,
+            setting(kind, sizes, quick)
+        ),
+        &evidence,
+        &format!(
+            ">= {:.1} % less wall time (failures censored at their capped run's time in the test)",
+            100.0 * thesis_none_time
+        ),
+    ));
     let below = secs.iter().zip(&thesis_secs).all(|(o, t)| *o * 10.0 <= *t);
     let goal = Claim {
         claim: format!("{t}: wall time of the learning cycle (none / random / exploratory)"),
@@ -1147,6 +1178,83 @@ fn claims_for(
         test: "none (a target on means)".into(),
     };
     (claims, vec![goal])
+}
+
+/// Exploratory babbling against no babbling in learning cycles (audit M6): Figure 2.12's bars,
+/// for which the text gives no number, so the claim is qualitative (log-rank, p < 0.05).
+fn against_none_claim(
+    kind: PlanarTaskKind,
+    sizes: &Sizes,
+    groups: &[Vec<&CellResult>; 5],
+    quick: bool,
+) -> Claim {
+    let t = task_name(kind);
+    let cmp = compare_censored(&iteration_observations(&groups[2]), &iteration_observations(&groups[0]));
+    let median = |m: Option<f64>| m.map_or("> cap".to_string(), |m| format!("{m:.0}"));
+    let evidence = Evidence::new(cmp.reduction, 0.0, "log-rank", cmp.p(), 0.05, cmp.n).with_ci(cmp.ci);
+    Claim::scored(
+        format!("{t}: exploratory babbling needs fewer learning cycles than no babbling"),
+        "fewer (Fig. 2.12's bars; the text gives no number) (§2.5.3)".into(),
+        format!(
+            "{:.1} % fewer (failures at the cap); Kaplan–Meier medians {} vs {} ({})",
+            100.0 * cmp.reduction,
+            median(cmp.medians.0),
+            median(cmp.medians.1),
+            setting(kind, sizes, quick)
+        ),
+        &evidence,
+        "fewer learning cycles (capped mean; failures censored at the cap in the test)",
+    )
+}
+
+/// The iteration of Figure 2.13 \[learning cycles\]: 2350 (crank), 3540 (door) (§2.5.3).
+fn figure_2_13_iterations(kind: PlanarTaskKind) -> usize {
+    match kind {
+        PlanarTaskKind::Crank => 2350,
+        PlanarTaskKind::Door => 3540,
+    }
+}
+
+/// Figure 2.13-a (audit M7): by the iteration the thesis plots, exploratory babbling has learned
+/// the task and random and no babbling have not. The share of cells that succeeded by then,
+/// exploratory against random and against none (Fisher each, the weaker deciding). Full size
+/// only: quick runs have another cap and task length.
+fn by_thesis_iterations_claim(kind: PlanarTaskKind, sizes: &Sizes, groups: &[Vec<&CellResult>; 5]) -> Claim {
+    let n = figure_2_13_iterations(kind);
+    let by = |g: &[&CellResult]| -> Vec<bool> { g.iter().map(|r| r.success && r.iterations <= n).collect() };
+    let parts: Vec<(RateComparison, Evidence)> = [1, 0]
+        .iter()
+        .map(|&other| {
+            let cmp = compare_rates(&by(&groups[2]), &by(&groups[other]));
+            let e = Evidence::new(cmp.difference, 0.0, "Fisher", cmp.fisher.p, 0.05, cmp.n);
+            (cmp, e)
+        })
+        .collect();
+    let evidence: Vec<Evidence> = parts.iter().map(|(_, e)| e.clone()).collect();
+    let mut c = Claim::scored(
+        format!(
+            "{}: by {n} learning cycles exploratory babbling has learned the task, random and none not",
+            task_name(kind)
+        ),
+        format!(
+            "the motion matches the teaching signal after exploratory babbling only (§2.5.3, Fig. 2.13 at {n})"
+        ),
+        format!(
+            "succeeded by {n}: exploratory {:.0} %, random {:.0} %, none {:.0} % ({})",
+            100.0 * parts[0].0.rates.0,
+            100.0 * parts[0].0.rates.1,
+            100.0 * parts[1].0.rates.1,
+            setting(kind, sizes, false)
+        ),
+        &evidence[0],
+        &format!(
+            "a larger share of exploratory cells succeeded by {n} than of random's and of none's (Fisher each, \
+             the weaker deciding)"
+        ),
+    );
+    c.verdict = weakest(evidence.iter().map(verdict));
+    c.test = format!("vs random: {}; vs none: {}", evidence[0].summary(), evidence[1].summary());
+    c
 }
 
 fn write_cells_csv(path: &Path, results: &[(Cell, Value)]) -> Result<()> {
@@ -1262,6 +1370,92 @@ mod tests {
         let all_sq: f64 =
             a.tensors().iter().filter(|(n, _)| *n != "init").flat_map(|(_, t)| t.iter()).map(|v| v * v).sum();
         assert!((relative_weight_change(&b, &a) - (out_sq / all_sq).sqrt()).abs() < 1e-12);
+    }
+
+    fn cell(condition: Condition, seed: u64, success: bool, iterations: usize) -> CellResult {
+        CellResult {
+            task: "crank".into(),
+            condition,
+            seed,
+            success,
+            iterations,
+            seconds: iterations as f64 / 10.0,
+            initial_nll: None,
+            initial_joint_mse: None,
+            weight_change: None,
+            exploratory_motions_changed: None,
+        }
+    }
+
+    /// Five conditions of `seeds` cells; `at(condition, seed)` gives (success, iterations).
+    fn groups(seeds: u64, at: impl Fn(Condition, u64) -> (bool, usize)) -> [Vec<CellResult>; 5] {
+        let of = |c| {
+            (0..seeds)
+                .map(|s| {
+                    let (ok, it) = at(c, s);
+                    cell(c, s, ok, it)
+                })
+                .collect()
+        };
+        [
+            of(Condition::None),
+            of(Condition::Random),
+            of(Condition::Exploratory),
+            of(Condition::Duplicates),
+            of(Condition::Uniform),
+        ]
+    }
+
+    fn refs(g: &[Vec<CellResult>; 5]) -> [Vec<&CellResult>; 5] {
+        std::array::from_fn(|k| g[k].iter().collect())
+    }
+
+    #[test]
+    fn exploratory_babbling_needs_fewer_cycles_than_none_only_when_the_log_rank_test_says_so() {
+        let sizes = Sizes::full_with(Setup::default());
+        let row =
+            |g: &[Vec<CellResult>; 5]| against_none_claim(PlanarTaskKind::Crank, &sizes, &refs(g), false);
+        // Exploratory succeeds early in every seed, none never by the cap.
+        let fast = |c, s: u64| {
+            if c == Condition::Exploratory { (true, 300 + 10 * s as usize) } else { (false, 10_000) }
+        };
+        assert_eq!(row(&groups(5, fast)).verdict, Verdict::Reproduced);
+        // Two seeds, and none succeeds late in one: log-rank p = 0.090 (by hand, as scipy.stats.logrank).
+        let close = |c, s: u64| match (c, s) {
+            (Condition::Exploratory, _) => (true, 300 + 10 * s as usize),
+            (_, 0) => (true, 5000),
+            _ => (false, 10_000),
+        };
+        let partly = row(&groups(2, close));
+        assert_eq!(partly.verdict, Verdict::Partly, "{}", partly.test);
+        // Identical groups: not reproduced.
+        assert_eq!(row(&groups(5, |_, _| (true, 1000))).verdict, Verdict::NotReproduced);
+        assert_eq!(row(&groups(1, fast)).verdict, Verdict::Inconclusive);
+    }
+
+    #[test]
+    fn by_figure_2_13s_iteration_exploratory_has_learned_and_random_and_none_have_not() {
+        let sizes = Sizes::full_with(Setup::default());
+        let row =
+            |g: &[Vec<CellResult>; 5]| by_thesis_iterations_claim(PlanarTaskKind::Crank, &sizes, &refs(g));
+        let by = |early: u64| {
+            move |c, s: u64| match c {
+                Condition::Exploratory => (true, 2000),
+                Condition::Random if s < early => (true, 2300),
+                _ => (true, 4000),
+            }
+        };
+        // Every exploratory cell by 2350, no other: Fisher 5/5 vs 0/5, p = 0.008.
+        assert_eq!(row(&groups(5, by(0))).verdict, Verdict::Reproduced);
+        // One random cell by 2350 as well: 5/5 vs 1/5, p = 0.048, but vs none still 0.008.
+        assert_eq!(row(&groups(5, by(1))).verdict, Verdict::Reproduced);
+        // Two: 5/5 vs 2/5, p = 0.17: not reproduced, though exploratory still leads.
+        assert_eq!(row(&groups(5, by(2))).verdict, Verdict::NotReproduced);
+        // 6 seeds, two random cells by 2350: 6/6 vs 2/6, p = 0.061 (vs none 6/6 vs 0/6, p = 0.002):
+        // the weaker part decides.
+        let r = row(&groups(6, by(2)));
+        assert_eq!(r.verdict, Verdict::Partly, "{}", r.test);
+        assert_eq!(row(&groups(1, by(0))).verdict, Verdict::Inconclusive);
     }
 
     #[test]
