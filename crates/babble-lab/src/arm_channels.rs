@@ -91,7 +91,7 @@ impl ArmScalingConfig {
 }
 
 /// One row of the 24 channels from a sensor reading, appended to `row`.
-pub fn push_row(row: &mut Vec<f64>, s: &Sensors) {
+pub(crate) fn push_row(row: &mut Vec<f64>, s: &Sensors) {
     row.extend_from_slice(&s.q);
     row.extend_from_slice(&s.qd);
     row.extend_from_slice(&s.tau);

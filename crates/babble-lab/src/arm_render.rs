@@ -44,7 +44,7 @@ use crate::output::{Npz, write_atomic};
 
 /// Colours of the picture, indexed by [`Ink`] (16 entries, as a GIF colour table needs a power
 /// of two).
-pub const PALETTE: [[u8; 3]; 16] = [
+pub(crate) const PALETTE: [[u8; 3]; 16] = [
     [255, 255, 255], // background
     [215, 215, 215], // axes through the root
     [130, 130, 130], // mechanism structure
@@ -66,7 +66,7 @@ pub const PALETTE: [[u8; 3]; 16] = [
 /// What a pixel shows (its palette index).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u8)]
-pub enum Ink {
+pub(crate) enum Ink {
     /// Empty space.
     Background = 0,
     /// The root's axes.
@@ -236,7 +236,7 @@ impl ArmEpisode {
 }
 
 /// Sample indices `0, every, 2 every, …` of `len` samples, and always the last one.
-pub fn sample_indices(len: usize, every: usize) -> Vec<usize> {
+pub(crate) fn sample_indices(len: usize, every: usize) -> Vec<usize> {
     let mut ks: Vec<usize> = (0..len).step_by(every.max(1)).collect();
     if let Some(last) = len.checked_sub(1)
         && ks.last() != Some(&last)
@@ -247,7 +247,7 @@ pub fn sample_indices(len: usize, every: usize) -> Vec<usize> {
 }
 
 /// Root-frame points of the drawn arm at one sample: root, body origins, end effector.
-pub fn link_points(model: &ArmModel, data: &mut ArmData, q: &[f64]) -> Result<Vec<Vector3<f64>>> {
+pub(crate) fn link_points(model: &ArmModel, data: &mut ArmData, q: &[f64]) -> Result<Vec<Vector3<f64>>> {
     forward_kinematics(model, data, q)?;
     let mut points = vec![Vector3::zeros()];
     points.extend((0..model.dof()).map(|i| data.body_pose(i).1));

@@ -226,7 +226,11 @@ pub fn gains(config: &BabblingConfig, model: &ArmModel) -> Result<PdGains> {
 
 /// The random initial pose and desired angles of motion `index`: uniform inside the limits
 /// (±π for a joint without limits).
-pub fn draw_motion(config: &BabblingConfig, model: &ArmModel, index: u64) -> (Vec<f64>, Vec<Vec<f64>>) {
+pub(crate) fn draw_motion(
+    config: &BabblingConfig,
+    model: &ArmModel,
+    index: u64,
+) -> (Vec<f64>, Vec<Vec<f64>>) {
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     rng.set_stream(index);
     let (lo, hi) = crate::urdf_arm::babbling_ranges(model);
@@ -296,7 +300,7 @@ impl PassiveMotion {
 }
 
 /// A joint "moves" above this speed \[rad/s\] (the criterion of [`PassiveMotion`]).
-pub const MOVING_SPEED: f64 = 0.05;
+pub(crate) const MOVING_SPEED: f64 = 0.05;
 
 /// Babbles `config`'s motions active-passive and active-only (same poses and targets) and
 /// measures their joint speeds at the samples after `config.switch_step` (the fully passive

@@ -76,7 +76,7 @@ pub fn parse<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T, ConfigE
 }
 
 /// Serialises `value` as TOML (the resolved config written beside outputs).
-pub fn to_toml<T: Serialize>(value: &T) -> String {
+pub(crate) fn to_toml<T: Serialize>(value: &T) -> String {
     // Serialising plain config structs cannot fail; a failure is a bug in a config type.
     toml::to_string_pretty(value).expect("config types serialise to TOML")
 }

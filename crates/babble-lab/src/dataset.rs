@@ -32,9 +32,9 @@ use crate::error::{Error, Result};
 use crate::output::{Npz, NpzArray, write_npz};
 
 /// Lower end of the scaled range (thesis: 0.1).
-pub const SCALED_MIN: f64 = 0.1;
+pub(crate) const SCALED_MIN: f64 = 0.1;
 /// Upper end of the scaled range (thesis: 0.9).
-pub const SCALED_MAX: f64 = 0.9;
+pub(crate) const SCALED_MAX: f64 = 0.9;
 
 /// One channel: its name and the physical range mapped to `[0.1, 0.9]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

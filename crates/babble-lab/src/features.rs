@@ -117,7 +117,12 @@ fn bad_input(origin: &Path, problem: impl std::fmt::Display) -> Error {
 }
 
 /// Images of `array` in `path` as rows of `height * width` pixels, plus the leading dimensions.
-pub fn read_images(path: &Path, array: &str, width: usize, height: usize) -> Result<(Matrix, Vec<usize>)> {
+pub(crate) fn read_images(
+    path: &Path,
+    array: &str,
+    width: usize,
+    height: usize,
+) -> Result<(Matrix, Vec<usize>)> {
     let npz = Npz::read(path).map_err(|e| bad_input(path, e))?;
     let a = npz.get(array).map_err(|e| bad_input(path, e))?;
     let origin = format!("{} `{array}`", path.display());

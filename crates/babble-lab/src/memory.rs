@@ -36,7 +36,7 @@ pub trait MemoryEstimate {
 }
 
 /// The memory this process may use \[bytes\], if known (see the module docs).
-pub fn machine_bytes() -> Option<f64> {
+pub(crate) fn machine_bytes() -> Option<f64> {
     if let Some(v) = std::env::var("BABBLE_MEMORY_BYTES").ok().and_then(|s| s.trim().parse::<f64>().ok()) {
         return Some(v);
     }
@@ -60,7 +60,7 @@ pub fn check<T: MemoryEstimate>(value: &T, origin: &str) -> Result<(), ConfigErr
 }
 
 /// Refuses `needed` bytes above `available` (or above 2^64 when `available` is unknown).
-pub fn check_bytes(
+pub(crate) fn check_bytes(
     needed: f64,
     available: Option<f64>,
     origin: &str,
@@ -127,7 +127,7 @@ impl MemoryEstimate for crate::training::TrainingConfig {
 
 /// A tabletop run: one rendered episode (`table render`) or a dataset of `motions` motions.
 #[derive(Debug, Clone, Copy)]
-pub struct TableRun<'a> {
+pub(crate) struct TableRun<'a> {
     /// The world.
     pub params: &'a babble_table::WorldParams,
     /// Motions recorded at once (1 for `table render`, 128 per tool for `table dataset`).

@@ -71,7 +71,7 @@ impl RunDir {
 }
 
 /// Name of the lock file in a run folder.
-pub const LOCK_FILE: &str = ".lock";
+pub(crate) const LOCK_FILE: &str = ".lock";
 
 /// An exclusive claim on a run folder, held while one process writes into it: the file
 /// `OUT/.lock` holding the holder's process id, created atomically (written under a temporary
@@ -143,7 +143,7 @@ impl Drop for RunLock {
 }
 
 /// Whether process `pid` exists on this machine (`/proc/<pid>`); true when `/proc` is missing.
-pub fn process_alive(pid: u32) -> bool {
+pub(crate) fn process_alive(pid: u32) -> bool {
     if !Path::new("/proc/self").exists() {
         return true;
     }
@@ -152,7 +152,7 @@ pub fn process_alive(pid: u32) -> bool {
 
 /// Removes the temporary files and folders (`.NAME.tmpPID`) that killed processes left
 /// directly inside `dir`; those of live processes are kept. Returns how many were removed.
-pub fn remove_stale_temporaries(dir: &Path) -> usize {
+pub(crate) fn remove_stale_temporaries(dir: &Path) -> usize {
     let Ok(entries) = fs::read_dir(dir) else { return 0 };
     let mut removed = 0;
     for entry in entries.flatten() {
@@ -178,7 +178,7 @@ fn temporary_owner(name: &str) -> Option<u32> {
 }
 
 /// `YYYYmmddTHHMMSSZ` for `time` in UTC (civil-from-days, proleptic Gregorian).
-pub fn utc_timestamp(time: SystemTime) -> String {
+pub(crate) fn utc_timestamp(time: SystemTime) -> String {
     let secs = time.duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64;
     let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
     let (y, m, d) = civil_from_days(days);
@@ -205,7 +205,7 @@ fn temp_sibling(path: &Path) -> PathBuf {
 }
 
 /// Writes `bytes` to `path` atomically (temporary file, flush, rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     write_atomic_with(path, |file| file.write_all(bytes))
 }
 
@@ -245,7 +245,7 @@ pub fn write_csv(path: &Path, header: &[&str], rows: &[Vec<f64>]) -> Result<()> 
 }
 
 /// Writes a CSV table of already formatted cells (quoted when they contain a comma or quote).
-pub fn write_csv_text(path: &Path, header: &[&str], rows: &[Vec<String>]) -> Result<()> {
+pub(crate) fn write_csv_text(path: &Path, header: &[&str], rows: &[Vec<String>]) -> Result<()> {
     let line = |cells: &mut dyn Iterator<Item = &str>| {
         let cells: Vec<String> = cells.map(csv_cell).collect();
         cells.join(",") + "\n"
@@ -489,7 +489,7 @@ impl Npz {
 }
 
 /// The number of values a shape holds, or `None` when the product does not fit in `usize`.
-pub fn shape_len(shape: &[usize]) -> Option<usize> {
+pub(crate) fn shape_len(shape: &[usize]) -> Option<usize> {
     shape.iter().try_fold(1usize, |n, &s| n.checked_mul(s))
 }
 

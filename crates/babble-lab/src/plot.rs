@@ -18,7 +18,7 @@ const FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 const SIZE: (u32, u32) = (800, 500);
 
 /// Registers the shipped font with plotters once per process (every babble plot calls it).
-pub fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The font is compiled in; failing to parse it would be a packaging bug.
@@ -62,13 +62,13 @@ pub struct Bar {
 }
 
 /// A bar's label with its success rate, as the thesis's bar charts print it: `ap150 (67 %)`.
-pub fn success_label(name: &str, rate: f64) -> String {
+pub(crate) fn success_label(name: &str, rate: f64) -> String {
     format!("{name} ({:.0} %)", 100.0 * rate)
 }
 
 /// A bar chart with error bars.
 #[derive(Debug, Clone, Default)]
-pub struct BarPlot {
+pub(crate) struct BarPlot {
     /// Title above the plot.
     pub title: String,
     /// y-axis label.
@@ -241,7 +241,7 @@ pub fn line_plot(stem: &Path, plot: &LinePlot) -> Result<[PathBuf; 2]> {
 }
 
 /// Writes a bar chart with error bars as `stem.svg` and `stem.png`.
-pub fn bar_plot(stem: &Path, plot: &BarPlot) -> Result<[PathBuf; 2]> {
+pub(crate) fn bar_plot(stem: &Path, plot: &BarPlot) -> Result<[PathBuf; 2]> {
     save(stem, plot)
 }
 

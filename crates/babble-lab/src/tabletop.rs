@@ -14,10 +14,10 @@ use crate::error::Result;
 use crate::memory::{self, TableRun};
 
 /// Motions of the babbling protocol per tool (§3.3.3: 256 for the two training tools).
-pub const MOTIONS_PER_TOOL: usize = 128;
+pub(crate) const MOTIONS_PER_TOOL: usize = 128;
 
 /// The tools of a comma-separated list (`"I,T"`), as `--tools` takes them.
-pub fn parse_tools(list: &str) -> std::result::Result<Vec<ToolKind>, ConfigError> {
+pub(crate) fn parse_tools(list: &str) -> std::result::Result<Vec<ToolKind>, ConfigError> {
     ToolKind::parse_list(list).map_err(|e| ConfigError::field("tools", "tools", e.to_string()))
 }
 

@@ -213,7 +213,7 @@ fn target_mse_budget() -> PretrainBudget {
 
 /// The thesis's average babbling iterations of `mode` with `count` motions
 /// ([`PretrainBudget::Thesis`]), `None` for a count the thesis does not report.
-pub fn thesis_babbling_iterations(mode: BabblingMode, count: usize) -> Option<usize> {
+pub(crate) fn thesis_babbling_iterations(mode: BabblingMode, count: usize) -> Option<usize> {
     match (mode, count) {
         (BabblingMode::Active, 150) => Some(27_000),
         (BabblingMode::Active, 1) | (BabblingMode::ActivePassive, 1) => Some(5_800),
@@ -238,7 +238,7 @@ fn literal_joint_model() -> JointModel {
 /// accelerating; 1e-2 over 20,000: 1.79e-3 -> 1.64e-3 -> 1.49e-3, a little faster after its
 /// initial jump but within 3x of the diverging 3e-2, so 3e-3 keeps the stability margin.
 /// Whether either reaches a turning crank by the 160,000 cap is what the full run measures.
-pub const FINE_TUNE_ALPHA: f64 = 3e-3;
+pub(crate) const FINE_TUNE_ALPHA: f64 = 3e-3;
 
 fn gradient_descent(alpha: f64) -> OptimiserConfig {
     OptimiserConfig {
@@ -391,15 +391,15 @@ impl Sizes {
 /// cores each running a cell). The estimates babble prints before a run
 /// ([`Experiment::expected_seconds`](crate::reproduce::Experiment::expected_seconds)) scale
 /// it by the sequence's length for the door and by the batch for babbling.
-pub const CRANK_ITERATION_SECONDS: f64 = 7.0e-3;
+pub(crate) const CRANK_ITERATION_SECONDS: f64 = 7.0e-3;
 
 /// Seconds per pre-training iteration on 150 babbling motions of 30 samples (`f32` products,
 /// `babble bench mtrnn`, session 9: 7.4 ms median).
-pub const BABBLING_150_ITERATION_SECONDS: f64 = 7.4e-3;
+pub(crate) const BABBLING_150_ITERATION_SECONDS: f64 = 7.4e-3;
 
 /// The share of the fine-tuning cap an estimate assumes a run uses on average (choice, until
 /// measured per condition: failures use all of it, successes some of it).
-pub const EXPECTED_CAP_SHARE: f64 = 0.6;
+pub(crate) const EXPECTED_CAP_SHARE: f64 = 0.6;
 
 impl Sizes {
     /// Expected seconds of pre-training on `babbling` (the iterations of
@@ -437,7 +437,7 @@ impl Sizes {
 
 /// The name, in the estimates, of the crank fine-tunings of `condition` that Figures 2.6, 2.8
 /// and the PD comparison share.
-pub fn shared_crank_name(condition: Condition) -> &'static str {
+pub(crate) fn shared_crank_name(condition: Condition) -> &'static str {
     match condition {
         Condition::None => "chapter-2 crank, no babbling",
         Condition::Active150 => "chapter-2 crank after active150",
@@ -448,7 +448,7 @@ pub fn shared_crank_name(condition: Condition) -> &'static str {
 }
 
 /// Fine-tuning iterations of the PD comparison's model (§2.3.4.3).
-pub const PD_COMPARISON_ITERATIONS: usize = 90_000;
+pub(crate) const PD_COMPARISON_ITERATIONS: usize = 90_000;
 
 /// Pre-trains on the babbling set `set` from random weights (seed in `config.init.seed`);
 /// with `checkpoints`, saves there and resumes from there ([`training::train`]).
@@ -599,14 +599,14 @@ pub fn fine_tune_to_model(
 /// under `passive-rich` no measured door window gives a teaching signal that covers all 30
 /// cycles (28 at the default 30°, `examples/joint_model_probe.rs`), so a generation that
 /// reproduces the taught motion is not failed for the cycles the teaching itself misses.
-pub fn taught_count(task: &Task, demo: &DemoParams, teaching: &SequenceSet) -> Result<usize> {
+pub(crate) fn taught_count(task: &Task, demo: &DemoParams, teaching: &SequenceSet) -> Result<usize> {
     let targets = crate::tasks::replay_targets(teaching)?;
     Ok(execute_offline(task, demo, &targets)?.score.count)
 }
 
 /// Count of [`crate::tasks::TaskScore::count`] that is a success: every taught turn or cycle,
 /// no more ([`crate::tasks::TaskScore::completes`]).
-pub fn task_turns(task: &Task) -> usize {
+pub(crate) fn task_turns(task: &Task) -> usize {
     match task {
         Task::Crank(c) => c.turns,
         Task::Door(d) => d.cycles,
@@ -652,7 +652,7 @@ pub fn pretrained(
 
 /// A fine-tuning of one (task, condition, seed) as [`fine_tuned`] caches it.
 #[derive(Debug, Clone)]
-pub struct FineTuned {
+pub(crate) struct FineTuned {
     /// Checks and success.
     pub outcome: FineTuneOutcome,
     /// The model at the last check (the successful one, or the one at the cap).
@@ -669,7 +669,7 @@ pub struct FineTuned {
 /// `experiment` and `cell` name its progress events. Figures 2.6 and 2.8 and the PD comparison
 /// ask for the same ones ([`FineTuning::run`], [`FineTuning::snapshot`]).
 #[derive(Debug, Clone, Copy)]
-pub struct FineTuning<'a> {
+pub(crate) struct FineTuning<'a> {
     /// Experiment id of the progress events.
     pub experiment: &'a str,
     /// Cell id of the progress events.
@@ -691,7 +691,7 @@ pub struct FineTuning<'a> {
 /// parameters; Adam's moments are not kept).
 /// The run saves the model at [`Sizes::snapshot_iteration`] when it gets that far;
 /// [`snapshot_model`] continues a run that succeeded earlier.
-pub fn fine_tuned(ctx: &Context<'_>, request: &FineTuning<'_>) -> Result<FineTuned> {
+pub(crate) fn fine_tuned(ctx: &Context<'_>, request: &FineTuning<'_>) -> Result<FineTuned> {
     let FineTuning { kind, sizes, babbling, seed, .. } = *request;
     let name = fine_tuned_name(kind, babbling);
     let keyed = sizes.keyed();
@@ -736,7 +736,7 @@ fn fine_tuned_name(kind: TaskKind, babbling: Option<&BabblingConfig>) -> String 
 /// gradient descent, whose state is the parameters, that is the model an uninterrupted run
 /// would have had (Adam's moments are not kept). So only the experiment that needs a snapshot
 /// pays for it, and Figure 2.6's runs stop at their success.
-pub fn snapshot_model(ctx: &Context<'_>, request: &FineTuning<'_>) -> Result<TrainedModel> {
+pub(crate) fn snapshot_model(ctx: &Context<'_>, request: &FineTuning<'_>) -> Result<TrainedModel> {
     let FineTuning { cell, kind, sizes, babbling, seed, .. } = *request;
     let done = fine_tuned(ctx, request)?;
     let Some(n) = sizes.snapshot_iteration.filter(|&n| n <= sizes.max_iterations) else {
@@ -763,7 +763,7 @@ pub fn snapshot_model(ctx: &Context<'_>, request: &FineTuning<'_>) -> Result<Tra
 }
 
 /// Checks between two checkpoints of [`fine_tuned`] (10,000 iterations at full size).
-pub const CHECKPOINT_CHECKS: usize = 10;
+pub(crate) const CHECKPOINT_CHECKS: usize = 10;
 
 #[allow(clippy::too_many_arguments)]
 fn fine_tune_fresh_or_resumed(ctx: &Context<'_>, request: &FineTuning<'_>, work: &Path) -> Result<FineTuned> {

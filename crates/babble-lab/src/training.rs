@@ -240,7 +240,7 @@ pub fn fine_tune_start(
 
 /// When the one training loop ([`run_loop`]) stops and how often it reports.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Schedule {
+pub(crate) struct Schedule {
     /// Iterations already done (a resumed run continues the count).
     pub done: usize,
     /// Stop after this many iterations in all.
@@ -255,7 +255,7 @@ pub struct Schedule {
 
 /// What the loop's callback sees every [`Schedule::every`] iterations.
 #[derive(Debug, Clone, Copy)]
-pub struct Tick<'a> {
+pub(crate) struct Tick<'a> {
     /// Iterations done.
     pub iteration: usize,
     /// Loss per scored value of the last iteration (its forward pass, before its update).
@@ -266,7 +266,7 @@ pub struct Tick<'a> {
 
 /// How the one training loop ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Ended {
+pub(crate) struct Ended {
     /// Iterations done in all (with [`Schedule::done`]).
     pub iterations: usize,
     /// Loss per scored value of the last iteration; `NaN` when none ran.
@@ -287,7 +287,7 @@ pub struct Ended {
 /// (a closed-loop generation run on a task), records, checkpoints, and may stop the loop; an
 /// error from it stops the loop with that error. A diverging iteration is an error naming the
 /// run's iteration (the parameters are the last good ones, [`Trainer::iterate`]).
-pub fn run_loop(
+pub(crate) fn run_loop(
     trainer: &mut Trainer,
     batch: &Batch,
     scored: f64,
@@ -317,7 +317,7 @@ pub fn run_loop(
 }
 
 /// The scored-value count of `batch` (at least 1), the divisor of [`run_loop`]'s losses.
-pub fn scored_values(batch: &Batch) -> f64 {
+pub(crate) fn scored_values(batch: &Batch) -> f64 {
     batch.total_weight().max(1.0)
 }
 

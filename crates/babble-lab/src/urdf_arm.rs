@@ -36,7 +36,7 @@ use crate::dataset::{Channel, Scaling};
 use crate::error::Result;
 
 /// Bandwidth ω of the PD gains derived for a URDF arm \[rad/s\] (babble's; not in the thesis).
-pub const PD_BANDWIDTH: f64 = 15.0;
+pub(crate) const PD_BANDWIDTH: f64 = 15.0;
 
 /// Loads the arm of URDF file `path` to end-effector link `ee` (default: `ee_link`, else the
 /// single leaf).
@@ -45,7 +45,7 @@ pub fn load(path: &Path, ee: Option<&str>) -> Result<ArmModel> {
 }
 
 /// Babbling range of every joint: its limits, or [−π, π] where a limit is infinite.
-pub fn babbling_ranges(model: &ArmModel) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn babbling_ranges(model: &ArmModel) -> (Vec<f64>, Vec<f64>) {
     let (lo, hi) = model.limits();
     let bounded = |l: &f64, h: &f64| l.is_finite() && h.is_finite();
     let lo2 = lo.iter().zip(&hi).map(|(l, h)| if bounded(l, h) { *l } else { -PI }).collect();
@@ -54,7 +54,7 @@ pub fn babbling_ranges(model: &ArmModel) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// PD gains of bandwidth [`PD_BANDWIDTH`] on the largest diagonal inertia of each joint.
-pub fn pd_gains(model: &ArmModel) -> Result<PdGains> {
+pub(crate) fn pd_gains(model: &ArmModel) -> Result<PdGains> {
     let n = model.dof();
     let (lo, hi) = babbling_ranges(model);
     let mut rng = ChaCha8Rng::seed_from_u64(0);
@@ -111,7 +111,7 @@ pub fn scaling(
 
 /// Widens each channel of `scaling` to contain the values of `sequences` (rows of
 /// `scaling.dims()` values).
-pub fn widen_to(scaling: &mut Scaling, sequences: &[crate::dataset::Sequence]) {
+pub(crate) fn widen_to(scaling: &mut Scaling, sequences: &[crate::dataset::Sequence]) {
     let d = scaling.dims();
     for s in sequences {
         for row in s.values.chunks(d) {

@@ -126,7 +126,7 @@ pub struct MotionPlan {
 }
 
 /// The random plan of motion `index`: uniform inside the limits of the moving joints.
-pub fn draw_plan(config: &PlanarBabblingConfig, index: u64) -> Result<MotionPlan> {
+pub(crate) fn draw_plan(config: &PlanarBabblingConfig, index: u64) -> Result<MotionPlan> {
     let (lo, hi) = config.planar.moving_limits()?;
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     rng.set_stream(index);
@@ -153,7 +153,7 @@ pub fn random_babbling(config: &PlanarBabblingConfig) -> Result<SequenceSet> {
 }
 
 /// Runs one plan from rest; records the state after each of the `steps` intervals.
-pub fn simulate_plan(config: &PlanarBabblingConfig, plan: &MotionPlan) -> Result<Sequence> {
+pub(crate) fn simulate_plan(config: &PlanarBabblingConfig, plan: &MotionPlan) -> Result<Sequence> {
     let p = &config.planar;
     let mut sim = p.simulator(None)?;
     sim.set_state(&p.full_pose(&plan.start), &[0.0; 7])?;
@@ -323,7 +323,7 @@ pub fn plan_change_deg(a: &MotionPlan, b: &MotionPlan) -> f64 {
 
 /// How many sequences of `new` differ from the sequence of the same index in `old` (any
 /// recorded value; the `exploratory_motions_changed` of Figure 2.12's cells).
-pub fn motions_changed(old: &SequenceSet, new: &SequenceSet) -> usize {
+pub(crate) fn motions_changed(old: &SequenceSet, new: &SequenceSet) -> usize {
     new.sequences.iter().zip(&old.sequences).filter(|(n, o)| n.values != o.values).count()
 }
 

@@ -16,7 +16,7 @@ const SIZE: (u32, u32) = (1000, 520);
 type Panel<'a> = (&'a str, &'a Vec<Vec<f64>>);
 
 /// Draws `panels` (rows = sequences, columns = steps) as heat maps of `log10(value)`.
-pub fn heat_map(stem: &Path, title: &str, panels: &[Panel<'_>]) -> Result<PathBuf> {
+pub(crate) fn heat_map(stem: &Path, title: &str, panels: &[Panel<'_>]) -> Result<PathBuf> {
     let (lo, hi) = log_range(panels);
     let svg_path = stem.with_extension("svg");
     let png_path = stem.with_extension("png");

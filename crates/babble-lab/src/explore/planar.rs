@@ -45,11 +45,11 @@ use crate::dataset::{Channel, Scaling};
 use crate::error::{Error, Result};
 
 /// Indices (0-based) of the moving joints 2, 4, 6.
-pub const MOVING: [usize; 3] = [1, 3, 5];
+pub(crate) const MOVING: [usize; 3] = [1, 3, 5];
 /// Indices (0-based) of the held joints 1, 3, 5, 7.
 pub const HELD: [usize; 4] = [0, 2, 4, 6];
 /// Number of IO channels (Table 2.4).
-pub const CHANNELS: usize = 11;
+pub(crate) const CHANNELS: usize = 11;
 
 /// The planar set-up. Defaults: module docs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -267,7 +267,7 @@ fn damped_solve(j: [[f64; 2]; 2], e: [f64; 2]) -> [f64; 2] {
 }
 
 /// One row of the 11 channels from a 7-joint sensor reading, appended to `row`.
-pub fn push_planar_row(row: &mut Vec<f64>, s: &Sensors) {
+pub(crate) fn push_planar_row(row: &mut Vec<f64>, s: &Sensors) {
     row.extend(MOVING.iter().map(|&j| s.q[j]));
     row.extend(MOVING.iter().map(|&j| s.qd[j]));
     row.extend(MOVING.iter().map(|&j| s.tau[j]));

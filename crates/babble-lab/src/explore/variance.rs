@@ -29,7 +29,7 @@ use crate::training::{
 };
 
 /// Number of joint-angle channels (the first 3 IO channels, Table 2.4).
-pub const JOINT_ANGLES: usize = 3;
+pub(crate) const JOINT_ANGLES: usize = 3;
 
 /// How the S-MTRNN is trained on babbling.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -65,7 +65,7 @@ impl Default for SmtrnnTraining {
 /// falls to the floor but closed-loop generation is unstable (joint MSE jumping between
 /// 1.6e-4 and 2.8e-1 from one check to the next); `r = 0.5` learns the crank to a closed-loop
 /// joint MSE of 1e-5 by 11,000 iterations and opens the door through all cycles at 3500.
-pub fn teacher_forced_mode(r: f64, n_io: usize) -> InputMode {
+pub(crate) fn teacher_forced_mode(r: f64, n_io: usize) -> InputMode {
     if r == 0.0 { InputMode::ClosedLoop } else { InputMode::Mix(vec![r; n_io]) }
 }
 
@@ -93,7 +93,7 @@ pub fn fresh_smtrnn(set: &SequenceSet, config: &SmtrnnTraining) -> Result<Traine
 
 /// `model` with initial states for `extra` more sequences (drawn like fresh ones), so that it
 /// can go on training on a set whose first sequences it already knows.
-pub fn with_more_sequences(model: &TrainedModel, extra: usize, init: &InitConfig) -> TrainedModel {
+pub(crate) fn with_more_sequences(model: &TrainedModel, extra: usize, init: &InitConfig) -> TrainedModel {
     let mut m = model.clone();
     let mut rng = ChaCha8Rng::seed_from_u64(init.seed ^ 0x5eed);
     m.params.append_initial_states(extra, init.init_scale, &mut rng);
@@ -141,7 +141,7 @@ fn variance_rows(
 }
 
 /// Joint-angle variance in deg² of scaled variance `v` on channel `c`.
-pub fn variance_deg2(set: &SequenceSet, c: usize, v: f64) -> f64 {
+pub(crate) fn variance_deg2(set: &SequenceSet, c: usize, v: f64) -> f64 {
     let ch = &set.scaling.channels[c];
     let factor = (ch.max - ch.min) / (SCALED_MAX - SCALED_MIN);
     v * (factor.to_degrees()).powi(2)

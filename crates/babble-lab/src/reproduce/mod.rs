@@ -188,14 +188,14 @@ pub trait Experiment: Sync {
 
 /// Each cell's result read back as `T`: a missing or mistyped field is an error naming the
 /// cell's file and the field (serde's message), never a NaN in a verdict.
-pub fn typed_results<T: serde::de::DeserializeOwned>(
+pub(crate) fn typed_results<T: serde::de::DeserializeOwned>(
     results: &[(Cell, serde_json::Value)],
 ) -> Result<Vec<(&Cell, T)>> {
     results.iter().map(|(cell, r)| read_typed(cell, r).map(|t| (cell, t))).collect()
 }
 
 /// A typed cell result as the JSON the runner stores (the inverse of [`typed_results`]).
-pub fn to_result<T: Serialize>(cell: &Cell, result: &T) -> Result<serde_json::Value> {
+pub(crate) fn to_result<T: Serialize>(cell: &Cell, result: &T) -> Result<serde_json::Value> {
     serde_json::to_value(result).map_err(|e| crate::error::Error::data(&cell.id, e.to_string()))
 }
 
@@ -208,7 +208,7 @@ fn read_typed<T: serde::de::DeserializeOwned>(cell: &Cell, r: &serde_json::Value
 }
 
 /// A cell id as a file name: `/` becomes `__`, anything outside `[A-Za-z0-9._-]` becomes `_`.
-pub fn cell_file_name(id: &str) -> String {
+pub(crate) fn cell_file_name(id: &str) -> String {
     let safe: String = id
         .replace('/', "__")
         .chars()

@@ -25,7 +25,7 @@ use crate::arm_channels::ArmScalingConfig;
 use crate::error::Result;
 
 /// The shipped PR2-like arm (`assets/pr2_like_right_arm.urdf`).
-pub const PR2_LIKE_URDF: &str = include_str!("../../../../assets/pr2_like_right_arm.urdf");
+pub(crate) const PR2_LIKE_URDF: &str = include_str!("../../../../assets/pr2_like_right_arm.urdf");
 
 /// Joint names in order (the PR2's right arm).
 pub const JOINT_NAMES: [&str; 7] = [
@@ -40,7 +40,7 @@ pub const JOINT_NAMES: [&str; 7] = [
 
 /// A reaching posture of the PR2-like arm (rad): shoulder lifted 0.3 rad, elbow flexed
 /// −1.2 rad, wrist flexed −0.4 rad; the IK starting guess for the drawer.
-pub const PR2_REACH_POSTURE: [f64; 7] = [-0.3, 0.3, 0.0, -1.2, 0.0, -0.4, 0.0];
+pub(crate) const PR2_REACH_POSTURE: [f64; 7] = [-0.3, 0.3, 0.0, -1.2, 0.0, -0.4, 0.0];
 
 /// The PR2-like arm model.
 pub fn pr2_like_arm() -> Result<ArmModel> {
@@ -50,7 +50,7 @@ pub fn pr2_like_arm() -> Result<ArmModel> {
 /// Fixed channel ranges for the PR2-like arm: the torque bound is its largest effort limit
 /// (30 N m) and the workspace box holds its ≈1.0 m reach around the shoulder (babble's choice;
 /// the thesis gives no ranges).
-pub fn pr2_scaling() -> ArmScalingConfig {
+pub(crate) fn pr2_scaling() -> ArmScalingConfig {
     ArmScalingConfig {
         velocity_bound: Some(12.0),
         torque_bound: 30.0,

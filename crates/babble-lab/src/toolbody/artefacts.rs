@@ -174,7 +174,7 @@ impl Ch3Config {
 }
 
 /// A file-name-safe tool name.
-pub fn tool_slug(tool: ToolKind) -> &'static str {
+pub(crate) fn tool_slug(tool: ToolKind) -> &'static str {
     if tool == ToolKind::SideBar { "sidebar" } else { tool.name() }
 }
 

@@ -23,7 +23,7 @@ pub const GRASP_DIM: usize = 18;
 /// IO width: 3 joints + 15 features + 1 grasp (Table 3.2).
 pub const IO_DIMS: usize = 19;
 /// Margin keeping clamped features inside the sigmoid's open range (module doc).
-pub const FEATURE_CLAMP: f64 = 1e-3;
+pub(crate) const FEATURE_CLAMP: f64 = 1e-3;
 
 /// Image-feature IO dimensions `3..18` (Table 3.2).
 pub fn feature_dims() -> std::ops::Range<usize> {
@@ -214,6 +214,6 @@ impl ToolData {
 }
 
 /// Clamps scaled features into `[FEATURE_CLAMP, 1 − FEATURE_CLAMP]`.
-pub fn clamp_features(values: &mut [f64]) {
+pub(crate) fn clamp_features(values: &mut [f64]) {
     values.iter_mut().for_each(|v| *v = v.clamp(FEATURE_CLAMP, 1.0 - FEATURE_CLAMP));
 }

@@ -20,7 +20,7 @@ use crate::error::{Error, Result};
 use crate::output::write_atomic;
 
 /// Opacity of the initial scene in the setup picture.
-pub const INITIAL_ALPHA: f64 = 0.4;
+pub(crate) const INITIAL_ALPHA: f64 = 0.4;
 /// Width of the separator between panels (px).
 const GAP: usize = 4;
 /// Grey of separators (byte).
@@ -32,7 +32,7 @@ fn to_byte(g: f64) -> u8 {
 
 /// A camera image (`width x height`, grey in `[0, 1]`) enlarged by pixel repetition to the
 /// renderer's size.
-pub fn enlarge(table: &TableModel, image: &[f64]) -> Picture {
+pub(crate) fn enlarge(table: &TableModel, image: &[f64]) -> Picture {
     let cam = table.camera().params();
     let (w, h) = (cam.render_width, cam.render_height);
     let (kr, kc) = (h / cam.height, w / cam.width);
@@ -57,7 +57,7 @@ pub fn render(table: &TableModel, state: &SceneState) -> GreyImage {
 }
 
 /// The setup picture (module doc): `initial` translucent under the clear `target`.
-pub fn setup_picture(table: &TableModel, initial: &GreyImage, target: &GreyImage) -> Picture {
+pub(crate) fn setup_picture(table: &TableModel, initial: &GreyImage, target: &GreyImage) -> Picture {
     let desk = table.camera().params().grey_desk;
     let pixels = initial
         .pixels
@@ -75,7 +75,12 @@ pub fn setup_picture(table: &TableModel, initial: &GreyImage, target: &GreyImage
 }
 
 /// The episode GIF: every sample of `rec` as `initial image | target image | scene | camera`.
-pub fn episode_gif(table: &TableModel, rec: &Recording, initial: &[f64], target: &[f64]) -> Result<Vec<u8>> {
+pub(crate) fn episode_gif(
+    table: &TableModel,
+    rec: &Recording,
+    initial: &[f64],
+    target: &[f64],
+) -> Result<Vec<u8>> {
     let (a, b) = (enlarge(table, initial), enlarge(table, target));
     let frames: Vec<Picture> =
         (0..rec.len()).map(|k| side_by_side(&[a.clone(), b.clone(), frame(table, rec, k)])).collect();
@@ -85,7 +90,7 @@ pub fn episode_gif(table: &TableModel, rec: &Recording, initial: &[f64], target:
 
 /// The image the robot was shown as target for motion `k` of `data` (sample `st`, counted
 /// from 1).
-pub fn target_image(
+pub(crate) fn target_image(
     table: &TableModel,
     data: &ToolData,
     k: usize,
@@ -104,7 +109,7 @@ pub fn replay(table: &TableModel, data: &ToolData, trial: &TrialRecord, k: usize
 }
 
 /// Writes `dir/<tool>-<motion>.gif` ([`episode_gif`]) for the trials `ks`; returns the paths.
-pub fn write_episode_gifs(
+pub(crate) fn write_episode_gifs(
     dir: &Path,
     table: &TableModel,
     data: &ToolData,

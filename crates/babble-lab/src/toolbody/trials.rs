@@ -81,7 +81,7 @@ impl TrialRecord {
 }
 
 /// What [`run_trials`] needs besides the recordings.
-pub struct TrialInputs<'a> {
+pub(crate) struct TrialInputs<'a> {
     /// The tabletop world.
     pub table: &'a TableModel,
     /// The autoencoder (for targets rendered without the tool).
@@ -107,7 +107,7 @@ impl std::fmt::Debug for TrialInputs<'_> {
 
 /// Infers, generates and executes every motion of `data` (in parallel; the result does not
 /// depend on the number of threads).
-pub fn run_trials(inputs: &TrialInputs<'_>, data: &ToolData) -> Result<Vec<TrialRecord>> {
+pub(crate) fn run_trials(inputs: &TrialInputs<'_>, data: &ToolData) -> Result<Vec<TrialRecord>> {
     let st = inputs.generation.st;
     if !(2..=data.steps).contains(&st) {
         return Err(Error::data("trials", format!("st = {st} outside 2..={} recorded samples", data.steps)));
@@ -142,13 +142,13 @@ fn run_trial(inputs: &TrialInputs<'_>, data: &ToolData, features: &Matrix, k: us
 }
 
 /// The recorded instant `t` of motion `k` as the camera would see it without the tool.
-pub fn toolless_image(table: &TableModel, data: &ToolData, k: usize, t: usize) -> Vec<f64> {
+pub(crate) fn toolless_image(table: &TableModel, data: &ToolData, k: usize, t: usize) -> Vec<f64> {
     let state = toolless_state(table, data, k, t);
     table.camera().capture(table.arm(), &state, table.object_radius()).pixels
 }
 
 /// The scene of motion `k` at sample `t` with the tool removed (joints and object recorded).
-pub fn toolless_state(table: &TableModel, data: &ToolData, k: usize, t: usize) -> SceneState {
+pub(crate) fn toolless_state(table: &TableModel, data: &ToolData, k: usize, t: usize) -> SceneState {
     let j = (k * data.steps + t) * 3;
     let scaled = [data.joints[j], data.joints[j + 1], data.joints[j + 2]];
     SceneState {
