@@ -71,7 +71,7 @@ pub fn exp(x: f64) -> f64 {
 /// passes, which run inside a SIMD context where `mul_add` is one instruction; elsewhere
 /// (`mul_add` a library call) use [`exp`].
 #[inline(always)]
-pub fn exp_fma(x: f64) -> f64 {
+pub(crate) fn exp_fma(x: f64) -> f64 {
     let x = x.clamp(-708.0, 709.0);
     let kr = x * std::f64::consts::LOG2_E + ROUNDER;
     let k = kr - ROUNDER;
@@ -133,7 +133,7 @@ fn ln_of_split(m: f64, e: i64) -> f64 {
 /// branches, so that loops over it vectorise: the S-MTRNN's `ln(2 pi v)`, where
 /// `v = v_min + exp(o) >= exp(-708)` is always normal. Same bits as [`ln`] there.
 #[inline(always)]
-pub fn ln_normal(x: f64) -> f64 {
+pub(crate) fn ln_normal(x: f64) -> f64 {
     let bits = x.to_bits();
     let e = ((bits >> 52) & 0x7ff) as i64 - 1023;
     let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
@@ -171,7 +171,7 @@ fn tanh_with(u: f64, expm1_small: impl Fn(f64) -> f64, exp: impl Fn(f64) -> f64)
 /// [`tanh`] with [`exp_fma`] and the series by fused multiply-adds, for SIMD contexts (as
 /// [`exp_fma`]); within a few ulp of [`tanh`] (checked by a test).
 #[inline(always)]
-pub fn tanh_fma(u: f64) -> f64 {
+pub(crate) fn tanh_fma(u: f64) -> f64 {
     tanh_with(u, expm1_small_fma, exp_fma)
 }
 
@@ -226,7 +226,7 @@ pub fn sigmoid(z: f64) -> f64 {
 /// ln(1 + u) = 2 atanh(s) = 2 sum_{j=0}^{10} s^{2j+1} / (2j + 1)   (truncation < 1e-17)
 /// ```
 #[inline(always)]
-pub fn ln_1p_unit(u: f64) -> f64 {
+pub(crate) fn ln_1p_unit(u: f64) -> f64 {
     let high = u > std::f64::consts::SQRT_2 - 1.0;
     let s = if high { (u - 1.0) / (u + 3.0) } else { u / (2.0 + u) };
     let s2 = s * s;
@@ -251,7 +251,7 @@ const ROUNDER_F32: f32 = 12_582_912.0;
 /// (truncation below 6e-9 for `|r| <= ln(2)/2`, under half an `f32` ulp); arguments clamped to
 /// `[-87, 88]` so that `2^k` stays a normal number. Relative error below 3e-7 (tested).
 #[inline(always)]
-pub fn exp_f32(x: f32) -> f32 {
+pub(crate) fn exp_f32(x: f32) -> f32 {
     let x = x.clamp(-87.0, 88.0);
     let kr = x * std::f32::consts::LOG2_E + ROUNDER_F32;
     let k = kr - ROUNDER_F32;
@@ -271,7 +271,7 @@ pub fn exp_f32(x: f32) -> f32 {
 /// `ln(1 + u)` for `u` in `[0, 1]` in `f32`: [`ln_1p_unit`]'s series to `j = 4` (`s^2 <= 0.0296`,
 /// truncation below 3e-9 relative).
 #[inline(always)]
-pub fn ln_1p_unit_f32(u: f32) -> f32 {
+pub(crate) fn ln_1p_unit_f32(u: f32) -> f32 {
     let high = u > std::f32::consts::SQRT_2 - 1.0;
     let s = if high { (u - 1.0) / (u + 3.0) } else { u / (2.0 + u) };
     let s2 = s * s;

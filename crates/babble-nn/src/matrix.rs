@@ -300,7 +300,7 @@ pub(crate) fn widen_slice<S: Real>(src: &[S], out: &mut [f64]) {
 }
 
 /// A row-major operand of [`gemm`]: `(data, rows, cols, op)` as stored, before `op`.
-pub type Operand<'a, S = f64> = (&'a [S], usize, usize, Op);
+pub(crate) type Operand<'a, S = f64> = (&'a [S], usize, usize, Op);
 
 fn view<'a, S: Real>((data, rows, cols, op): Operand<'a, S>) -> MatRef<'a, S> {
     let m = MatRef::from_row_major_slice(data, rows, cols);
@@ -354,7 +354,7 @@ fn worth_threads(par: Parallelism, macs: usize) -> Parallelism {
 
 /// A row-major operand with an explicit row stride (a column block of a wider matrix):
 /// `(data, rows, cols, row_stride, op)`, `data` starting at the block's first entry.
-pub type StridedOperand<'a> = (&'a [f64], usize, usize, usize, Op);
+pub(crate) type StridedOperand<'a> = (&'a [f64], usize, usize, usize, Op);
 
 fn strided_view<'a>((data, rows, cols, stride, op): StridedOperand<'a>) -> MatRef<'a, f64> {
     assert!(rows == 0 || data.len() >= (rows - 1) * stride + cols, "gemm_strided: operand too short");
@@ -368,7 +368,7 @@ fn strided_view<'a>((data, rows, cols, stride, op): StridedOperand<'a>) -> MatRe
 /// [`gemm`] on column blocks: `c` is `rows x cols` with row stride `c_stride` (`beta` is 0 or 1:
 /// 0 overwrites, 1 accumulates). Panics when the shapes do not agree.
 #[allow(clippy::too_many_arguments)]
-pub fn gemm_strided(
+pub(crate) fn gemm_strided(
     c: &mut [f64],
     rows: usize,
     cols: usize,
@@ -392,13 +392,13 @@ pub fn gemm_strided(
 
 /// Rounds a row length up to a whole number of 8-wide vectors (the padded leading dimension
 /// of [`vecmat_padded`] operands).
-pub fn padded_len(n: usize) -> usize {
+pub(crate) fn padded_len(n: usize) -> usize {
     n.div_ceil(8) * 8
 }
 
 /// Copies the row-major `rows x cols` matrix `m` (or its transpose, `op = Op::T`) into `out`
 /// with its rows zero-padded to [`padded_len`] columns, the layout [`vecmat_padded`] reads.
-pub fn pad_rows(m: &[f64], rows: usize, cols: usize, op: Op, out: &mut Vec<f64>) {
+pub(crate) fn pad_rows(m: &[f64], rows: usize, cols: usize, op: Op, out: &mut Vec<f64>) {
     let (r_out, c_out) = if op == Op::N { (rows, cols) } else { (cols, rows) };
     let ld = padded_len(c_out);
     out.clear();
@@ -419,7 +419,7 @@ pub fn pad_rows(m: &[f64], rows: usize, cols: usize, op: Op, out: &mut Vec<f64>)
 /// every block of `M` is read once and `out` stays in registers; every column is summed over
 /// the rows in order whatever its block. Inline it into a SIMD context (see `simd` here).
 #[inline(always)]
-pub fn vecmat_padded(out: &mut [f64], x: &[f64], m: &[f64]) {
+pub(crate) fn vecmat_padded(out: &mut [f64], x: &[f64], m: &[f64]) {
     let ld = out.len();
     assert!(m.len() >= x.len() * ld, "vecmat_padded: matrix too short");
     let mut c0 = 0;

@@ -210,7 +210,7 @@ pub fn global_norm(grads: &[&[f64]]) -> f64 {
 
 /// Scales all gradients so that their global norm is at most `max_norm`; returns the norm
 /// before clipping.
-pub fn clip_global_norm(grads: &mut [&mut [f64]], max_norm: f64) -> f64 {
+pub(crate) fn clip_global_norm(grads: &mut [&mut [f64]], max_norm: f64) -> f64 {
     let norm = grads.iter().flat_map(|g| g.iter()).map(|g| g * g).sum::<f64>().sqrt();
     if norm > max_norm && norm.is_finite() {
         let s = max_norm / norm;

@@ -32,7 +32,7 @@ use crate::model::ArmModel;
 
 /// Factor on c and d of [`JointModel::PassiveRich`]: 0.01, the thesis's numbers read in N cm
 /// (and N cm s/rad) instead of N m.
-pub const PASSIVE_RICH_SCALE: f64 = 0.01;
+pub(crate) const PASSIVE_RICH_SCALE: f64 = 0.01;
 
 /// A reading of the §2.3.1 joint friction and damping (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]

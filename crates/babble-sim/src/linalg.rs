@@ -6,7 +6,7 @@ use nalgebra::DMatrix;
 use crate::error::{Result, SimError};
 
 /// Overwrites the lower triangle of the symmetric `a` (n×n) with its Cholesky factor L.
-pub fn cholesky_in_place(a: &mut DMatrix<f64>, what: &'static str) -> Result<()> {
+pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>, what: &'static str) -> Result<()> {
     let n = a.nrows();
     for j in 0..n {
         let mut d = a[(j, j)];
@@ -30,7 +30,7 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>, what: &'static str) -> Result<()>
 }
 
 /// Solves `L Lᵀ x = b` in place (`b` becomes x), with L from [`cholesky_in_place`].
-pub fn cholesky_solve(l: &DMatrix<f64>, b: &mut [f64]) {
+pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
     for i in 0..n {
         let mut s = b[i];

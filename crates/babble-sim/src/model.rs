@@ -16,10 +16,10 @@ use crate::error::{Result, SimError};
 use crate::spatial::{Inertia, Transform};
 
 /// The shipped ACTOROID right arm (thesis Tables 2.1, 2.2), `assets/actoroid_right_arm.urdf`.
-pub const ACTOROID_URDF: &str = include_str!("../../../assets/actoroid_right_arm.urdf");
+pub(crate) const ACTOROID_URDF: &str = include_str!("../../../assets/actoroid_right_arm.urdf");
 
 /// Standard gravity along −z of the root frame (m/s²).
-pub const GRAVITY: f64 = 9.81;
+pub(crate) const GRAVITY: f64 = 9.81;
 
 /// Kind of a moving joint.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

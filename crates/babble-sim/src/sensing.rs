@@ -48,7 +48,7 @@ impl MeasurementNoise {
 
 /// Applies [`MeasurementNoise`] to successive samples.
 #[derive(Debug, Clone)]
-pub struct SensorModel {
+pub(crate) struct SensorModel {
     noise: MeasurementNoise,
     rng: ChaCha8Rng,
     history: VecDeque<[f64; 3]>,

@@ -46,7 +46,7 @@ use crate::model::{ArmModel, Frame, Joint, JointKind, JointPassive};
 use crate::spatial::{Inertia, Transform};
 
 /// Name of the end-effector link looked up first.
-pub const EE_LINK: &str = "ee_link";
+pub(crate) const EE_LINK: &str = "ee_link";
 
 /// How a URDF becomes a serial arm: the end-effector link and the positions of held joints.
 #[derive(Debug, Clone, Default, PartialEq)]

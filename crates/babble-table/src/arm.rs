@@ -20,9 +20,9 @@ use crate::geometry::{PlanarPose, Rect};
 use crate::params::ArmParams;
 
 /// Lower end of the scaled joint range (§3.3.3).
-pub const SCALE_LOW: f64 = 0.1;
+pub(crate) const SCALE_LOW: f64 = 0.1;
 /// Upper end of the scaled joint range (§3.3.3).
-pub const SCALE_HIGH: f64 = 0.9;
+pub(crate) const SCALE_HIGH: f64 = 0.9;
 
 /// The immutable arm model: lengths, widths, limits (rad).
 #[derive(Debug, Clone, PartialEq)]
@@ -137,7 +137,7 @@ impl ArmModel {
 }
 
 /// Wraps an angle to `(-π, π]`.
-pub fn wrap_angle(a: f64) -> f64 {
+pub(crate) fn wrap_angle(a: f64) -> f64 {
     let two_pi = std::f64::consts::TAU;
     let mut w = a % two_pi;
     if w <= -std::f64::consts::PI {

@@ -181,7 +181,7 @@ fn blend_keys(keys: &[(usize, [f64; 3])], k: usize) -> [f64; 3] {
 }
 
 /// The initial scene of a motion; `rng` draws the optional object jitter.
-pub fn scene_for(model: &TableModel, m: &Motion, rng: &mut ChaCha8Rng) -> Scene {
+pub(crate) fn scene_for(model: &TableModel, m: &Motion, rng: &mut ChaCha8Rng) -> Scene {
     let p = &model.params().protocol;
     let [x, y] = p.object_locations[m.object_location];
     let j = p.object_jitter;

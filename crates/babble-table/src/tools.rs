@@ -23,11 +23,11 @@ use crate::error::{Result, TableError};
 use crate::geometry::Rect;
 
 /// Shaft width of every tool (m).
-pub const SHAFT_WIDTH: f64 = 0.03;
+pub(crate) const SHAFT_WIDTH: f64 = 0.03;
 /// Shaft length of the ordinary tools (m).
-pub const SHAFT_LENGTH: f64 = 0.40;
+pub(crate) const SHAFT_LENGTH: f64 = 0.40;
 /// Shaft length of the C tool (m), "longer than the other tools" (§3.4.4).
-pub const C_SHAFT_LENGTH: f64 = 0.50;
+pub(crate) const C_SHAFT_LENGTH: f64 = 0.50;
 
 /// Which tool lies on the desk.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]

@@ -31,9 +31,9 @@ use crate::params::WorldParams;
 use crate::tools::ToolKind;
 
 /// Grasp signal before grasping (§3.3.3).
-pub const GRASP_LOW: f64 = 0.4;
+pub(crate) const GRASP_LOW: f64 = 0.4;
 /// Grasp signal after grasping (§3.3.3).
-pub const GRASP_HIGH: f64 = 0.6;
+pub(crate) const GRASP_HIGH: f64 = 0.6;
 
 const ARM_GROUP: Group = Group::GROUP_1;
 const TOOL_GROUP: Group = Group::GROUP_2;
@@ -588,7 +588,7 @@ fn insert_object(world: &mut PhysicsWorld, model: &TableModel, at: [f64; 2]) -> 
 
 /// Mean distance of the area of `rects` from `center` (m), by midpoint quadrature on a grid of
 /// at most 2.5 mm cells.
-pub fn mean_distance(rects: &[Rect], center: [f64; 2]) -> f64 {
+pub(crate) fn mean_distance(rects: &[Rect], center: [f64; 2]) -> f64 {
     let (mut sum, mut area) = (0.0, 0.0);
     for r in rects {
         let nx = ((2.0 * r.half[0]) / 0.0025).ceil().max(1.0) as usize;

@@ -489,7 +489,7 @@ struct StepReport {
 }
 
 /// `|v_l|` of each weight layer's part (weights and bias) of a flat parameter-sized vector.
-pub fn layer_norms(layout: &Layout, v: &[f64]) -> Vec<f64> {
+pub(crate) fn layer_norms(layout: &Layout, v: &[f64]) -> Vec<f64> {
     (0..layout.layers())
         .map(|l| {
             let (w, b) = layout.layer(v, l);

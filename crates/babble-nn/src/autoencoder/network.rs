@@ -219,7 +219,7 @@ pub fn forward<S: Scalar>(
 
 /// Propagates `input` through weight layers `from..to` only (e.g. the encoder half), returning
 /// the activation of layer `to`.
-pub fn propagate<S: Scalar>(
+pub(crate) fn propagate<S: Scalar>(
     layout: &Layout,
     theta: &[S],
     layers: std::ops::Range<usize>,
