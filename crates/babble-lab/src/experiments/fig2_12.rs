@@ -1083,27 +1083,24 @@ fn claims_for(
 ) -> (Vec<Claim>, Vec<Claim>) {
     let (thesis_red, thesis_secs) = thesis_numbers(kind);
     let t = task_name(kind);
-    let [_, ra, ex, _, _] = groups;
-    let cmp = compare_censored(&iteration_observations(ex), &iteration_observations(ra));
-    let median = |m: Option<f64>| m.map_or("> cap".to_string(), |m| format!("{m:.0}"));
-    let evidence =
-        Evidence::new(cmp.reduction, thesis_red / 100.0, "log-rank", cmp.p(), 0.05, cmp.n).with_ci(cmp.ci);
-    let mut claims = vec![Claim::scored(
-        format!("{t}: exploratory babbling needs fewer learning cycles than random babbling"),
-        format!("{thesis_red} % fewer, t-test p < 0.05 (§2.5.3, Fig. 2.12)"),
-        format!(
-            "{:.1} % fewer (failures at the cap); Kaplan–Meier medians {} vs {} ({})",
-            100.0 * cmp.reduction,
-            median(cmp.medians.0),
-            median(cmp.medians.1),
-            setting(kind, sizes, quick)
-        ),
-        &evidence,
-        &format!(
-            ">= {thesis_red} % fewer learning cycles (capped mean; failures censored at the cap in the test)"
-        ),
+    let [none, ra, ex, _, _] = groups;
+    let mut claims = vec![fewer_cycles_claim(
+        kind,
+        sizes,
+        quick,
+        (ex, ra),
+        "random babbling",
+        (format!("{thesis_red} % fewer, t-test p < 0.05 (§2.5.3, Fig. 2.12)"), thesis_red / 100.0),
     )];
-    claims.push(against_none_claim(kind, sizes, groups, quick));
+    // Audit M6: Figure 2.12's bars, for which the text gives no number (qualitative).
+    claims.push(fewer_cycles_claim(
+        kind,
+        sizes,
+        quick,
+        (ex, none),
+        "no babbling",
+        ("fewer (Fig. 2.12's bars; the text gives no number) (§2.5.3)".into(), 0.0),
+    ));
     if quick {
         // Quick runs are a different protocol (1 turn or cycle, small cap): no time claims.
         return (claims, Vec::new());
@@ -1180,21 +1177,24 @@ fn claims_for(
     (claims, vec![goal])
 }
 
-/// Exploratory babbling against no babbling in learning cycles (audit M6): Figure 2.12's bars,
-/// for which the text gives no number, so the claim is qualitative (log-rank, p < 0.05).
-fn against_none_claim(
+/// Exploratory babbling against `other` (named `other_name`) in learning cycles: log-rank on
+/// the cycles, failures censored at the cap; `thesis` is the thesis's column and its reduction
+/// (0 for a qualitative claim).
+fn fewer_cycles_claim(
     kind: PlanarTaskKind,
     sizes: &Sizes,
-    groups: &[Vec<&CellResult>; 5],
     quick: bool,
+    (ex, other): (&[&CellResult], &[&CellResult]),
+    other_name: &str,
+    (thesis, size): (String, f64),
 ) -> Claim {
-    let t = task_name(kind);
-    let cmp = compare_censored(&iteration_observations(&groups[2]), &iteration_observations(&groups[0]));
+    let cmp = compare_censored(&iteration_observations(ex), &iteration_observations(other));
     let median = |m: Option<f64>| m.map_or("> cap".to_string(), |m| format!("{m:.0}"));
-    let evidence = Evidence::new(cmp.reduction, 0.0, "log-rank", cmp.p(), 0.05, cmp.n).with_ci(cmp.ci);
+    let evidence = Evidence::new(cmp.reduction, size, "log-rank", cmp.p(), 0.05, cmp.n).with_ci(cmp.ci);
+    let at_least = if size > 0.0 { format!(">= {:.1} % ", 100.0 * size) } else { String::new() };
     Claim::scored(
-        format!("{t}: exploratory babbling needs fewer learning cycles than no babbling"),
-        "fewer (Fig. 2.12's bars; the text gives no number) (§2.5.3)".into(),
+        format!("{}: exploratory babbling needs fewer learning cycles than {other_name}", task_name(kind)),
+        thesis,
         format!(
             "{:.1} % fewer (failures at the cap); Kaplan–Meier medians {} vs {} ({})",
             100.0 * cmp.reduction,
@@ -1203,7 +1203,7 @@ fn against_none_claim(
             setting(kind, sizes, quick)
         ),
         &evidence,
-        "fewer learning cycles (capped mean; failures censored at the cap in the test)",
+        &format!("{at_least}fewer learning cycles (capped mean; failures censored at the cap in the test)"),
     )
 }
 
@@ -1413,8 +1413,17 @@ mod tests {
     #[test]
     fn exploratory_babbling_needs_fewer_cycles_than_none_only_when_the_log_rank_test_says_so() {
         let sizes = Sizes::full_with(Setup::default());
-        let row =
-            |g: &[Vec<CellResult>; 5]| against_none_claim(PlanarTaskKind::Crank, &sizes, &refs(g), false);
+        let row = |g: &[Vec<CellResult>; 5]| {
+            let g = refs(g);
+            fewer_cycles_claim(
+                PlanarTaskKind::Crank,
+                &sizes,
+                false,
+                (&g[2], &g[0]),
+                "no babbling",
+                (String::new(), 0.0),
+            )
+        };
         // Exploratory succeeds early in every seed, none never by the cap.
         let fast = |c, s: u64| {
             if c == Condition::Exploratory { (true, 300 + 10 * s as usize) } else { (false, 10_000) }
