@@ -397,9 +397,11 @@ pub(crate) const CRANK_ITERATION_SECONDS: f64 = 7.0e-3;
 /// `babble bench mtrnn`, session 9: 7.4 ms median).
 pub(crate) const BABBLING_150_ITERATION_SECONDS: f64 = 7.4e-3;
 
-/// The share of the fine-tuning cap an estimate assumes a run uses on average (choice, until
-/// measured per condition: failures use all of it, successes some of it).
-pub(crate) const EXPECTED_CAP_SHARE: f64 = 0.6;
+/// The share of the fine-tuning cap an estimate assumes a run uses on average (failures use all
+/// of it, successes some of it): measured over the 50 full-size crank cells of
+/// `docs/runs/ch2-passive-rich` (6,723,000 of 8,000,000 iterations; per condition none 0.76,
+/// active150 0.87, ap1 0.87, ap2 0.98, ap150 0.72). It was 0.6, a guess, before.
+pub(crate) const EXPECTED_CAP_SHARE: f64 = 0.84;
 
 impl Sizes {
     /// Expected seconds of pre-training on `babbling` (the iterations of
@@ -423,27 +425,25 @@ impl Sizes {
         sizes.max_iterations as f64 * EXPECTED_CAP_SHARE * CRANK_ITERATION_SECONDS * steps as f64 / 979.0
     }
 
-    /// Expected seconds of the crank body of `condition` for every seed: its pre-trainings
-    /// and crank fine-tunings (shared by Figures 2.6 and 2.8 and the PD comparison in one run).
-    pub fn expected_crank_seconds(&self, condition: Condition) -> f64 {
-        (0..self.seeds as u64)
-            .map(|seed| {
-                let pre = self.babbling(condition, seed).map_or(0.0, |b| self.expected_pretrain_seconds(&b));
-                pre + self.expected_fine_tune_seconds(TaskKind::Crank)
-            })
-            .sum()
-    }
-}
-
-/// The name, in the estimates, of the crank fine-tunings of `condition` that Figures 2.6, 2.8
-/// and the PD comparison share.
-pub(crate) fn shared_crank_name(condition: Condition) -> &'static str {
-    match condition {
-        Condition::None => "chapter-2 crank, no babbling",
-        Condition::Active150 => "chapter-2 crank after active150",
-        Condition::Ap1 => "chapter-2 crank after ap1",
-        Condition::Ap2 => "chapter-2 crank after ap2",
-        Condition::Ap150 => "chapter-2 crank after ap150",
+    /// The shared work of `condition`'s body for `seed` in an estimate
+    /// ([`crate::reproduce::CellCost`]): its pre-training (none for direct learning) and, with
+    /// `crank`, its crank fine-tuning (shared by Figures 2.6 and 2.8 and the PD comparison in
+    /// one run; the door cells use the pre-training only).
+    pub(crate) fn body_shares(&self, condition: Condition, seed: u64, crank: bool) -> Vec<(String, f64)> {
+        let mut out = Vec::new();
+        if let Some(b) = self.babbling(condition, seed) {
+            out.push((
+                format!("chapter-2 pre-training {} seed {seed}", condition.name()),
+                self.expected_pretrain_seconds(&b),
+            ));
+        }
+        if crank {
+            out.push((
+                format!("chapter-2 crank fine-tuning {} seed {seed}", condition.name()),
+                self.expected_fine_tune_seconds(TaskKind::Crank),
+            ));
+        }
+        out
     }
 }
 

@@ -32,11 +32,11 @@ use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot, success_label};
 use crate::reproduce::{
-    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, p_text,
-    typed_results, verdict, weakest,
+    Cell, CellCost, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict,
+    p_text, typed_results, verdict, weakest,
 };
 use crate::stats::{Observation, compare_censored, compare_rates, kaplan_meier, mean, std_dev};
-use crate::taskbody::{Condition, FineTuning, Sizes, TaskKind, fine_tuned, shared_crank_name};
+use crate::taskbody::{Condition, FineTuning, Sizes, TaskKind, fine_tuned};
 
 /// Figure 2.6: iterations to a successful crank turn after each kind of babbling.
 #[derive(Debug, Clone, Copy, Default)]
@@ -74,12 +74,16 @@ impl Experiment for Fig2_6 {
         let sizes = Sizes::for_settings(settings);
         sizes.seeds as f64 * Condition::ALL.len() as f64 * sizes.expected_fine_tune_seconds(TaskKind::Door)
     }
-    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
+    fn cell_seconds(&self, settings: &Settings, cell: &Cell) -> Option<CellCost> {
         if settings.quick {
-            return Vec::new();
+            return None;
         }
         let sizes = Sizes::for_settings(settings);
-        Condition::ALL.iter().map(|&c| (shared_crank_name(c), sizes.expected_crank_seconds(c))).collect()
+        let condition = Condition::parse(cell.params["condition"].as_str()?)?;
+        let seed = cell.params["seed"].as_u64()?;
+        let door = cell.params["task"].as_str() == Some("door");
+        let own = if door { sizes.expected_fine_tune_seconds(TaskKind::Door) } else { 0.0 };
+        Some(CellCost { own, shared: sizes.body_shares(condition, seed, !door) })
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let sizes = Sizes::for_settings(settings);

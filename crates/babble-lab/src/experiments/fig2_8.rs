@@ -29,11 +29,11 @@ use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{
-    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, typed_results,
-    verdict, weakest,
+    Cell, CellCost, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict,
+    typed_results, verdict, weakest,
 };
 use crate::stats::{RateComparison, compare_rates, mcnemar_exact, mean};
-use crate::taskbody::{Condition, FineTuning, Sizes, TaskKind, fine_tuned, shared_crank_name};
+use crate::taskbody::{Condition, FineTuning, Sizes, TaskKind, fine_tuned};
 use crate::tasks::{CrankTask, DemoParams, Execution, SensorNoise, Task, check_reachable, execute_measured};
 use crate::training::TrainedModel;
 
@@ -166,7 +166,7 @@ impl Experiment for Fig2_8 {
             return 80.0;
         }
         // Its own part: the one active motion (not in Figure 2.6) and ~2 s of online runs a
-        // cell; the other conditions' crank fine-tunings are shared (`shared_seconds`).
+        // cell; the other conditions' crank fine-tunings are shared (`cell_seconds`).
         let sizes = generalization_sizes(settings);
         let own: f64 = (0..sizes.seeds as u64)
             .map(|seed| {
@@ -177,16 +177,25 @@ impl Experiment for Fig2_8 {
             .sum();
         own + 2.0 * (CONDITIONS.len() * sizes.seeds) as f64
     }
-    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
+    fn cell_seconds(&self, settings: &Settings, cell: &Cell) -> Option<CellCost> {
         if settings.quick {
-            return Vec::new();
+            return None;
         }
         let sizes = generalization_sizes(settings);
-        CONDITIONS
-            .iter()
-            .filter_map(|(name, _)| Condition::parse(name))
-            .map(|c| (shared_crank_name(c), sizes.expected_crank_seconds(c)))
-            .collect()
+        let name = cell.params["condition"].as_str()?;
+        let seed = cell.params["seed"].as_u64()?;
+        // Figure 2.6's conditions use its bodies (shared); active1 is this experiment's own.
+        Some(match Condition::parse(name) {
+            Some(c) => CellCost { own: 2.0, shared: sizes.body_shares(c, seed, true) },
+            None => {
+                let b = babbling_of(&sizes, name, seed).ok().flatten();
+                let pre = b.map_or(0.0, |b| sizes.expected_pretrain_seconds(&b));
+                CellCost {
+                    own: 2.0 + pre + sizes.expected_fine_tune_seconds(TaskKind::Crank),
+                    shared: Vec::new(),
+                }
+            }
+        })
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let sizes = generalization_sizes(settings);

@@ -64,9 +64,11 @@ mod tests {
         assert!(sharing.len() >= 8, "chapter-3 experiments sharing the pipeline: {}", sharing.len());
         let own: f64 = sharing.iter().map(|e| e.expected_seconds(&full)).sum();
         let (_, shared) = sharing[0].shared_seconds(&full)[0];
-        assert_eq!(reproduce::expected_seconds(&sharing, &full), own + shared);
+        // Each cell's share of its experiment's own part, summed: equal up to rounding.
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-9 * b;
+        assert!(close(reproduce::expected_seconds(&sharing, &full), own + shared));
         let alone = sharing[0].expected_seconds(&full) + shared;
-        assert_eq!(reproduce::expected_seconds(&sharing[..1], &full), alone);
+        assert!(close(reproduce::expected_seconds(&sharing[..1], &full), alone));
         let quick = Settings::new(true, None, Vec::new());
         assert!(sharing.iter().all(|e| e.shared_seconds(&quick).is_empty()));
     }
@@ -78,10 +80,44 @@ mod tests {
         let (f26, f28, pd) = (find("fig2.6"), find("fig2.8"), find("pd-compare"));
         let alone: f64 = [f26, f28, pd].iter().map(|e| reproduce::expected_seconds(&[*e], &full)).sum();
         let together = reproduce::expected_seconds(&[f26, f28, pd], &full);
-        // Figure 2.8's none/active150/ap1/ap150 and the PD comparison's ap1 are Figure 2.6's.
-        let shared: f64 = f28.shared_seconds(&full).iter().map(|(_, s)| s).sum::<f64>()
-            + pd.shared_seconds(&full).iter().map(|(_, s)| s).sum::<f64>();
-        assert!((alone - together - shared).abs() < 1e-6 * alone, "{alone} {together} {shared}");
+        // Figure 2.8's none/active150/ap1/ap150 and the PD comparison's ap1 are Figure 2.6's
+        // bodies: together, only their own parts come on top of Figure 2.6.
+        let own = |e: &dyn reproduce::Experiment| -> f64 {
+            let cells = e.cells(&full).unwrap();
+            cells.iter().map(|c| reproduce::cell_cost(e, &full, c, cells.len()).own).sum()
+        };
+        let expected = reproduce::expected_seconds(&[f26], &full) + own(f28) + own(pd);
+        assert!((together - expected).abs() < 1e-6 * together, "{together} {expected}");
         assert!(together < alone);
+    }
+
+    #[test]
+    fn the_estimate_of_a_cell_selection_counts_only_the_selected_cells() {
+        use crate::taskbody::{Condition, Sizes, TaskKind};
+        let full = Settings::new(false, None, Vec::new());
+        let fig2_6 = registry().into_iter().find(|e| e.id() == "fig2.6").unwrap();
+        let nowhere = std::path::Path::new("/nonexistent/babble-run");
+        let of = |prefix: &str| {
+            let s = Settings { cells: Some(prefix.into()), ..full.clone() };
+            reproduce::expected_remaining_seconds(&[fig2_6], &s, nowhere).unwrap()
+        };
+        let sizes = Sizes::for_settings(&full);
+        let sizes = &sizes;
+        let bodies = |crank: bool| -> f64 {
+            let mut total = 0.0;
+            for &c in &Condition::ALL {
+                for seed in 0..sizes.seeds as u64 {
+                    total += sizes.body_shares(c, seed, crank).iter().map(|(_, s)| s).sum::<f64>();
+                }
+            }
+            total
+        };
+        // The crank cells: pre-trainings and crank fine-tunings; the door cells: their own
+        // fine-tunings on the same pre-trainings.
+        let door_own = 50.0 * sizes.expected_fine_tune_seconds(TaskKind::Door);
+        assert!((of("crank/") - bodies(true)).abs() < 1e-6 * bodies(true));
+        assert!((of("door/") - door_own - bodies(false)).abs() < 1e-6 * door_own);
+        let all = reproduce::expected_remaining_seconds(&[fig2_6], &full, nowhere).unwrap();
+        assert!((all - door_own - bodies(true)).abs() < 1e-6 * all, "{all}");
     }
 }

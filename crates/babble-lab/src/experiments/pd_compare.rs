@@ -29,8 +29,8 @@ use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{
-    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, typed_results, verdict,
-    weakest,
+    Cell, CellCost, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings,
+    typed_results, verdict, weakest,
 };
 use crate::stats::{compare_rates, mean};
 use crate::tasks::{CrankTask, Execution, SensorNoise, Task, pd_replay};
@@ -39,8 +39,7 @@ use crate::training::TrainedModel;
 use super::fig2_6;
 use super::fig2_8::{Feedback, OnlineRun, babbling_of, generalization_sizes, mtrnn_online};
 use crate::taskbody::{
-    CRANK_ITERATION_SECONDS, Condition, FineTuning, Sizes, TaskKind, shared_crank_name, snapshot_model,
-    teaching_signal,
+    CRANK_ITERATION_SECONDS, Condition, FineTuning, Sizes, TaskKind, snapshot_model, teaching_signal,
 };
 
 /// Joint-angle noise amplitude of `noise5` \[deg\] (§2.3.4.3).
@@ -112,18 +111,28 @@ impl Experiment for PdCompare {
         }
         // Its own part: training ap1's crank model on from its success to the snapshot, when the
         // run succeeds earlier, and ~2 s of disturbed runs a cell; the fine-tuning itself is
-        // shared (`shared_seconds`).
+        // shared (`cell_seconds`).
         let sizes = generalization_sizes(settings);
         let expected = sizes.expected_fine_tune_seconds(TaskKind::Crank);
         let snapshot = sizes.snapshot_iteration.map_or(0.0, |n| n as f64 * CRANK_ITERATION_SECONDS);
         sizes.seeds as f64 * ((snapshot - expected).max(0.0) + 2.0 * 2.0)
     }
-    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
+    fn cell_seconds(&self, settings: &Settings, cell: &Cell) -> Option<CellCost> {
         if settings.quick {
-            return Vec::new();
+            return None;
         }
         let sizes = generalization_sizes(settings);
-        vec![(shared_crank_name(Condition::Ap1), sizes.expected_crank_seconds(Condition::Ap1))]
+        let seed = cell.params["seed"].as_u64()?;
+        // Both methods run on ap1's crank body (Figure 2.6's, shared); the MTRNN also trains
+        // it on to the snapshot when it succeeded earlier.
+        let expected = sizes.expected_fine_tune_seconds(TaskKind::Crank);
+        let snapshot = sizes.snapshot_iteration.map_or(0.0, |n| n as f64 * CRANK_ITERATION_SECONDS);
+        let own = if cell.params["method"].as_str() == Some("mtrnn") {
+            (snapshot - expected).max(0.0)
+        } else {
+            0.0
+        };
+        Some(CellCost { own: own + 2.0 * 2.0, shared: sizes.body_shares(Condition::Ap1, seed, true) })
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let sizes = generalization_sizes(settings);

@@ -170,6 +170,15 @@ pub trait Experiment: Sync {
     fn shared_seconds(&self, _settings: &Settings) -> Vec<(&'static str, f64)> {
         Vec::new()
     }
+    /// Expected compute of `cell` (one of [`Experiment::cells`]): its own part and the shared
+    /// work it needs, which the first cell to need it computes. `None` (the default) means an
+    /// equal share of [`Experiment::expected_seconds`] and every piece of
+    /// [`Experiment::shared_seconds`] ([`cell_cost`]); experiments whose cells differ (Figure
+    /// 2.6's crank and door) or need only some of the shared work (Figure 2.8, the PD
+    /// comparison) say so.
+    fn cell_seconds(&self, _settings: &Settings, _cell: &Cell) -> Option<CellCost> {
+        None
+    }
     /// Peak memory of one cell \[MB\], for the `--mem` of a planned Slurm job. The default,
     /// 2048 MB, is a ceiling with room to spare, not a measurement: babble's cells hold a few
     /// small networks and datasets (a quick fig2.6 crank cell, its pre-training included, peaked at
@@ -184,6 +193,16 @@ pub trait Experiment: Sync {
     /// Turns all cells' results into `dir/summary.json`, CSV, plots and claims.
     fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, serde_json::Value)], dir: &Path)
     -> Result<Reduced>;
+}
+
+/// A cell's expected compute \[s\] ([`Experiment::cell_seconds`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CellCost {
+    /// Its own work.
+    pub own: f64,
+    /// The shared work it needs: a name (equal names are the same work, in any experiment)
+    /// and its seconds.
+    pub shared: Vec<(String, f64)>,
 }
 
 /// Each cell's result read back as `T`: a missing or mistyped field is an error naming the
@@ -217,19 +236,45 @@ pub(crate) fn cell_file_name(id: &str) -> String {
     format!("{safe}.json")
 }
 
-/// Expected wall time \[s\] of running `experiments` together: their own parts plus each shared
-/// piece of work once.
-pub fn expected_seconds(experiments: &[&dyn Experiment], settings: &Settings) -> f64 {
-    let mut shared: Vec<(&'static str, f64)> = Vec::new();
+/// The expected compute of `cell`, one of the `cells` of `e` ([`Experiment::cell_seconds`],
+/// or its default: an equal share of the experiment's own part and all its shared work).
+pub fn cell_cost(e: &dyn Experiment, settings: &Settings, cell: &Cell, cells: usize) -> CellCost {
+    e.cell_seconds(settings, cell).unwrap_or_else(|| CellCost {
+        own: e.expected_seconds(settings) / cells.max(1) as f64,
+        shared: e.shared_seconds(settings).into_iter().map(|(n, s)| (n.to_string(), s)).collect(),
+    })
+}
+
+/// Expected wall time \[s\] of the `cells` of `experiments` (each experiment's cells, or the
+/// cells `keep` lets through): their own parts plus each shared piece of work once.
+pub(crate) fn expected_cell_seconds(
+    experiments: &[&dyn Experiment],
+    settings: &Settings,
+    keep: impl Fn(&dyn Experiment, &Cell) -> Result<bool>,
+) -> Result<f64> {
+    let mut shared: Vec<String> = Vec::new();
     let mut total = 0.0;
     for e in experiments {
-        total += e.expected_seconds(settings);
-        for (name, secs) in e.shared_seconds(settings) {
-            if !shared.iter().any(|(n, _)| *n == name) {
-                shared.push((name, secs));
-                total += secs;
+        let cells = e.cells(settings)?;
+        for cell in &cells {
+            if !keep(*e, cell)? {
+                continue;
+            }
+            let cost = cell_cost(*e, settings, cell, cells.len());
+            total += cost.own;
+            for (name, secs) in cost.shared {
+                if !shared.contains(&name) {
+                    shared.push(name);
+                    total += secs;
+                }
             }
         }
     }
-    total
+    Ok(total)
+}
+
+/// Expected wall time \[s\] of running `experiments` together: every cell's own part plus
+/// each shared piece of work once (0 if an experiment's cells cannot be listed).
+pub fn expected_seconds(experiments: &[&dyn Experiment], settings: &Settings) -> f64 {
+    expected_cell_seconds(experiments, settings, |_, _| Ok(true)).unwrap_or(0.0)
 }

@@ -212,33 +212,25 @@ pub(super) fn cell_path(out: &Path, experiment: &str, cell: &Cell) -> PathBuf {
     out.join(experiment).join("cells").join(cell_file_name(&cell.id))
 }
 
-/// Expected compute \[s\] still to do for `experiments` in the run folder `out`: each
-/// experiment's own part ([`Experiment::expected_seconds`]) in proportion to its cells that
-/// have no record yet, and each shared piece of work ([`Experiment::shared_seconds`]) once if
-/// any experiment sharing it has a cell left (an upper bound: a shared artefact that is
-/// already cached costs nothing). For a new folder this is [`super::expected_seconds`].
+/// Expected compute \[s\] still to do for `experiments` in the run folder `out`: the own part
+/// of each selected cell that has no record yet ([`Experiment::cell_seconds`]), and each shared
+/// piece of work such a cell needs, once (an upper bound: a shared artefact that is already
+/// cached costs nothing, and one computed by a finished cell of another experiment is counted
+/// again if a cell left needs it). For a new folder this is [`super::expected_seconds`].
 pub fn expected_remaining_seconds(
     experiments: &[&dyn Experiment],
     settings: &Settings,
     out: &Path,
 ) -> Result<f64> {
-    let mut shared: Vec<&'static str> = Vec::new();
-    let mut total = 0.0;
+    let selected = |e: &dyn Experiment, cell: &Cell| -> Result<bool> {
+        let chosen = settings.cells.as_ref().is_none_or(|prefix| cell.id.starts_with(prefix.as_str()));
+        Ok(chosen && !cell_path(out, e.id(), cell).exists())
+    };
+    // `selected_cells` checks that a `--cells` prefix selects something.
     for e in experiments {
-        let cells = selected_cells(*e, settings)?;
-        let left = cells.iter().filter(|c| !cell_path(out, e.id(), c).exists()).count();
-        if left == 0 {
-            continue;
-        }
-        total += e.expected_seconds(settings) * left as f64 / cells.len() as f64;
-        for (name, secs) in e.shared_seconds(settings) {
-            if !shared.contains(&name) {
-                shared.push(name);
-                total += secs;
-            }
-        }
+        selected_cells(*e, settings)?;
     }
-    Ok(total)
+    super::expected_cell_seconds(experiments, settings, selected)
 }
 
 /// Runs `cell` unless its record exists; returns the record. The record's `seconds` are the
@@ -403,10 +395,12 @@ impl TaskLimits {
     pub fn of(experiments: &[(&dyn Experiment, usize)], settings: &Settings) -> Self {
         let mut seconds: f64 = 0.0;
         let mut memory_mb = 0;
-        for &(e, cells) in experiments {
-            let own = e.expected_seconds(settings) / cells.max(1) as f64;
-            let shared: f64 = e.shared_seconds(settings).iter().map(|(_, s)| s).sum();
-            seconds = seconds.max(own + shared);
+        for &(e, _) in experiments {
+            let cells = e.cells(settings).unwrap_or_default();
+            for cell in &cells {
+                let cost = super::cell_cost(e, settings, cell, cells.len());
+                seconds = seconds.max(cost.own + cost.shared.iter().map(|(_, s)| s).sum::<f64>());
+            }
             memory_mb = memory_mb.max(e.cell_memory_mb(settings));
         }
         let minutes = if seconds.is_finite() { (2.0 * seconds / 60.0).ceil() as u64 + 10 } else { 10 };
