@@ -523,9 +523,17 @@ mod tests {
         let online = DIAMETERS
             .iter()
             .zip(online)
-            .map(|(d, success)| (diameter_key(*d), OnlineRun { success, turns: if success { 10.0 } else { 2.0 } }))
+            .map(|(d, success)| {
+                (diameter_key(*d), OnlineRun { success, turns: if success { 10.0 } else { 2.0 } })
+            })
             .collect();
-        let r = CellResult { condition: condition.into(), seed, offline_success: offline, iterations: 1000, online };
+        let r = CellResult {
+            condition: condition.into(),
+            seed,
+            offline_success: offline,
+            iterations: 1000,
+            online,
+        };
         (cell(&format!("{condition}/seed{seed}")), r)
     }
 
@@ -579,7 +587,10 @@ mod tests {
         // 3 of 10 offline: p = 0.25.
         assert_eq!(verdicts(&run(10, [true; 3], |s| s < 3, fails)).1, Verdict::NotReproduced);
         // Online success at 0.14 m whenever offline succeeds: no discordant pairs there.
-        assert_eq!(verdicts(&run(10, [true; 3], |_| true, |_| [true, false, true])).1, Verdict::NotReproduced);
+        assert_eq!(
+            verdicts(&run(10, [true; 3], |_| true, |_| [true, false, true])).1,
+            Verdict::NotReproduced
+        );
         assert_eq!(verdicts(&run(1, [true; 3], |_| true, fails)).1, Verdict::Inconclusive);
     }
 
