@@ -20,7 +20,9 @@ crates/babble-lab/src/stats.rs read with include_str!:
 - `label_permutation`: the exact p of a label-permutation test of an accuracy against chance,
   by enumerating every distinct relabelling (itertools), for babble's randomised one;
 - `bootstrap`: scipy.stats.bootstrap of 1 - mean(a) / mean(b), percentile method, 95 %,
-  200,000 resamples (its Monte-Carlo error is far below the test's tolerance).
+  200,000 resamples (its Monte-Carlo error is far below the test's tolerance);
+- `spearman`: scipy.stats.spearmanr (two-sided, the t approximation), rho and p; one case has
+  the ties of Figure 3.5's grasping positions (touch 0..3).
 """
 import itertools
 import json
@@ -72,6 +74,15 @@ BOOTSTRAP = {
     "reduction": ([40000.0, 60000.0, 62000.0, 160000.0, 55000.0, 48000.0], [160000.0, 160000.0, 100000.0, 160000.0, 120000.0, 90000.0]),
 }
 
+SPEARMAN = {
+    # Grasping positions (4 classes of 3, heavy ties) against a PC score.
+    "touch_ties": ([0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3], [0.3, -0.2, 0.5, 0.1, 0.9, 0.4, 1.2, 0.2, 0.8, 1.1, 1.5, 0.7]),
+    # Ties in both samples, a negative correlation.
+    "both_ties": ([1.0, 2.0, 2.0, 3.0, 4.0, 4.0, 5.0, 6.0], [9.0, 7.5, 8.0, 8.0, 6.0, 7.5, 3.0, 4.0]),
+    # No ties.
+    "no_ties": ([0.5, 1.7, -0.3, 2.2, 0.9, 1.1, -1.4], [0.2, -0.8, 0.4, 0.1, 1.3, -0.5, 0.6]),
+}
+
 
 def censored(times, events):
     t = np.asarray(times)
@@ -91,7 +102,7 @@ def accuracy(labels, clusters):
 
 
 def main():
-    out = {"scipy": scipy.__version__, "kaplan_meier": {}, "logrank": {}, "fisher": [], "mcnemar": [], "permutation": {}, "label_permutation": {}, "bootstrap": {}}
+    out = {"scipy": scipy.__version__, "kaplan_meier": {}, "logrank": {}, "fisher": [], "mcnemar": [], "permutation": {}, "label_permutation": {}, "bootstrap": {}, "spearman": {}}
     for name, (a, b) in SURVIVAL.items():
         out["kaplan_meier"][name + "_a"] = km(*a)
         out["kaplan_meier"][name + "_b"] = km(*b)
@@ -115,6 +126,9 @@ def main():
     for name, (a, b) in BOOTSTRAP.items():
         r = stats.bootstrap((a, b), lambda x, y, axis=-1: 1.0 - np.mean(x, axis=axis) / np.mean(y, axis=axis), method="percentile", n_resamples=200000, confidence_level=0.95, rng=np.random.default_rng(20))
         out["bootstrap"][name] = {"a": a, "b": b, "estimate": 1.0 - np.mean(a) / np.mean(b), "low": float(r.confidence_interval.low), "high": float(r.confidence_interval.high)}
+    for name, (x, y) in SPEARMAN.items():
+        r = stats.spearmanr(x, y)
+        out["spearman"][name] = {"x": x, "y": y, "rho": float(r.statistic), "p": float(r.pvalue)}
     os.makedirs(os.path.dirname(OUT), exist_ok=True)
     with open(OUT, "w") as f:
         json.dump(out, f, indent=1)

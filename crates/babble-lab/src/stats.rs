@@ -33,6 +33,8 @@
 //! success rates go to Fisher's exact test (as `scipy.stats.fisher_exact`); an accuracy against
 //! chance to a label-permutation test and a difference in means to a permutation test, both with
 //! a fixed seed; a reduction `1 - mean(a) / mean(b)` gets a percentile-bootstrap interval.
+//! Spearman's rank correlation (Pearson's `r` of the tie-averaged ranks, p by Student's t on
+//! `n - 2` degrees of freedom) scores an ordering, as `scipy.stats.spearmanr`.
 //! `tools/stats_reference.py` computes the scipy values the tests compare with
 //! (`crates/babble-lab/tests/data/stats_reference.json`).
 
@@ -618,6 +620,63 @@ pub fn compare_rates(a: &[bool], b: &[bool]) -> RateComparison {
     }
 }
 
+/// Ranks of `xs` from 1, ties sharing their mean rank (`scipy.stats.rankdata`, "average").
+pub fn average_ranks(xs: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..xs.len()).collect();
+    order.sort_by(|&a, &b| xs[a].total_cmp(&xs[b]));
+    let mut ranks = vec![0.0; xs.len()];
+    let mut i = 0;
+    while i < order.len() {
+        let j = (i..order.len()).find(|&j| xs[order[j]] != xs[order[i]]).unwrap_or(order.len());
+        let mean_rank = (i + j + 1) as f64 / 2.0;
+        order[i..j].iter().for_each(|&k| ranks[k] = mean_rank);
+        i = j;
+    }
+    ranks
+}
+
+/// Pearson's correlation `r = Σ (x − x̄)(y − ȳ) / sqrt(Σ (x − x̄)² Σ (y − ȳ)²)`; NaN when the
+/// lengths differ, fewer than two pairs, or either sample is constant.
+pub fn pearson(x: &[f64], y: &[f64]) -> f64 {
+    if x.len() != y.len() || x.len() < 2 {
+        return f64::NAN;
+    }
+    let (mx, my) = (mean(x), mean(y));
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for (a, b) in x.iter().zip(y) {
+        sxy += (a - mx) * (b - my);
+        sxx += (a - mx).powi(2);
+        syy += (b - my).powi(2);
+    }
+    if sxx == 0.0 || syy == 0.0 { f64::NAN } else { (sxy / (sxx * syy).sqrt()).clamp(-1.0, 1.0) }
+}
+
+/// The result of a correlation test.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Correlation {
+    /// The correlation coefficient.
+    pub rho: f64,
+    /// Two-sided p-value.
+    pub p: f64,
+}
+
+/// Spearman's rank correlation, as `scipy.stats.spearmanr`: Pearson's `r` of the
+/// [`average_ranks`], with the two-sided p of Student's t,
+/// `t = ρ sqrt((n − 2) / (1 − ρ²))` on `n − 2` degrees of freedom. `None` with fewer than three
+/// pairs, lengths that differ or a constant sample.
+pub fn spearman(x: &[f64], y: &[f64]) -> Option<Correlation> {
+    if x.len() != y.len() || x.len() < 3 {
+        return None;
+    }
+    let rho = pearson(&average_ranks(x), &average_ranks(y));
+    if rho.is_nan() {
+        return None;
+    }
+    let df = (x.len() - 2) as f64;
+    let t = rho * (df / (1.0 - rho * rho).max(0.0)).sqrt();
+    Some(Correlation { rho, p: student_two_sided_p(t, df) })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -786,6 +845,20 @@ mod tests {
         assert!((t.p - exact).abs() < mc_tolerance(exact, 20_000), "{} vs exact {exact}", t.p);
         assert_eq!(t, label_permutation_test(&labels, 20_000, 3, accuracy).unwrap(), "same seed, same bits");
         assert_ne!(t.p, label_permutation_test(&labels, 20_000, 4, accuracy).unwrap().p, "the seed matters");
+    }
+
+    #[test]
+    fn spearman_matches_scipy_spearmanr() {
+        for (name, case) in reference()["spearman"].as_object().unwrap() {
+            let r = spearman(&floats(&case["x"]), &floats(&case["y"])).unwrap();
+            assert!(close(r.rho, case["rho"].as_f64().unwrap(), 1e-12), "{name}: {r:?}");
+            assert!(close(r.p, case["p"].as_f64().unwrap(), 1e-9), "{name}: {r:?}");
+        }
+        assert_eq!(average_ranks(&[3.0, 1.0, 3.0, 2.0]), [3.5, 1.0, 3.5, 2.0]);
+        let perfect = spearman(&[1.0, 2.0, 3.0, 4.0], &[0.1, 0.5, 0.7, 2.0]).unwrap();
+        assert_eq!((perfect.rho, perfect.p), (1.0, 0.0));
+        assert!(spearman(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0]).is_none(), "a constant sample");
+        assert!(spearman(&[1.0, 2.0], &[1.0, 2.0]).is_none(), "two pairs");
     }
 
     #[test]

@@ -152,7 +152,11 @@ pub(crate) enum FeaturesBar {
 }
 
 /// A cluster claim against chance alone (the [`cluster_claim`] shape without the features).
-fn chance_claim((claim, thesis, ours): (String, String, String), code: &[[f64; 2]], labels: &[usize]) -> Claim {
+fn chance_claim(
+    (claim, thesis, ours): (String, String, String),
+    code: &[[f64; 2]],
+    labels: &[usize],
+) -> Claim {
     let beats_chance = chance_evidence(code, labels, "label permutation (code vs chance)");
     Claim::scored(claim, thesis, ours, &beats_chance, "the code's accuracy beats chance (label permutation)")
 }
@@ -249,6 +253,12 @@ pub(crate) fn pca_scores(rows: &[Vec<f64>]) -> Result<(Matrix, Vec<f64>)> {
     let pca = Pca::fit(&m)?;
     let z = pca.project(&m, d)?;
     Ok((z, pca.contribution_ratios().to_vec()))
+}
+
+/// Every component's scores of a PCA fitted on `rows`, one column per component (PC1 first).
+pub(crate) fn score_columns(rows: &[Vec<f64>]) -> Result<Vec<Vec<f64>>> {
+    let (z, _) = pca_scores(rows)?;
+    Ok((0..z.cols()).map(|c| (0..z.rows()).map(|r| z[(r, c)]).collect()).collect())
 }
 
 /// Component `c` (0-based) of row `r` of PCA scores, 0 where the PCA has fewer components.

@@ -23,6 +23,9 @@
 //! * `fig3.5`: the features cluster grasping positions for trained tools but not for untrained
 //!   ones: the trained tools' features beat chance (label permutation) and hit more often than
 //!   the untrained tools' (Fisher), the weaker deciding;
+//! * `fig3.5`: the grasping positions are ordered along `Cs(0)`'s PC1: of the components, PC1's
+//!   |Spearman ρ| with the position (touch 0..3) is the largest, and beats relabelled positions
+//!   (label permutation);
 //! * `fig3.7`: the features do not cluster the grasping state, trained or untrained
 //!   ([`super::ch3_common::no_cluster_verdict`] per group, the weaker deciding).
 
@@ -38,13 +41,13 @@ use crate::reproduce::{
     Cell, Claim, Context, Evidence, Experiment, MIN_PER_GROUP, PARTLY_P, QUALITATIVE_ALPHA, Reduced,
     Settings, to_result, typed_results, verdict, weakest,
 };
-use crate::stats::compare_rates;
+use crate::stats::{compare_rates, label_permutation_test, spearman};
 use crate::toolbody::{Pipeline, TargetImage};
 
 use super::ch3_common::{
-    Scatter, cell_tool, chance, chance_evidence, cluster_claim_by_group, FeaturesBar, nearest_centroid_accuracy,
-    nearest_centroid_hits, no_cluster_rule, no_cluster_verdict, pick, project, relative, scatter,
-    smallest_class, tool_cells,
+    FeaturesBar, PERMUTATION_RESAMPLES, PERMUTATION_SEED, Scatter, cell_tool, chance, chance_evidence,
+    cluster_claim_by_group, nearest_centroid_accuracy, nearest_centroid_hits, no_cluster_rule,
+    no_cluster_verdict, pick, project, relative, scatter, score_columns, smallest_class, tool_cells,
 };
 use super::fig3_12::config;
 
@@ -165,6 +168,7 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
     let (pc_code, pc_feat) = which.components();
     let (zc, rc) = project(&codes, pc_code)?;
     let (zf, rf) = project(&feats, pc_feat)?;
+    let code_pcs = score_columns(&codes)?;
     let (ac, af) = (nearest_centroid_accuracy(&zc, &labels), nearest_centroid_accuracy(&zf, &labels));
     let trained: Vec<bool> = points.iter().map(|p| crate::toolbody::is_trained(p.tool)).collect();
     let untrained: Vec<bool> = trained.iter().map(|t| !t).collect();
@@ -185,6 +189,10 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
         "trained": groups[0],
         "untrained": groups[1],
     });
+    let mut summary = summary;
+    if which == Which::GraspPosition {
+        summary["cs0_touch_abs_spearman"] = json!(touch_rhos(&code_pcs, &labels));
+    }
     write_json(&dir.join("summary.json"), &summary)?;
     let a = dir.join(format!("{}_{code_name}.png", which.id().replace('.', "_")));
     let b = dir.join(format!("{}_features.png", which.id().replace('.', "_")));
@@ -259,11 +267,60 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
         Which::GraspPosition => trained_only_row(&zf, &labels, &trained, &groups, size),
         Which::GraspState => no_state_clusters_row(&zf, &labels, &trained, &groups, size),
     };
-    Ok(Reduced {
-        claims: vec![code_row, features_row],
-        figures: vec![relative(dir, &a), relative(dir, &b)],
-        ..Reduced::default()
-    })
+    let mut claims = vec![code_row, features_row];
+    if which == Which::GraspPosition {
+        claims.push(ordering_row(&code_pcs, &labels, size));
+    }
+    Ok(Reduced { claims, figures: vec![relative(dir, &a), relative(dir, &b)], ..Reduced::default() })
+}
+
+/// |Spearman ρ| of the grasping position `touch` with each component's scores `pcs`, 0 for a
+/// constant component (it orders nothing).
+fn touch_rhos(pcs: &[Vec<f64>], touch: &[usize]) -> Vec<f64> {
+    pcs.iter().map(|c| abs_rho(touch, c)).collect()
+}
+
+/// |Spearman ρ| of `touch` with one component's scores (0 if either is constant).
+fn abs_rho(touch: &[usize], scores: &[f64]) -> f64 {
+    let t: Vec<f64> = touch.iter().map(|&x| x as f64).collect();
+    spearman(&t, scores).map_or(0.0, |r| r.rho.abs())
+}
+
+/// Figure 3.5-(a)'s order (audit M9; §3.4.1.1: "when the value of PC1 is large, the robot
+/// grasps the bottom of the tool"): the effect is PC1's |Spearman ρ| with the grasping position
+/// (`touch`, 0..3) minus the largest |ρ| of the other components `pcs` (positive: PC1 orders
+/// the positions best; |ρ| because PCA signs are arbitrary), tested one-sided by permuting the
+/// positions against PC1's scores (fixed seed), `n` the [`smallest_class`].
+pub(crate) fn ordering_evidence(pcs: &[Vec<f64>], touch: &[usize]) -> Evidence {
+    let rhos = touch_rhos(pcs, touch);
+    let effect = rhos.first().map_or(f64::NAN, |r1| r1 - rhos[1..].iter().copied().fold(0.0, f64::max));
+    let p = pcs.first().and_then(|pc1| {
+        label_permutation_test(touch, PERMUTATION_RESAMPLES, PERMUTATION_SEED, |t| abs_rho(t, pc1))
+    });
+    Evidence::new(
+        effect,
+        0.0,
+        "label permutation (PC1's |Spearman ρ|)",
+        p.map_or(f64::NAN, |t| t.p),
+        QUALITATIVE_ALPHA,
+        smallest_class(touch),
+    )
+}
+
+/// The row of [`ordering_evidence`] on `Cs(0)`'s components `pcs`.
+fn ordering_row(pcs: &[Vec<f64>], touch: &[usize], size: &str) -> Claim {
+    let rhos: Vec<String> =
+        touch_rhos(pcs, touch).iter().enumerate().map(|(c, r)| format!("PC{} {r:.2}", c + 1)).collect();
+    Claim::scored(
+        "the grasping positions are ordered along Cs(0)'s PC1".into(),
+        "Fig. 3.5a: the clusters lie in the order of the grasping positions; large PC1 = grasping the bottom \
+         of the tool (§3.4.1.1)"
+            .into(),
+        format!("|Spearman ρ| of the grasping position (touch 0..3) with Cs(0): {} [{size}]", rhos.join(", ")),
+        &ordering_evidence(pcs, touch),
+        "PC1's |Spearman ρ| with the grasping position (touch 0..3) is the largest of the Cs(0) components \
+         (sign-free: PCA signs are arbitrary) and beats relabelled positions (label permutation)",
+    )
 }
 
 /// Figure 3.5-(b)'s contrast (audit M10): the features' accuracy on trained-tool points beats
@@ -533,6 +590,42 @@ mod tests {
         // One untrained motion: inconclusive.
         let r = row(groups(two_clusters(8, 0), (vec![[0.0, 0.0]], vec![0])));
         assert_eq!(r.verdict, Verdict::Inconclusive, "{}", r.test);
+    }
+
+    /// Twelve motions, three per grasping position (touch 0..3), and two components that carry no
+    /// order (|Spearman ρ| 0.02 each, scipy.stats.spearmanr).
+    fn twelve_positions() -> (Vec<usize>, [Vec<f64>; 2]) {
+        let touch = (0..12).map(|k| k / 3).collect();
+        let flat = [
+            vec![0.5, -1.0, 1.5, -0.5, 1.0, -1.5, 0.0, 1.2, -1.2, 0.3, -0.3, 0.8],
+            vec![2.0, -1.0, 0.0, 1.0, -2.0, 0.5, -0.5, 1.5, -1.5, 0.2, -0.2, 0.9],
+        ];
+        (touch, flat)
+    }
+
+    #[test]
+    fn the_grasping_positions_are_ordered_along_cs0s_pc1() {
+        let (touch, [a, b]) = twelve_positions();
+        // PC1 = the position, slightly jittered: |ρ| 0.97 against 0.02; no relabelling does as
+        // well (p = 1 / 2001).
+        let pc1: Vec<f64> = touch.iter().zip(&a).map(|(&t, x)| t as f64 + 0.1 * x).collect();
+        let row = ordering_row(&[pc1.clone(), a.clone(), b.clone()], &touch, "quick");
+        assert_eq!(row.verdict, Verdict::Reproduced, "{}", row.test);
+        assert!(row.ours.contains("PC2 0.02"), "{}", row.ours);
+        // A looser order, |ρ| 0.54 (scipy.stats.spearmanr): a permutation p of 0.079 (20,000
+        // numpy permutations; babble's 2000 give the same within Monte-Carlo error): partly.
+        let loose = vec![1.0, 4.0, 7.0, 2.0, 10.0, 5.0, 11.0, 3.0, 8.0, 6.0, 12.0, 9.0];
+        let e = ordering_evidence(&[loose, a.clone(), b.clone()], &touch);
+        assert!(e.effect > 0.5 && (0.05..0.10).contains(&e.p), "{e:?}");
+        assert_eq!(verdict(&e), Verdict::Partly);
+        // The order lies along PC2, not PC1: not reproduced, however significant.
+        let e = ordering_evidence(&[a.clone(), pc1.clone(), b.clone()], &touch);
+        assert!(e.effect < 0.0, "{e:?}");
+        assert_eq!(verdict(&e), Verdict::NotReproduced);
+        // One motion at the last position: inconclusive.
+        let short = |c: &[f64]| c[..10].to_vec();
+        let e = ordering_evidence(&[short(&pc1), short(&a), short(&b)], &touch[..10]);
+        assert_eq!(verdict(&e), Verdict::Inconclusive, "{e:?}");
     }
 
     fn state_row((z, labels, trained): (Vec<[f64; 2]>, Vec<usize>, Vec<bool>)) -> Claim {
