@@ -22,7 +22,8 @@ crates/babble-lab/src/stats.rs read with include_str!:
 - `bootstrap`: scipy.stats.bootstrap of 1 - mean(a) / mean(b), percentile method, 95 %,
   200,000 resamples (its Monte-Carlo error is far below the test's tolerance);
 - `spearman`: scipy.stats.spearmanr (two-sided, the t approximation), rho and p; one case has
-  the ties of Figure 3.5's grasping positions (touch 0..3).
+  the ties of Figure 3.5's grasping positions (touch 0..3);
+- `anova`: scipy.stats.f_oneway on the groups of `values` by `labels`, F and p.
 """
 import itertools
 import json
@@ -83,6 +84,14 @@ SPEARMAN = {
     "no_ties": ([0.5, 1.7, -0.3, 2.2, 0.9, 1.1, -1.4], [0.2, -0.8, 0.4, 0.1, 1.3, -0.5, 0.6]),
 }
 
+# (values, labels): a PC score by grasping position (4 groups, unequal sizes) and by grasping
+# state (2 groups).
+ANOVA = {
+    "four_groups": ([0.3, -0.2, 0.5, 0.1, 0.9, 0.4, 1.2, 0.2, 0.8, 1.1, 1.5, 0.7, 1.9], [0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3, 3]),
+    "two_groups": ([0.1, 0.5, -0.3, 0.8, 0.2, 0.4, 0.6, 0.9, 0.3, 1.0, 0.5, 0.7], [0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1]),
+    "weak_three": ([2.0, -1.0, 0.0, 1.0, -2.0, 0.5, -0.5, 1.5, -1.5], [0, 1, 2, 0, 1, 2, 0, 1, 2]),
+}
+
 
 def censored(times, events):
     t = np.asarray(times)
@@ -102,7 +111,7 @@ def accuracy(labels, clusters):
 
 
 def main():
-    out = {"scipy": scipy.__version__, "kaplan_meier": {}, "logrank": {}, "fisher": [], "mcnemar": [], "permutation": {}, "label_permutation": {}, "bootstrap": {}, "spearman": {}}
+    out = {"scipy": scipy.__version__, "kaplan_meier": {}, "logrank": {}, "fisher": [], "mcnemar": [], "permutation": {}, "label_permutation": {}, "bootstrap": {}, "spearman": {}, "anova": {}}
     for name, (a, b) in SURVIVAL.items():
         out["kaplan_meier"][name + "_a"] = km(*a)
         out["kaplan_meier"][name + "_b"] = km(*b)
@@ -129,6 +138,10 @@ def main():
     for name, (x, y) in SPEARMAN.items():
         r = stats.spearmanr(x, y)
         out["spearman"][name] = {"x": x, "y": y, "rho": float(r.statistic), "p": float(r.pvalue)}
+    for name, (values, labels) in ANOVA.items():
+        groups = [[v for v, l in zip(values, labels) if l == g] for g in sorted(set(labels))]
+        r = stats.f_oneway(*groups)
+        out["anova"][name] = {"values": values, "labels": labels, "f": float(r.statistic), "p": float(r.pvalue)}
     os.makedirs(os.path.dirname(OUT), exist_ok=True)
     with open(OUT, "w") as f:
         json.dump(out, f, indent=1)

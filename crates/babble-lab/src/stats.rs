@@ -34,7 +34,8 @@
 //! chance to a label-permutation test and a difference in means to a permutation test, both with
 //! a fixed seed; a reduction `1 - mean(a) / mean(b)` gets a percentile-bootstrap interval.
 //! Spearman's rank correlation (Pearson's `r` of the tie-averaged ranks, p by Student's t on
-//! `n - 2` degrees of freedom) scores an ordering, as `scipy.stats.spearmanr`.
+//! `n - 2` degrees of freedom) scores an ordering, as `scipy.stats.spearmanr`; the one-way
+//! ANOVA F (`scipy.stats.f_oneway`) how much of a component a label explains.
 //! `tools/stats_reference.py` computes the scipy values the tests compare with
 //! (`crates/babble-lab/tests/data/stats_reference.json`).
 
@@ -677,6 +678,56 @@ pub fn spearman(x: &[f64], y: &[f64]) -> Option<Correlation> {
     Some(Correlation { rho, p: student_two_sided_p(t, df) })
 }
 
+/// The result of a one-way analysis of variance ([`one_way_anova`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AnovaTest {
+    /// `F = (SS_between / (k - 1)) / (SS_within / (N - k))`, infinite when every group is
+    /// constant but the groups differ.
+    pub f: f64,
+    /// `η² = SS_between / SS_total`, the share of the variance the groups explain; for given
+    /// group sizes `F = (η² / (k - 1)) / ((1 - η²) / (N - k))` rises with it.
+    pub eta_squared: f64,
+    /// `k - 1`, for `k` non-empty groups.
+    pub df_between: f64,
+    /// `N - k`.
+    pub df_within: f64,
+    /// `P(F_{k-1, N-k} > F) = I_{df_w / (df_w + df_b F)}(df_w / 2, df_b / 2)`.
+    pub p: f64,
+}
+
+/// One-way ANOVA of `values` grouped by `labels`, as `scipy.stats.f_oneway` on the groups.
+/// `None` when the lengths differ, with fewer than two non-empty groups, no within-group degree
+/// of freedom, or constant values.
+pub fn one_way_anova(values: &[f64], labels: &[usize]) -> Option<AnovaTest> {
+    if values.len() != labels.len() {
+        return None;
+    }
+    let classes = labels.iter().max().map_or(0, |m| m + 1);
+    let (mut sum, mut count) = (vec![0.0; classes], vec![0.0; classes]);
+    for (&x, &l) in values.iter().zip(labels) {
+        sum[l] += x;
+        count[l] += 1.0;
+    }
+    let k = count.iter().filter(|&&n| n > 0.0).count() as f64;
+    let n = values.len() as f64;
+    let grand = mean(values);
+    let ss_total: f64 = values.iter().map(|x| (x - grand).powi(2)).sum();
+    if k < 2.0 || n - k < 1.0 || ss_total == 0.0 {
+        return None;
+    }
+    let ss_between: f64 =
+        sum.iter().zip(&count).filter(|(_, c)| **c > 0.0).map(|(s, c)| c * (s / c - grand).powi(2)).sum();
+    let ss_within: f64 = values.iter().zip(labels).map(|(x, &l)| (x - sum[l] / count[l]).powi(2)).sum();
+    let (df_between, df_within) = (k - 1.0, n - k);
+    let f = if ss_within > 0.0 { (ss_between / df_between) / (ss_within / df_within) } else { f64::INFINITY };
+    let p = regularized_incomplete_beta(
+        df_within / (df_within + df_between * f),
+        0.5 * df_within,
+        0.5 * df_between,
+    );
+    Some(AnovaTest { f, eta_squared: (ss_between / ss_total).clamp(0.0, 1.0), df_between, df_within, p })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -859,6 +910,27 @@ mod tests {
         assert_eq!((perfect.rho, perfect.p), (1.0, 0.0));
         assert!(spearman(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0]).is_none(), "a constant sample");
         assert!(spearman(&[1.0, 2.0], &[1.0, 2.0]).is_none(), "two pairs");
+    }
+
+    #[test]
+    fn one_way_anova_matches_scipy_f_oneway() {
+        for (name, case) in reference()["anova"].as_object().unwrap() {
+            let labels: Vec<usize> =
+                case["labels"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap() as usize).collect();
+            let r = one_way_anova(&floats(&case["values"]), &labels).unwrap();
+            assert!(close(r.f, case["f"].as_f64().unwrap(), 1e-10), "{name}: {r:?}");
+            assert!(close(r.p, case["p"].as_f64().unwrap(), 1e-9), "{name}: {r:?}");
+            let (db, dw) = (r.df_between, r.df_within);
+            assert!(
+                close(r.f, r.eta_squared / db / ((1.0 - r.eta_squared) / dw), 1e-10),
+                "{name}: F from η²"
+            );
+        }
+        let separated = one_way_anova(&[1.0, 1.0, 2.0, 2.0], &[0, 0, 1, 1]).unwrap();
+        assert_eq!((separated.f, separated.eta_squared, separated.p), (f64::INFINITY, 1.0, 0.0));
+        assert!(one_way_anova(&[1.0, 2.0, 3.0], &[0, 0, 0]).is_none(), "one group");
+        assert!(one_way_anova(&[1.0, 2.0], &[0, 1]).is_none(), "no within-group freedom");
+        assert!(one_way_anova(&[2.0, 2.0, 2.0], &[0, 1, 1]).is_none(), "constant values");
     }
 
     #[test]

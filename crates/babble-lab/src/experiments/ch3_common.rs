@@ -16,6 +16,10 @@
 //! the features clustered for the trained tools too (Figure 3.5), the trained group must beat
 //! chance only ([`FeaturesBar`]).
 //!
+//! A claim that a principal component carries a label (Table 3.3) is scored by
+//! [`table_3_3_row`]: the one-way ANOVA F of the label on each component's scores, the table's
+//! component among the two largest and beyond relabelled motions ([`label_evidence`]).
+//!
 //! A claim that points do *not* cluster (Figure 3.7's image features) is scored by
 //! [`no_cluster_verdict`], the shape of Figure 3.12's "no gap" row: not reproduced if the
 //! accuracy is significantly above chance (label permutation p < 0.05) *and* more than
@@ -33,9 +37,9 @@ use serde_json::json;
 use crate::error::{Error, Result};
 use crate::plot::PALETTE;
 use crate::reproduce::{
-    Cell, Claim, Evidence, MIN_PER_GROUP, QUALITATIVE_ALPHA, Settings, Verdict, verdict, weakest,
+    Cell, Claim, Evidence, MIN_PER_GROUP, PARTLY_P, QUALITATIVE_ALPHA, Settings, Verdict, verdict, weakest,
 };
-use crate::stats::{label_permutation_test, mcnemar_exact};
+use crate::stats::{label_permutation_test, mcnemar_exact, one_way_anova};
 use crate::toolbody::TOOLS;
 use crate::toolbody::artefacts::tool_slug;
 
@@ -238,7 +242,123 @@ pub(crate) fn no_cluster_rule() -> String {
     )
 }
 
-/// The largest class's share of `labels` (the score of always guessing it).
+/// The components (0-based) that Table 3.3 gives each label babble has, per representation.
+///
+/// Table 3.3 ("Representation of main components of PCA"), as the thesis text gives it:
+///
+/// ```text
+///            PC1                  PC2      PC3                  PC4                      PC5     PC6                      PC7       PC8/PC9
+/// Cs(0)      grasping position    motion   motion               -                        -       -                        -         -
+/// Ce(0)      grasping state       mix      tool function        grasping state and       -       -                        -         -
+///                                                               tool function
+/// features   grasping position    motion   grasping position    motion                   motion  grasping state and       grasping  motion and
+///            and motion                    and motion                                            grasping position        position  tool function
+/// ```
+///
+/// Where it is ambiguous, babble reads it so:
+/// * "Motion" (a combination of the four key poses of Figure 3.4) and "mix of information" are
+///   no one label, so those entries are not scored; a component named for a label "and motion"
+///   is scored for the label.
+/// * The table does not say on which motions it was computed. Each label is scored on the
+///   motions, and in the PCA, of the figure that plots it: the grasping position on Figure 3.5's
+///   (grasping motions, target image at st = 8), the grasping state on Figure 3.7's (grasping
+///   and non-grasping, st = 30), the tool function on all of Figure 3.9's (failed motions
+///   included, the PCA of its left plots).
+/// * Figure 3.7-(b) plots the features' PC1 against PC6 for the grasping state, but the table
+///   gives PC1 "grasping position and motion": babble follows the table (grasping state: PC6).
+/// * "Among the two largest F", for a label the table gives to several components, does not
+///   count the label's other components: each of them must be beaten by at most one component
+///   the table does not give the label.
+pub(crate) mod table_3_3 {
+    /// `Cs(0)`: PC1, grasping position.
+    pub(crate) const CS0_GRASPING_POSITION: [usize; 1] = [0];
+    /// `Ce(0)`: PC1 and PC4, grasping state.
+    pub(crate) const CE0_GRASPING_STATE: [usize; 2] = [0, 3];
+    /// `Ce(0)`: PC3 and PC4, tool function.
+    pub(crate) const CE0_TOOL_FUNCTION: [usize; 2] = [2, 3];
+    /// The image features: PC1, PC3, PC6 and PC7, grasping position.
+    pub(crate) const FEATURES_GRASPING_POSITION: [usize; 4] = [0, 2, 5, 6];
+    /// The image features: PC6, grasping state.
+    pub(crate) const FEATURES_GRASPING_STATE: [usize; 1] = [5];
+    /// The image features: PC8 and PC9, tool function.
+    pub(crate) const FEATURES_TOOL_FUNCTION: [usize; 2] = [7, 8];
+}
+
+/// `η²` of `labels` on one component's `scores` (the share of its variance the label explains;
+/// 0 where no ANOVA is possible, e.g. a constant component).
+fn eta_squared(scores: &[f64], labels: &[usize]) -> f64 {
+    one_way_anova(scores, labels).map_or(0.0, |a| a.eta_squared)
+}
+
+/// The one-way ANOVA F of `labels` on each component's scores `pcs` (NaN where none is possible).
+fn f_values(pcs: &[Vec<f64>], labels: &[usize]) -> Vec<f64> {
+    pcs.iter().map(|c| one_way_anova(c, labels).map_or(f64::NAN, |a| a.f)).collect()
+}
+
+/// Evidence that component `c` of the scores `pcs` (one column per component) carries `labels`,
+/// the table giving the label to the components `assigned` (audit M8). The effect is `c`'s `η²`
+/// minus the second largest `η²` of the components not in `assigned` (positive: at most one of
+/// those has a larger F, so `c` is among the two largest); tested one-sided by permuting the
+/// labels against `c`'s scores (fixed seed); `n` the [`smallest_class`]. For the same labels F
+/// rises with `η²` (the group sizes fixed), so ranking and permuting by `η²` is doing so by F,
+/// without F's infinity when a component separates the classes perfectly.
+pub(crate) fn label_evidence(pcs: &[Vec<f64>], labels: &[usize], assigned: &[usize], c: usize) -> Evidence {
+    let mut rivals: Vec<f64> =
+        (0..pcs.len()).filter(|k| !assigned.contains(k)).map(|k| eta_squared(&pcs[k], labels)).collect();
+    rivals.sort_by(|a, b| b.total_cmp(a));
+    let effect =
+        pcs.get(c).map_or(f64::NAN, |s| eta_squared(s, labels) - rivals.get(1).copied().unwrap_or(0.0));
+    let p = pcs.get(c).and_then(|s| {
+        label_permutation_test(labels, PERMUTATION_RESAMPLES, PERMUTATION_SEED, |l| eta_squared(s, l))
+    });
+    Evidence::new(
+        effect,
+        0.0,
+        &format!("label permutation (F of PC{})", c + 1),
+        p.map_or(f64::NAN, |t| t.p),
+        QUALITATIVE_ALPHA,
+        smallest_class(labels),
+    )
+}
+
+/// The Table 3.3 row of one representation (`what`, e.g. `Ce(0)`) and one label (`label`, e.g.
+/// `grasping state`, classes `labels`): every component in `assigned` by [`label_evidence`],
+/// the weakest deciding. `pcs` are the representation's component scores (one column each).
+pub(crate) fn table_3_3_row(
+    (what, label): (&str, &str),
+    pcs: &[Vec<f64>],
+    labels: &[usize],
+    assigned: &[usize],
+    size: &str,
+) -> Claim {
+    let names: Vec<String> = assigned.iter().map(|c| format!("PC{}", c + 1)).collect();
+    let evidence: Vec<Evidence> =
+        assigned.iter().map(|&c| label_evidence(pcs, labels, assigned, c)).collect();
+    let f = f_values(pcs, labels);
+    let mut order: Vec<usize> = (0..f.len()).collect();
+    order.sort_by(|&a, &b| f[b].total_cmp(&f[a]));
+    let shown: Vec<String> = order.iter().map(|&k| format!("PC{} {:.1}", k + 1, f[k])).collect();
+    let (carry, verb) = match names.len() {
+        1 => (names[0].clone(), "carries"),
+        _ => (format!("{} and {}", names[..names.len() - 1].join(", "), names[names.len() - 1]), "carry"),
+    };
+    Claim {
+        claim: format!("Table 3.3: {carry} of {what} {verb} the {label}"),
+        thesis: format!("Table 3.3 (§3.4) names {carry} of {what} for the {label}"),
+        ours: format!("one-way ANOVA F of the {label}, largest first: {} [{size}]", shown.join(", ")),
+        verdict: weakest(evidence.iter().map(verdict)),
+        rule: format!(
+            "reproduced if each of {carry} is among the two components with the largest one-way ANOVA F of \
+             the {label} (not counting the others the table gives it) and its F beats relabelled motions \
+             (label permutation, p < {QUALITATIVE_ALPHA}), the weakest deciding; partly if each is among the two \
+             with p < {PARTLY_P}; not reproduced otherwise; inconclusive with fewer than {MIN_PER_GROUP} \
+             motions in a class"
+        ),
+        test: evidence.iter().map(Evidence::summary).collect::<Vec<_>>().join("; "),
+    }
+}
+
+/// The largest class's share of `labels`/// The largest class's share of `labels` (the score of always guessing it).
 pub fn chance(labels: &[usize]) -> f64 {
     let classes = labels.iter().max().map_or(0, |m| m + 1);
     let best = (0..classes).map(|c| labels.iter().filter(|&&l| l == c).count()).max().unwrap_or(0);

@@ -27,7 +27,11 @@
 //!   |Spearman ρ| with the position (touch 0..3) is the largest, and beats relabelled positions
 //!   (label permutation);
 //! * `fig3.7`: the features do not cluster the grasping state, trained or untrained
-//!   ([`super::ch3_common::no_cluster_verdict`] per group, the weaker deciding).
+//!   ([`super::ch3_common::no_cluster_verdict`] per group, the weaker deciding);
+//! * both, per representation (the code; the features): the components Table 3.3 gives the
+//!   figure's label carry it (one-way ANOVA F, [`super::ch3_common::table_3_3_row`]): `Cs(0)`'s
+//!   PC1 and the features' PC1, PC3, PC6 and PC7 the grasping position (`fig3.5`), `Ce(0)`'s PC1
+//!   and PC4 and the features' PC6 the grasping state (`fig3.7`).
 
 use std::path::Path;
 
@@ -47,7 +51,8 @@ use crate::toolbody::{Pipeline, TargetImage};
 use super::ch3_common::{
     FeaturesBar, PERMUTATION_RESAMPLES, PERMUTATION_SEED, Scatter, cell_tool, chance, chance_evidence,
     cluster_claim_by_group, nearest_centroid_accuracy, nearest_centroid_hits, no_cluster_rule,
-    no_cluster_verdict, pick, project, relative, scatter, score_columns, smallest_class, tool_cells,
+    no_cluster_verdict, pick, project, relative, scatter, score_columns, smallest_class, table_3_3,
+    table_3_3_row, tool_cells,
 };
 use super::fig3_12::config;
 
@@ -168,7 +173,7 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
     let (pc_code, pc_feat) = which.components();
     let (zc, rc) = project(&codes, pc_code)?;
     let (zf, rf) = project(&feats, pc_feat)?;
-    let code_pcs = score_columns(&codes)?;
+    let (code_pcs, feature_pcs) = (score_columns(&codes)?, score_columns(&feats)?);
     let (ac, af) = (nearest_centroid_accuracy(&zc, &labels), nearest_centroid_accuracy(&zf, &labels));
     let trained: Vec<bool> = points.iter().map(|p| crate::toolbody::is_trained(p.tool)).collect();
     let untrained: Vec<bool> = trained.iter().map(|t| !t).collect();
@@ -271,7 +276,28 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
     if which == Which::GraspPosition {
         claims.push(ordering_row(&code_pcs, &labels, size));
     }
+    claims.extend(table_rows(which, (&code_pcs, &feature_pcs), &labels, size));
     Ok(Reduced { claims, figures: vec![relative(dir, &a), relative(dir, &b)], ..Reduced::default() })
+}
+
+/// The Table 3.3 rows of the code and of the features (audit M8): the components the table gives
+/// the figure's label, by [`table_3_3_row`] on every component's scores (`pcs`).
+fn table_rows(which: Which, pcs: (&[Vec<f64>], &[Vec<f64>]), labels: &[usize], size: &str) -> [Claim; 2] {
+    let (code, label, code_assigned, feature_assigned): (_, _, &[usize], &[usize]) = match which {
+        Which::GraspPosition => (
+            "Cs(0)",
+            "grasping position",
+            &table_3_3::CS0_GRASPING_POSITION,
+            &table_3_3::FEATURES_GRASPING_POSITION,
+        ),
+        Which::GraspState => {
+            ("Ce(0)", "grasping state", &table_3_3::CE0_GRASPING_STATE, &table_3_3::FEATURES_GRASPING_STATE)
+        }
+    };
+    [
+        table_3_3_row((code, label), pcs.0, labels, code_assigned, size),
+        table_3_3_row(("the image features", label), pcs.1, labels, feature_assigned, size),
+    ]
 }
 
 /// |Spearman ρ| of the grasping position `touch` with each component's scores `pcs`, 0 for a
@@ -475,6 +501,7 @@ impl Experiment for Fig3_7 {
 mod tests {
     use super::super::ch3_common::cluster_claim;
     use super::super::ch3_common::fixtures::{nothing, two_clusters};
+    use super::super::ch3_common::label_evidence;
     use super::*;
     use crate::reproduce::Verdict;
 
@@ -626,6 +653,56 @@ mod tests {
         let short = |c: &[f64]| c[..10].to_vec();
         let e = ordering_evidence(&[short(&pc1), short(&a), short(&b)], &touch[..10]);
         assert_eq!(verdict(&e), Verdict::Inconclusive, "{e:?}");
+    }
+
+    #[test]
+    fn the_components_carry_the_labels_table_3_3_gives_them() {
+        use super::super::ch3_common::table_3_3_row;
+        // Twelve motions, six per grasping state; `a`, `b` carry nothing (η² 0.005 and 5e-5).
+        let labels = [vec![0; 6], vec![1; 6]].concat();
+        let (_, [a, b]) = twelve_positions();
+        let carry = |scale: f64, noise: &[f64]| -> Vec<f64> {
+            labels.iter().zip(noise).map(|(&l, x)| scale * l as f64 + 0.5 * x).collect()
+        };
+        let row = |pcs: &[Vec<f64>], assigned: &[usize]| {
+            table_3_3_row(("Ce(0)", "grasping state"), pcs, &labels, assigned, "quick")
+        };
+        // PC1 carries the state: reproduced (no relabelling does as well, p = 1 / 2001).
+        let r = row(&[carry(3.0, &a), a.clone(), b.clone()], &[0]);
+        assert_eq!(r.verdict, Verdict::Reproduced, "{}", r.test);
+        assert_eq!(r.claim, "Table 3.3: PC1 of Ce(0) carries the grasping state");
+        assert!(
+            r.ours.starts_with("one-way ANOVA F of the grasping state, largest first: PC1 "),
+            "{}",
+            r.ours
+        );
+        // PC1 and PC2 the table's, PC3 not: PC2 has only the third largest F, yet only one
+        // component the table does not name (PC3) beats it: reproduced.
+        let pcs = [carry(4.0, &a), carry(1.5, &b), carry(4.0, &b), a.clone(), b.clone()];
+        let r = row(&pcs, &[0, 1]);
+        assert_eq!(r.verdict, Verdict::Reproduced, "{}", r.test);
+        assert!(r.ours.contains("largest first: PC1") && r.ours.contains(", PC2 "), "{}", r.ours);
+        // A looser PC1 (η² 0.30, F 4.23, scipy.stats.f_oneway p = 0.067): 40,000 numpy
+        // relabellings give p = 0.079, babble's 2000 the same within Monte-Carlo error: partly.
+        let loose = vec![0.1, 0.5, -0.3, 0.8, 0.2, 0.4, 0.6, 0.9, 0.3, 1.0, 0.5, 0.7];
+        let e = label_evidence(&[loose, a.clone(), b.clone()], &labels, &[0], 0);
+        assert!(e.effect > 0.25 && (0.05..0.10).contains(&e.p), "{e:?}");
+        assert_eq!(verdict(&e), Verdict::Partly);
+        // The state lies in PC2 and PC3, not in the table's PC1: not reproduced.
+        let r = row(&[a.clone(), carry(3.0, &a), carry(3.0, &b), b.clone()], &[0]);
+        assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
+        // The weakest assignment decides: PC1 carries the state, the table's PC2 does not.
+        let r = row(&[carry(3.0, &a), a.clone(), b.clone()], &[0, 1]);
+        assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
+        assert!(
+            r.test.contains("F of PC1") && r.test.contains("; label permutation (F of PC2)"),
+            "{}",
+            r.test
+        );
+        // One motion in a class: inconclusive.
+        let one = [vec![0; 11], vec![1]].concat();
+        let r = table_3_3_row(("Ce(0)", "grasping state"), &[a.clone(), b.clone()], &one, &[0], "quick");
+        assert_eq!(r.verdict, Verdict::Inconclusive, "{}", r.test);
     }
 
     fn state_row((z, labels, trained): (Vec<[f64; 2]>, Vec<usize>, Vec<bool>)) -> Claim {

@@ -16,7 +16,9 @@
 //!   chance, for the trained and for the untrained tools
 //!   ([`super::ch3_common::cluster_claim_by_group`]); and the failed motions blur the clusters:
 //!   with the PCA and the centroids of all motions, Ce(0) hits more often on the successful
-//!   motions than on the failed ones (Fisher).
+//!   motions than on the failed ones (Fisher); and, per representation, the components that
+//!   Table 3.3 gives the tool function carry it, `Ce(0)`'s PC3 and PC4 and the features' PC8 and
+//!   PC9, on every motion ([`super::ch3_common::table_3_3_row`]).
 //! * `fig3.11`: the centre of gravity of each tool's `Ce(0)` (mean over the same motions), a
 //!   PCA of the seven centres, plotted PC3-PC4 with the tools named. The thesis reads T at
 //!   large PC3 / small PC4, I opposite, and C (a small protrusion) on I's side; the claim
@@ -39,8 +41,9 @@ use crate::stats::{compare_rates, label_permutation_test};
 use crate::toolbody::{Pipeline, TargetImage};
 
 use super::ch3_common::{
-    Scatter, cell_tool, chance, cluster_claim_by_group, component, FeaturesBar, nearest_centroid_accuracy,
-    nearest_centroid_hits, pca_scores, pick, project, relative, scatter, smallest_class, tool_cells,
+    FeaturesBar, Scatter, cell_tool, chance, cluster_claim_by_group, component, nearest_centroid_accuracy,
+    nearest_centroid_hits, pca_scores, pick, project, relative, scatter, score_columns, smallest_class,
+    table_3_3, table_3_3_row, tool_cells,
 };
 use super::fig3_12::config;
 use crate::toolbody::is_trained;
@@ -184,9 +187,19 @@ fn reduce_fig3_9(results: &[(Cell, Value)], dir: &Path, quick: bool) -> Result<R
     let mut figures = plots(dir, "fig3_9a_ce0", "Fig. 3.9a: Ce(0) PC3-PC4", &zc, &labels, &pts)?;
     figures.extend(plots(dir, "fig3_9b_features", "Fig. 3.9b: AE features PC8-PC9", &zf, &labels, &pts)?);
     let size = if quick { "quick" } else { "full" };
+    let ce_pcs = score_columns(&pts.iter().map(|p| p.ce0.clone()).collect::<Vec<_>>())?;
+    let feature_pcs = score_columns(&pts.iter().map(|p| p.features.clone()).collect::<Vec<_>>())?;
     let claims = vec![
         function_row(&pts, (&zc, &zf), &labels, (ca, fa), size),
         blur_row(&zc, &labels, &success, ca, size),
+        table_3_3_row(("Ce(0)", "tool function"), &ce_pcs, &labels, &table_3_3::CE0_TOOL_FUNCTION, size),
+        table_3_3_row(
+            ("the image features", "tool function"),
+            &feature_pcs,
+            &labels,
+            &table_3_3::FEATURES_TOOL_FUNCTION,
+            size,
+        ),
     ];
     Ok(Reduced { claims, figures: figures.iter().map(|f| relative(dir, f)).collect(), ..Reduced::default() })
 }
@@ -688,6 +701,40 @@ mod tests {
             (ToolKind::L, vec![[10.0, 0.0]; 6], vec![1; 6], false),
         ]);
         assert_eq!(r.verdict, Verdict::Inconclusive, "{}", r.test);
+    }
+
+    /// `dims` component columns of 16 motions (8 swings, 8 pulls): the pull in `carrying`, none
+    /// elsewhere (a fixed pattern of motion index only).
+    fn components(dims: usize, carrying: &[usize]) -> (Vec<Vec<f64>>, Vec<usize>) {
+        let labels: Vec<usize> = (0..16).map(|k| k / 8).collect();
+        let noise = |k: usize, c: usize| ((k * 7 + c * 3) % 5) as f64 - 2.0;
+        let pcs = (0..dims)
+            .map(|c| {
+                let pull = if carrying.contains(&c) { 5.0 } else { 0.0 };
+                labels.iter().enumerate().map(|(k, &l)| pull * l as f64 + noise(k, c)).collect()
+            })
+            .collect();
+        (pcs, labels)
+    }
+
+    #[test]
+    fn ce0s_pc3_and_pc4_and_the_features_pc8_and_pc9_carry_the_tool_function() {
+        use super::super::ch3_common::table_3_3::{CE0_TOOL_FUNCTION, FEATURES_TOOL_FUNCTION};
+        let row = |what: &str, (pcs, labels): (Vec<Vec<f64>>, Vec<usize>), assigned: &[usize]| {
+            table_3_3_row((what, "tool function"), &pcs, &labels, assigned, "quick")
+        };
+        let r = row("Ce(0)", components(5, &[2, 3]), &CE0_TOOL_FUNCTION);
+        assert_eq!(r.verdict, Verdict::Reproduced, "{}", r.test);
+        assert_eq!(r.claim, "Table 3.3: PC3 and PC4 of Ce(0) carry the tool function");
+        // The function in PC1 and PC2 instead: not reproduced.
+        let r = row("Ce(0)", components(5, &[0, 1]), &CE0_TOOL_FUNCTION);
+        assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
+        let r = row("the image features", components(15, &[7, 8]), &FEATURES_TOOL_FUNCTION);
+        assert_eq!(r.verdict, Verdict::Reproduced, "{}", r.test);
+        // PC8 carries it, but so do PC1 and PC2, which the table does not name, and PC9 carries
+        // nothing: not reproduced.
+        let r = row("the image features", components(15, &[0, 1, 7]), &FEATURES_TOOL_FUNCTION);
+        assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
     }
 
     #[test]
