@@ -23,7 +23,9 @@ crates/babble-lab/src/stats.rs read with include_str!:
   200,000 resamples (its Monte-Carlo error is far below the test's tolerance);
 - `spearman`: scipy.stats.spearmanr (two-sided, the t approximation), rho and p; one case has
   the ties of Figure 3.5's grasping positions (touch 0..3);
-- `anova`: scipy.stats.f_oneway on the groups of `values` by `labels`, F and p.
+- `anova`: scipy.stats.f_oneway on the groups of `values` by `labels`, F and p;
+- `bootstrap_items`: scipy.stats.bootstrap of the mean of one sample, percentile method, 95 %,
+  200,000 resamples.
 """
 import itertools
 import json
@@ -92,6 +94,10 @@ ANOVA = {
     "weak_three": ([2.0, -1.0, 0.0, 1.0, -2.0, 0.5, -0.5, 1.5, -1.5], [0, 1, 2, 0, 1, 2, 0, 1, 2]),
 }
 
+BOOTSTRAP_ITEMS = {
+    "mean": [0.42, 0.13, 0.35, 0.61, 0.08, 0.27, 0.55, 0.31, 0.19, 0.47, 0.38, 0.24],
+}
+
 
 def censored(times, events):
     t = np.asarray(times)
@@ -111,7 +117,7 @@ def accuracy(labels, clusters):
 
 
 def main():
-    out = {"scipy": scipy.__version__, "kaplan_meier": {}, "logrank": {}, "fisher": [], "mcnemar": [], "permutation": {}, "label_permutation": {}, "bootstrap": {}, "spearman": {}, "anova": {}}
+    out = {"scipy": scipy.__version__, "kaplan_meier": {}, "logrank": {}, "fisher": [], "mcnemar": [], "permutation": {}, "label_permutation": {}, "bootstrap": {}, "spearman": {}, "anova": {}, "bootstrap_items": {}}
     for name, (a, b) in SURVIVAL.items():
         out["kaplan_meier"][name + "_a"] = km(*a)
         out["kaplan_meier"][name + "_b"] = km(*b)
@@ -142,6 +148,9 @@ def main():
         groups = [[v for v, l in zip(values, labels) if l == g] for g in sorted(set(labels))]
         r = stats.f_oneway(*groups)
         out["anova"][name] = {"values": values, "labels": labels, "f": float(r.statistic), "p": float(r.pvalue)}
+    for name, x in BOOTSTRAP_ITEMS.items():
+        r = stats.bootstrap((x,), np.mean, method="percentile", n_resamples=200000, confidence_level=0.95, rng=np.random.default_rng(21))
+        out["bootstrap_items"][name] = {"x": x, "estimate": float(np.mean(x)), "low": float(r.confidence_interval.low), "high": float(r.confidence_interval.high)}
     os.makedirs(os.path.dirname(OUT), exist_ok=True)
     with open(OUT, "w") as f:
         json.dump(out, f, indent=1)

@@ -35,7 +35,9 @@
 //! a fixed seed; a reduction `1 - mean(a) / mean(b)` gets a percentile-bootstrap interval.
 //! Spearman's rank correlation (Pearson's `r` of the tie-averaged ranks, p by Student's t on
 //! `n - 2` degrees of freedom) scores an ordering, as `scipy.stats.spearmanr`; the one-way
-//! ANOVA F (`scipy.stats.f_oneway`) how much of a component a label explains.
+//! ANOVA F (`scipy.stats.f_oneway`) how much of a component a label explains; a statistic that
+//! refits a model on resampled items (a PCA's contribution ratios) gets a percentile-bootstrap
+//! interval and p over the items.
 //! `tools/stats_reference.py` computes the scipy values the tests compare with
 //! (`crates/babble-lab/tests/data/stats_reference.json`).
 
@@ -543,6 +545,62 @@ pub fn bootstrap_two_sample(
     })
 }
 
+/// A percentile-bootstrap interval with the bootstrap's p of "the statistic is 0"
+/// ([`bootstrap_items`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BootstrapTest {
+    /// The statistic on the data and its percentile interval.
+    pub interval: Interval,
+    /// `min(1, 2 min(#{s* <= 0}, #{s* >= 0}) / B)` over the `B` finite resampled values `s*`:
+    /// below `1 - c` when the percentile interval of confidence `c` excludes 0 (up to one
+    /// resample), so p < 0.05 and p < 0.10 are the 95 % and 90 % intervals excluding 0.
+    pub p: f64,
+    /// `B`, the resamples whose statistic was finite.
+    pub resamples: usize,
+}
+
+/// Percentile bootstrap (`confidence`, e.g. 0.95) of a statistic of `n` items resampled together
+/// with replacement: `statistic` gets the item indices of one resample (`0..n` for the data),
+/// `resamples` times by `ChaCha8Rng::seed_from_u64(seed)` (`scipy.stats.bootstrap(method=
+/// "percentile")` of one sample, for a statistic that refits a model on the rows, e.g. a PCA).
+/// Non-finite resampled values are left out. `None` when `n` or `resamples` is 0 or no
+/// resampled value is finite.
+pub fn bootstrap_items(
+    n: usize,
+    statistic: impl Fn(&[usize]) -> f64,
+    (resamples, confidence, seed): (usize, f64, u64),
+) -> Option<BootstrapTest> {
+    use rand::{RngExt, SeedableRng};
+    if n == 0 || resamples == 0 {
+        return None;
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut stats: Vec<f64> = (0..resamples)
+        .map(|_| {
+            let idx: Vec<usize> = (0..n).map(|_| rng.random_range(0..n)).collect();
+            statistic(&idx)
+        })
+        .filter(|s| s.is_finite())
+        .collect();
+    if stats.is_empty() {
+        return None;
+    }
+    stats.sort_by(f64::total_cmp);
+    let tail = 0.5 * (1.0 - confidence);
+    let b = stats.len();
+    let (below, above) =
+        (stats.iter().filter(|&&s| s <= 0.0).count(), stats.iter().filter(|&&s| s >= 0.0).count());
+    Some(BootstrapTest {
+        interval: Interval {
+            estimate: statistic(&(0..n).collect::<Vec<_>>()),
+            low: quantile_sorted(&stats, tail),
+            high: quantile_sorted(&stats, 1.0 - tail),
+        },
+        p: (2.0 * below.min(above) as f64 / b as f64).min(1.0),
+        resamples: b,
+    })
+}
+
 /// Two groups' iterations to success, failures censored at the cap, compared the ways a
 /// censored measurement allows ([`compare_censored`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -896,6 +954,30 @@ mod tests {
         assert!((t.p - exact).abs() < mc_tolerance(exact, 20_000), "{} vs exact {exact}", t.p);
         assert_eq!(t, label_permutation_test(&labels, 20_000, 3, accuracy).unwrap(), "same seed, same bits");
         assert_ne!(t.p, label_permutation_test(&labels, 20_000, 4, accuracy).unwrap().p, "the seed matters");
+    }
+
+    #[test]
+    fn item_bootstrap_agrees_with_scipy_percentile_within_monte_carlo_error() {
+        let r = reference();
+        let case = &r["bootstrap_items"]["mean"];
+        let x = floats(&case["x"]);
+        let mean_of = |idx: &[usize]| mean(&idx.iter().map(|&i| x[i]).collect::<Vec<_>>());
+        let b = bootstrap_items(x.len(), mean_of, (20_000, 0.95, 5)).unwrap();
+        assert!(close(b.interval.estimate, case["estimate"].as_f64().unwrap(), 1e-12));
+        // The 2.5 % and 97.5 % quantiles of 20,000 draws: Monte-Carlo error ~0.001 here.
+        assert!((b.interval.low - case["low"].as_f64().unwrap()).abs() < 0.01, "{b:?}");
+        assert!((b.interval.high - case["high"].as_f64().unwrap()).abs() < 0.01, "{b:?}");
+        assert_eq!(b.resamples, 20_000);
+        assert_eq!(b, bootstrap_items(x.len(), mean_of, (20_000, 0.95, 5)).unwrap(), "same seed, same bits");
+        // p against the intervals: the 95 % interval excludes 0 here, p < 0.05; shifted so that
+        // 0 lies inside the 90 % interval, p > 0.10.
+        assert!(b.interval.low > 0.0 && b.p < 0.05, "{b:?}");
+        let shift = b.interval.low + 0.3 * (b.interval.estimate - b.interval.low);
+        let shifted =
+            bootstrap_items(x.len(), |idx: &[usize]| mean_of(idx) - shift, (20_000, 0.90, 5)).unwrap();
+        assert!(shifted.interval.low < 0.0 && shifted.p > 0.10, "{shifted:?}");
+        assert!(bootstrap_items(0, mean_of, (10, 0.95, 5)).is_none());
+        assert!(bootstrap_items(3, |_: &[usize]| f64::NAN, (10, 0.95, 5)).is_none(), "no finite value");
     }
 
     #[test]

@@ -375,6 +375,14 @@ pub(crate) fn pca_scores(rows: &[Vec<f64>]) -> Result<(Matrix, Vec<f64>)> {
     Ok((z, pca.contribution_ratios().to_vec()))
 }
 
+/// The contribution ratios of a PCA fitted on `rows` (PC1 first).
+pub(crate) fn contribution_ratios(rows: &[Vec<f64>]) -> Result<Vec<f64>> {
+    let d = rows.first().map_or(0, Vec::len);
+    let m =
+        Matrix::from_vec(rows.len(), d, rows.concat()).ok_or_else(|| Error::data("pca", "ragged codes"))?;
+    Ok(Pca::fit(&m)?.contribution_ratios())
+}
+
 /// Every component's scores of a PCA fitted on `rows`, one column per component (PC1 first).
 pub(crate) fn score_columns(rows: &[Vec<f64>]) -> Result<Vec<Vec<f64>>> {
     let (z, _) = pca_scores(rows)?;

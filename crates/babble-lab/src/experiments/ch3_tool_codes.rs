@@ -18,7 +18,10 @@
 //!   with the PCA and the centroids of all motions, Ce(0) hits more often on the successful
 //!   motions than on the failed ones (Fisher); and, per representation, the components that
 //!   Table 3.3 gives the tool function carry it, `Ce(0)`'s PC3 and PC4 and the features' PC8 and
-//!   PC9, on every motion ([`super::ch3_common::table_3_3_row`]).
+//!   PC9, on every motion ([`super::ch3_common::table_3_3_row`]). Of the features (Figure
+//!   3.9-(b)): their PC8-PC9 separate the functions beyond chance over every motion, failed ones
+//!   included (label permutation); and their PC8 + PC9 contribution ratio is below `Ce(0)`'s
+//!   PC3 + PC4 (a bootstrap over motions refitting both PCAs).
 //! * `fig3.11`: the centre of gravity of each tool's `Ce(0)` (mean over the same motions), a
 //!   PCA of the seven centres, plotted PC3-PC4 with the tools named. The thesis reads T at
 //!   large PC3 / small PC4, I opposite, and C (a small protrusion) on I's side; the claim
@@ -37,13 +40,13 @@ use crate::reproduce::{
     Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, to_result,
     typed_results,
 };
-use crate::stats::{compare_rates, label_permutation_test};
+use crate::stats::{bootstrap_items, compare_rates, label_permutation_test};
 use crate::toolbody::{Pipeline, TargetImage};
 
 use super::ch3_common::{
-    FeaturesBar, Scatter, cell_tool, chance, cluster_claim_by_group, component, nearest_centroid_accuracy,
-    nearest_centroid_hits, pca_scores, pick, project, relative, scatter, score_columns, smallest_class,
-    table_3_3, table_3_3_row, tool_cells,
+    FeaturesBar, Scatter, cell_tool, chance, chance_evidence, cluster_claim_by_group, component,
+    contribution_ratios, nearest_centroid_accuracy, nearest_centroid_hits, pca_scores, pick, project,
+    relative, scatter, score_columns, smallest_class, table_3_3, table_3_3_row, tool_cells,
 };
 use super::fig3_12::config;
 use crate::toolbody::is_trained;
@@ -200,6 +203,8 @@ fn reduce_fig3_9(results: &[(Cell, Value)], dir: &Path, quick: bool) -> Result<R
             &table_3_3::FEATURES_TOOL_FUNCTION,
             size,
         ),
+        features_all_row(&zf, &labels, size),
+        contribution_row(&pts, (rc, rf), size),
     ];
     Ok(Reduced { claims, figures: figures.iter().map(|f| relative(dir, f)).collect(), ..Reduced::default() })
 }
@@ -300,6 +305,96 @@ pub(crate) fn failure_blur_evidence(zc: &[[f64; 2]], labels: &[usize], success: 
         r.fisher.p,
         QUALITATIVE_ALPHA,
         r.n.min(smallest_class(labels)),
+    )
+}
+
+/// Figure 3.9-(b)-left (audit M13): the features' PC8-PC9 points `zf` of every motion, failed
+/// ones included, by [`chance_evidence`].
+fn features_all_row(zf: &[[f64; 2]], labels: &[usize], size: &str) -> Claim {
+    Claim::scored(
+        "the image features' PC8-PC9 almost cluster pulling against swinging, failed motions included".into(),
+        "Fig. 3.9b-left: the pull and swing clusters are almost formed even with the failed motions; the \
+         features represent the motion and ignore the object (§3.4.4)"
+            .into(),
+        format!(
+            "features' PC8-PC9 nearest-centroid accuracy over all {} motions: {} (chance {}) [{size}]",
+            labels.len(),
+            pct(nearest_centroid_accuracy(zf, labels)),
+            pct(chance(labels))
+        ),
+        &chance_evidence(zf, labels, "label permutation (features vs chance)"),
+        "the features' PC8-PC9 nearest-centroid accuracy over every motion, failed ones included, beats chance \
+         (label permutation)",
+    )
+}
+
+/// Resamples of Figure 3.9's contribution bootstrap. Each refits both PCAs: at the full size (448
+/// motions, 5 + 15 dimensions) the 2000 took 0.3-0.4 s (release build, both cores busy).
+pub(crate) const CONTRIBUTION_RESAMPLES: usize = 2000;
+/// Seed of Figure 3.9's contribution bootstrap.
+const CONTRIBUTION_SEED: u64 = 39;
+
+/// `Ce(0)`'s PC3 + PC4 contribution ratio minus the features' PC8 + PC9, both PCAs fitted on
+/// the motions `idx` (NaN where a PCA cannot be fitted).
+fn contribution_gap(ce0: &[Vec<f64>], features: &[Vec<f64>], idx: &[usize]) -> f64 {
+    let share = |rows: &[Vec<f64>], pcs: [usize; 2]| {
+        let picked: Vec<Vec<f64>> = idx.iter().map(|&i| rows[i].clone()).collect();
+        contribution_ratios(&picked)
+            .map_or(f64::NAN, |r| pcs.iter().map(|&c| r.get(c).copied().unwrap_or(0.0)).sum())
+    };
+    share(ce0, CE_PCS) - share(features, FEATURE_PCS)
+}
+
+/// Figure 3.9's contribution ratios (audit M13; §3.4.4: "the contribution ratios of the DNN are
+/// comparatively smaller than those of the body model module"): the effect is
+/// [`contribution_gap`] on every motion (positive: the thesis's direction), with its percentile
+/// bootstrap over motions ([`bootstrap_items`]: 95 % interval and p, both PCAs refitted on each
+/// resample, fixed seed); `n` the motions. The percentile interval of these eigenvalue shares
+/// leans to the thesis's side: on synthetic scenes of 56 and of 448 motions the estimate sat
+/// only a third of the way up its interval.
+pub(crate) fn contribution_evidence(ce0: &[Vec<f64>], features: &[Vec<f64>]) -> Evidence {
+    let n = ce0.len().min(features.len());
+    let all: Vec<usize> = (0..n).collect();
+    let b = bootstrap_items(
+        n,
+        |idx| contribution_gap(ce0, features, idx),
+        (CONTRIBUTION_RESAMPLES, 0.95, CONTRIBUTION_SEED),
+    );
+    Evidence::new(
+        contribution_gap(ce0, features, &all),
+        0.0,
+        "bootstrap over motions (PCAs refitted)",
+        b.map_or(f64::NAN, |b| b.p),
+        QUALITATIVE_ALPHA,
+        n,
+    )
+    .with_ci(b.map(|b| b.interval))
+}
+
+/// The row of [`contribution_evidence`]; `(rc, rf)` are the plotted components' ratios of every
+/// motion (Ce(0)'s PC3, PC4; the features' PC8, PC9), for "ours".
+fn contribution_row(pts: &[FunctionPoint], (rc, rf): ([f64; 2], [f64; 2]), size: &str) -> Claim {
+    let ce0: Vec<Vec<f64>> = pts.iter().map(|p| p.ce0.clone()).collect();
+    let features: Vec<Vec<f64>> = pts.iter().map(|p| p.features.clone()).collect();
+    let pc = |x: f64| format!("{:.1} %", 100.0 * x);
+    Claim::scored(
+        "the image features' contribution ratios (PC8, PC9) are smaller than Ce(0)'s (PC3, PC4)".into(),
+        "Fig. 3.9: the contribution ratios of the DNN are comparatively smaller than those of the body model \
+         module (§3.4.4)"
+            .into(),
+        format!(
+            "contribution ratios: Ce(0) PC3 {} + PC4 {} = {}, features PC8 {} + PC9 {} = {} [{size}]",
+            pc(rc[0]),
+            pc(rc[1]),
+            pc(rc[0] + rc[1]),
+            pc(rf[0]),
+            pc(rf[1]),
+            pc(rf[0] + rf[1])
+        ),
+        &contribution_evidence(&ce0, &features),
+        "Ce(0)'s PC3 + PC4 contribution ratio exceeds the features' PC8 + PC9 (percentile bootstrap over \
+         motions refitting both PCAs, fixed seed; p is twice the share of resamples on the far side of 0, so \
+         p < 0.05 and p < 0.10 are the 95 % and 90 % intervals excluding 0)",
     )
 }
 
@@ -735,6 +830,67 @@ mod tests {
         // nothing: not reproduced.
         let r = row("the image features", components(15, &[0, 1, 7]), &FEATURES_TOOL_FUNCTION);
         assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
+    }
+
+    #[test]
+    fn the_features_almost_cluster_pulling_against_swinging_with_the_failed_motions() {
+        use super::super::ch3_common::fixtures::{nothing, two_clusters};
+        let (z, l) = two_clusters(8, 0);
+        let r = features_all_row(&z, &l, "quick");
+        assert_eq!(r.verdict, Verdict::Reproduced, "{}", r.test);
+        assert!(r.ours.contains("all 16 motions: 100 % (chance 50 %)"), "{}", r.ours);
+        // Six swings and six pulls on a line, 10 of 12 hits: 66 of the 924 relabellings do as
+        // well (exact p = 0.071, by enumeration with itertools): partly.
+        let x = [0.0, 1.0, 0.0, 4.0, 5.0, 2.0, 5.0, 7.0, 5.0, 7.0, 8.0, 4.0];
+        let z: Vec<[f64; 2]> = x.iter().map(|&v| [v, 0.0]).collect();
+        let l = [vec![0; 6], vec![1; 6]].concat();
+        let e = chance_evidence(&z, &l, "label permutation");
+        assert!((e.p - 0.0714).abs() < 0.02, "{e:?}");
+        assert_eq!(features_all_row(&z, &l, "quick").verdict, Verdict::Partly);
+        // Features that carry nothing: not reproduced.
+        let r = features_all_row(&nothing(16), &[vec![0; 8], vec![1; 8]].concat(), "quick");
+        assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
+        // One pull: inconclusive.
+        let (z, _) = two_clusters(8, 0);
+        let r = features_all_row(&z[..9], &[vec![0; 8], vec![1]].concat(), "quick");
+        assert_eq!(r.verdict, Verdict::Inconclusive, "{}", r.test);
+    }
+
+    /// `n` rows of independent normal values with standard deviations `sd` (seeded).
+    fn normal_rows(n: usize, sd: &[f64], seed: u64) -> Vec<Vec<f64>> {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, StandardNormal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        (0..n)
+            .map(|_| {
+                sd.iter()
+                    .map(|s| {
+                        let x: f64 = StandardNormal.sample(&mut rng);
+                        s * x
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_features_contribution_ratios_are_smaller_than_ce0s() {
+        // 56 motions (the quick size); features with 15 equal variances (PC8 + PC9 about 2/15),
+        // Ce(0) with standard deviations 2, 1.5, a, a, 0.3: PC3 + PC4 = 2a² / (6.34 + 2a²), equal
+        // to 2/15 at a = 0.70. The p values are babble's bootstrap (2000 resamples, seed 39).
+        let features = normal_rows(56, &[1.0; 15], 4);
+        let e = |a: f64| contribution_evidence(&normal_rows(56, &[2.0, 1.5, a, a, 0.3], 3), &features);
+        let r = e(0.92);
+        assert!(r.effect > 0.05 && r.p < 0.01 && r.ci.is_some_and(|c| c.low > 0.0), "{r:?}");
+        assert_eq!(verdict(&r), Verdict::Reproduced);
+        let r = e(0.84);
+        assert!((0.05..0.10).contains(&r.p) && r.ci.is_some_and(|c| c.low < 0.0), "{r:?}");
+        assert_eq!(verdict(&r), Verdict::Partly, "the 90 % interval excludes 0, the 95 % does not");
+        let r = e(0.70);
+        assert!(r.effect < 0.0, "{r:?}");
+        assert_eq!(verdict(&r), Verdict::NotReproduced);
+        let r = contribution_evidence(&normal_rows(1, &[1.0; 5], 3), &normal_rows(1, &[1.0; 15], 4));
+        assert_eq!(verdict(&r), Verdict::Inconclusive, "one motion: {r:?}");
     }
 
     #[test]
