@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use babble_table::ToolKind;
 use babble_table::protocol::Finish;
+use babble_table::tools::SHAFT_WIDTH;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
@@ -118,10 +119,10 @@ impl ToolRates {
     }
 }
 
-/// Whether `tool` has a protrusion on the left (babble-table's tools: T, reverse L, J, C do;
-/// I and L do not).
+/// Whether `tool` has a protrusion on the left: a rectangle of babble-table's geometry reaching
+/// left of the shaft (T, reverse L, J and C do; I, L and |-, whose bar points right, do not).
 fn left_protrusion(tool: ToolKind) -> bool {
-    !matches!(tool, ToolKind::I | ToolKind::L | ToolKind::Hand)
+    tool.rects().iter().any(|r| r.center[0] - r.half[0] < -0.5 * SHAFT_WIDTH - 1e-9)
 }
 
 /// The motions of `tools` matching `keep`, pulls and/or swings, as outcomes.
@@ -130,8 +131,8 @@ fn pooled(rates: &[ToolRates], keep: impl Fn(ToolKind) -> bool, finishes: &[bool
     kept.flat_map(|r| finishes.iter().flat_map(move |&p| r.outcomes(p))).collect()
 }
 
-/// §3.4.4: tools with a protrusion on the left succeed more often than I and L (pulls and
-/// swings pooled; Fisher).
+/// §3.4.4: tools with a protrusion on the left succeed more often than those without one (I,
+/// L, |-; pulls and swings pooled; Fisher).
 fn protrusion_claim(rates: &[ToolRates]) -> Claim {
     let cmp = compare_rates(
         &pooled(rates, left_protrusion, &[true, false]),
@@ -143,16 +144,18 @@ fn protrusion_claim(rates: &[ToolRates]) -> Claim {
         .map(|r| format!("{} {:.0}/{:.0}", r.tool.name(), 100.0 * r.pull, 100.0 * r.swing))
         .collect();
     Claim::scored(
-        "tools with a protrusion on the left move the object more often than the I and L tools".into(),
-        "success higher for tools with a left protrusion than without (I, L) (§3.4.4, Fig. 3.10)".into(),
+        "tools with a protrusion on the left move the object more often than those without one (I, L, |-)"
+            .into(),
+        "success higher for tools with a left protrusion than without, such as I and L (§3.4.4, Fig. 3.10)"
+            .into(),
         format!(
-            "pull/swing %: {}; left protrusion {:.0} % vs I and L {:.0} % (pulls and swings pooled)",
+            "pull/swing %: {}; left protrusion {:.0} % vs I, L and |- {:.0} % (pulls and swings pooled)",
             per.join(", "),
             100.0 * cmp.rates.0,
             100.0 * cmp.rates.1
         ),
         &e,
-        "the left-protrusion tools' success rate is above I's and L's",
+        "the left-protrusion tools' success rate is above that of the tools without one (I, L, |-)",
     )
 }
 
@@ -175,4 +178,15 @@ fn c_pulls_claim(rates: &[ToolRates]) -> Claim {
         &e,
         "C's pulling success rate is above the other tools' pooled",
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tools_with_a_left_protrusion_are_t_reverse_l_j_and_c() {
+        let left: Vec<ToolKind> = ToolKind::ALL.into_iter().filter(|&t| left_protrusion(t)).collect();
+        assert_eq!(left, [ToolKind::T, ToolKind::ReverseL, ToolKind::J, ToolKind::C]);
+    }
 }
