@@ -4,6 +4,10 @@
 //! Success is "the object came toward the robot": `y_initial − y_final ≥ 0.04` m (babble-table's
 //! `toward_threshold`, §3.3.3 "pull the object toward itself"). The same recordings feed the
 //! chapter-3 pipeline (cached per tool).
+//!
+//! Rows: the tools with a protrusion on the left (T, reverse L, J, C) move the object more often
+//! than those without one (I, L, |-), pulls and swings pooled; the protrusion is required to
+//! pull ([`pull_needs_protrusion_verdict`]); the longer C tool pulls best.
 
 use std::path::{Path, PathBuf};
 
@@ -17,7 +21,8 @@ use crate::error::Result;
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{
-    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, typed_results,
+    Cell, Claim, Context, Evidence, Experiment, MIN_PER_GROUP, PARTLY_P, QUALITATIVE_ALPHA, Reduced,
+    Settings, Verdict, typed_results, verdict,
 };
 use crate::stats::{compare_rates, outcomes_from_rate};
 use crate::toolbody::Pipeline;
@@ -86,7 +91,8 @@ impl Experiment for Fig3_10 {
         };
         let [_, png] = bar_plot(&dir.join("fig3_10"), &plot)?;
         let rates: Vec<ToolRates> = typed.into_iter().map(|(_, r)| r).collect();
-        let claims = vec![protrusion_claim(&rates), c_pulls_claim(&rates)];
+        let claims =
+            vec![protrusion_claim(&rates), pull_needs_protrusion_claim(&rates), c_pulls_claim(&rates)];
         let rel: PathBuf =
             png.strip_prefix(dir.parent().unwrap_or(dir)).map_or_else(|_| png.clone(), Path::to_path_buf);
         Ok(Reduced { claims, figures: vec![rel], ..Reduced::default() })
@@ -159,6 +165,78 @@ fn protrusion_claim(rates: &[ToolRates]) -> Claim {
     )
 }
 
+/// Pull success rate at or below which a tool "cannot" pull (babble's reading of "required",
+/// audit M14: the thesis gives no number).
+pub(crate) const REQUIRED_MAX_RATE: f64 = 0.10;
+
+/// §3.4.4's "the protrusion on the left side is required to perform the pulling function
+/// successfully" (audit M14-b): the left-protrusion tools' pull success rate minus that of the
+/// tools without one (I, L, |-), Fisher's exact test, `n` the smaller group's pulls.
+pub(crate) fn pull_needs_protrusion_evidence(rates: &[ToolRates]) -> Evidence {
+    let cmp = compare_rates(
+        &pooled(rates, left_protrusion, &[true]),
+        &pooled(rates, |t| !left_protrusion(t), &[true]),
+    );
+    Evidence::new(
+        cmp.difference,
+        0.0,
+        "Fisher (pulls, with vs without)",
+        cmp.fisher.p,
+        QUALITATIVE_ALPHA,
+        cmp.n,
+    )
+}
+
+/// The verdict of [`pull_needs_protrusion_evidence`] by the one rule, and "reproduced" only when
+/// every tool without a left protrusion pulls successfully in at most [`REQUIRED_MAX_RATE`] of its
+/// pulls (without the protrusion, pulling fails), else at most partly.
+pub(crate) fn pull_needs_protrusion_verdict(rates: &[ToolRates]) -> Verdict {
+    let v = verdict(&pull_needs_protrusion_evidence(rates));
+    let fails_without =
+        rates.iter().filter(|r| !left_protrusion(r.tool)).all(|r| r.pull <= REQUIRED_MAX_RATE);
+    if v == Verdict::Reproduced && !fails_without { Verdict::Partly } else { v }
+}
+
+fn pull_needs_protrusion_claim(rates: &[ToolRates]) -> Claim {
+    let e = pull_needs_protrusion_evidence(rates);
+    let group = |left: bool| {
+        let kept: Vec<String> = rates
+            .iter()
+            .filter(|r| left_protrusion(r.tool) == left)
+            .map(|r| format!("{} {:.0} %", r.tool.name(), 100.0 * r.pull))
+            .collect();
+        kept.join(", ")
+    };
+    let pulls = |left: bool| pooled(rates, |t| left_protrusion(t) == left, &[true]);
+    let share = |o: &[bool]| 100.0 * o.iter().filter(|&&x| x).count() as f64 / o.len().max(1) as f64;
+    let (with, without) = (pulls(true), pulls(false));
+    Claim {
+        claim: "the protrusion on the left is required to pull the object successfully".into(),
+        thesis: "the protrusion on the left side is required to perform the pulling function successfully \
+                 (§3.4.4, Fig. 3.10)"
+            .into(),
+        ours: format!(
+            "pull success: left protrusion {:.0} % of {} ({}); without {:.0} % of {} ({})",
+            share(&with),
+            with.len(),
+            group(true),
+            share(&without),
+            without.len(),
+            group(false)
+        ),
+        verdict: pull_needs_protrusion_verdict(rates),
+        rule: format!(
+            "reproduced if the left-protrusion tools' pull success rate is above that of the tools without one \
+             (I, L, |-; Fisher p < {QUALITATIVE_ALPHA}) and each tool without one succeeds in at most {:.0} % \
+             of its pulls (babble's reading of \"required\": the thesis gives no number; else at most partly); \
+             partly if in the thesis's direction with p < {PARTLY_P}; not reproduced otherwise; inconclusive \
+             with fewer than {MIN_PER_GROUP} pulls in a group",
+            100.0 * REQUIRED_MAX_RATE
+        ),
+        test: e.summary(),
+    }
+}
+
 /// §3.4.4: the longer C tool suits pulling: its pulls succeed more often than the other
 /// tools' (Fisher).
 fn c_pulls_claim(rates: &[ToolRates]) -> Claim {
@@ -183,6 +261,48 @@ fn c_pulls_claim(rates: &[ToolRates]) -> Claim {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every tool with `motions` pulls (and swings), pulling successfully at `with` if it has a
+    /// left protrusion and at `without` if not.
+    fn tools(with: f64, without: f64, motions: usize) -> Vec<ToolRates> {
+        crate::toolbody::TOOLS
+            .iter()
+            .map(|&tool| ToolRates {
+                tool,
+                swing: 0.5,
+                pull: if left_protrusion(tool) { with } else { without },
+                swing_motions: motions,
+                pull_motions: motions,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_protrusion_on_the_left_is_required_to_pull() {
+        // 64 of 128 pulls with a protrusion, 0 of 96 without: Fisher p = 3.0e-20 (scipy).
+        assert_eq!(pull_needs_protrusion_verdict(&tools(0.5, 0.0, 32)), Verdict::Reproduced);
+        let row = pull_needs_protrusion_claim(&tools(0.5, 0.0, 32));
+        assert!(
+            row.ours.contains("left protrusion 50 % of 128") && row.ours.contains("|- 0 %"),
+            "{}",
+            row.ours
+        );
+        // 76 of 128 against 24 of 96: significant, but I, L and |- pull in 25 % of their pulls:
+        // the protrusion helps, it is not required: partly.
+        let e = pull_needs_protrusion_evidence(&tools(0.6, 0.25, 32));
+        assert!(e.p < 1e-5, "{e:?}");
+        assert_eq!(pull_needs_protrusion_verdict(&tools(0.6, 0.25, 32)), Verdict::Partly);
+        // Two pulls per tool: 4 of 8 against 0 of 6, Fisher p = 0.085 (scipy): partly.
+        let e = pull_needs_protrusion_evidence(&tools(0.5, 0.0, 2));
+        assert!((e.p - 0.08492).abs() < 1e-4, "{e:?}");
+        assert_eq!(pull_needs_protrusion_verdict(&tools(0.5, 0.0, 2)), Verdict::Partly);
+        // Equal rates: not reproduced.
+        assert_eq!(pull_needs_protrusion_verdict(&tools(0.3, 0.3, 32)), Verdict::NotReproduced);
+        // No tool without a protrusion: inconclusive.
+        let with_only: Vec<ToolRates> =
+            tools(0.5, 0.0, 32).into_iter().filter(|r| left_protrusion(r.tool)).collect();
+        assert_eq!(pull_needs_protrusion_verdict(&with_only), Verdict::Inconclusive);
+    }
 
     #[test]
     fn the_tools_with_a_left_protrusion_are_t_reverse_l_j_and_c() {
