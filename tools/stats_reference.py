@@ -25,7 +25,9 @@ crates/babble-lab/src/stats.rs read with include_str!:
   the ties of Figure 3.5's grasping positions (touch 0..3);
 - `anova`: scipy.stats.f_oneway on the groups of `values` by `labels`, F and p;
 - `bootstrap_items`: scipy.stats.bootstrap of the mean of one sample, percentile method, 95 %,
-  200,000 resamples.
+  200,000 resamples;
+- `wilcoxon`: scipy.stats.wilcoxon(x, y, alternative="greater", method="approx"), W+, its z
+  and p (zero differences dropped, no continuity correction).
 """
 import itertools
 import json
@@ -98,6 +100,15 @@ BOOTSTRAP_ITEMS = {
     "mean": [0.42, 0.13, 0.35, 0.61, 0.08, 0.27, 0.55, 0.31, 0.19, 0.47, 0.38, 0.24],
 }
 
+# Paired per-image errors (x, y): the test asks whether x exceeds y.
+WILCOXON = {
+    "larger": ([0.12, 0.30, 0.25, 0.41, 0.18, 0.22, 0.35, 0.28, 0.19, 0.33], [0.10, 0.31, 0.20, 0.30, 0.18, 0.15, 0.36, 0.20, 0.11, 0.25]),
+    # Tied magnitudes and a zero difference.
+    "ties": ([3.0, 5.0, 2.0, 4.0, 6.0, 1.0, 7.0, 5.0, 2.0, 8.0, 4.0, 3.0], [1.0, 6.0, 2.0, 2.0, 5.0, 3.0, 5.0, 4.0, 1.0, 6.0, 5.0, 1.0]),
+    # Mostly smaller: z < 0, p > 1/2.
+    "smaller": ([1.1, 0.4, 0.9, 0.2, 0.7, 0.3, 0.8, 0.5], [1.5, 0.9, 0.8, 0.6, 1.2, 0.35, 1.0, 0.9]),
+}
+
 
 def censored(times, events):
     t = np.asarray(times)
@@ -117,7 +128,7 @@ def accuracy(labels, clusters):
 
 
 def main():
-    out = {"scipy": scipy.__version__, "kaplan_meier": {}, "logrank": {}, "fisher": [], "mcnemar": [], "permutation": {}, "label_permutation": {}, "bootstrap": {}, "spearman": {}, "anova": {}, "bootstrap_items": {}}
+    out = {"scipy": scipy.__version__, "kaplan_meier": {}, "logrank": {}, "fisher": [], "mcnemar": [], "permutation": {}, "label_permutation": {}, "bootstrap": {}, "spearman": {}, "anova": {}, "bootstrap_items": {}, "wilcoxon": {}}
     for name, (a, b) in SURVIVAL.items():
         out["kaplan_meier"][name + "_a"] = km(*a)
         out["kaplan_meier"][name + "_b"] = km(*b)
@@ -151,6 +162,9 @@ def main():
     for name, x in BOOTSTRAP_ITEMS.items():
         r = stats.bootstrap((x,), np.mean, method="percentile", n_resamples=200000, confidence_level=0.95, rng=np.random.default_rng(21))
         out["bootstrap_items"][name] = {"x": x, "estimate": float(np.mean(x)), "low": float(r.confidence_interval.low), "high": float(r.confidence_interval.high)}
+    for name, (x, y) in WILCOXON.items():
+        r = stats.wilcoxon(x, y, alternative="greater", method="approx")
+        out["wilcoxon"][name] = {"x": x, "y": y, "statistic": float(r.statistic), "z": float(r.zstatistic), "p": float(r.pvalue)}
     os.makedirs(os.path.dirname(OUT), exist_ok=True)
     with open(OUT, "w") as f:
         json.dump(out, f, indent=1)

@@ -37,7 +37,8 @@
 //! `n - 2` degrees of freedom) scores an ordering, as `scipy.stats.spearmanr`; the one-way
 //! ANOVA F (`scipy.stats.f_oneway`) how much of a component a label explains; a statistic that
 //! refits a model on resampled items (a PCA's contribution ratios) gets a percentile-bootstrap
-//! interval and p over the items.
+//! interval and p over the items; paired per-image errors go to the one-sided Wilcoxon
+//! signed-rank test (`scipy.stats.wilcoxon`, normal approximation).
 //! `tools/stats_reference.py` computes the scipy values the tests compare with
 //! (`crates/babble-lab/tests/data/stats_reference.json`).
 
@@ -523,19 +524,10 @@ pub fn bootstrap_two_sample(
     statistic: impl Fn(&[f64], &[f64]) -> f64,
     (resamples, confidence, seed): (usize, f64, u64),
 ) -> Option<Interval> {
-    use rand::{RngExt, SeedableRng};
     if a.is_empty() || b.is_empty() || resamples == 0 {
         return None;
     }
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut resample =
-        |xs: &[f64]| -> Vec<f64> { xs.iter().map(|_| xs[rng.random_range(0..xs.len())]).collect() };
-    let mut stats: Vec<f64> = (0..resamples)
-        .map(|_| {
-            let (x, y) = (resample(a), resample(b));
-            statistic(&x, &y)
-        })
-        .collect();
+    let mut stats = two_sample_draws(a, b, &statistic, resamples, seed);
     stats.sort_by(f64::total_cmp);
     let tail = 0.5 * (1.0 - confidence);
     Some(Interval {
@@ -545,15 +537,75 @@ pub fn bootstrap_two_sample(
     })
 }
 
+/// `statistic` of `resamples` pairs of resamples of `a` and `b` (each with replacement on its
+/// own) by `ChaCha8Rng::seed_from_u64(seed)`.
+fn two_sample_draws(
+    a: &[f64],
+    b: &[f64],
+    statistic: impl Fn(&[f64], &[f64]) -> f64,
+    resamples: usize,
+    seed: u64,
+) -> Vec<f64> {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut resample =
+        |xs: &[f64]| -> Vec<f64> { xs.iter().map(|_| xs[rng.random_range(0..xs.len())]).collect() };
+    (0..resamples)
+        .map(|_| {
+            let (x, y) = (resample(a), resample(b));
+            statistic(&x, &y)
+        })
+        .collect()
+}
+
+/// [`bootstrap_two_sample`] with the bootstrap's p of "the statistic is 0"
+/// ([`BootstrapTest::p`]; non-finite resampled values left out). `None` as there, or when no
+/// resampled value is finite.
+pub fn bootstrap_two_sample_test(
+    a: &[f64],
+    b: &[f64],
+    statistic: impl Fn(&[f64], &[f64]) -> f64,
+    (resamples, confidence, seed): (usize, f64, u64),
+) -> Option<BootstrapTest> {
+    if a.is_empty() || b.is_empty() || resamples == 0 {
+        return None;
+    }
+    let draws = two_sample_draws(a, b, &statistic, resamples, seed);
+    bootstrap_test(statistic(a, b), draws, confidence)
+}
+
+/// The [`BootstrapTest`] of the statistic `estimate` from its resampled values `draws`.
+fn bootstrap_test(estimate: f64, draws: Vec<f64>, confidence: f64) -> Option<BootstrapTest> {
+    let mut stats: Vec<f64> = draws.into_iter().filter(|s| s.is_finite()).collect();
+    if stats.is_empty() {
+        return None;
+    }
+    stats.sort_by(f64::total_cmp);
+    let tail = 0.5 * (1.0 - confidence);
+    let b = stats.len();
+    let below = stats.iter().filter(|&&s| s <= 0.0).count();
+    let above = stats.iter().filter(|&&s| s >= 0.0).count();
+    Some(BootstrapTest {
+        interval: Interval {
+            estimate,
+            low: quantile_sorted(&stats, tail),
+            high: quantile_sorted(&stats, 1.0 - tail),
+        },
+        p: (2.0 * (below.min(above) + 1) as f64 / (b + 1) as f64).min(1.0),
+        resamples: b,
+    })
+}
+
 /// A percentile-bootstrap interval with the bootstrap's p of "the statistic is 0"
 /// ([`bootstrap_items`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BootstrapTest {
     /// The statistic on the data and its percentile interval.
     pub interval: Interval,
-    /// `min(1, 2 min(#{s* <= 0}, #{s* >= 0}) / B)` over the `B` finite resampled values `s*`:
-    /// below `1 - c` when the percentile interval of confidence `c` excludes 0 (up to one
-    /// resample), so p < 0.05 and p < 0.10 are the 95 % and 90 % intervals excluding 0.
+    /// `min(1, 2 (min(#{s* <= 0}, #{s* >= 0}) + 1) / (B + 1))` over the `B` finite resampled
+    /// values `s*` (never 0, as a permutation test's): below `1 - c` when the percentile
+    /// interval of confidence `c` excludes 0 (up to a resample), so p < 0.05 and p < 0.10 are
+    /// the 95 % and 90 % intervals excluding 0.
     pub p: f64,
     /// `B`, the resamples whose statistic was finite.
     pub resamples: usize,
@@ -575,30 +627,13 @@ pub fn bootstrap_items(
         return None;
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut stats: Vec<f64> = (0..resamples)
+    let draws: Vec<f64> = (0..resamples)
         .map(|_| {
             let idx: Vec<usize> = (0..n).map(|_| rng.random_range(0..n)).collect();
             statistic(&idx)
         })
-        .filter(|s| s.is_finite())
         .collect();
-    if stats.is_empty() {
-        return None;
-    }
-    stats.sort_by(f64::total_cmp);
-    let tail = 0.5 * (1.0 - confidence);
-    let b = stats.len();
-    let (below, above) =
-        (stats.iter().filter(|&&s| s <= 0.0).count(), stats.iter().filter(|&&s| s >= 0.0).count());
-    Some(BootstrapTest {
-        interval: Interval {
-            estimate: statistic(&(0..n).collect::<Vec<_>>()),
-            low: quantile_sorted(&stats, tail),
-            high: quantile_sorted(&stats, 1.0 - tail),
-        },
-        p: (2.0 * below.min(above) as f64 / b as f64).min(1.0),
-        resamples: b,
-    })
+    bootstrap_test(statistic(&(0..n).collect::<Vec<_>>()), draws, confidence)
 }
 
 /// Two groups' iterations to success, failures censored at the cap, compared the ways a
@@ -784,6 +819,54 @@ pub fn one_way_anova(values: &[f64], labels: &[usize]) -> Option<AnovaTest> {
         0.5 * df_between,
     );
     Some(AnovaTest { f, eta_squared: (ss_between / ss_total).clamp(0.0, 1.0), df_between, df_within, p })
+}
+
+/// The result of a one-sided Wilcoxon signed-rank test ([`wilcoxon_signed_rank`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SignedRankTest {
+    /// `W+`, the rank sum of the positive differences (`scipy`'s statistic, one-sided).
+    pub w_plus: f64,
+    /// The normal deviate `(W+ - n (n + 1) / 4) / σ` (`scipy`'s `zstatistic`).
+    pub z: f64,
+    /// One-sided p of "the first sample is larger", `P(Z > z)`.
+    pub p: f64,
+    /// Pairs with a non-zero difference.
+    pub n: usize,
+}
+
+/// One-sided Wilcoxon signed-rank test that the paired `x` exceed `y`, in its normal
+/// approximation as `scipy.stats.wilcoxon(x, y, alternative="greater", method="approx")`: zero
+/// differences dropped (`zero_method="wilcox"`), no continuity correction,
+///
+/// ```text
+/// W+ = Σ_{d_i > 0} rank(|d_i|),   σ² = n (n + 1) (2n + 1) / 24 - Σ_ties (t³ - t) / 48
+/// ```
+///
+/// with ties of `|d|` sharing their mean rank. `None` when the lengths differ or no difference
+/// is non-zero.
+pub fn wilcoxon_signed_rank(x: &[f64], y: &[f64]) -> Option<SignedRankTest> {
+    if x.len() != y.len() {
+        return None;
+    }
+    let d: Vec<f64> = x.iter().zip(y).map(|(a, b)| a - b).filter(|&v| v != 0.0).collect();
+    if d.is_empty() {
+        return None;
+    }
+    let magnitudes: Vec<f64> = d.iter().map(|v| v.abs()).collect();
+    let ranks = average_ranks(&magnitudes);
+    let w_plus: f64 = ranks.iter().zip(&d).filter(|(_, v)| **v > 0.0).map(|(r, _)| r).sum();
+    let mut sorted = magnitudes;
+    sorted.sort_by(f64::total_cmp);
+    let mut tie_term = 0.0;
+    for run in sorted.chunk_by(|a, b| a == b) {
+        let t = run.len() as f64;
+        tie_term += t * t * t - t;
+    }
+    let n = d.len() as f64;
+    let sd = (n * (n + 1.0) * (2.0 * n + 1.0) / 24.0 - tie_term / 48.0).sqrt();
+    let z = (w_plus - n * (n + 1.0) / 4.0) / sd;
+    let p = if z > 0.0 { 0.5 * normal_two_sided_p(z) } else { 1.0 - 0.5 * normal_two_sided_p(-z) };
+    Some(SignedRankTest { w_plus, z, p, n: d.len() })
 }
 
 #[cfg(test)]
@@ -981,6 +1064,18 @@ mod tests {
     }
 
     #[test]
+    fn wilcoxon_signed_rank_matches_scipy() {
+        for (name, case) in reference()["wilcoxon"].as_object().unwrap() {
+            let r = wilcoxon_signed_rank(&floats(&case["x"]), &floats(&case["y"])).unwrap();
+            assert_eq!(r.w_plus, case["statistic"].as_f64().unwrap(), "{name}: {r:?}");
+            assert!(close(r.z, case["z"].as_f64().unwrap(), 1e-10), "{name}: {r:?}");
+            assert!(close(r.p, case["p"].as_f64().unwrap(), 1e-9), "{name}: {r:?}");
+        }
+        assert!(wilcoxon_signed_rank(&[1.0, 2.0], &[1.0, 2.0]).is_none(), "no difference");
+        assert!(wilcoxon_signed_rank(&[1.0], &[1.0, 2.0]).is_none());
+    }
+
+    #[test]
     fn spearman_matches_scipy_spearmanr() {
         for (name, case) in reference()["spearman"].as_object().unwrap() {
             let r = spearman(&floats(&case["x"]), &floats(&case["y"])).unwrap();
@@ -1031,5 +1126,8 @@ mod tests {
             bootstrap_two_sample(&a, &b, reduction, (20_000, 0.95, 11)).unwrap(),
             "same seed, same bits"
         );
+        let t = bootstrap_two_sample_test(&a, &b, reduction, (20_000, 0.95, 11)).unwrap();
+        assert_eq!(t.interval, ci, "the same draws");
+        assert!(t.p < 0.05 && t.resamples == 20_000, "the 95 % interval excludes 0: {t:?}");
     }
 }

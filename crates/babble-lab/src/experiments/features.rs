@@ -10,7 +10,12 @@
 //! L, reverse L, J, "|-", C and the bare hand. The SOM reconstructs an image as the eq. 3.5
 //! weighted mean of its reference vectors. The thesis states the comparison in words (the
 //! autoencoder recovers tools and object, even unknown tools; the SOM blurs the object); babble
-//! scores it by the numbers.
+//! scores it by the numbers, per image (audit W6): the autoencoder's error against the
+//! mean-image baseline's and the SOMs' against the autoencoder's by the one-sided Wilcoxon
+//! signed-rank test on the paired images, trained and untrained tools each; unknown tools
+//! against trained ones by a bootstrap over images of the ratio of their MSEs. Consecutive frames
+//! of a motion are alike, so the images are not independent and the per-image p-values are
+//! optimistic; the MSE levels (half the baseline's, twice the trained tools') are babble's.
 
 use std::path::{Path, PathBuf};
 
@@ -26,7 +31,11 @@ use crate::error::{Error, Result};
 use crate::output::{read_json, write_atomic, write_csv_text, write_json};
 use crate::plot::{LinePlot, Series, line_plot};
 use crate::reproduce::{
-    Cell, Claim, Context, Experiment, Reduced, Settings, Verdict, to_result, typed_results,
+    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, to_result,
+    typed_results, verdict, weakest,
+};
+use crate::stats::{
+    BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, bootstrap_two_sample_test, mean, wilcoxon_signed_rank,
 };
 use crate::toolbody::{AeTrainer, Pipeline, is_trained};
 
@@ -40,17 +49,27 @@ fn pipeline<'a>(ctx: &Context<'a>) -> Pipeline<'a> {
 /// Tools scored: every tool of the tabletop world (bare hand, I, T, L, reverse L, J, "|-", C).
 const TOOLS: [ToolKind; 8] = ToolKind::ALL;
 
-/// Per-tool reconstruction MSE with `reconstruct`.
+/// Per-tool reconstruction MSE of each image with `reconstruct`.
 fn per_tool_mse(
     p: &Pipeline<'_>,
     reconstruct: impl Fn(&Matrix) -> Result<Matrix>,
-) -> Result<Vec<(ToolKind, f64)>> {
+) -> Result<Vec<(ToolKind, Vec<f64>)>> {
     TOOLS
         .iter()
         .map(|&t| {
             let images = p.tool_images(t)?;
             let rec = reconstruct(&images)?;
-            Ok((t, babble_nn::autoencoder::mean_squared_error(&images, &rec)))
+            Ok((t, per_image_mse(&images, &rec)))
+        })
+        .collect()
+}
+
+/// The mean squared error per pixel of each image (row) of `rec` against `images`.
+fn per_image_mse(images: &Matrix, rec: &Matrix) -> Vec<f64> {
+    (0..images.rows())
+        .map(|r| {
+            let (a, b) = (images.row(r), rec.row(r));
+            a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len().max(1) as f64
         })
         .collect()
 }
@@ -64,15 +83,193 @@ pub(crate) struct Mse {
     pub trained_mse: f64,
     /// Mean over the untrained tools.
     pub untrained_mse: f64,
+    /// MSE per pixel of each image, in [`Pipeline::tool_images`] order, by tool name: the pairs
+    /// of the per-image tests.
+    pub per_image: std::collections::BTreeMap<String, Vec<f64>>,
 }
 
-fn mse_of(per_tool: &[(ToolKind, f64)]) -> Mse {
-    let mean = |trained: bool| {
+impl Mse {
+    /// The per-image MSEs of the trained (or the untrained) tools, tool after tool in [`TOOLS`]
+    /// order (so that two results pair image by image).
+    fn images(&self, trained: bool) -> Vec<f64> {
+        TOOLS
+            .iter()
+            .filter(|t| is_trained(**t) == trained)
+            .flat_map(|t| self.per_image.get(t.name()).cloned().unwrap_or_default())
+            .collect()
+    }
+}
+
+fn mse_of(per_image: &[(ToolKind, Vec<f64>)]) -> Mse {
+    let per_tool: Vec<(ToolKind, f64)> = per_image.iter().map(|(t, v)| (*t, mean(v))).collect();
+    let group_mean = |trained: bool| {
         let v: Vec<f64> = per_tool.iter().filter(|(t, _)| is_trained(*t) == trained).map(|p| p.1).collect();
-        v.iter().sum::<f64>() / v.len() as f64
+        mean(&v)
     };
-    let per_tool = per_tool.iter().map(|(t, m)| (t.name().to_string(), *m)).collect();
-    Mse { per_tool, trained_mse: mean(true), untrained_mse: mean(false) }
+    Mse {
+        per_tool: per_tool.iter().map(|(t, m)| (t.name().to_string(), *m)).collect(),
+        trained_mse: group_mean(true),
+        untrained_mse: group_mean(false),
+        per_image: per_image.iter().map(|(t, v)| (t.name().to_string(), v.clone())).collect(),
+    }
+}
+
+/// The share of the mean-image baseline's error the autoencoder must remove for the images to
+/// count as recovered (babble's level: MSE <= 0.5 x the baseline's).
+pub(crate) const RECOVERY_REDUCTION: f64 = 0.5;
+/// How many times the trained tools' MSE the untrained tools' may reach and still count as
+/// recovered as well (babble's factor; the thesis gives none).
+pub(crate) const UNKNOWN_MAX_RATIO: f64 = 2.0;
+
+/// Evidence that the paired per-image errors `worse` exceed `better`: the effect is
+/// `1 - mean(better) / mean(worse)` (the share of `worse`'s error that `better` removes), the
+/// one-sided Wilcoxon signed-rank test (`test` names it), `n` the images (0 when they do not
+/// pair).
+fn paired_evidence(worse: &[f64], better: &[f64], size: f64, test: &str) -> Evidence {
+    let n = if worse.len() == better.len() { worse.len() } else { 0 };
+    let p = if n == 0 { None } else { wilcoxon_signed_rank(worse, better) };
+    let effect = if n == 0 { f64::NAN } else { 1.0 - mean(better) / mean(worse) };
+    Evidence::new(effect, size, test, p.map_or(f64::NAN, |t| t.p), QUALITATIVE_ALPHA, n)
+}
+
+/// Figure 3.13's recovery (audit W6) on the trained (or the untrained) tools' images: the
+/// autoencoder's errors `ae` against the mean-image baseline's, [`paired_evidence`] of size
+/// [`RECOVERY_REDUCTION`].
+pub(crate) fn recovery_evidence(ae: &Mse, baseline: &Mse, trained: bool) -> Evidence {
+    paired_evidence(
+        &baseline.images(trained),
+        &ae.images(trained),
+        RECOVERY_REDUCTION,
+        "Wilcoxon signed-rank (mean image > autoencoder, per image)",
+    )
+}
+
+/// Figures 3.13 and 3.16's unknown tools (audit W6): the effect is
+/// `UNKNOWN_MAX_RATIO - MSE_untrained / MSE_trained` of the autoencoder's per-image errors
+/// (positive: within the factor), with a percentile-bootstrap 95 % interval and p over images
+/// (trained and untrained resampled apart; 2000 resamples, fixed seed), `n` the fewer images.
+pub(crate) fn unknown_evidence(ae: &Mse) -> Evidence {
+    let (t, u) = (ae.images(true), ae.images(false));
+    let margin = |t: &[f64], u: &[f64]| UNKNOWN_MAX_RATIO - mean(u) / mean(t);
+    let b = bootstrap_two_sample_test(&t, &u, margin, (BOOTSTRAP_RESAMPLES, 0.95, BOOTSTRAP_SEED));
+    let effect = if t.is_empty() || u.is_empty() { f64::NAN } else { margin(&t, &u) };
+    Evidence::new(
+        effect,
+        0.0,
+        "bootstrap over images",
+        b.map_or(f64::NAN, |b| b.p),
+        QUALITATIVE_ALPHA,
+        t.len().min(u.len()),
+    )
+    .with_ci(b.map(|b| b.interval))
+}
+
+/// The verdict of the unknown-tools row: [`unknown_evidence`] by the one rule, and only if the
+/// trained tools' images are recovered at all ([`recovery_evidence`] of the trained tools
+/// reproduced; inconclusive if it is, else not reproduced).
+pub(crate) fn unknown_verdict(ae: &Mse, baseline: &Mse) -> Verdict {
+    let gate = match verdict(&recovery_evidence(ae, baseline, true)) {
+        Verdict::Reproduced => Verdict::Reproduced,
+        Verdict::Inconclusive => Verdict::Inconclusive,
+        _ => Verdict::NotReproduced,
+    };
+    weakest([verdict(&unknown_evidence(ae)), gate])
+}
+
+/// Figure 3.13's recovery row: [`recovery_evidence`] of the trained and of the untrained tools,
+/// the weaker deciding.
+fn recovery_claim(r: &AutoencoderResult, trainer: &str) -> Claim {
+    let evidence = [true, false].map(|t| recovery_evidence(&r.mse, &r.mean_image_baseline, t));
+    let (rt, ru) = (
+        r.mse.trained_mse / r.mean_image_baseline.trained_mse,
+        r.mse.untrained_mse / r.mean_image_baseline.untrained_mse,
+    );
+    Claim {
+        claim: "the autoencoder's 15 features recover the camera images".into(),
+        thesis: "qualitative (Fig. 3.13: images recovered)".into(),
+        ours: format!(
+            "MSE / mean-image MSE: trained {rt:.2}, untrained {ru:.2}; {trainer} training {:.0} s",
+            r.training_seconds
+        ),
+        verdict: weakest(evidence.iter().map(verdict)),
+        rule: format!(
+            "for trained and for untrained tools each: {}; the weaker group deciding",
+            evidence[0].rule(&format!(
+                "the autoencoder's MSE is at most {RECOVERY_REDUCTION} x the mean-image baseline's (babble's level)"
+            ))
+        ),
+        test: format!("trained: {}; untrained: {}", evidence[0].summary(), evidence[1].summary()),
+    }
+}
+
+/// Figure 3.13's unknown-tools row ([`unknown_verdict`]).
+fn unknown_claim(r: &AutoencoderResult) -> Claim {
+    let e = unknown_evidence(&r.mse);
+    Claim {
+        claim: "unknown tools are recovered as well as trained ones".into(),
+        thesis: "qualitative (Fig. 3.16: unknown tool shapes recovered)".into(),
+        ours: format!("MSE per pixel: trained {:.5}, untrained {:.5}", r.mse.trained_mse, r.mse.untrained_mse),
+        verdict: unknown_verdict(&r.mse, &r.mean_image_baseline),
+        rule: format!(
+            "only if the trained tools' images are recovered (the row above, trained part reproduced; else not \
+             reproduced): {}",
+            e.rule(&format!(
+                "the untrained tools' MSE is below {UNKNOWN_MAX_RATIO} x the trained tools' (babble's factor; the \
+                 effect is {UNKNOWN_MAX_RATIO} minus the ratio)"
+            ))
+        ),
+        test: e.summary(),
+    }
+}
+
+/// The SOM row (audit W6): for each SOM (`side`, errors) and the trained and untrained tools,
+/// the SOM's per-image errors against the autoencoder's `ae` ([`paired_evidence`], size 0), the
+/// weakest deciding.
+fn som_claim(soms: &[(usize, Mse)], ae: &Mse) -> Claim {
+    let mut evidence = Vec::new();
+    for (side, som) in soms {
+        for (trained, group) in [(true, "trained"), (false, "untrained")] {
+            let e = paired_evidence(
+                &som.images(trained),
+                &ae.images(trained),
+                0.0,
+                "Wilcoxon signed-rank (SOM > autoencoder, per image)",
+            );
+            evidence.push((format!("{side}x{side} {group}"), e));
+        }
+    }
+    let ours: Vec<String> = soms
+        .iter()
+        .map(|(side, m)| {
+            format!("SOM {side}x{side}: trained {:.5}, untrained {:.5}", m.trained_mse, m.untrained_mse)
+        })
+        .collect();
+    let rule = evidence.first().map_or(String::new(), |(_, e)| {
+        e.rule("the SOM's MSE exceeds the autoencoder's (the effect: the share of the SOM's error the autoencoder removes)")
+    });
+    Claim {
+        claim: "the autoencoder's features recover images better than an SOM's".into(),
+        thesis: "qualitative (§3.5.1.2: SOM blurs the object)".into(),
+        ours: format!(
+            "{}; autoencoder: trained {:.5}, untrained {:.5}",
+            ours.join("; "),
+            ae.trained_mse,
+            ae.untrained_mse
+        ),
+        verdict: if evidence.is_empty() {
+            Verdict::Inconclusive
+        } else {
+            weakest(evidence.iter().map(|(_, e)| verdict(e)))
+        },
+        rule: format!(
+            "for every SOM (5x5, 10x10) and for trained and untrained tools each: {rule}; the weakest deciding"
+        ),
+        test: evidence
+            .iter()
+            .map(|(what, e)| format!("{what}: {}", e.summary()))
+            .collect::<Vec<_>>()
+            .join("; "),
+    }
 }
 
 /// Figure 3.13's cell result (`cells/autoencoder.json`, also its `summary.json`), read back typed.
@@ -159,27 +356,12 @@ impl Experiment for Fig3_13 {
             AeTrainer::Adam(_) => "Adam",
         };
         let [_, loss_png] = draw_training_curve(&dir.join("training_loss"), &info, trainer)?;
-        let (tr, un) = (r.mse.trained_mse, r.mse.untrained_mse);
-        let (rt, ru) = (tr / r.mean_image_baseline.trained_mse, un / r.mean_image_baseline.untrained_mse);
-        let recovers = |x: f64| x <= 0.5;
-        let recovery = Claim {
-            claim: "the autoencoder's 15 features recover the camera images".into(),
-            thesis: "qualitative (Fig. 3.13: images recovered)".into(),
-            ours: format!("MSE / mean-image MSE: trained {rt:.2}, untrained {ru:.2}; {trainer} training {:.0} s", r.training_seconds),
-            verdict: if recovers(rt) && recovers(ru) { Verdict::Reproduced } else if recovers(rt) { Verdict::Partly } else { Verdict::NotReproduced },
-            rule: "reproduced if MSE <= 0.5 x the mean-image baseline on trained and untrained tools; partly if on trained only".into(),
-            test: "none (a level against the mean-image baseline)".into(),
-        };
-        let unknown = Claim {
-            claim: "unknown tools are recovered as well as trained ones".into(),
-            thesis: "qualitative (Fig. 3.16: unknown tool shapes recovered)".into(),
-            ours: format!("MSE per pixel: trained {tr:.5}, untrained {un:.5}"),
-            verdict: if !recovers(rt) { Verdict::NotReproduced } else if un <= 2.0 * tr { Verdict::Reproduced } else { Verdict::Partly },
-            rule: "only if the images are recovered at all (row above); then reproduced if untrained MSE <= 2 x trained MSE, else partly".into(),
-            test: "none (a ratio of two MSEs)".into(),
-        };
         let figures = vec![relative(dir, &figure), relative(dir, &loss_png)];
-        Ok(Reduced { claims: vec![recovery, unknown], figures, ..Reduced::default() })
+        Ok(Reduced {
+            claims: vec![recovery_claim(r, trainer), unknown_claim(r)],
+            figures,
+            ..Reduced::default()
+        })
     }
 }
 
@@ -224,41 +406,20 @@ impl Experiment for SomBaseline {
         let out = dir.parent().unwrap_or(dir);
         let ae: AutoencoderResult = read_json(&out.join("fig3.13").join("summary.json"))?;
         let ae = ae.mse;
-        let mut summary = json!({"autoencoder": ae.clone()});
+        let mut summary = json!({"autoencoder": {"per_tool": ae.per_tool, "trained_mse": ae.trained_mse, "untrained_mse": ae.untrained_mse}});
         let mut figures = Vec::new();
-        let mut worst_margin = f64::INFINITY;
-        let mut ours = Vec::new();
+        let mut soms = Vec::new();
         for (cell, r) in typed_results::<SomResult>(results)? {
             let side = r.side;
             let path = dir.join(format!("reference_vectors_{side}x{side}.png"));
             draw_reference_vectors(&path, &r.reference_vectors, side)?;
             figures.push(relative(dir, &path));
-            worst_margin = worst_margin
-                .min(r.mse.trained_mse / ae.trained_mse)
-                .min(r.mse.untrained_mse / ae.untrained_mse);
-            ours.push(format!(
-                "SOM {side}x{side}: trained {:.5}, untrained {:.5}",
-                r.mse.trained_mse, r.mse.untrained_mse
-            ));
-            summary[cell.id.as_str()] = json!({"side": side, "mse": r.mse});
+            let m = &r.mse;
+            summary[cell.id.as_str()] = json!({"side": side, "mse": {"per_tool": m.per_tool, "trained_mse": m.trained_mse, "untrained_mse": m.untrained_mse}});
+            soms.push((side, r.mse));
         }
         write_json(&dir.join("summary.json"), &summary)?;
-        let verdict = if worst_margin > 1.0 { Verdict::Reproduced } else { Verdict::NotReproduced };
-        let claim = Claim {
-            claim: "the autoencoder's features recover images better than an SOM's".into(),
-            thesis: "qualitative (§3.5.1.2: SOM blurs the object)".into(),
-            ours: format!(
-                "{}; autoencoder: trained {:.5}, untrained {:.5}",
-                ours.join("; "),
-                ae.trained_mse,
-                ae.untrained_mse
-            ),
-            verdict,
-            rule: "reproduced if every SOM's MSE exceeds the autoencoder's on trained and on untrained tools"
-                .into(),
-            test: "none (MSEs of single trained models)".into(),
-        };
-        Ok(Reduced { claims: vec![claim], figures, ..Reduced::default() })
+        Ok(Reduced { claims: vec![som_claim(&soms, &ae)], figures, ..Reduced::default() })
     }
 }
 
@@ -361,13 +522,119 @@ mod tests {
     #[test]
     fn a_misspelt_cell_field_is_an_error_naming_the_cell_file_and_field() {
         let cell = Cell { id: "som5x5".into(), params: json!({"side": 5}) };
-        let r = json!({"per_tool": {"I": 0.01}, "trained_mse": 0.01, "untrained_mse": 0.02, "side": 5, "reference_vector": []});
+        let r = json!({"per_tool": {"I": 0.01}, "trained_mse": 0.01, "untrained_mse": 0.02, "per_image": {}, "side": 5, "reference_vector": []});
         let err = typed_results::<SomResult>(&[(cell, r)]).unwrap_err().to_string();
         assert!(err.contains("som5x5.json") && err.contains("reference_vectors"), "{err}");
         let ae = Cell { id: "autoencoder".into(), params: json!({}) };
-        let r = json!({"per_tool": {}, "trained_mse": 0.01, "untrained_mse": 0.02, "training_second": 3.0, "mean_image_baseline": {"per_tool": {}, "trained_mse": 0.1, "untrained_mse": 0.1}});
+        let r = json!({"per_tool": {}, "trained_mse": 0.01, "untrained_mse": 0.02, "per_image": {}, "training_second": 3.0, "mean_image_baseline": {"per_tool": {}, "trained_mse": 0.1, "untrained_mse": 0.1, "per_image": {}}});
         let err = typed_results::<AutoencoderResult>(&[(ae, r)]).unwrap_err().to_string();
         assert!(err.contains("autoencoder.json") && err.contains("training_seconds"), "{err}");
+    }
+
+    /// Per-image errors of every tool: `trained` spread over I and T, `untrained` over the six
+    /// others, in contiguous chunks in [`TOOLS`] order (so [`Mse::images`] gives them back).
+    fn errors(trained: &[f64], untrained: &[f64]) -> Mse {
+        let mut per_image = Vec::new();
+        for (group, values) in [(true, trained), (false, untrained)] {
+            let tools: Vec<ToolKind> = TOOLS.into_iter().filter(|&t| is_trained(t) == group).collect();
+            let chunk = values.len().div_ceil(tools.len()).max(1);
+            let mut chunks = values.chunks(chunk);
+            per_image.extend(tools.into_iter().map(|t| (t, chunks.next().unwrap_or(&[]).to_vec())));
+        }
+        mse_of(&per_image)
+    }
+
+    /// `n` baseline-like errors around 0.1 (a fixed pattern) scaled by `by`.
+    fn pattern(n: usize, by: f64) -> Vec<f64> {
+        (0..n).map(|k| by * (0.1 + 0.01 * (k % 7) as f64)).collect()
+    }
+
+    fn ae_result(ae: Mse, baseline: Mse) -> AutoencoderResult {
+        AutoencoderResult { mse: ae, training_seconds: 1.0, mean_image_baseline: baseline }
+    }
+
+    #[test]
+    fn the_autoencoders_features_recover_the_camera_images() {
+        let baseline = errors(&pattern(24, 1.0), &pattern(36, 1.0));
+        assert_eq!(baseline.images(true), pattern(24, 1.0), "the groups come back in order");
+        let row = |ae: Mse| recovery_claim(&ae_result(ae, baseline.clone()), "Adam");
+        // A third of the baseline's error on every image: reproduced.
+        let r = row(errors(&pattern(24, 0.3), &pattern(36, 0.3)));
+        assert_eq!(r.verdict, Verdict::Reproduced, "{}", r.test);
+        assert!(r.ours.starts_with("MSE / mean-image MSE: trained 0.30, untrained 0.30"), "{}", r.ours);
+        // 40 % less error on every image: significant, short of babble's half: partly.
+        let r = row(errors(&pattern(24, 0.6), &pattern(36, 0.6)));
+        assert_eq!(r.verdict, Verdict::Partly, "{}", r.test);
+        // Trained tools recovered, untrained ones not (the old rule's "partly"): not reproduced.
+        let r = row(errors(&pattern(24, 0.3), &pattern(36, 1.1)));
+        assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
+        // No trained image: inconclusive.
+        let r = recovery_claim(
+            &ae_result(errors(&[], &pattern(36, 0.3)), errors(&[], &pattern(36, 1.0))),
+            "Adam",
+        );
+        assert_eq!(r.verdict, Verdict::Inconclusive, "{}", r.test);
+    }
+
+    #[test]
+    fn unknown_tools_are_recovered_as_well_as_trained_ones() {
+        let baseline = errors(&pattern(40, 1.0), &pattern(40, 1.0));
+        // Untrained errors `ratio` times the trained ones on average, spread by a heavy tail.
+        let tail = [0.2, 0.2, 0.2, 0.2, 4.2];
+        let ae = |ratio: f64| {
+            let t = pattern(40, 0.3);
+            let u: Vec<f64> = t.iter().enumerate().map(|(k, x)| ratio * x * tail[k % 5]).collect();
+            errors(&t, &u)
+        };
+        let row = |ae: Mse, baseline: &Mse| unknown_claim(&ae_result(ae, baseline.clone()));
+        // Untrained errors 1.2 times the trained ones, image by image: reproduced.
+        let t = pattern(40, 0.3);
+        let scaled = |by: f64| t.iter().map(|x| by * x).collect::<Vec<f64>>();
+        let r = row(errors(&t, &scaled(1.2)), &baseline);
+        assert_eq!(r.verdict, Verdict::Reproduced, "{}", r.test);
+        assert!(r.rule.starts_with("only if the trained tools' images are recovered"), "{}", r.rule);
+        // 1.35 times on average, with a heavy tail: the bootstrap's p = 0.086 (2000 resamples,
+        // seed 20), its 95 % interval reaching past a ratio of 2: partly.
+        let e = unknown_evidence(&ae(1.35));
+        assert!(e.effect > 0.0 && (0.05..0.10).contains(&e.p) && e.ci.is_some_and(|c| c.low < 0.0), "{e:?}");
+        assert_eq!(unknown_verdict(&ae(1.35), &baseline), Verdict::Partly);
+        // Three times the trained error: not reproduced.
+        assert_eq!(row(errors(&t, &scaled(3.0)), &baseline).verdict, Verdict::NotReproduced);
+        // As well as trained tools, but the trained tools are not recovered: not reproduced.
+        let poor = pattern(40, 0.9);
+        let poor_u: Vec<f64> = poor.iter().map(|x| 1.2 * x).collect();
+        assert_eq!(row(errors(&poor, &poor_u), &baseline).verdict, Verdict::NotReproduced);
+        // No untrained image: inconclusive.
+        assert_eq!(row(errors(&t, &[]), &baseline).verdict, Verdict::Inconclusive);
+    }
+
+    #[test]
+    fn the_autoencoder_recovers_images_better_than_every_som() {
+        // Ten images whose SOM-minus-autoencoder differences have ranks 1..10, the SOM better on
+        // ranks 1, 2 and 10: W+ = 42, z = 1.478, one-sided p = 0.070 (scipy.stats.wilcoxon).
+        let ae_values = vec![0.05; 10];
+        let signs = [-1.0, -1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, -1.0];
+        let close: Vec<f64> =
+            signs.iter().enumerate().map(|(k, s)| 0.05 + s * 0.001 * (k + 1) as f64).collect();
+        let ae = errors(&ae_values, &ae_values);
+        let som = |trained: &[f64], untrained: &[f64]| errors(trained, untrained);
+        let worse = vec![0.1; 10];
+        let r = som_claim(&[(5, som(&worse, &worse)), (10, som(&worse, &worse))], &ae);
+        assert_eq!(r.verdict, Verdict::Reproduced, "{}", r.test);
+        assert!(
+            r.test.starts_with("5x5 trained: Wilcoxon") && r.test.contains("; 10x10 untrained: "),
+            "{}",
+            r.test
+        );
+        let e = paired_evidence(&close, &ae_values, 0.0, "Wilcoxon");
+        assert!((e.p - 0.0697).abs() < 1e-3, "{e:?}");
+        let r = som_claim(&[(5, som(&worse, &worse)), (10, som(&worse, &close))], &ae);
+        assert_eq!(r.verdict, Verdict::Partly, "{}", r.test);
+        // The 10x10 SOM as good as the autoencoder on the untrained tools: not reproduced.
+        let r = som_claim(&[(5, som(&worse, &worse)), (10, som(&worse, &ae_values))], &ae);
+        assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
+        // No SOM: inconclusive.
+        assert_eq!(som_claim(&[], &ae).verdict, Verdict::Inconclusive);
     }
 
     #[test]
