@@ -338,9 +338,12 @@ pub(crate) fn table_3_3_row(
     let mut order: Vec<usize> = (0..f.len()).collect();
     order.sort_by(|&a, &b| f[b].total_cmp(&f[a]));
     let shown: Vec<String> = order.iter().map(|&k| format!("PC{} {:.1}", k + 1, f[k])).collect();
-    let (carry, verb) = match names.len() {
-        1 => (names[0].clone(), "carries"),
-        _ => (format!("{} and {}", names[..names.len() - 1].join(", "), names[names.len() - 1]), "carry"),
+    let (carry, verb, each, it) = match names.len() {
+        1 => (names[0].clone(), "carries", names[0].clone(), "it"),
+        _ => {
+            let all = format!("{} and {}", names[..names.len() - 1].join(", "), names[names.len() - 1]);
+            (all.clone(), "carry", format!("each of {all}"), "each")
+        }
     };
     Claim {
         claim: format!("Table 3.3: {carry} of {what} {verb} the {label}"),
@@ -348,11 +351,11 @@ pub(crate) fn table_3_3_row(
         ours: format!("one-way ANOVA F of the {label}, largest first: {} [{size}]", shown.join(", ")),
         verdict: weakest(evidence.iter().map(verdict)),
         rule: format!(
-            "reproduced if each of {carry} is among the two components with the largest one-way ANOVA F of \
-             the {label} (not counting the others the table gives it) and its F beats relabelled motions \
-             (label permutation, p < {QUALITATIVE_ALPHA}), the weakest deciding; partly if each is among the two \
-             with p < {PARTLY_P}; not reproduced otherwise; inconclusive with fewer than {MIN_PER_GROUP} \
-             motions in a class"
+            "reproduced if {each} is among the two components with the largest one-way ANOVA F of the \
+             {label} (not counting the others the table gives it) and its F beats relabelled motions (label \
+             permutation, p < {QUALITATIVE_ALPHA}), the weakest deciding; partly if {it} is among the two with \
+             p < {PARTLY_P}; not reproduced otherwise; inconclusive with fewer than {MIN_PER_GROUP} motions in \
+             a class"
         ),
         test: evidence.iter().map(Evidence::summary).collect::<Vec<_>>().join("; "),
     }
