@@ -20,7 +20,14 @@ crates/babble-lab/src/stats.rs read with include_str!:
 - `label_permutation`: the exact p of a label-permutation test of an accuracy against chance,
   by enumerating every distinct relabelling (itertools), for babble's randomised one;
 - `bootstrap`: scipy.stats.bootstrap of 1 - mean(a) / mean(b), percentile method, 95 %,
-  200,000 resamples (its Monte-Carlo error is far below the test's tolerance).
+  200,000 resamples (its Monte-Carlo error is far below the test's tolerance);
+- `spearman`: scipy.stats.spearmanr (two-sided, the t approximation), rho and p; one case has
+  the ties of Figure 3.5's grasping positions (touch 0..3);
+- `anova`: scipy.stats.f_oneway on the groups of `values` by `labels`, F and p;
+- `bootstrap_items`: scipy.stats.bootstrap of the mean of one sample, percentile method, 95 %,
+  200,000 resamples;
+- `wilcoxon`: scipy.stats.wilcoxon(x, y, alternative="greater", method="approx"), W+, its z
+  and p (zero differences dropped, no continuity correction).
 """
 import itertools
 import json
@@ -72,6 +79,36 @@ BOOTSTRAP = {
     "reduction": ([40000.0, 60000.0, 62000.0, 160000.0, 55000.0, 48000.0], [160000.0, 160000.0, 100000.0, 160000.0, 120000.0, 90000.0]),
 }
 
+SPEARMAN = {
+    # Grasping positions (4 classes of 3, heavy ties) against a PC score.
+    "touch_ties": ([0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3], [0.3, -0.2, 0.5, 0.1, 0.9, 0.4, 1.2, 0.2, 0.8, 1.1, 1.5, 0.7]),
+    # Ties in both samples, a negative correlation.
+    "both_ties": ([1.0, 2.0, 2.0, 3.0, 4.0, 4.0, 5.0, 6.0], [9.0, 7.5, 8.0, 8.0, 6.0, 7.5, 3.0, 4.0]),
+    # No ties.
+    "no_ties": ([0.5, 1.7, -0.3, 2.2, 0.9, 1.1, -1.4], [0.2, -0.8, 0.4, 0.1, 1.3, -0.5, 0.6]),
+}
+
+# (values, labels): a PC score by grasping position (4 groups, unequal sizes) and by grasping
+# state (2 groups).
+ANOVA = {
+    "four_groups": ([0.3, -0.2, 0.5, 0.1, 0.9, 0.4, 1.2, 0.2, 0.8, 1.1, 1.5, 0.7, 1.9], [0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3, 3]),
+    "two_groups": ([0.1, 0.5, -0.3, 0.8, 0.2, 0.4, 0.6, 0.9, 0.3, 1.0, 0.5, 0.7], [0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1]),
+    "weak_three": ([2.0, -1.0, 0.0, 1.0, -2.0, 0.5, -0.5, 1.5, -1.5], [0, 1, 2, 0, 1, 2, 0, 1, 2]),
+}
+
+BOOTSTRAP_ITEMS = {
+    "mean": [0.42, 0.13, 0.35, 0.61, 0.08, 0.27, 0.55, 0.31, 0.19, 0.47, 0.38, 0.24],
+}
+
+# Paired per-image errors (x, y): the test asks whether x exceeds y.
+WILCOXON = {
+    "larger": ([0.12, 0.30, 0.25, 0.41, 0.18, 0.22, 0.35, 0.28, 0.19, 0.33], [0.10, 0.31, 0.20, 0.30, 0.18, 0.15, 0.36, 0.20, 0.11, 0.25]),
+    # Tied magnitudes and a zero difference.
+    "ties": ([3.0, 5.0, 2.0, 4.0, 6.0, 1.0, 7.0, 5.0, 2.0, 8.0, 4.0, 3.0], [1.0, 6.0, 2.0, 2.0, 5.0, 3.0, 5.0, 4.0, 1.0, 6.0, 5.0, 1.0]),
+    # Mostly smaller: z < 0, p > 1/2.
+    "smaller": ([1.1, 0.4, 0.9, 0.2, 0.7, 0.3, 0.8, 0.5], [1.5, 0.9, 0.8, 0.6, 1.2, 0.35, 1.0, 0.9]),
+}
+
 
 def censored(times, events):
     t = np.asarray(times)
@@ -91,7 +128,7 @@ def accuracy(labels, clusters):
 
 
 def main():
-    out = {"scipy": scipy.__version__, "kaplan_meier": {}, "logrank": {}, "fisher": [], "mcnemar": [], "permutation": {}, "label_permutation": {}, "bootstrap": {}}
+    out = {"scipy": scipy.__version__, "kaplan_meier": {}, "logrank": {}, "fisher": [], "mcnemar": [], "permutation": {}, "label_permutation": {}, "bootstrap": {}, "spearman": {}, "anova": {}, "bootstrap_items": {}, "wilcoxon": {}}
     for name, (a, b) in SURVIVAL.items():
         out["kaplan_meier"][name + "_a"] = km(*a)
         out["kaplan_meier"][name + "_b"] = km(*b)
@@ -115,6 +152,19 @@ def main():
     for name, (a, b) in BOOTSTRAP.items():
         r = stats.bootstrap((a, b), lambda x, y, axis=-1: 1.0 - np.mean(x, axis=axis) / np.mean(y, axis=axis), method="percentile", n_resamples=200000, confidence_level=0.95, rng=np.random.default_rng(20))
         out["bootstrap"][name] = {"a": a, "b": b, "estimate": 1.0 - np.mean(a) / np.mean(b), "low": float(r.confidence_interval.low), "high": float(r.confidence_interval.high)}
+    for name, (x, y) in SPEARMAN.items():
+        r = stats.spearmanr(x, y)
+        out["spearman"][name] = {"x": x, "y": y, "rho": float(r.statistic), "p": float(r.pvalue)}
+    for name, (values, labels) in ANOVA.items():
+        groups = [[v for v, l in zip(values, labels) if l == g] for g in sorted(set(labels))]
+        r = stats.f_oneway(*groups)
+        out["anova"][name] = {"values": values, "labels": labels, "f": float(r.statistic), "p": float(r.pvalue)}
+    for name, x in BOOTSTRAP_ITEMS.items():
+        r = stats.bootstrap((x,), np.mean, method="percentile", n_resamples=200000, confidence_level=0.95, rng=np.random.default_rng(21))
+        out["bootstrap_items"][name] = {"x": x, "estimate": float(np.mean(x)), "low": float(r.confidence_interval.low), "high": float(r.confidence_interval.high)}
+    for name, (x, y) in WILCOXON.items():
+        r = stats.wilcoxon(x, y, alternative="greater", method="approx")
+        out["wilcoxon"][name] = {"x": x, "y": y, "statistic": float(r.statistic), "z": float(r.zstatistic), "p": float(r.pvalue)}
     os.makedirs(os.path.dirname(OUT), exist_ok=True)
     with open(OUT, "w") as f:
         json.dump(out, f, indent=1)

@@ -33,6 +33,12 @@
 //! success rates go to Fisher's exact test (as `scipy.stats.fisher_exact`); an accuracy against
 //! chance to a label-permutation test and a difference in means to a permutation test, both with
 //! a fixed seed; a reduction `1 - mean(a) / mean(b)` gets a percentile-bootstrap interval.
+//! Spearman's rank correlation (Pearson's `r` of the tie-averaged ranks, p by Student's t on
+//! `n - 2` degrees of freedom) scores an ordering, as `scipy.stats.spearmanr`; the one-way
+//! ANOVA F (`scipy.stats.f_oneway`) how much of a component a label explains; a statistic that
+//! refits a model on resampled items (a PCA's contribution ratios) gets a percentile-bootstrap
+//! interval and p over the items; paired per-image errors go to the one-sided Wilcoxon
+//! signed-rank test (`scipy.stats.wilcoxon`, normal approximation).
 //! `tools/stats_reference.py` computes the scipy values the tests compare with
 //! (`crates/babble-lab/tests/data/stats_reference.json`).
 
@@ -518,19 +524,10 @@ pub fn bootstrap_two_sample(
     statistic: impl Fn(&[f64], &[f64]) -> f64,
     (resamples, confidence, seed): (usize, f64, u64),
 ) -> Option<Interval> {
-    use rand::{RngExt, SeedableRng};
     if a.is_empty() || b.is_empty() || resamples == 0 {
         return None;
     }
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut resample =
-        |xs: &[f64]| -> Vec<f64> { xs.iter().map(|_| xs[rng.random_range(0..xs.len())]).collect() };
-    let mut stats: Vec<f64> = (0..resamples)
-        .map(|_| {
-            let (x, y) = (resample(a), resample(b));
-            statistic(&x, &y)
-        })
-        .collect();
+    let mut stats = two_sample_draws(a, b, &statistic, resamples, seed);
     stats.sort_by(f64::total_cmp);
     let tail = 0.5 * (1.0 - confidence);
     Some(Interval {
@@ -538,6 +535,105 @@ pub fn bootstrap_two_sample(
         low: quantile_sorted(&stats, tail),
         high: quantile_sorted(&stats, 1.0 - tail),
     })
+}
+
+/// `statistic` of `resamples` pairs of resamples of `a` and `b` (each with replacement on its
+/// own) by `ChaCha8Rng::seed_from_u64(seed)`.
+fn two_sample_draws(
+    a: &[f64],
+    b: &[f64],
+    statistic: impl Fn(&[f64], &[f64]) -> f64,
+    resamples: usize,
+    seed: u64,
+) -> Vec<f64> {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut resample =
+        |xs: &[f64]| -> Vec<f64> { xs.iter().map(|_| xs[rng.random_range(0..xs.len())]).collect() };
+    (0..resamples)
+        .map(|_| {
+            let (x, y) = (resample(a), resample(b));
+            statistic(&x, &y)
+        })
+        .collect()
+}
+
+/// [`bootstrap_two_sample`] with the bootstrap's p of "the statistic is 0"
+/// ([`BootstrapTest::p`]; non-finite resampled values left out). `None` as there, or when no
+/// resampled value is finite.
+pub fn bootstrap_two_sample_test(
+    a: &[f64],
+    b: &[f64],
+    statistic: impl Fn(&[f64], &[f64]) -> f64,
+    (resamples, confidence, seed): (usize, f64, u64),
+) -> Option<BootstrapTest> {
+    if a.is_empty() || b.is_empty() || resamples == 0 {
+        return None;
+    }
+    let draws = two_sample_draws(a, b, &statistic, resamples, seed);
+    bootstrap_test(statistic(a, b), draws, confidence)
+}
+
+/// The [`BootstrapTest`] of the statistic `estimate` from its resampled values `draws`.
+fn bootstrap_test(estimate: f64, draws: Vec<f64>, confidence: f64) -> Option<BootstrapTest> {
+    let mut stats: Vec<f64> = draws.into_iter().filter(|s| s.is_finite()).collect();
+    if stats.is_empty() {
+        return None;
+    }
+    stats.sort_by(f64::total_cmp);
+    let tail = 0.5 * (1.0 - confidence);
+    let b = stats.len();
+    let below = stats.iter().filter(|&&s| s <= 0.0).count();
+    let above = stats.iter().filter(|&&s| s >= 0.0).count();
+    Some(BootstrapTest {
+        interval: Interval {
+            estimate,
+            low: quantile_sorted(&stats, tail),
+            high: quantile_sorted(&stats, 1.0 - tail),
+        },
+        p: (2.0 * (below.min(above) + 1) as f64 / (b + 1) as f64).min(1.0),
+        resamples: b,
+    })
+}
+
+/// A percentile-bootstrap interval with the bootstrap's p of "the statistic is 0"
+/// ([`bootstrap_items`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BootstrapTest {
+    /// The statistic on the data and its percentile interval.
+    pub interval: Interval,
+    /// `min(1, 2 (min(#{s* <= 0}, #{s* >= 0}) + 1) / (B + 1))` over the `B` finite resampled
+    /// values `s*` (never 0, as a permutation test's): below `1 - c` when the percentile
+    /// interval of confidence `c` excludes 0 (up to a resample), so p < 0.05 and p < 0.10 are
+    /// the 95 % and 90 % intervals excluding 0.
+    pub p: f64,
+    /// `B`, the resamples whose statistic was finite.
+    pub resamples: usize,
+}
+
+/// Percentile bootstrap (`confidence`, e.g. 0.95) of a statistic of `n` items resampled together
+/// with replacement: `statistic` gets the item indices of one resample (`0..n` for the data),
+/// `resamples` times by `ChaCha8Rng::seed_from_u64(seed)` (`scipy.stats.bootstrap(method=
+/// "percentile")` of one sample, for a statistic that refits a model on the rows, e.g. a PCA).
+/// Non-finite resampled values are left out. `None` when `n` or `resamples` is 0 or no
+/// resampled value is finite.
+pub fn bootstrap_items(
+    n: usize,
+    statistic: impl Fn(&[usize]) -> f64,
+    (resamples, confidence, seed): (usize, f64, u64),
+) -> Option<BootstrapTest> {
+    use rand::{RngExt, SeedableRng};
+    if n == 0 || resamples == 0 {
+        return None;
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let draws: Vec<f64> = (0..resamples)
+        .map(|_| {
+            let idx: Vec<usize> = (0..n).map(|_| rng.random_range(0..n)).collect();
+            statistic(&idx)
+        })
+        .collect();
+    bootstrap_test(statistic(&(0..n).collect::<Vec<_>>()), draws, confidence)
 }
 
 /// Two groups' iterations to success, failures censored at the cap, compared the ways a
@@ -616,6 +712,161 @@ pub fn compare_rates(a: &[bool], b: &[bool]) -> RateComparison {
         fisher: fisher_exact([[count(a), na - count(a)], [count(b), nb - count(b)]]),
         n: a.len().min(b.len()),
     }
+}
+
+/// Ranks of `xs` from 1, ties sharing their mean rank (`scipy.stats.rankdata`, "average").
+pub fn average_ranks(xs: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..xs.len()).collect();
+    order.sort_by(|&a, &b| xs[a].total_cmp(&xs[b]));
+    let mut ranks = vec![0.0; xs.len()];
+    let mut i = 0;
+    while i < order.len() {
+        let j = (i..order.len()).find(|&j| xs[order[j]] != xs[order[i]]).unwrap_or(order.len());
+        let mean_rank = (i + j + 1) as f64 / 2.0;
+        order[i..j].iter().for_each(|&k| ranks[k] = mean_rank);
+        i = j;
+    }
+    ranks
+}
+
+/// Pearson's correlation `r = Σ (x − x̄)(y − ȳ) / sqrt(Σ (x − x̄)² Σ (y − ȳ)²)`; NaN when the
+/// lengths differ, fewer than two pairs, or either sample is constant.
+pub fn pearson(x: &[f64], y: &[f64]) -> f64 {
+    if x.len() != y.len() || x.len() < 2 {
+        return f64::NAN;
+    }
+    let (mx, my) = (mean(x), mean(y));
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for (a, b) in x.iter().zip(y) {
+        sxy += (a - mx) * (b - my);
+        sxx += (a - mx).powi(2);
+        syy += (b - my).powi(2);
+    }
+    if sxx == 0.0 || syy == 0.0 { f64::NAN } else { (sxy / (sxx * syy).sqrt()).clamp(-1.0, 1.0) }
+}
+
+/// The result of a correlation test.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Correlation {
+    /// The correlation coefficient.
+    pub rho: f64,
+    /// Two-sided p-value.
+    pub p: f64,
+}
+
+/// Spearman's rank correlation, as `scipy.stats.spearmanr`: Pearson's `r` of the
+/// [`average_ranks`], with the two-sided p of Student's t,
+/// `t = ρ sqrt((n − 2) / (1 − ρ²))` on `n − 2` degrees of freedom. `None` with fewer than three
+/// pairs, lengths that differ or a constant sample.
+pub fn spearman(x: &[f64], y: &[f64]) -> Option<Correlation> {
+    if x.len() != y.len() || x.len() < 3 {
+        return None;
+    }
+    let rho = pearson(&average_ranks(x), &average_ranks(y));
+    if rho.is_nan() {
+        return None;
+    }
+    let df = (x.len() - 2) as f64;
+    let t = rho * (df / (1.0 - rho * rho).max(0.0)).sqrt();
+    Some(Correlation { rho, p: student_two_sided_p(t, df) })
+}
+
+/// The result of a one-way analysis of variance ([`one_way_anova`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AnovaTest {
+    /// `F = (SS_between / (k - 1)) / (SS_within / (N - k))`, infinite when every group is
+    /// constant but the groups differ.
+    pub f: f64,
+    /// `η² = SS_between / SS_total`, the share of the variance the groups explain; for given
+    /// group sizes `F = (η² / (k - 1)) / ((1 - η²) / (N - k))` rises with it.
+    pub eta_squared: f64,
+    /// `k - 1`, for `k` non-empty groups.
+    pub df_between: f64,
+    /// `N - k`.
+    pub df_within: f64,
+    /// `P(F_{k-1, N-k} > F) = I_{df_w / (df_w + df_b F)}(df_w / 2, df_b / 2)`.
+    pub p: f64,
+}
+
+/// One-way ANOVA of `values` grouped by `labels`, as `scipy.stats.f_oneway` on the groups.
+/// `None` when the lengths differ, with fewer than two non-empty groups, no within-group degree
+/// of freedom, or constant values.
+pub fn one_way_anova(values: &[f64], labels: &[usize]) -> Option<AnovaTest> {
+    if values.len() != labels.len() {
+        return None;
+    }
+    let classes = labels.iter().max().map_or(0, |m| m + 1);
+    let (mut sum, mut count) = (vec![0.0; classes], vec![0.0; classes]);
+    for (&x, &l) in values.iter().zip(labels) {
+        sum[l] += x;
+        count[l] += 1.0;
+    }
+    let k = count.iter().filter(|&&n| n > 0.0).count() as f64;
+    let n = values.len() as f64;
+    let grand = mean(values);
+    let ss_total: f64 = values.iter().map(|x| (x - grand).powi(2)).sum();
+    if k < 2.0 || n - k < 1.0 || ss_total == 0.0 {
+        return None;
+    }
+    let ss_between: f64 =
+        sum.iter().zip(&count).filter(|(_, c)| **c > 0.0).map(|(s, c)| c * (s / c - grand).powi(2)).sum();
+    let ss_within: f64 = values.iter().zip(labels).map(|(x, &l)| (x - sum[l] / count[l]).powi(2)).sum();
+    let (df_between, df_within) = (k - 1.0, n - k);
+    let f = if ss_within > 0.0 { (ss_between / df_between) / (ss_within / df_within) } else { f64::INFINITY };
+    let p = regularized_incomplete_beta(
+        df_within / (df_within + df_between * f),
+        0.5 * df_within,
+        0.5 * df_between,
+    );
+    Some(AnovaTest { f, eta_squared: (ss_between / ss_total).clamp(0.0, 1.0), df_between, df_within, p })
+}
+
+/// The result of a one-sided Wilcoxon signed-rank test ([`wilcoxon_signed_rank`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SignedRankTest {
+    /// `W+`, the rank sum of the positive differences (`scipy`'s statistic, one-sided).
+    pub w_plus: f64,
+    /// The normal deviate `(W+ - n (n + 1) / 4) / σ` (`scipy`'s `zstatistic`).
+    pub z: f64,
+    /// One-sided p of "the first sample is larger", `P(Z > z)`.
+    pub p: f64,
+    /// Pairs with a non-zero difference.
+    pub n: usize,
+}
+
+/// One-sided Wilcoxon signed-rank test that the paired `x` exceed `y`, in its normal
+/// approximation as `scipy.stats.wilcoxon(x, y, alternative="greater", method="approx")`: zero
+/// differences dropped (`zero_method="wilcox"`), no continuity correction,
+///
+/// ```text
+/// W+ = Σ_{d_i > 0} rank(|d_i|),   σ² = n (n + 1) (2n + 1) / 24 - Σ_ties (t³ - t) / 48
+/// ```
+///
+/// with ties of `|d|` sharing their mean rank. `None` when the lengths differ or no difference
+/// is non-zero.
+pub fn wilcoxon_signed_rank(x: &[f64], y: &[f64]) -> Option<SignedRankTest> {
+    if x.len() != y.len() {
+        return None;
+    }
+    let d: Vec<f64> = x.iter().zip(y).map(|(a, b)| a - b).filter(|&v| v != 0.0).collect();
+    if d.is_empty() {
+        return None;
+    }
+    let magnitudes: Vec<f64> = d.iter().map(|v| v.abs()).collect();
+    let ranks = average_ranks(&magnitudes);
+    let w_plus: f64 = ranks.iter().zip(&d).filter(|(_, v)| **v > 0.0).map(|(r, _)| r).sum();
+    let mut sorted = magnitudes;
+    sorted.sort_by(f64::total_cmp);
+    let mut tie_term = 0.0;
+    for run in sorted.chunk_by(|a, b| a == b) {
+        let t = run.len() as f64;
+        tie_term += t * t * t - t;
+    }
+    let n = d.len() as f64;
+    let sd = (n * (n + 1.0) * (2.0 * n + 1.0) / 24.0 - tie_term / 48.0).sqrt();
+    let z = (w_plus - n * (n + 1.0) / 4.0) / sd;
+    let p = if z > 0.0 { 0.5 * normal_two_sided_p(z) } else { 1.0 - 0.5 * normal_two_sided_p(-z) };
+    Some(SignedRankTest { w_plus, z, p, n: d.len() })
 }
 
 #[cfg(test)]
@@ -789,6 +1040,77 @@ mod tests {
     }
 
     #[test]
+    fn item_bootstrap_agrees_with_scipy_percentile_within_monte_carlo_error() {
+        let r = reference();
+        let case = &r["bootstrap_items"]["mean"];
+        let x = floats(&case["x"]);
+        let mean_of = |idx: &[usize]| mean(&idx.iter().map(|&i| x[i]).collect::<Vec<_>>());
+        let b = bootstrap_items(x.len(), mean_of, (20_000, 0.95, 5)).unwrap();
+        assert!(close(b.interval.estimate, case["estimate"].as_f64().unwrap(), 1e-12));
+        // The 2.5 % and 97.5 % quantiles of 20,000 draws: Monte-Carlo error ~0.001 here.
+        assert!((b.interval.low - case["low"].as_f64().unwrap()).abs() < 0.01, "{b:?}");
+        assert!((b.interval.high - case["high"].as_f64().unwrap()).abs() < 0.01, "{b:?}");
+        assert_eq!(b.resamples, 20_000);
+        assert_eq!(b, bootstrap_items(x.len(), mean_of, (20_000, 0.95, 5)).unwrap(), "same seed, same bits");
+        // p against the intervals: the 95 % interval excludes 0 here, p < 0.05; shifted so that
+        // 0 lies inside the 90 % interval, p > 0.10.
+        assert!(b.interval.low > 0.0 && b.p < 0.05, "{b:?}");
+        let shift = b.interval.low + 0.3 * (b.interval.estimate - b.interval.low);
+        let shifted =
+            bootstrap_items(x.len(), |idx: &[usize]| mean_of(idx) - shift, (20_000, 0.90, 5)).unwrap();
+        assert!(shifted.interval.low < 0.0 && shifted.p > 0.10, "{shifted:?}");
+        assert!(bootstrap_items(0, mean_of, (10, 0.95, 5)).is_none());
+        assert!(bootstrap_items(3, |_: &[usize]| f64::NAN, (10, 0.95, 5)).is_none(), "no finite value");
+    }
+
+    #[test]
+    fn wilcoxon_signed_rank_matches_scipy() {
+        for (name, case) in reference()["wilcoxon"].as_object().unwrap() {
+            let r = wilcoxon_signed_rank(&floats(&case["x"]), &floats(&case["y"])).unwrap();
+            assert_eq!(r.w_plus, case["statistic"].as_f64().unwrap(), "{name}: {r:?}");
+            assert!(close(r.z, case["z"].as_f64().unwrap(), 1e-10), "{name}: {r:?}");
+            assert!(close(r.p, case["p"].as_f64().unwrap(), 1e-9), "{name}: {r:?}");
+        }
+        assert!(wilcoxon_signed_rank(&[1.0, 2.0], &[1.0, 2.0]).is_none(), "no difference");
+        assert!(wilcoxon_signed_rank(&[1.0], &[1.0, 2.0]).is_none());
+    }
+
+    #[test]
+    fn spearman_matches_scipy_spearmanr() {
+        for (name, case) in reference()["spearman"].as_object().unwrap() {
+            let r = spearman(&floats(&case["x"]), &floats(&case["y"])).unwrap();
+            assert!(close(r.rho, case["rho"].as_f64().unwrap(), 1e-12), "{name}: {r:?}");
+            assert!(close(r.p, case["p"].as_f64().unwrap(), 1e-9), "{name}: {r:?}");
+        }
+        assert_eq!(average_ranks(&[3.0, 1.0, 3.0, 2.0]), [3.5, 1.0, 3.5, 2.0]);
+        let perfect = spearman(&[1.0, 2.0, 3.0, 4.0], &[0.1, 0.5, 0.7, 2.0]).unwrap();
+        assert_eq!((perfect.rho, perfect.p), (1.0, 0.0));
+        assert!(spearman(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0]).is_none(), "a constant sample");
+        assert!(spearman(&[1.0, 2.0], &[1.0, 2.0]).is_none(), "two pairs");
+    }
+
+    #[test]
+    fn one_way_anova_matches_scipy_f_oneway() {
+        for (name, case) in reference()["anova"].as_object().unwrap() {
+            let labels: Vec<usize> =
+                case["labels"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap() as usize).collect();
+            let r = one_way_anova(&floats(&case["values"]), &labels).unwrap();
+            assert!(close(r.f, case["f"].as_f64().unwrap(), 1e-10), "{name}: {r:?}");
+            assert!(close(r.p, case["p"].as_f64().unwrap(), 1e-9), "{name}: {r:?}");
+            let (db, dw) = (r.df_between, r.df_within);
+            assert!(
+                close(r.f, r.eta_squared / db / ((1.0 - r.eta_squared) / dw), 1e-10),
+                "{name}: F from η²"
+            );
+        }
+        let separated = one_way_anova(&[1.0, 1.0, 2.0, 2.0], &[0, 0, 1, 1]).unwrap();
+        assert_eq!((separated.f, separated.eta_squared, separated.p), (f64::INFINITY, 1.0, 0.0));
+        assert!(one_way_anova(&[1.0, 2.0, 3.0], &[0, 0, 0]).is_none(), "one group");
+        assert!(one_way_anova(&[1.0, 2.0], &[0, 1]).is_none(), "no within-group freedom");
+        assert!(one_way_anova(&[2.0, 2.0, 2.0], &[0, 1, 1]).is_none(), "constant values");
+    }
+
+    #[test]
     fn bootstrap_interval_agrees_with_scipy_percentile_within_monte_carlo_error() {
         let r = reference();
         let case = &r["bootstrap"]["reduction"];
@@ -804,5 +1126,8 @@ mod tests {
             bootstrap_two_sample(&a, &b, reduction, (20_000, 0.95, 11)).unwrap(),
             "same seed, same bits"
         );
+        let t = bootstrap_two_sample_test(&a, &b, reduction, (20_000, 0.95, 11)).unwrap();
+        assert_eq!(t.interval, ci, "the same draws");
+        assert!(t.p < 0.05 && t.resamples == 20_000, "the 95 % interval excludes 0: {t:?}");
     }
 }

@@ -23,7 +23,7 @@ use crate::error::{Result, TableError};
 use crate::geometry::Rect;
 
 /// Shaft width of every tool (m).
-pub(crate) const SHAFT_WIDTH: f64 = 0.03;
+pub const SHAFT_WIDTH: f64 = 0.03;
 /// Shaft length of the ordinary tools (m).
 pub(crate) const SHAFT_LENGTH: f64 = 0.40;
 /// Shaft length of the C tool (m), "longer than the other tools" (§3.4.4).
