@@ -32,12 +32,13 @@ use babble_nn::matrix::Matrix;
 use babble_nn::pca::Pca;
 use babble_table::ToolKind;
 use plotters::prelude::*;
-use serde_json::json;
+use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::plot::PALETTE;
 use crate::reproduce::{
-    Cell, Claim, Evidence, MIN_PER_GROUP, PARTLY_P, QUALITATIVE_ALPHA, Settings, Verdict, verdict, weakest,
+    Cell, Claim, Context, Evidence, Experiment, MIN_PER_GROUP, PARTLY_P, QUALITATIVE_ALPHA, Reduced,
+    Settings, Verdict, verdict, weakest,
 };
 use crate::stats::{label_permutation_test, mcnemar_exact, one_way_anova};
 use crate::toolbody::TOOLS;
@@ -501,16 +502,58 @@ pub fn relative(dir: &Path, path: &Path) -> PathBuf {
     path.strip_prefix(out).map_or_else(|_| path.to_path_buf(), Path::to_path_buf)
 }
 
+/// The name of chapter 3's shared pipeline in the estimates.
+pub(crate) const PIPELINE: &str = "chapter-3 pipeline";
+
 /// The chapter-3 work every experiment reads from the artefact cache: tabletop babbling of I
 /// and T, the Hessian-free autoencoder, the body model and its Ce modulation. Full size, idle
 /// machine, 158015d: 750 s (autoencoder 456 s, body 153 s, modulation 137 s;
 /// `babble reproduce fig3.5 ... fig3.17 --jobs 2`, `docs/results.md`). Quick runs count it in
 /// each experiment's own estimate.
-/// The name of chapter 3's shared pipeline in the estimates.
-pub(crate) const PIPELINE: &str = "chapter-3 pipeline";
-
 pub(crate) fn pipeline_seconds(settings: &Settings) -> Vec<(&'static str, f64)> {
     if settings.quick { Vec::new() } else { vec![(PIPELINE, 750.0)] }
+}
+
+/// A reduction of an experiment's cells into its folder ([`Experiment::reduce`]).
+pub(crate) type ReduceFn = fn(&Context<'_>, &[(Cell, Value)], &Path) -> Result<Reduced>;
+
+/// A chapter-3 experiment of one cell per tool ([`tool_cells`]) on the shared pipeline
+/// ([`pipeline_seconds`]): Figures 3.5-3.9, 3.11 and 3.12 differ only in these fields.
+pub(crate) struct ToolExperiment {
+    /// The experiment's id (`fig3.5`).
+    pub id: &'static str,
+    /// One line on what it reproduces.
+    pub title: &'static str,
+    /// Expected seconds of its own part, quick and full (the pipeline is shared).
+    pub seconds: (f64, f64),
+    /// Runs one tool's cell.
+    pub run: fn(&Context<'_>, &Cell) -> Result<Value>,
+    /// Reduces the cells into `dir`.
+    pub reduce: ReduceFn,
+}
+
+impl Experiment for ToolExperiment {
+    fn id(&self) -> &'static str {
+        self.id
+    }
+    fn title(&self) -> &'static str {
+        self.title
+    }
+    fn expected_seconds(&self, settings: &Settings) -> f64 {
+        if settings.quick { self.seconds.0 } else { self.seconds.1 }
+    }
+    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
+        pipeline_seconds(settings)
+    }
+    fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
+        Ok(tool_cells())
+    }
+    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
+        (self.run)(ctx, cell)
+    }
+    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
+        (self.reduce)(ctx, results, dir)
+    }
 }
 
 /// Points whose nearest-centroid hits are known exactly, for the cluster rules' tests.

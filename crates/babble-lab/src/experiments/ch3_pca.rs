@@ -33,6 +33,7 @@
 //!   PC1 and the features' PC1, PC3, PC6 and PC7 the grasping position (`fig3.5`), `Ce(0)`'s PC1
 //!   and PC4 and the features' PC6 the grasping state (`fig3.7`).
 
+use super::ch3_common::ToolExperiment;
 use std::path::Path;
 
 use babble_table::{Motion, ToolKind};
@@ -42,8 +43,8 @@ use serde_json::{Value, json};
 use crate::error::{Error, Result};
 use crate::output::write_json;
 use crate::reproduce::{
-    Cell, Claim, Context, Evidence, Experiment, MIN_PER_GROUP, PARTLY_P, QUALITATIVE_ALPHA, Reduced,
-    Settings, to_result, typed_results, verdict, weakest,
+    Cell, Claim, Context, Evidence, MIN_PER_GROUP, PARTLY_P, QUALITATIVE_ALPHA, Reduced, to_result,
+    typed_results, verdict, weakest,
 };
 use crate::stats::{compare_rates, label_permutation_test, spearman};
 use crate::toolbody::{Pipeline, TargetImage};
@@ -52,7 +53,7 @@ use super::ch3_common::{
     FeaturesBar, PERMUTATION_RESAMPLES, PERMUTATION_SEED, Scatter, cell_tool, chance, chance_evidence,
     cluster_claim_by_group, nearest_centroid_accuracy, nearest_centroid_hits, no_cluster_rule,
     no_cluster_verdict, pick, project, relative, scatter, score_columns, smallest_class, table_3_3,
-    table_3_3_row, tool_cells,
+    table_3_3_row,
 };
 use super::fig3_12::config;
 
@@ -442,60 +443,22 @@ fn run(ctx: &Context<'_>, which: Which, cell: &Cell) -> Result<Value> {
 }
 
 /// Figure 3.5: `Cs(0)` by grasping position.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Fig3_5;
-
-impl Experiment for Fig3_5 {
-    fn id(&self) -> &'static str {
-        "fig3.5"
-    }
-    fn title(&self) -> &'static str {
-        "PCA of the inferred Cs(0) by grasping position (st = 8), against the image features"
-    }
-    fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 30.0 } else { 60.0 }
-    }
-    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
-        super::ch3_common::pipeline_seconds(settings)
-    }
-    fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
-        Ok(tool_cells())
-    }
-    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
-        run(ctx, Which::GraspPosition, cell)
-    }
-    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
-        reduce(Which::GraspPosition, results, dir, ctx.settings.quick)
-    }
-}
+pub(crate) const FIG3_5: ToolExperiment = ToolExperiment {
+    id: "fig3.5",
+    title: "PCA of the inferred Cs(0) by grasping position (st = 8), against the image features",
+    seconds: (30.0, 60.0),
+    run: |ctx, cell| run(ctx, Which::GraspPosition, cell),
+    reduce: |ctx, results, dir| reduce(Which::GraspPosition, results, dir, ctx.settings.quick),
+};
 
 /// Figure 3.7: `Ce(0)` by grasp state.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Fig3_7;
-
-impl Experiment for Fig3_7 {
-    fn id(&self) -> &'static str {
-        "fig3.7"
-    }
-    fn title(&self) -> &'static str {
-        "PCA of the inferred Ce(0) by grasp state (st = 30), against the image features"
-    }
-    fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 40.0 } else { 120.0 }
-    }
-    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
-        super::ch3_common::pipeline_seconds(settings)
-    }
-    fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
-        Ok(tool_cells())
-    }
-    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
-        run(ctx, Which::GraspState, cell)
-    }
-    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
-        reduce(Which::GraspState, results, dir, ctx.settings.quick)
-    }
-}
+pub(crate) const FIG3_7: ToolExperiment = ToolExperiment {
+    id: "fig3.7",
+    title: "PCA of the inferred Ce(0) by grasp state (st = 30), against the image features",
+    seconds: (40.0, 120.0),
+    run: |ctx, cell| run(ctx, Which::GraspState, cell),
+    reduce: |ctx, results, dir| reduce(Which::GraspState, results, dir, ctx.settings.quick),
+};
 
 #[cfg(test)]
 mod tests {

@@ -27,6 +27,7 @@
 //!   large PC3 / small PC4, I opposite, and C (a small protrusion) on I's side; the claim
 //!   checks the sign-free part: C lies nearer to I than to T in PC3-PC4.
 
+use super::ch3_common::ToolExperiment;
 use std::path::Path;
 
 use babble_table::protocol::Finish;
@@ -37,8 +38,7 @@ use serde_json::{Value, json};
 use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::reproduce::{
-    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, to_result,
-    typed_results,
+    Cell, Claim, Context, Evidence, QUALITATIVE_ALPHA, Reduced, to_result, typed_results,
 };
 use crate::stats::{bootstrap_items, compare_rates, label_permutation_test};
 use crate::toolbody::{Pipeline, TargetImage};
@@ -46,7 +46,7 @@ use crate::toolbody::{Pipeline, TargetImage};
 use super::ch3_common::{
     FeaturesBar, Scatter, cell_tool, chance, chance_evidence, cluster_claim_by_group, component,
     contribution_ratios, nearest_centroid_accuracy, nearest_centroid_hits, pca_scores, pick, project,
-    relative, scatter, score_columns, smallest_class, table_3_3, table_3_3_row, tool_cells,
+    relative, scatter, score_columns, smallest_class, table_3_3, table_3_3_row,
 };
 use super::fig3_12::config;
 use crate::toolbody::is_trained;
@@ -427,34 +427,14 @@ fn write_points_csv(path: &Path, pts: &[FunctionPoint], zc: &[[f64; 2]], zf: &[[
     write_csv_text(path, &header, &rows)
 }
 
-/// Figure 3.9.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Fig3_9;
-
-impl Experiment for Fig3_9 {
-    fn id(&self) -> &'static str {
-        "fig3.9"
-    }
-    fn title(&self) -> &'static str {
-        "PCA of the inferred Ce(0) by tool function (pull / swing), all and successful motions, against the image features"
-    }
-    fn expected_seconds(&self, settings: &Settings) -> f64 {
-        // The trials are shared with fig3.7 / fig3.12; alone it pays for them.
-        if settings.quick { 30.0 } else { 120.0 }
-    }
-    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
-        super::ch3_common::pipeline_seconds(settings)
-    }
-    fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
-        Ok(tool_cells())
-    }
-    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
-        run(ctx, cell)
-    }
-    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
-        reduce_fig3_9(results, dir, ctx.settings.quick)
-    }
-}
+/// Figure 3.9 (the trials are shared with Figures 3.7 and 3.12).
+pub(crate) const FIG3_9: ToolExperiment = ToolExperiment {
+    id: "fig3.9",
+    title: "PCA of the inferred Ce(0) by tool function (pull / swing), all and successful motions, against the image features",
+    seconds: (30.0, 120.0),
+    run,
+    reduce: |ctx, results, dir| reduce_fig3_9(results, dir, ctx.settings.quick),
+};
 
 /// Each tool's centre of gravity of `Ce(0)`, in [`Pipeline::trials`] order of the tools.
 fn centres(pts: &[FunctionPoint]) -> Vec<(ToolKind, Vec<f64>)> {
@@ -584,32 +564,13 @@ pub(crate) fn c_side_evidence(pts: &[FunctionPoint]) -> Evidence {
 }
 
 /// Figure 3.11.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Fig3_11;
-
-impl Experiment for Fig3_11 {
-    fn id(&self) -> &'static str {
-        "fig3.11"
-    }
-    fn title(&self) -> &'static str {
-        "PCA of each tool's centre of gravity of the inferred Ce(0)"
-    }
-    fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 30.0 } else { 120.0 }
-    }
-    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
-        super::ch3_common::pipeline_seconds(settings)
-    }
-    fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
-        Ok(tool_cells())
-    }
-    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
-        run(ctx, cell)
-    }
-    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
-        reduce_fig3_11(results, dir, ctx.settings.quick)
-    }
-}
+pub(crate) const FIG3_11: ToolExperiment = ToolExperiment {
+    id: "fig3.11",
+    title: "PCA of each tool's centre of gravity of the inferred Ce(0)",
+    seconds: (30.0, 120.0),
+    run,
+    reduce: |ctx, results, dir| reduce_fig3_11(results, dir, ctx.settings.quick),
+};
 
 #[cfg(test)]
 mod tests {

@@ -19,6 +19,7 @@
 //! among motions whose target lies more than `MOVED` from the start, those that end closer to it
 //! than the object started.
 
+use super::ch3_common::ToolExperiment;
 use std::path::{Path, PathBuf};
 
 use babble_nn::mtrnn::{MtrnnModel, MtrnnParams};
@@ -33,8 +34,8 @@ use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{LinePlot, Series, line_plot};
 use crate::reproduce::{
-    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, p_text,
-    to_result, typed_results, verdict, weakest,
+    Cell, Claim, Context, Evidence, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, p_text, to_result,
+    typed_results, verdict, weakest,
 };
 use crate::stats::{compare_rates, mcnemar_exact};
 use crate::toolbody::data::feature_dims;
@@ -139,47 +140,37 @@ pub fn within(distances: &[f64], n: f64) -> f64 {
     distances.iter().filter(|&&x| x <= n * DIAMETER).count() as f64 / distances.len() as f64
 }
 
-/// Figure 3.12.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Fig3_12;
+/// Figure 3.12 (quick: measured about 50 s on 2 shared cores; full, beside the shared
+/// pipeline: its trials, 448 inferences and episodes, measured about 60 s with 2 jobs, idle).
+pub(crate) const FIG3_12: ToolExperiment = ToolExperiment {
+    id: "fig3.12",
+    title: "object moved to a target shown as an image, trained and untrained tools (eq. 3.4)",
+    seconds: (60.0, 120.0),
+    run,
+    reduce,
+};
 
-impl Experiment for Fig3_12 {
-    fn id(&self) -> &'static str {
-        "fig3.12"
-    }
-    fn title(&self) -> &'static str {
-        "object moved to a target shown as an image, trained and untrained tools (eq. 3.4)"
-    }
-    fn expected_seconds(&self, settings: &Settings) -> f64 {
-        // Quick: measured about 50 s on 2 shared cores. Full, beside the shared pipeline: its
-        // trials (448 inferences and episodes), measured about 60 s with 2 jobs, idle.
-        if settings.quick { 60.0 } else { 120.0 }
-    }
-    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
-        super::ch3_common::pipeline_seconds(settings)
-    }
-    fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
-        Ok(super::ch3_common::tool_cells())
-    }
-    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
-        let tool = super::ch3_common::cell_tool(cell)?;
-        let pipeline = Pipeline::new(config(ctx.settings), ctx.cache, ctx.progress);
-        let ae = pipeline.autoencoder()?;
-        let teaching = pipeline.teaching(&ae)?;
-        let net = pipeline.modulated(&teaching, Modulator::Ce, 0)?;
-        let motions = test_tool(&pipeline, &net.model, &net.params, tool)?;
-        to_result(cell, &CellResult { tool, motions })
-    }
-    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
-        let per_tool = parse_results(results)?;
-        let summary = summarise(&per_tool, &config(ctx.settings));
-        write_json(&dir.join("summary.json"), &summary)?;
-        write_motions_csv(&dir.join("motions.csv"), &per_tool)?;
-        let png = plot(dir, &per_tool)?;
-        write_gifs(ctx, &dir.join("episodes"), &per_tool)?;
-        let claims = claims(&per_tool, ctx.settings.quick);
-        Ok(Reduced { claims, figures: vec![relative(dir, &png)], ..Reduced::default() })
-    }
+/// One tool's test motions (a [`FIG3_12`] cell).
+fn run(ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
+    let tool = super::ch3_common::cell_tool(cell)?;
+    let pipeline = Pipeline::new(config(ctx.settings), ctx.cache, ctx.progress);
+    let ae = pipeline.autoencoder()?;
+    let teaching = pipeline.teaching(&ae)?;
+    let net = pipeline.modulated(&teaching, Modulator::Ce, 0)?;
+    let motions = test_tool(&pipeline, &net.model, &net.params, tool)?;
+    to_result(cell, &CellResult { tool, motions })
+}
+
+/// Summary, CSV, plot, GIFs and claims of the [`FIG3_12`] cells.
+fn reduce(ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
+    let per_tool = parse_results(results)?;
+    let summary = summarise(&per_tool, &config(ctx.settings));
+    write_json(&dir.join("summary.json"), &summary)?;
+    write_motions_csv(&dir.join("motions.csv"), &per_tool)?;
+    let png = plot(dir, &per_tool)?;
+    write_gifs(ctx, &dir.join("episodes"), &per_tool)?;
+    let claims = claims(&per_tool, ctx.settings.quick);
+    Ok(Reduced { claims, figures: vec![relative(dir, &png)], ..Reduced::default() })
 }
 
 /// Episode GIFs written per tool by `fig3.12` (the first tested motions).

@@ -20,6 +20,7 @@
 //! away case (initial scene translucent, target clear, then the executed motion's last frame),
 //! and their episodes are written as GIFs.
 
+use super::ch3_common::ToolExperiment;
 use std::path::{Path, PathBuf};
 
 use babble_table::render::encode_png;
@@ -30,15 +31,15 @@ use serde_json::{Value, json};
 use crate::error::{Error, Result};
 use crate::output::{write_atomic, write_csv_text, write_json};
 use crate::reproduce::{
-    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, to_result,
-    typed_results, verdict, weakest,
+    Cell, Claim, Context, Evidence, QUALITATIVE_ALPHA, Reduced, Verdict, to_result, typed_results, verdict,
+    weakest,
 };
 use crate::stats::fisher_exact;
 use crate::toolbody::pictures::{self, render, setup_picture, side_by_side, stacked};
 use crate::toolbody::trials::toolless_state;
 use crate::toolbody::{Ch3Config, Pipeline, TargetImage, ToolData, TrialRecord};
 
-use super::ch3_common::{cell_tool, relative, tool_cells};
+use super::ch3_common::{cell_tool, relative};
 use super::fig3_12::config;
 use crate::toolbody::is_trained;
 
@@ -333,34 +334,15 @@ fn reduce(ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Re
     })
 }
 
-/// Figure 3.6.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Fig3_6;
-
-impl Experiment for Fig3_6 {
-    fn id(&self) -> &'static str {
-        "fig3.6"
-    }
-    fn title(&self) -> &'static str {
-        "the object's position (close / away) decides the grasping position (top / bottom), st = 30"
-    }
-    fn expected_seconds(&self, settings: &Settings) -> f64 {
-        // Its own trials (target without the tool): about 0.3 s per motion quick, 2 s full.
-        if settings.quick { 30.0 } else { 60.0 }
-    }
-    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
-        super::ch3_common::pipeline_seconds(settings)
-    }
-    fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
-        Ok(tool_cells())
-    }
-    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
-        run(ctx, cell)
-    }
-    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
-        reduce(ctx, results, dir)
-    }
-}
+/// Figure 3.6 (its own trials, the target without the tool: about 0.3 s per motion quick, 2 s
+/// full).
+pub(crate) const FIG3_6: ToolExperiment = ToolExperiment {
+    id: "fig3.6",
+    title: "the object's position (close / away) decides the grasping position (top / bottom), st = 30",
+    seconds: (30.0, 60.0),
+    run,
+    reduce,
+};
 
 #[cfg(test)]
 mod tests {

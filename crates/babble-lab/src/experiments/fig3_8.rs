@@ -16,6 +16,7 @@
 //! isolates what the modulation does. The plot is PCA of every `Cs(t)` state of the inferred
 //! pairs, PC2-PC3 (Table 3.3), for one pair as in the thesis, plus the mean `d(t)`.
 
+use super::ch3_common::ToolExperiment;
 use std::path::Path;
 
 use babble_nn::matrix::Matrix;
@@ -28,13 +29,12 @@ use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{LinePlot, Series, line_plot};
 use crate::reproduce::{
-    Cell, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, to_result,
-    typed_results, verdict,
+    Cell, Claim, Context, Evidence, QUALITATIVE_ALPHA, Reduced, Verdict, to_result, typed_results, verdict,
 };
 use crate::stats::mcnemar_exact;
 use crate::toolbody::{Modulator, Pipeline, TargetImage, TrialRecord};
 
-use super::ch3_common::{cell_tool, component, pca_scores, relative, tool_cells};
+use super::ch3_common::{cell_tool, component, pca_scores, relative};
 use super::fig3_12::config;
 
 /// Rise of the twins' `Cs` distance over its start that counts as branching (module doc).
@@ -341,32 +341,13 @@ fn write_trajectories_csv(path: &Path, pairs: &[Pair], z: &Matrix, steps: usize)
 }
 
 /// Figure 3.8.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Fig3_8;
-
-impl Experiment for Fig3_8 {
-    fn id(&self) -> &'static str {
-        "fig3.8"
-    }
-    fn title(&self) -> &'static str {
-        "Cs trajectories of generated grasping and non-grasping twins branch after contact"
-    }
-    fn expected_seconds(&self, settings: &Settings) -> f64 {
-        if settings.quick { 30.0 } else { 120.0 }
-    }
-    fn shared_seconds(&self, settings: &Settings) -> Vec<(&'static str, f64)> {
-        super::ch3_common::pipeline_seconds(settings)
-    }
-    fn cells(&self, _: &Settings) -> Result<Vec<Cell>> {
-        Ok(tool_cells())
-    }
-    fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
-        run(ctx, cell)
-    }
-    fn reduce(&self, ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
-        reduce(results, dir, ctx.settings.quick)
-    }
-}
+pub(crate) const FIG3_8: ToolExperiment = ToolExperiment {
+    id: "fig3.8",
+    title: "Cs trajectories of generated grasping and non-grasping twins branch after contact",
+    seconds: (30.0, 120.0),
+    run,
+    reduce: |ctx, results, dir| reduce(results, dir, ctx.settings.quick),
+};
 
 #[cfg(test)]
 mod tests {
