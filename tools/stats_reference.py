@@ -14,6 +14,8 @@ crates/babble-lab/src/stats.rs read with include_str!:
 - `fisher`: scipy.stats.fisher_exact on 2x2 tables (two-sided): sample odds ratio and p;
 - `mcnemar`: scipy.stats.binomtest(b, b + c, 0.5) (two-sided), the exact McNemar test of
   paired successes (b, c: the discordant pairs);
+- `binomial_greater`: scipy.stats.binomtest(k, n, p0, alternative="greater"), the exact test
+  of k matches in n against a chance share p0 (Figure 3.7's grasp decisions);
 - `permutation`: scipy.stats.permutation_test of the difference in means (two-sided,
   permutation_type="independent"); the samples are small enough that scipy enumerates every
   partition, so its p is exact and babble's randomised p must agree within Monte-Carlo error;
@@ -63,6 +65,9 @@ SURVIVAL = {
 FISHER = [[[1, 4], [5, 0]], [[3, 7], [9, 1]], [[0, 5], [0, 5]], [[10, 0], [0, 10]], [[2, 8], [3, 7]], [[4, 1], [1, 4]]]
 
 MCNEMAR = [(7, 1), (3, 3), (10, 2), (0, 6), (12, 30)]
+
+# (k, n, p0): k matches of n against the chance share p0 (the larger class's share).
+BINOMIAL_GREATER = [(9, 12, 0.5), (20, 24, 0.75), (14, 28, 0.5), (30, 40, 0.6), (5, 5, 0.9), (3, 10, 0.2), (40, 56, 32 / 56), (10, 10, 0.5)]
 
 PERMUTATION = {
     "separated": ([1.2, 3.4, 0.5, 7.7, 2.2], [5.5, 6.1, 8.0, 9.3, 4.4, 7.0]),
@@ -128,7 +133,7 @@ def accuracy(labels, clusters):
 
 
 def main():
-    out = {"scipy": scipy.__version__, "kaplan_meier": {}, "logrank": {}, "fisher": [], "mcnemar": [], "permutation": {}, "label_permutation": {}, "bootstrap": {}, "spearman": {}, "anova": {}, "bootstrap_items": {}, "wilcoxon": {}}
+    out = {"scipy": scipy.__version__, "kaplan_meier": {}, "logrank": {}, "fisher": [], "mcnemar": [], "binomial_greater": [], "permutation": {}, "label_permutation": {}, "bootstrap": {}, "spearman": {}, "anova": {}, "bootstrap_items": {}, "wilcoxon": {}}
     for name, (a, b) in SURVIVAL.items():
         out["kaplan_meier"][name + "_a"] = km(*a)
         out["kaplan_meier"][name + "_b"] = km(*b)
@@ -141,6 +146,8 @@ def main():
         out["fisher"].append({"table": table, "odds_ratio": odds if np.isfinite(odds) else str(odds), "p": float(r.pvalue)})
     for b, c in MCNEMAR:
         out["mcnemar"].append({"b": b, "c": c, "p": float(stats.binomtest(b, b + c, 0.5).pvalue)})
+    for k, n, p0 in BINOMIAL_GREATER:
+        out["binomial_greater"].append({"k": k, "n": n, "p0": p0, "p": float(stats.binomtest(k, n, p0, alternative="greater").pvalue)})
     for name, (a, b) in PERMUTATION.items():
         r = stats.permutation_test((a, b), lambda x, y: np.mean(x) - np.mean(y), permutation_type="independent", n_resamples=np.inf, alternative="two-sided")
         out["permutation"][name] = {"a": a, "b": b, "statistic": float(r.statistic), "p": float(r.pvalue)}

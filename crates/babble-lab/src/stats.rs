@@ -412,6 +412,24 @@ pub fn mcnemar_exact(b: u64, c: u64) -> f64 {
     (2.0 * tail).min(1.0)
 }
 
+/// Exact one-sided binomial test of `k` successes in `n` trials against a success probability
+/// `p0`: `P(X >= k)` for `X ~ Bin(n, p0)` (`scipy.stats.binomtest(k, n, p0,
+/// alternative="greater").pvalue`); 1 when `k` is 0, 0 when `k > n` or `p0 <= 0` (and `k > 0`).
+pub fn binomial_test_greater(k: u64, n: u64, p0: f64) -> f64 {
+    if n == 0 || k == 0 {
+        return 1.0;
+    }
+    if k > n || p0 <= 0.0 {
+        return 0.0;
+    }
+    if p0 >= 1.0 {
+        return 1.0;
+    }
+    let (lp, lq) = (p0.ln(), (1.0 - p0).ln());
+    let tail: f64 = (k..=n).map(|j| (ln_choose(n, j) + j as f64 * lp + (n - j) as f64 * lq).exp()).sum();
+    tail.min(1.0)
+}
+
 /// The result of a randomised permutation test.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PermutationTest {
@@ -981,6 +999,19 @@ mod tests {
             assert!(close(mcnemar_exact(b, c), case["p"].as_f64().unwrap(), 1e-9), "{case}");
         }
         assert_eq!(mcnemar_exact(0, 0), 1.0);
+    }
+
+    #[test]
+    fn binomial_test_greater_matches_scipy_binomtest() {
+        for case in reference()["binomial_greater"].as_array().unwrap() {
+            let (k, n) = (case["k"].as_u64().unwrap(), case["n"].as_u64().unwrap());
+            let p = binomial_test_greater(k, n, case["p0"].as_f64().unwrap());
+            assert!(close(p, case["p"].as_f64().unwrap(), 1e-9), "{case}: {p}");
+        }
+        assert_eq!(binomial_test_greater(0, 10, 0.7), 1.0);
+        assert_eq!(binomial_test_greater(0, 0, 0.5), 1.0);
+        // At p0 = 1/2 the upper tail is half of the two-sided McNemar p (a symmetric law).
+        assert!(close(binomial_test_greater(7, 8, 0.5), 0.5 * mcnemar_exact(7, 1), 1e-12));
     }
 
     #[test]
