@@ -135,7 +135,7 @@ fn ce0_separates_pulling_from_swinging_better_than_chance() {
 
 #[test]
 fn the_cluster_figures_score_trained_and_untrained_tools_apart() {
-    for (id, rows) in [("fig3.5", 5), ("fig3.7", 4), ("fig3.9", 6)] {
+    for (id, rows) in [("fig3.5", 5), ("fig3.7", 5), ("fig3.9", 6)] {
         let o: babble_lab::reproduce::ExperimentOutcome =
             read_json(&run().join(id).join("outcome.json")).unwrap();
         assert_eq!(o.reduced.claims.len(), rows, "{id}: {:?}", o.reduced.claims);

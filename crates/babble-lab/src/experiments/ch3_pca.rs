@@ -28,6 +28,9 @@
 //!   (label permutation);
 //! * `fig3.7`: the features do not cluster the grasping state, trained or untrained
 //!   ([`super::ch3_common::no_cluster_verdict`] per group, the weaker deciding);
+//! * `fig3.7`: the robot decides the grasping state: the executed generated motion grasps the
+//!   tool when the target motion does more often than always deciding the larger state would
+//!   (exact one-sided binomial test), trained and untrained tools each, the weaker deciding;
 //! * both, per representation (the code; the features): the components Table 3.3 gives the
 //!   figure's label carry it (one-way ANOVA F, [`super::ch3_common::table_3_3_row`]): `Cs(0)`'s
 //!   PC1 and the features' PC1, PC3, PC6 and PC7 the grasping position (`fig3.5`), `Ce(0)`'s PC1
@@ -46,7 +49,7 @@ use crate::reproduce::{
     Cell, Claim, Context, Evidence, MIN_PER_GROUP, PARTLY_P, QUALITATIVE_ALPHA, Reduced, to_result,
     typed_results, verdict, weakest,
 };
-use crate::stats::{compare_rates, label_permutation_test, spearman};
+use crate::stats::{binomial_test_greater, compare_rates, label_permutation_test, spearman};
 use crate::toolbody::{Pipeline, TargetImage};
 
 use super::ch3_common::{
@@ -91,7 +94,11 @@ impl Which {
 struct Point {
     tool: ToolKind,
     touch: usize,
+    /// Whether the target motion grasps the tool (its label).
     grasp: bool,
+    /// Whether the motion generated from the code, executed in the tabletop world, grasped the
+    /// tool ([`crate::toolbody::TrialRecord::grasped_at`]): the robot's decision.
+    executed_grasp: bool,
     cs0: Vec<f64>,
     ce0: Vec<f64>,
     features: Vec<f64>,
@@ -113,6 +120,7 @@ fn run_tool(ctx: &Context<'_>, which: Which, tool: ToolKind) -> Result<Vec<Point
                 tool,
                 touch: m.touch,
                 grasp: m.grasp,
+                executed_grasp: t.grasped_at.is_some(),
                 cs0: act[..5].to_vec(),
                 ce0: act[5..].to_vec(),
                 features: t.target_features.clone(),
@@ -198,6 +206,11 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
     let mut summary = summary;
     if which == Which::GraspPosition {
         summary["cs0_touch_abs_spearman"] = json!(touch_rhos(&code_pcs, &labels));
+    } else {
+        summary["grasp_decisions"] = json!({
+            "trained": Decisions::of(&decision_pairs(&points, true)),
+            "untrained": Decisions::of(&decision_pairs(&points, false)),
+        });
     }
     write_json(&dir.join("summary.json"), &summary)?;
     let a = dir.join(format!("{}_{code_name}.png", which.id().replace('.', "_")));
@@ -274,8 +287,9 @@ fn reduce(which: Which, results: &[(Cell, Value)], dir: &Path, quick: bool) -> R
         Which::GraspState => no_state_clusters_row(&zf, &labels, &trained, &groups, size),
     };
     let mut claims = vec![code_row, features_row];
-    if which == Which::GraspPosition {
-        claims.push(ordering_row(&code_pcs, &labels, size));
+    match which {
+        Which::GraspPosition => claims.push(ordering_row(&code_pcs, &labels, size)),
+        Which::GraspState => claims.push(decision_row(&points, size)),
     }
     claims.extend(table_rows(which, (&code_pcs, &feature_pcs), &labels, size));
     Ok(Reduced { claims, figures: vec![relative(dir, &a), relative(dir, &b)], ..Reduced::default() })
@@ -423,6 +437,104 @@ fn no_state_clusters_row(
             "for trained tools (I, T) and for untrained tools each, with the group's own centroids in the \
              features' PCA of all points: {}; the weaker group deciding",
             no_cluster_rule()
+        ),
+        test: format!("trained: {}; untrained: {}", evidence[0].summary(), evidence[1].summary()),
+    }
+}
+
+/// The (target grasps, executed motion grasps) pairs of the trained (`trained`) or untrained
+/// tools' points.
+fn decision_pairs(points: &[Point], trained: bool) -> Vec<(bool, bool)> {
+    points
+        .iter()
+        .filter(|p| crate::toolbody::is_trained(p.tool) == trained)
+        .map(|p| (p.grasp, p.executed_grasp))
+        .collect()
+}
+
+/// How a group's executed motions decided the grasping state against their targets.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+struct Decisions {
+    /// Motions in the group.
+    motions: usize,
+    /// Executed motions whose grasp matches the target's.
+    matched: usize,
+    /// The larger grasp state's share of the targets (always deciding it).
+    chance: f64,
+    /// Non-grasping targets executed with a grasp.
+    grasped_non_grasping: usize,
+    /// Grasping targets executed without one (§3.4.2: "the robot can decide not to grasp").
+    skipped_grasping: usize,
+}
+
+impl Decisions {
+    fn of(pairs: &[(bool, bool)]) -> Self {
+        let count = |f: fn(&(bool, bool)) -> bool| pairs.iter().filter(|p| f(p)).count();
+        let grasping = count(|p| p.0);
+        Self {
+            motions: pairs.len(),
+            matched: count(|p| p.0 == p.1),
+            chance: grasping.max(pairs.len() - grasping) as f64 / pairs.len().max(1) as f64,
+            grasped_non_grasping: count(|p| !p.0 && p.1),
+            skipped_grasping: count(|p| p.0 && !p.1),
+        }
+    }
+
+    /// The `ours` text of one group.
+    fn text(&self) -> String {
+        format!(
+            "{} of {} match (chance {}); {} non-grasping targets grasped, {} grasping targets not",
+            self.matched,
+            self.motions,
+            pct(self.chance),
+            self.grasped_non_grasping,
+            self.skipped_grasping
+        )
+    }
+}
+
+/// Figure 3.7's decision (audit M11; §3.4.2: "the robot is said to be able to decide the
+/// grasping state"): of one group's (target grasps, executed motion grasps) `pairs`, the share
+/// that match minus chance (the larger target state's share), tested by the exact one-sided
+/// binomial test of the matches against that share, `n` the smaller target state's count.
+pub(crate) fn decision_evidence(pairs: &[(bool, bool)]) -> Evidence {
+    let d = Decisions::of(pairs);
+    let grasping = pairs.iter().filter(|p| p.0).count();
+    let share = d.matched as f64 / d.motions.max(1) as f64;
+    Evidence::new(
+        if d.motions == 0 { f64::NAN } else { share - d.chance },
+        0.0,
+        "exact binomial (matches vs the larger state's share)",
+        binomial_test_greater(d.matched as u64, d.motions as u64, d.chance),
+        QUALITATIVE_ALPHA,
+        grasping.min(d.motions - grasping),
+    )
+}
+
+/// The row of [`decision_evidence`], trained and untrained tools each, the weaker deciding.
+fn decision_row(points: &[Point], size: &str) -> Claim {
+    let pairs = [decision_pairs(points, true), decision_pairs(points, false)];
+    let evidence = [decision_evidence(&pairs[0]), decision_evidence(&pairs[1])];
+    Claim {
+        claim: "the robot decides the grasping state: the executed motion grasps the tool when the target \
+                motion does, trained and untrained tools"
+            .into(),
+        thesis: "the robot recognises the grasping state from the target image; a few motions are misassigned, \
+                 and it can decide not to grasp when the object still reaches the target: \"the robot is said to \
+                 be able to decide the grasping state\" (§3.4.2)"
+            .into(),
+        ours: format!(
+            "executed grasp against the target's, trained: {}; untrained: {} [{size}]",
+            Decisions::of(&pairs[0]).text(),
+            Decisions::of(&pairs[1]).text()
+        ),
+        verdict: weakest(evidence.iter().map(verdict)),
+        rule: format!(
+            "for trained tools (I, T) and for untrained tools each: reproduced if the executed generated motion \
+             grasps the tool exactly when its target motion does more often than the larger grasp state's \
+             share of the targets (exact one-sided binomial test, p < {QUALITATIVE_ALPHA}); partly if above \
+             that share with p < {PARTLY_P}; not reproduced otherwise; inconclusive with fewer than \
+             {MIN_PER_GROUP} targets of a grasp state; the weaker group deciding"
         ),
         test: format!("trained: {}; untrained: {}", evidence[0].summary(), evidence[1].summary()),
     }
@@ -666,6 +778,62 @@ mod tests {
         let one = [vec![0; 11], vec![1]].concat();
         let r = table_3_3_row(("Ce(0)", "grasping state"), &[a.clone(), b.clone()], &one, &[0], "quick");
         assert_eq!(r.verdict, Verdict::Inconclusive, "{}", r.test);
+    }
+
+    /// `grasping` grasping and `non` non-grasping targets of `tool`, the first `skipped` grasping
+    /// ones executed without a grasp and the first `grasped` non-grasping ones with one.
+    fn decided(
+        tool: ToolKind,
+        (grasping, non): (usize, usize),
+        (skipped, grasped): (usize, usize),
+    ) -> Vec<Point> {
+        let point = |grasp: bool, executed_grasp: bool| Point {
+            tool,
+            touch: 0,
+            grasp,
+            executed_grasp,
+            cs0: vec![],
+            ce0: vec![],
+            features: vec![],
+        };
+        let targets = (0..grasping).map(|k| point(true, k >= skipped));
+        targets.chain((0..non).map(|k| point(false, k < grasped))).collect()
+    }
+
+    #[test]
+    fn the_robot_decides_the_grasping_state_for_trained_and_untrained_tools() {
+        let row = |trained: Vec<Point>, untrained: Vec<Point>| {
+            decision_row(&[trained, untrained].concat(), "quick")
+        };
+        // 11 of 12 decisions right in each group against chance 50 %: binomial p = 13 / 4096 =
+        // 0.0032 (scipy.stats.binomtest(11, 12, 0.5, alternative="greater")).
+        let good = |tool| decided(tool, (6, 6), (1, 0));
+        let r = row(good(ToolKind::T), good(ToolKind::C));
+        assert_eq!(r.verdict, Verdict::Reproduced, "{}", r.test);
+        assert!(
+            r.ours.contains(
+                "trained: 11 of 12 match (chance 50 %); 0 non-grasping targets grasped, 1 grasping"
+            ),
+            "{}",
+            r.ours
+        );
+        let e = decision_evidence(&decision_pairs(&good(ToolKind::I), true));
+        assert!((e.p - 13.0 / 4096.0).abs() < 1e-12 && (e.effect - 5.0 / 12.0).abs() < 1e-12, "{e:?}");
+        // 9 of 12 untrained decisions right: p = 0.073 (stats_reference.json): partly.
+        let r = row(good(ToolKind::I), decided(ToolKind::L, (6, 6), (2, 1)));
+        assert_eq!(r.verdict, Verdict::Partly, "{}", r.test);
+        // Untrained motions that always grasp match the 8 grasping targets of 12: no better than
+        // always deciding the larger state (effect 0): not reproduced.
+        let r = row(good(ToolKind::T), decided(ToolKind::J, (8, 4), (0, 4)));
+        assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
+        // Untrained targets that all grasp: nothing to decide, inconclusive.
+        let r = row(good(ToolKind::T), decided(ToolKind::J, (6, 0), (0, 0)));
+        assert_eq!(r.verdict, Verdict::Inconclusive, "{}", r.test);
+        assert!(
+            r.test.starts_with("trained: exact binomial") && r.test.contains("; untrained: "),
+            "{}",
+            r.test
+        );
     }
 
     fn state_row((z, labels, trained): (Vec<[f64; 2]>, Vec<usize>, Vec<bool>)) -> Claim {
