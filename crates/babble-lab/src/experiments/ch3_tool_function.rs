@@ -7,7 +7,9 @@
 //!
 //! Rows: the tools with a protrusion on the left (T, reverse L, J, C) move the object more often
 //! than those without one (I, L, |-), pulls and swings pooled; the protrusion is required to
-//! pull ([`pull_needs_protrusion_verdict`]); the longer C tool pulls best.
+//! pull ([`pull_needs_protrusion_verdict`]); the left-protrusion tools swing an object that starts
+//! close to the robot ([`super::fig3_6::is_close`]) more often ([`close_swing_evidence`]); the
+//! longer C tool pulls best.
 
 use std::path::{Path, PathBuf};
 
@@ -27,6 +29,7 @@ use crate::reproduce::{
 use crate::stats::{compare_rates, outcomes_from_rate};
 use crate::toolbody::Pipeline;
 
+use super::fig3_6::is_close;
 use super::fig3_12::config;
 use crate::toolbody::is_trained;
 
@@ -39,17 +42,24 @@ fn rate(ctx: &Context<'_>, tool: ToolKind) -> Result<Value> {
     let data = Pipeline::new(c.clone(), ctx.cache, ctx.progress).training_tool(tool)?;
     let last = data.steps - 1;
     let mut out = json!({"tool": tool});
+    let toward =
+        |k: usize| data.object_at(k, 0)[1] - data.object_at(k, last)[1] >= c.world.protocol.toward_threshold;
     for finish in [Finish::Swing, Finish::Pull] {
         let sel: Vec<bool> = (0..data.len())
             .filter(|&k| data.motions[k].grasp && data.motions[k].finish == finish)
-            .map(|k| {
-                data.object_at(k, 0)[1] - data.object_at(k, last)[1] >= c.world.protocol.toward_threshold
-            })
+            .map(toward)
             .collect();
         let key = if finish == Finish::Swing { "swing" } else { "pull" };
         out[key] = json!(sel.iter().filter(|&&b| b).count() as f64 / sel.len().max(1) as f64);
         out[format!("{key}_motions")] = json!(sel.len());
     }
+    let close_swings: Vec<bool> = (0..data.len())
+        .filter(|&k| data.motions[k].grasp && data.motions[k].finish == Finish::Swing)
+        .filter(|&k| is_close(&c, data.object_at(k, 0)[1]))
+        .map(toward)
+        .collect();
+    out["close_swing_successes"] = json!(close_swings.iter().filter(|&&b| b).count());
+    out["close_swing_motions"] = json!(close_swings.len());
     Ok(out)
 }
 
@@ -91,8 +101,12 @@ impl Experiment for Fig3_10 {
         };
         let [_, png] = bar_plot(&dir.join("fig3_10"), &plot)?;
         let rates: Vec<ToolRates> = typed.into_iter().map(|(_, r)| r).collect();
-        let claims =
-            vec![protrusion_claim(&rates), pull_needs_protrusion_claim(&rates), c_pulls_claim(&rates)];
+        let claims = vec![
+            protrusion_claim(&rates),
+            pull_needs_protrusion_claim(&rates),
+            close_swing_claim(&rates),
+            c_pulls_claim(&rates),
+        ];
         let rel: PathBuf =
             png.strip_prefix(dir.parent().unwrap_or(dir)).map_or_else(|_| png.clone(), Path::to_path_buf);
         Ok(Reduced { claims, figures: vec![rel], ..Reduced::default() })
@@ -112,6 +126,11 @@ pub(crate) struct ToolRates {
     pub swing_motions: usize,
     /// Number of pulling motions.
     pub pull_motions: usize,
+    /// Successful swinging motions whose object starts close to the robot
+    /// ([`super::fig3_6::is_close`]).
+    pub close_swing_successes: usize,
+    /// Swinging motions whose object starts close to the robot.
+    pub close_swing_motions: usize,
 }
 
 impl ToolRates {
@@ -237,6 +256,62 @@ fn pull_needs_protrusion_claim(rates: &[ToolRates]) -> Claim {
     }
 }
 
+/// The close-object swings (`close_swing_*`) of the tools with (`left`) or without a left
+/// protrusion, as outcomes.
+fn close_swings(rates: &[ToolRates], left: bool) -> Vec<bool> {
+    let kept = rates.iter().filter(|r| left_protrusion(r.tool) == left);
+    kept.flat_map(|r| (0..r.close_swing_motions).map(move |k| k < r.close_swing_successes)).collect()
+}
+
+/// §3.4.4's "these tools are more helpful for swinging an object close to the robot" (audit
+/// M14-c; "these tools" read as the tools with a left protrusion): their success rate on the
+/// swings whose object starts close to the robot minus that of the tools without one (I, L,
+/// |-), Fisher's exact test, `n` the smaller group's close swings.
+pub(crate) fn close_swing_evidence(rates: &[ToolRates]) -> Evidence {
+    let cmp = compare_rates(&close_swings(rates, true), &close_swings(rates, false));
+    Evidence::new(
+        cmp.difference,
+        0.0,
+        "Fisher (close-object swings, with vs without)",
+        cmp.fisher.p,
+        QUALITATIVE_ALPHA,
+        cmp.n,
+    )
+}
+
+fn close_swing_claim(rates: &[ToolRates]) -> Claim {
+    let group = |left: bool| {
+        let kept: Vec<String> = rates
+            .iter()
+            .filter(|r| left_protrusion(r.tool) == left)
+            .map(|r| format!("{} {}/{}", r.tool.name(), r.close_swing_successes, r.close_swing_motions))
+            .collect();
+        kept.join(", ")
+    };
+    let share = |o: &[bool]| 100.0 * o.iter().filter(|&&x| x).count() as f64 / o.len().max(1) as f64;
+    let (with, without) = (close_swings(rates, true), close_swings(rates, false));
+    Claim::scored(
+        "the tools with a protrusion on the left are more helpful for swinging an object close to the robot"
+            .into(),
+        "tools with a protrusion on the left side are more helpful for swinging an object close to the robot \
+         (§3.4.4, Fig. 3.10; \"these tools\" read as the left-protrusion tools)"
+            .into(),
+        format!(
+            "success of the swings with the object starting close to the robot: left protrusion {:.0} % of {} \
+             ({}); without {:.0} % of {} ({})",
+            share(&with),
+            with.len(),
+            group(true),
+            share(&without),
+            without.len(),
+            group(false)
+        ),
+        &close_swing_evidence(rates),
+        "the left-protrusion tools' (T, RL, J, C) success rate on swings of an object starting close to the \
+         robot is above that of the tools without one (I, L, |-)",
+    )
+}
+
 /// §3.4.4: the longer C tool suits pulling: its pulls succeed more often than the other
 /// tools' (Fisher).
 fn c_pulls_claim(rates: &[ToolRates]) -> Claim {
@@ -273,6 +348,8 @@ mod tests {
                 pull: if left_protrusion(tool) { with } else { without },
                 swing_motions: motions,
                 pull_motions: motions,
+                close_swing_successes: motions / 4,
+                close_swing_motions: motions / 2,
             })
             .collect()
     }
@@ -302,6 +379,41 @@ mod tests {
         let with_only: Vec<ToolRates> =
             tools(0.5, 0.0, 32).into_iter().filter(|r| left_protrusion(r.tool)).collect();
         assert_eq!(pull_needs_protrusion_verdict(&with_only), Verdict::Inconclusive);
+    }
+
+    /// Every tool with `motions` swings of a close object, `with` of them successful if it has a
+    /// left protrusion and `without` if not.
+    fn close(with: usize, without: usize, motions: usize) -> Vec<ToolRates> {
+        let close = |r: ToolRates| ToolRates {
+            close_swing_successes: if left_protrusion(r.tool) { with } else { without },
+            close_swing_motions: motions,
+            ..r
+        };
+        tools(0.5, 0.5, 32).into_iter().map(close).collect()
+    }
+
+    #[test]
+    fn the_tools_with_a_left_protrusion_are_more_helpful_for_swinging_an_object_close_to_the_robot() {
+        let v = |rates: &[ToolRates]| verdict(&close_swing_evidence(rates));
+        // 44 of 64 close swings with a protrusion, 6 of 48 without: Fisher p = 1.4e-9 (scipy).
+        let rates = close(11, 2, 16);
+        assert_eq!(v(&rates), Verdict::Reproduced);
+        let row = close_swing_claim(&rates);
+        assert_eq!(row.verdict, Verdict::Reproduced, "{}", row.test);
+        assert!(
+            row.ours.contains("left protrusion 69 % of 64 (T 11/16") && row.ours.contains("|- 2/16"),
+            "{}",
+            row.ours
+        );
+        // Two close swings per tool: 4 of 8 against 0 of 6, Fisher p = 0.085 (scipy): partly.
+        let e = close_swing_evidence(&close(1, 0, 2));
+        assert!((e.p - 0.08492).abs() < 1e-4, "{e:?}");
+        assert_eq!(v(&close(1, 0, 2)), Verdict::Partly);
+        // Equal rates, or the tools without a protrusion swinging better: not reproduced.
+        assert_eq!(v(&close(8, 8, 16)), Verdict::NotReproduced);
+        assert_eq!(v(&close(2, 10, 16)), Verdict::NotReproduced);
+        // No close object was swung: inconclusive.
+        assert_eq!(v(&close(0, 0, 0)), Verdict::Inconclusive);
     }
 
     #[test]
