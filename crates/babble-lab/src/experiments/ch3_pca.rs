@@ -11,8 +11,8 @@
 //! Cluster score ([`super::ch3_common`], labels used only to score): nearest-centroid accuracy
 //! in the two plotted components, for the network's codes and for the raw image features. The
 //! codes are the cached [`Pipeline::trials`] of the test motions (shared with Figures 3.8-3.12).
-//! Each figure has two rows, every group (trained tools I and T; untrained tools) scored in the
-//! PCA of all points with its own centroids:
+//! The rows (five of each figure), every group (trained tools I and T; untrained tools) scored
+//! in the PCA of all points with its own centroids:
 //!
 //! * both: the code separates the labels better than chance for the trained and for the
 //!   untrained tools, the weaker group deciding
