@@ -227,7 +227,6 @@ fn pull_needs_protrusion_claim(rates: &[ToolRates]) -> Claim {
         kept.join(", ")
     };
     let pulls = |left: bool| pooled(rates, |t| left_protrusion(t) == left, &[true]);
-    let share = |o: &[bool]| 100.0 * o.iter().filter(|&&x| x).count() as f64 / o.len().max(1) as f64;
     let (with, without) = (pulls(true), pulls(false));
     Claim {
         claim: "the protrusion on the left is required to pull the object successfully".into(),
@@ -236,10 +235,10 @@ fn pull_needs_protrusion_claim(rates: &[ToolRates]) -> Claim {
             .into(),
         ours: format!(
             "pull success: left protrusion {:.0} % of {} ({}); without {:.0} % of {} ({})",
-            share(&with),
+            percent(&with),
             with.len(),
             group(true),
-            share(&without),
+            percent(&without),
             without.len(),
             group(false)
         ),
@@ -254,6 +253,11 @@ fn pull_needs_protrusion_claim(rates: &[ToolRates]) -> Claim {
         ),
         test: e.summary(),
     }
+}
+
+/// The share of `outcomes` that are successes \[%\] (0 for none).
+fn percent(outcomes: &[bool]) -> f64 {
+    100.0 * outcomes.iter().filter(|&&x| x).count() as f64 / outcomes.len().max(1) as f64
 }
 
 /// The close-object swings (`close_swing_*`) of the tools with (`left`) or without a left
@@ -288,7 +292,6 @@ fn close_swing_claim(rates: &[ToolRates]) -> Claim {
             .collect();
         kept.join(", ")
     };
-    let share = |o: &[bool]| 100.0 * o.iter().filter(|&&x| x).count() as f64 / o.len().max(1) as f64;
     let (with, without) = (close_swings(rates, true), close_swings(rates, false));
     Claim::scored(
         "the tools with a protrusion on the left are more helpful for swinging an object close to the robot"
@@ -299,10 +302,10 @@ fn close_swing_claim(rates: &[ToolRates]) -> Claim {
         format!(
             "success of the swings with the object starting close to the robot: left protrusion {:.0} % of {} \
              ({}); without {:.0} % of {} ({})",
-            share(&with),
+            percent(&with),
             with.len(),
             group(true),
-            share(&without),
+            percent(&without),
             without.len(),
             group(false)
         ),
