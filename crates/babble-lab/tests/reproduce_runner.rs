@@ -74,6 +74,7 @@ impl Experiment for Toy {
             verdict,
             rule: "within 0.05".into(),
             test: String::new(),
+            cells: None,
         };
         Ok(Reduced { claims: vec![claim], figures: vec![], goals: vec![] })
     }

@@ -359,6 +359,7 @@ pub(crate) fn table_3_3_row(
              a class"
         ),
         test: evidence.iter().map(Evidence::summary).collect::<Vec<_>>().join("; "),
+        cells: None,
     }
 }
 

@@ -407,6 +407,7 @@ fn trained_only_row(
              inconclusive with fewer than {MIN_PER_GROUP} points in a group or class"
         ),
         test: format!("{}; {}", evidence[0].summary(), evidence[1].summary()),
+        cells: None,
     }
 }
 
@@ -439,6 +440,7 @@ fn no_state_clusters_row(
             no_cluster_rule()
         ),
         test: format!("trained: {}; untrained: {}", evidence[0].summary(), evidence[1].summary()),
+        cells: None,
     }
 }
 
@@ -537,6 +539,7 @@ fn decision_row(points: &[Point], size: &str) -> Claim {
              {MIN_PER_GROUP} targets of a grasp state; the weaker group deciding"
         ),
         test: format!("trained: {}; untrained: {}", evidence[0].summary(), evidence[1].summary()),
+        cells: None,
     }
 }
 

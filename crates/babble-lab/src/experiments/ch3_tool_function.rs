@@ -252,6 +252,7 @@ fn pull_needs_protrusion_claim(rates: &[ToolRates]) -> Claim {
             100.0 * REQUIRED_MAX_RATE
         ),
         test: e.summary(),
+        cells: None,
     }
 }
 

@@ -199,6 +199,7 @@ fn recovery_claim(r: &AutoencoderResult, trainer: &str) -> Claim {
             ))
         ),
         test: format!("trained: {}; untrained: {}", evidence[0].summary(), evidence[1].summary()),
+        cells: None,
     }
 }
 
@@ -219,6 +220,7 @@ fn unknown_claim(r: &AutoencoderResult) -> Claim {
             ))
         ),
         test: e.summary(),
+        cells: None,
     }
 }
 
@@ -269,6 +271,7 @@ fn som_claim(soms: &[(usize, Mse)], ae: &Mse) -> Claim {
             .map(|(what, e)| format!("{what}: {}", e.summary()))
             .collect::<Vec<_>>()
             .join("; "),
+        cells: None,
     }
 }
 

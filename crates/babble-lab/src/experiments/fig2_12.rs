@@ -1173,6 +1173,7 @@ fn claims_for(
                thesis claim); a failed cell's time is that of its capped run"
             .into(),
         test: "none (a target on means)".into(),
+        cells: None,
     };
     (claims, vec![goal])
 }

@@ -155,7 +155,13 @@ impl Experiment for Fig2_6 {
             };
             let [_, png] = bar_plot(&stem, &plot)?;
             reduced.figures.push(relative(dir, &png));
-            reduced.claims.extend(claims(kind, &sizes, &mine, ctx.settings.quick));
+            // Each task's rows read only its cells (a run on record decides them when those finish).
+            let scope = format!("{}/", kind.name());
+            reduced.claims.extend(
+                claims(kind, &sizes, &mine, ctx.settings.quick)
+                    .into_iter()
+                    .map(|c| Claim { cells: Some(scope.clone()), ..c }),
+            );
         }
         write_json(&dir.join("summary.json"), &summary)?;
         write_cells_csv(&dir.join("cells.csv"), results)?;

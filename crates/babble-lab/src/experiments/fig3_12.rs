@@ -399,6 +399,7 @@ fn claims(per_tool: &[(ToolKind, Vec<MotionResult>)], quick: bool) -> Vec<Claim>
                |trained - untrained| <= 15 points; partly if larger but not significant"
             .into(),
         test: format!("Fisher p = {}; n = {} per group", p_text(gap_test.fisher.p), gap_test.n),
+        cells: None,
     };
     let moved: Vec<&MotionResult> = all.iter().copied().filter(|m| m.initial_distance > MOVED).collect();
     let approach = |m: &MotionResult| m.distance < m.initial_distance;

@@ -37,6 +37,8 @@ pub struct RecordedExperiment {
     pub cells_done: usize,
     /// Cells of the run's selection.
     pub cells_total: usize,
+    /// Ids of the selection's cells that have not finished.
+    pub cells_left: Vec<String>,
     /// Commits of the binaries that ran the finished cells (`provenance.txt`), sorted.
     pub commits: Vec<String>,
     /// Its claims (none when no cell has finished or the reduction failed).
@@ -52,10 +54,12 @@ impl RecordedExperiment {
     }
 
     /// The verdict claim `c` of this run counts as, with its label: the rule's verdict once the
-    /// run has finished; before, inconclusive, labelled with the interim verdict
+    /// cells it reads have finished (all the run's, or those of its [`Claim::cells`] prefix);
+    /// before, inconclusive, labelled with the interim verdict
     /// (`inconclusive (unfinished; so far not reproduced)`).
     pub fn counted(&self, c: &Claim) -> (Verdict, String) {
-        if self.finished() {
+        let read = |id: &String| c.cells.as_ref().is_none_or(|prefix| id.starts_with(prefix.as_str()));
+        if self.finished() || !self.cells_left.iter().any(read) {
             (c.verdict, c.verdict.label().to_string())
         } else {
             let label =
@@ -131,6 +135,11 @@ fn read_run(registry: &[&dyn Experiment], run: &Path) -> Result<Vec<RecordedExpe
             id: id.clone(),
             cells_done: records.len(),
             cells_total: cells.len(),
+            cells_left: cells
+                .iter()
+                .filter(|c| !cell_path(run, id, c).exists())
+                .map(|c| c.id.clone())
+                .collect(),
             commits,
             claims: Vec::new(),
             error: None,
@@ -288,6 +297,7 @@ mod tests {
             verdict,
             rule: String::new(),
             test: String::new(),
+            cells: None,
         }
     }
 
@@ -298,6 +308,7 @@ mod tests {
             id: "fig2.6".into(),
             cells_done: done,
             cells_total: 100,
+            cells_left: (done..100).map(|k| format!("door/{k}")).collect(),
             commits: vec!["abc".into()],
             claims: vec![claim(Verdict::NotReproduced), claim(Verdict::Reproduced)],
             error: None,
@@ -316,6 +327,26 @@ mod tests {
         let finished = record(100);
         assert!(finished.tally_line().contains("1 reproduced, 0 partly, 1 not reproduced, 0 inconclusive"));
         assert!(finished.markdown().contains("**not reproduced**"));
+    }
+
+    #[test]
+    fn a_row_that_reads_only_finished_cells_is_decided_before_its_run_finishes() {
+        // Figure 2.6 with its crank cells finished and its door cells not: a crank row is
+        // decided, a door row and a row of every cell are not.
+        let scoped =
+            |prefix: Option<&str>| Claim { cells: prefix.map(String::from), ..claim(Verdict::NotReproduced) };
+        let e = RecordedExperiment {
+            run: "r".into(),
+            id: "fig2.6".into(),
+            cells_done: 55,
+            cells_total: 100,
+            cells_left: (5..50).map(|k| format!("door/seed{k}")).collect(),
+            commits: vec!["abc".into()],
+            claims: vec![scoped(Some("crank/")), scoped(Some("door/")), scoped(None)],
+            error: None,
+        };
+        let counted: Vec<Verdict> = e.claims.iter().map(|c| e.counted(c).0).collect();
+        assert_eq!(counted, [Verdict::NotReproduced, Verdict::Inconclusive, Verdict::Inconclusive]);
     }
 
     #[test]

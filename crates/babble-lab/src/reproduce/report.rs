@@ -57,6 +57,11 @@ pub struct Claim {
     /// in result files written before rows printed it.
     #[serde(default)]
     pub test: String,
+    /// The prefix of the cells the row reads when it reads only some of its experiment's
+    /// (`crank/` for Figure 2.6's crank rows): a run on record decides it once those cells have
+    /// finished ([`super::RecordedExperiment::counted`]). `None`: every cell.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cells: Option<String>,
 }
 
 impl Claim {
@@ -71,6 +76,7 @@ impl Claim {
             verdict: verdict(evidence),
             rule: evidence.rule(condition),
             test: evidence.summary(),
+            cells: None,
         }
     }
 }
@@ -296,7 +302,7 @@ mod tests {
     fn row(claim: &str, verdict: Verdict) -> Claim {
         let (claim, thesis, ours, rule, test) =
             (claim.into(), "t".into(), "o".into(), "r".into(), "log-rank p = 0.5".into());
-        Claim { claim, thesis, ours, verdict, rule, test }
+        Claim { claim, thesis, ours, verdict, rule, test, cells: None }
     }
 
     #[test]
@@ -336,6 +342,7 @@ mod tests {
             id: "fig2.6".into(),
             cells_done: 5,
             cells_total: 80,
+            cells_left: (5..80).map(|k| format!("cell{k}")).collect(),
             commits: vec!["329331a".into()],
             claims: vec![row("fewer iterations", Verdict::NotReproduced)],
             error: None,
