@@ -233,15 +233,7 @@ fn pull_needs_protrusion_claim(rates: &[ToolRates]) -> Claim {
         thesis: "the protrusion on the left side is required to perform the pulling function successfully \
                  (§3.4.4, Fig. 3.10)"
             .into(),
-        ours: format!(
-            "pull success: left protrusion {:.0} % of {} ({}); without {:.0} % of {} ({})",
-            percent(&with),
-            with.len(),
-            group(true),
-            percent(&without),
-            without.len(),
-            group(false)
-        ),
+        ours: format!("pull success: {}", with_without(&with, &without, group)),
         verdict: pull_needs_protrusion_verdict(rates),
         rule: format!(
             "reproduced if the left-protrusion tools' pull success rate is above that of the tools without one \
@@ -254,6 +246,20 @@ fn pull_needs_protrusion_claim(rates: &[ToolRates]) -> Claim {
         test: e.summary(),
         cells: None,
     }
+}
+
+/// `left protrusion 60 % of 64 (T ..., ...); without 10 % of 48 (...)`: the two groups'
+/// outcomes, each with `group(left)`'s per-tool text.
+fn with_without(with: &[bool], without: &[bool], group: impl Fn(bool) -> String) -> String {
+    format!(
+        "left protrusion {:.0} % of {} ({}); without {:.0} % of {} ({})",
+        percent(with),
+        with.len(),
+        group(true),
+        percent(without),
+        without.len(),
+        group(false)
+    )
 }
 
 /// The share of `outcomes` that are successes \[%\] (0 for none).
@@ -301,14 +307,8 @@ fn close_swing_claim(rates: &[ToolRates]) -> Claim {
          (§3.4.4, Fig. 3.10; \"these tools\" read as the left-protrusion tools)"
             .into(),
         format!(
-            "success of the swings with the object starting close to the robot: left protrusion {:.0} % of {} \
-             ({}); without {:.0} % of {} ({})",
-            percent(&with),
-            with.len(),
-            group(true),
-            percent(&without),
-            without.len(),
-            group(false)
+            "success of the swings with the object starting close to the robot: {}",
+            with_without(&with, &without, group)
         ),
         &close_swing_evidence(rates),
         "the left-protrusion tools' (T, RL, J, C) success rate on swings of an object starting close to the \

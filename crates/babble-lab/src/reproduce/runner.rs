@@ -392,10 +392,10 @@ impl TaskLimits {
     /// the shared artefact it may have to compute first (the first cell to need one computes
     /// it), doubled and rounded up to whole minutes with 10 minutes to spare; memory the
     /// largest [`Experiment::cell_memory_mb`].
-    pub fn of(experiments: &[(&dyn Experiment, usize)], settings: &Settings) -> Self {
+    pub fn of(experiments: &[&dyn Experiment], settings: &Settings) -> Self {
         let mut seconds: f64 = 0.0;
         let mut memory_mb = 0;
-        for &(e, _) in experiments {
+        for &e in experiments {
             let cells = e.cells(settings).unwrap_or_default();
             for cell in &cells {
                 let cost = super::cell_cost(e, settings, cell, cells.len());
@@ -435,11 +435,11 @@ pub fn plan(
     };
     let (q_exe, q_out) = (shell_quote(&exe), shell_quote(&out.display().to_string()));
     let mut lines = Vec::new();
-    let mut sizes = Vec::new();
+    let mut planned = Vec::new();
     for id in &settings.experiments {
         let exp = find(registry, id)?;
         let cells = selected_cells(exp, &settings)?;
-        sizes.push((exp, cells.len()));
+        planned.push(exp);
         for cell in cells {
             lines.push(format!("{q_exe} run-cell --json --out {q_out} {id} {}", shell_quote(&cell.id)));
         }
@@ -452,7 +452,7 @@ pub fn plan(
     let q_commands = shell_quote(&commands.display().to_string());
     match format {
         PlanFormat::Slurm => {
-            let limits = TaskLimits::of(&sizes, &settings);
+            let limits = TaskLimits::of(&planned, &settings);
             let logs = dir.join("logs");
             std::fs::create_dir_all(&logs).map_err(|e| Error::io(&logs, e))?;
             write_atomic(&dir.join("jobs.slurm"), slurm_array(lines.len(), &limits, &q_commands).as_bytes())?;
