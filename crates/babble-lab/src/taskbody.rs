@@ -174,6 +174,12 @@ pub struct Sizes {
     /// Optimiser of fine-tuning. Full: plain gradient descent with alpha
     /// [`FINE_TUNE_ALPHA`]; quick: the pre-training optimiser (Adam).
     pub fine_tune_optimiser: OptimiserConfig,
+    /// Optimiser of the door's fine-tuning. Full: Adam, lr [`DOOR_FINE_TUNE_LR`] (babble's
+    /// choice, measured: plain gradient descent does not leave the door's plateau, see
+    /// [`DOOR_FINE_TUNE_LR`]); quick: the pre-training optimiser (Adam). Sizes written before
+    /// it existed fine-tuned the door as the crank.
+    #[serde(default = "crank_fine_tuning")]
+    pub door_fine_tune_optimiser: OptimiserConfig,
     /// Reading of the §2.3.1 joint friction and damping ([`JointModel`]) of babbling, the
     /// demonstrations and every check. Default `passive-rich`; the run's
     /// [`Settings::joint_model`].
@@ -240,6 +246,25 @@ fn literal_joint_model() -> JointModel {
 /// Whether either reaches a turning crank by the 160,000 cap is what the full run measures.
 pub(crate) const FINE_TUNE_ALPHA: f64 = 3e-3;
 
+/// Adam learning rate of the door's fine-tuning (the thesis trains by plain gradient descent,
+/// eq. 2.5, with no alpha reported). Measured with `examples/door_rate_probe.rs` on the
+/// 1,339-sample `passive-rich` door (full size, seed 0; MSE per scored value; the teaching
+/// signal's variance, the MSE of its mean, is 0.0094): plain GD stays on the mean's plateau at
+/// every rate, 3e-3 0.0094 -> 0.0089 over 20,000 iterations from direct learning and from ap1's
+/// body alike (one cycle of 30), 1e-2 0.0091 at 10,000, and 1e-2 to 3e-4 did no better on the
+/// earlier demonstration; Adam at 1e-3 leaves it after 4,000 (direct learning: 30 cycles, MSE
+/// 0.0046, at the 4,000th) and 5,000 (ap1: MSE 0.0017 and 29 cycles at 10,000).
+pub(crate) const DOOR_FINE_TUNE_LR: f64 = 1e-3;
+
+/// Sizes written before [`Sizes::door_fine_tune_optimiser`] existed: the crank's plain GD.
+fn crank_fine_tuning() -> OptimiserConfig {
+    gradient_descent(FINE_TUNE_ALPHA)
+}
+
+fn adam(lr: f64) -> OptimiserConfig {
+    OptimiserConfig { learning_rate: lr, init_learning_rate: lr, ..OptimiserConfig::default() }
+}
+
 fn gradient_descent(alpha: f64) -> OptimiserConfig {
     OptimiserConfig {
         method: Method::GradientDescent,
@@ -267,6 +292,7 @@ impl Sizes {
             babbling_target_mse: 1e-4,
             optimiser: TrainingConfig::default().optimiser,
             fine_tune_optimiser: gradient_descent(FINE_TUNE_ALPHA),
+            door_fine_tune_optimiser: adam(DOOR_FINE_TUNE_LR),
             joint_model: JointModel::default(),
             snapshot_iteration: Some(PD_COMPARISON_ITERATIONS),
         }
@@ -294,6 +320,7 @@ impl Sizes {
             babbling_target_mse: 1e-4,
             optimiser: OptimiserConfig::default(),
             fine_tune_optimiser: OptimiserConfig::default(),
+            door_fine_tune_optimiser: OptimiserConfig::default(),
             joint_model: JointModel::default(),
             snapshot_iteration: None,
         }
@@ -334,7 +361,12 @@ impl Sizes {
             TaskKind::Crank => self.clone(),
             // The PD comparison's snapshot (§2.3.4.3) is of the crank only.
             TaskKind::Door => {
-                Sizes { max_iterations: self.door_max_iterations, snapshot_iteration: None, ..self.clone() }
+                Sizes {
+                    max_iterations: self.door_max_iterations,
+                    fine_tune_optimiser: self.door_fine_tune_optimiser.clone(),
+                    snapshot_iteration: None,
+                    ..self.clone()
+                }
             }
         }
     }

@@ -13,9 +13,11 @@
 //!     completes under neither reading (passive-rich stalls at 0.43 turns): with the torque off,
 //!     the crank and the 7 kg arm swing as a gravity pendulum about the sides of the circle
 //!     (traced: 30°–153°), whatever c and d are (c = d = 0 gives 1.85 turns).
-//! (c) door: at its 30° default the passive-rich teaching covers 28 of the 30 cycles of
-//!     8–53° (62 % passive), literal needs 50° for all 30 (30 % passive); no measured width
-//!     gives all 30 under passive-rich (the passive door overshoots to the arm's reach, 86.5°).
+//! (c) door: at its 15° default the passive-rich teaching covers all 30 cycles of 8–53°
+//!     (56 % passive), literal needs 50° for all 30 (30 % passive). Under passive-rich the door
+//!     demonstration holds the arm in step 1 (P 100, D 10) and runs PD gains 200/15; without
+//!     them (the fully passive step 1, 1000/50, 30°) it covered 28 cycles and its torques sat at
+//!     the clamp in 7.1 % of the samples x joints (`tasks::door`'s docs).
 
 use babble_lab::babbling::{BabblingConfig, passive_motion};
 use babble_lab::tasks::{CrankTask, DemoParams, DoorTask, Task, demonstrate};
@@ -59,11 +61,42 @@ fn each_reading_has_its_own_measured_task_windows() {
     assert_eq!(crank.half_width_deg(JointModel::PassiveRich), 60.0);
     assert_eq!(crank.half_width_deg(JointModel::Literal), 89.0);
     let door = DoorTask::default();
-    assert_eq!(door.width_deg(JointModel::PassiveRich), 30.0);
+    assert_eq!(door.width_deg(JointModel::PassiveRich), 15.0);
     assert_eq!(door.width_deg(JointModel::Literal), 50.0);
     let rich = demonstrate(&Task::door(), &demo(JointModel::PassiveRich)).unwrap();
-    assert_eq!(rich.score.count, 28, "{:?}", rich.score);
+    assert_eq!(rich.score.count, 30, "{:?}", rich.score);
     assert!(rich.teaching().active_fraction() < 0.5, "{}", rich.teaching().active_fraction());
+}
+
+/// The door's passive-rich teaching signal is smooth enough to learn (measured with
+/// `examples/task_demo_door.rs`: torques at the ±200 N m clamp in 0.3 % of the samples x joints,
+/// joints at a limit in 2.4 %, torques changing by 5.1 % of the limit a sample), where the
+/// earlier demonstration (fully passive step 1, PD 1000/50, 30°) was bang-bang (7.1 %, 7.4 %,
+/// 15.0 %) and was not learnt by any condition in 160,000 iterations (docs/results.md). Its
+/// joint angles, run offline as PD set points, cover all 30 cycles (`taught_count`).
+#[test]
+fn the_passive_rich_door_demonstration_is_smooth_where_the_fully_passive_one_was_bang_bang() {
+    use babble_lab::tasks::execute_offline;
+    let (lo, hi) = babble_sim::ArmModel::actoroid().unwrap().limits();
+    let params = demo(JointModel::PassiveRich);
+    let smooth = |task: &DoorTask| {
+        let d = demonstrate(&Task::Door(task.clone()), &params).unwrap();
+        (d.teaching().smoothness(7, &lo, &hi, 200.0), d)
+    };
+    let (now, d) = smooth(&DoorTask::default());
+    assert!(now.at_torque_limit < 0.01 && now.at_joint_limit < 0.04 && now.torque_change < 0.07, "{now:?}");
+    let rec = d.teaching();
+    let targets: Vec<Vec<f64>> = (1..rec.steps).map(|k| rec.q(k, 7).to_vec()).collect();
+    let offline = execute_offline(&Task::door(), &params, &targets).unwrap();
+    assert_eq!(offline.score.count, 30, "{:?}", offline.score);
+    let before = DoorTask {
+        gains: Some(babble_sim::PdGains::default()),
+        guide_hold: Some([0.0, 0.0]),
+        active_width_deg: Some(30.0),
+        ..DoorTask::default()
+    };
+    let (then, _) = smooth(&before);
+    assert!(then.at_torque_limit > 0.05 && then.torque_change > 0.1, "{then:?}");
 }
 
 #[test]

@@ -20,9 +20,10 @@ fn literal() -> DemoParams {
 /// Scaled values must lie in [0.1, 0.9]. A joint pressed on its limit may sit past it by a
 /// few 1e-5 rad: babble-sim's loop-closure projection runs after the limit rows. Measured worst:
 /// `literal`, door teaching, q1 at step 555, 4.1e-6 scaled (2.0e-5 rad); `passive-rich` (the
-/// default), door teaching, q5 at step 654, 1.08e-5 scaled (the passive door drags the arm onto
-/// its limits harder); crank and drawer: none.
-const SCALED_SLACK: f64 = 2e-5;
+/// default), door teaching, q7 at step 886, 4.03e-5 scaled (6.1e-5 rad: the passive door drags
+/// the arm onto its limits harder; 1.08e-5 at q5 before the door's PD gains became 200/15,
+/// whose softer joints sit deeper in the limit rows); crank and drawer: none.
+const SCALED_SLACK: f64 = 5e-5;
 
 fn assert_in_scaling(task: &Task) {
     for params in [DemoParams::default(), literal()] {

@@ -25,12 +25,35 @@
 //!   stall the door for good at 16.6° and 27.0°; w = 30°, 40°, 45° give 29 of the 30 cycles;
 //!   w = 50° (the default under it) gives all 30 with 30 % of the samples passive. The door's own
 //!   inertia carries it past the 60° drive target (up to 79°) in the passive parts.
-//! * `passive-rich`: the door coasts (and overshoots up to the arm's reach, 86.5°): w = 15, 20,
-//!   25, 30, 35, 45, 55° cover 25, 26, 26, 28, 20, 22, 22 of the 30 cycles of 8–53° (open 60°);
-//!   70° open, a hinge damping of 1–3 N m s/rad or a hinge friction of 1–3 N m do no better.
-//!   The default is 30° (28 cycles, 52 % of the samples passive); Figure 2.6 then counts a
-//!   generated door as successful when it covers at least the cycles the teaching signal's own
-//!   joint angles cover when run offline (`taskbody::taught_count`), and at most 30.
+//! * `passive-rich`, as first measured (step 1 fully passive, PD 1000/50 as the crank): the door
+//!   coasts (and overshoots up to the arm's reach, 86.5°): w = 15, 20, 25, 30, 35, 45, 55° cover
+//!   25, 26, 26, 28, 20, 22, 22 of the 30 cycles of 8–53° (open 60°); 70° open, a hinge damping
+//!   of 1–3 N m s/rad or a hinge friction of 1–3 N m do no better. At 30° (28 cycles) that
+//!   teaching signal was bang-bang and no condition of Figure 2.6 learnt it in 160,000
+//!   iterations (docs/results.md): torques at the ±200 N m clamp in 7.1 % of the samples x
+//!   joints, joints at a limit in 7.4 %, torques changing by 15 % of the limit every sample
+//!   ([`crate::tasks::TaskRecording::smoothness`]; the crank's: 0 %, ≤ 0.4 %, 0.1–0.7 %).
+//!
+//! **Step 1's hold and the PD gains under `passive-rich` (babble's; measured with
+//! `examples/task_demo_door.rs`).** The cause is step 1: with c and d at 0.01 the passive arm,
+//! dragged by its hand through the quintic at the thesis's speed, flails: joints 5–7 sweep
+//! their whole ranges, stand at a limit in 6.4 % of the samples and reach 24.6 rad/s (literal:
+//! 5.5 rad/s), and steps 2 and 3 then track that path. So the guide holds the arm in step 1
+//! (the thesis's arm is "manually guided"): PD towards the posture it is attached in, on every
+//! joint, P 100 N m/rad, D 10 N m s/rad ([`DoorTask::guide_hold`]; holds 5/0.5, 20/2, 50/5
+//! reach 217, 134, 38 rad/s, 100/10 gives 6.9 rad/s and 1.1 % at a limit, 200/20 5.0 rad/s
+//! and 0.9 % with its own torque at the clamp in 16 % of the samples; holding only the wrist
+//! pulls joints 1–4 1.4 rad past their limits). Steps 2 and 3
+//! and every run of a generated motion use P 200, D 15 ([`DoorTask::pd_gains`]): at the hold
+//! 100/10, w = 20°, gains 1000/50, 500/30, 300/20, 200/15 give 30, 30, 30, 30 cycles with
+//! torques at the clamp in 9.6, 1.3, 0.5, 0.2 % and changing by 15.0, 7.1, 6.1, 4.9 % of
+//! the limit a sample. Then w = 10, 15, 20, 25, 30, 40° cover 26, 30, 30, 30, 30, 30 cycles
+//! (the teaching run) and 25, 30, 30, 30, 30, 30 (its joint angles run offline); the default is
+//! the narrowest with all 30, **15°** (56 % of the samples passive; torques at the clamp
+//! 0.3 %, joints at a limit 2.4 %, torque change 5.1 %, largest opening 77.5°). Under
+//! `literal` the demonstration is unchanged (no hold, 1000/50, 50°). Figure 2.6 counts a
+//! generated door as successful when it covers at least the cycles the teaching signal's own
+//! joint angles cover when run offline (`taskbody::taught_count`), and at most 30.
 
 use babble_sim::ik::ACTOROID_REACH_POSTURE;
 use babble_sim::mechanisms::{DoorParams, MechanismConfig};
@@ -63,8 +86,14 @@ pub struct DoorTask {
     /// Width of the active part at the start of each stroke \[deg\]. Default (absent): the
     /// joint model's measured width, [`DoorTask::width_deg`] (babble's; the thesis gives none).
     pub active_width_deg: Option<f64>,
-    /// PD gains of eq. 2.7 (not in the thesis; babble's ACTOROID defaults).
-    pub gains: PdGains,
+    /// PD gains of eq. 2.7 in steps 2 and 3 and when a generated motion is run. Default
+    /// (absent): the joint model's, [`DoorTask::pd_gains`] (not in the thesis).
+    pub gains: Option<PdGains>,
+    /// Step 1's hold (P \[N m/rad\], D \[N m s/rad\] on every joint) towards the posture the arm
+    /// is attached in: the guide's grip on the arm while the door drags its hand. `[0, 0]` is the
+    /// fully passive arm of §2.3.3. Default (absent): the joint model's,
+    /// [`DoorTask::guide_hold`] (babble's; the thesis gives none).
+    pub guide_hold: Option<[f64; 2]>,
     /// Channel ranges mapped to [0.1, 0.9]: the babbling ranges of the ACTOROID arm.
     pub scaling: ArmScalingConfig,
     /// IK starting guess for attaching the hand to the closed door \[rad\].
@@ -81,7 +110,8 @@ impl Default for DoorTask {
             success_low_deg: 8.0,
             success_high_deg: 53.0,
             active_width_deg: None,
-            gains: PdGains::default(),
+            gains: None,
+            guide_hold: None,
             scaling: ArmScalingConfig::default(),
             initial_q: ACTOROID_REACH_POSTURE.to_vec(),
         }
@@ -94,6 +124,16 @@ impl DoorTask {
         check_count("door.cycles", self.cycles, 1)?;
         check_count("door.steps", self.steps, 2)?;
         check_in_range("door.open_deg", self.open_deg, self.door.lower_deg, self.door.upper_deg)?;
+        if let Some(g) = &self.gains {
+            g.check(7).map_err(|e| ConfigError::field("door task", "door.gains", e.to_string()))?;
+        }
+        if let Some(h) = self.guide_hold {
+            for (name, v) in ["door.guide_hold[0]", "door.guide_hold[1]"].into_iter().zip(h) {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(ConfigError::field("door task", name, format!("must be finite and >= 0, got {v}")).into());
+                }
+            }
+        }
         if let Some(w) = self.active_width_deg {
             check_in_range("door.active_width_deg", w, 0.0, self.open_deg)?;
         }
@@ -123,13 +163,32 @@ impl DoorTask {
     }
 
     /// The active width w \[deg\] under `joint_model`: `active_width_deg` when given, else the
-    /// measured one (module docs): 50° under `literal` (and any `scaled` reading), the smallest
-    /// that completes all 30 cycles; 30° under `passive-rich`, the width with the most cycles
-    /// (28 of 30: no width completes them all).
+    /// measured one (module docs): 50° under `literal` (and any `scaled` reading), 15° under
+    /// `passive-rich`, each the smallest that completes all 30 cycles.
     pub fn width_deg(&self, joint_model: JointModel) -> f64 {
         self.active_width_deg.unwrap_or(match joint_model {
-            JointModel::PassiveRich => 30.0,
+            JointModel::PassiveRich => 15.0,
             JointModel::Literal | JointModel::Scaled { .. } => 50.0,
+        })
+    }
+
+    /// The PD gains under `joint_model`: `gains` when given, else the measured ones (module
+    /// docs): P 1000, D 50 under `literal` (and any `scaled` reading), P 200, D 15 under
+    /// `passive-rich`.
+    pub fn pd_gains(&self, joint_model: JointModel) -> PdGains {
+        self.gains.clone().unwrap_or_else(|| match joint_model {
+            JointModel::PassiveRich => PdGains::uniform(7, 200.0, 15.0),
+            JointModel::Literal | JointModel::Scaled { .. } => PdGains::default(),
+        })
+    }
+
+    /// Step 1's hold (P, D) under `joint_model`: `guide_hold` when given, else the measured one
+    /// (module docs): none (`[0, 0]`, the passive arm) under `literal` and any `scaled`
+    /// reading, P 100, D 10 under `passive-rich`.
+    pub fn guide_hold(&self, joint_model: JointModel) -> [f64; 2] {
+        self.guide_hold.unwrap_or(match joint_model {
+            JointModel::PassiveRich => [100.0, 10.0],
+            JointModel::Literal | JointModel::Scaled { .. } => [0.0, 0.0],
         })
     }
 
@@ -152,13 +211,13 @@ impl DoorTask {
         TaskScore { count: metrics::range_cycles(angle, lo, hi), progress: max.to_degrees() }
     }
 
-    pub(crate) fn setup(&self) -> Result<Setup> {
+    pub(crate) fn setup(&self, joint_model: JointModel) -> Result<Setup> {
         Ok(Setup {
             model: ArmModel::actoroid()?,
             mechanism: MechanismConfig::Door(self.door.clone()).build()?,
             s0: self.door.lower_deg.to_radians(),
             q_guess: self.initial_q.clone(),
-            gains: self.gains.clone(),
+            gains: self.pd_gains(joint_model),
             counterbalance: None,
         })
     }

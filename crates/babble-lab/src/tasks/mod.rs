@@ -35,14 +35,14 @@ pub mod online;
 pub mod pr2;
 mod rig;
 
-use babble_sim::{Control, JointModel, Sensors, SimParams};
+use babble_sim::{Control, JointModel, PdGains, Sensors, SimParams};
 use serde::{Deserialize, Serialize};
 
 pub use crank::CrankTask;
 pub use door::DoorTask;
 pub use drawer::DrawerTask;
 pub use online::{SensorNoise, check_reachable, execute_measured, pd_replay};
-pub use rig::TaskRecording;
+pub use rig::{Smoothness, TaskRecording};
 
 use crate::arm_channels::ArmScalingConfig;
 use crate::config::ConfigError;
@@ -115,10 +115,10 @@ impl Task {
         }
     }
 
-    fn base_setup(&self) -> Result<Setup> {
+    fn base_setup(&self, joint_model: JointModel) -> Result<Setup> {
         match self {
             Self::Crank(t) => t.setup(),
-            Self::Door(t) => t.setup(),
+            Self::Door(t) => t.setup(joint_model),
             Self::Drawer(t) => t.setup(),
         }
     }
@@ -126,7 +126,7 @@ impl Task {
     /// The rig description with the joint friction and damping of `params.joint_model` (the
     /// ACTOROID tasks; the PR2-like drawer keeps its own pr2_description terms).
     fn setup(&self, params: &DemoParams) -> Result<Setup> {
-        let mut setup = self.base_setup()?;
+        let mut setup = self.base_setup(params.joint_model)?;
         if !matches!(self, Self::Drawer(_)) {
             setup.model = params.joint_model.apply(setup.model)?;
         }
@@ -135,7 +135,7 @@ impl Task {
 
     /// The 24 channels and their ranges for this task's arm under `joint_model`.
     pub fn scaling(&self, joint_model: JointModel) -> Result<crate::dataset::Scaling> {
-        Ok(self.scaling_config().scaling(&self.base_setup()?.model, joint_model))
+        Ok(self.scaling_config().scaling(&self.base_setup(joint_model)?.model, joint_model))
     }
 }
 
@@ -236,12 +236,13 @@ pub fn demonstrate(task: &Task, params: &DemoParams) -> Result<Demonstration> {
         Task::Crank(t) => {
             let w = t.half_width_deg(params.joint_model);
             let gate = |_: f64, s: f64| CrankTask::is_active(s, w);
-            three_steps(&setup, params, task.steps(), t.drive(dt), gate)?
+            three_steps(&setup, params, task.steps(), t.drive(dt), [0.0, 0.0], gate)?
         }
         Task::Door(t) => {
             let w = t.width_deg(params.joint_model);
             let gate = |time: f64, s: f64| t.is_active(time, s, dt, w);
-            three_steps(&setup, params, task.steps(), t.drive(dt), gate)?
+            let hold = t.guide_hold(params.joint_model);
+            three_steps(&setup, params, task.steps(), t.drive(dt), hold, gate)?
         }
         Task::Drawer(t) => vec![("teaching", drawer_teaching(t, &setup, params)?)],
     };
@@ -316,16 +317,29 @@ pub fn execute_online(
 }
 
 /// Steps 1–3 of §2.3.3; `gate(t, s)` says whether step 3 is active at time t, coordinate s.
+/// In step 1 the arm is passive, or with `hold = [P, D]` non-zero held by PD gains P, D on every
+/// joint towards the posture it is attached in (the guide's grip, [`DoorTask::guide_hold`]).
 fn three_steps(
     setup: &Setup,
     params: &DemoParams,
     steps: usize,
     drive: babble_sim::Trajectory,
+    hold: [f64; 2],
     gate: impl Fn(f64, f64) -> bool,
 ) -> Result<Vec<(&'static str, TaskRecording)>> {
     let dt = params.sample_interval;
-    let mut rig = Rig::new(setup, &params.sim, dt, Some(drive))?;
-    let guided = record(&mut rig, steps, |_, _| Ok((Control::Passive, false)))?;
+    let guided = if hold == [0.0, 0.0] {
+        let mut rig = Rig::new(setup, &params.sim, dt, Some(drive))?;
+        record(&mut rig, steps, |_, _| Ok((Control::Passive, false)))?
+    } else {
+        let n = setup.model.dof();
+        let held = Setup { gains: PdGains::uniform(n, hold[0], hold[1]), ..setup.clone() };
+        let mut rig = Rig::new(&held, &params.sim, dt, Some(drive))?;
+        let posture = rig.sensors().q;
+        record(&mut rig, steps, |_, _| {
+            Ok((Control::Pd { target: posture.clone(), target_velocity: Vec::new() }, false))
+        })?
+    };
     let replayed = replay(setup, params, &guided, |_, _| true)?;
     let teaching = replay(setup, params, &replayed, |k, s| gate(k as f64 * dt, s))?;
     Ok(vec![("guided", guided), ("replayed", replayed), ("teaching", teaching)])

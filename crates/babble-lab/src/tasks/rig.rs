@@ -64,10 +64,45 @@ impl TaskRecording {
         &self.row(k)[..dof]
     }
 
+    /// How violent the recorded torques and joint angles are, over the samples x joints of a
+    /// `dof`-joint arm with joint limits `lower`, `upper` \[rad\] and torque limit `limit`
+    /// \[N m\] (the measure behind the door demonstration's defaults, `tasks::door`).
+    pub fn smoothness(&self, dof: usize, lower: &[f64], upper: &[f64], limit: f64) -> Smoothness {
+        let (mut clamped, mut at_limit, mut change) = (0usize, 0usize, 0.0f64);
+        for k in 0..self.steps {
+            let row = self.row(k);
+            for j in 0..dof {
+                let tau = row[2 * dof + j];
+                clamped += usize::from(tau.abs() >= 0.995 * limit);
+                at_limit += usize::from(row[j] <= lower[j] + 1e-3 || row[j] >= upper[j] - 1e-3);
+                if k > 0 {
+                    change += (tau - self.row(k - 1)[2 * dof + j]).abs() / limit;
+                }
+            }
+        }
+        let n = (self.steps * dof).max(1) as f64;
+        Smoothness {
+            at_torque_limit: clamped as f64 / n,
+            at_joint_limit: at_limit as f64 / n,
+            torque_change: change / (self.steps.saturating_sub(1) * dof).max(1) as f64,
+        }
+    }
+
     /// Fraction of the intervals with the actuators on.
     pub fn active_fraction(&self) -> f64 {
         self.active.iter().filter(|a| **a).count() as f64 / self.active.len().max(1) as f64
     }
+}
+
+/// [`TaskRecording::smoothness`]: shares of the samples x joints.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Smoothness {
+    /// Share with the torque at its limit (within 0.5 %).
+    pub at_torque_limit: f64,
+    /// Share with the joint within 1e-3 rad of a limit.
+    pub at_joint_limit: f64,
+    /// Mean |τ_k − τ_(k−1)| as a share of the torque limit.
+    pub torque_change: f64,
 }
 
 /// A simulator advanced per sample interval.
