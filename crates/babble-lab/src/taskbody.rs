@@ -155,6 +155,12 @@ pub struct Sizes {
     pub door_steps: usize,
     /// Fine-tuning iteration cap of the door. Full 160,000 (§2.3.4.1).
     pub door_max_iterations: usize,
+    /// The door's closed-loop check interval; `None`: [`Sizes::check_every`]. Full 250
+    /// (babble's: the door's Adam fine-tunings first succeed after a few thousand iterations,
+    /// 4,000 for direct learning at seed 0, so checks every 1000 would resolve a 66 % cut in
+    /// steps of a quarter of it).
+    #[serde(default)]
+    pub door_check_every: Option<usize>,
     /// Motions of the "150" babbling sets. Full 150 (§2.3.2).
     pub large_babbling_count: usize,
     /// How long pre-training runs. Full [`PretrainBudget::Thesis`] (the Fig. 2.6 caption's
@@ -286,6 +292,7 @@ impl Sizes {
             door_cycles: 30,
             door_steps: 1339,
             door_max_iterations: 160_000,
+            door_check_every: Some(250),
             large_babbling_count: 150,
             pretrain_budget: PretrainBudget::Thesis,
             babbling_max_iterations: 160_000,
@@ -314,6 +321,7 @@ impl Sizes {
             door_cycles: DOOR_QUICK_CYCLES,
             door_steps: DOOR_QUICK_STEPS,
             door_max_iterations: DOOR_QUICK_CAP,
+            door_check_every: None,
             large_babbling_count: 10,
             pretrain_budget: PretrainBudget::TargetMse,
             babbling_max_iterations: 2000,
@@ -363,6 +371,7 @@ impl Sizes {
             TaskKind::Door => {
                 Sizes {
                     max_iterations: self.door_max_iterations,
+                    check_every: self.door_check_every.unwrap_or(self.check_every),
                     fine_tune_optimiser: self.door_fine_tune_optimiser.clone(),
                     snapshot_iteration: None,
                     ..self.clone()

@@ -283,11 +283,16 @@ fn setting(kind: TaskKind, sizes: &Sizes, quick: bool) -> String {
             sizes.joint_model.name()
         )
     } else {
+        let task = sizes.for_task(kind);
+        let optimiser = match task.fine_tune_optimiser.method {
+            babble_nn::optim::Method::Adam { .. } => format!("Adam lr {:e}", task.fine_tune_optimiser.learning_rate),
+            _ => format!("plain GD alpha {:e}", task.fine_tune_optimiser.learning_rate),
+        };
         format!(
-            "full: {} seeds, cap {}, check every {}, joint model {}",
+            "full: {} seeds, cap {}, check every {}, {optimiser}, joint model {}",
             sizes.seeds,
-            sizes.max_iterations,
-            sizes.check_every,
+            task.max_iterations,
+            task.check_every,
             sizes.joint_model.name()
         )
     }
