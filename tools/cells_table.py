@@ -1,11 +1,14 @@
 #!/usr/bin/env python3
-"""Markdown table of the finished Figure 2.6 cells of a run on record (docs/runs/<folder>).
+"""Markdown table of the finished chapter-2 cells of a run on record (docs/runs/<folder>).
 
-    tools/cells_table.py docs/runs/ch2-passive-rich [crank|door]
+    tools/cells_table.py docs/runs/ch2-passive-rich [crank|door|fig2.8|pd-compare]
 
-One row per condition: iterations to success by seed (- = failed at the cap, . = not run yet),
-successes, and the pre-training's iterations and last MSE. It reads the cells' JSON only (no
-statistics: `babble reduce` scores the finished run)."""
+crank, door (Figure 2.6): one row per condition: iterations to success by seed (- = failed at
+the cap, . = not run yet), successes, and the pre-training's iterations and last MSE.
+fig2.8: one row per condition: the seeds run, offline success on the trained 0.30 m crank and
+online success on the 0.30, 0.18 and 0.14 m cranks. pd-compare: one row per method: the seeds
+run and successes per disturbance. It reads the cells' JSON only (no statistics: `babble
+reduce` scores the finished run)."""
 import glob
 import json
 import os
@@ -14,7 +17,48 @@ import sys
 CONDITIONS = ["none", "active150", "ap1", "ap2", "ap150"]
 
 
+def records(folder, experiment):
+    for path in sorted(glob.glob(os.path.join(folder, experiment, "cells", "*.json"))):
+        with open(path) as f:
+            yield json.load(f)["result"]
+
+
+def figure_2_8(folder):
+    rows = {}
+    for r in records(folder, "fig2.8"):
+        rows.setdefault(r["condition"], []).append(r)
+    diameters = ["0.30", "0.18", "0.14"]
+    print("| condition | seeds | offline (0.30 m) | " + " | ".join(f"online {d} m" for d in diameters) + " |")
+    print("| --- | --- | --- | " + " | ".join("---" for _ in diameters) + " |")
+    for c in ["none", "active1", "active150", "ap1", "ap150"]:
+        rs = sorted(rows.get(c, []), key=lambda r: r["seed"])
+        n = len(rs)
+        seeds = ",".join(str(r["seed"]) for r in rs)
+        offline = sum(r["offline_success"] for r in rs)
+        online = [sum(r["online"][d]["success"] for r in rs) for d in diameters]
+        print(f"| {c} | {seeds} | {offline}/{n} | " + " | ".join(f"{o}/{n}" for o in online) + " |")
+
+
+def pd_compare(folder):
+    rows = {}
+    for r in records(folder, "pd-compare"):
+        rows.setdefault(r["method"], []).append(r)
+    disturbances = ["nominal", "noise5", "friction2", "torque2"]
+    print("| method | seeds | " + " | ".join(disturbances) + " |")
+    print("| --- | --- | " + " | ".join("---" for _ in disturbances) + " |")
+    for m in ["mtrnn", "pd"]:
+        rs = sorted(rows.get(m, []), key=lambda r: r["seed"])
+        n = len(rs)
+        seeds = ",".join(str(r["seed"]) for r in rs)
+        wins = [sum(r[d]["success"] for r in rs) for d in disturbances]
+        print(f"| {m} | {seeds} | " + " | ".join(f"{w}/{n}" for w in wins) + " |")
+
+
 def main(folder, task="crank"):
+    if task == "fig2.8":
+        return figure_2_8(folder)
+    if task == "pd-compare":
+        return pd_compare(folder)
     cells = {}
     for path in glob.glob(os.path.join(folder, "fig2.6", "cells", f"{task}__*.json")):
         with open(path) as f:

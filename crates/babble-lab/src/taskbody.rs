@@ -444,6 +444,12 @@ pub(crate) const BABBLING_150_ITERATION_SECONDS: f64 = 7.4e-3;
 /// active150 0.87, ap1 0.87, ap2 0.98, ap150 0.72). It was 0.6, a guess, before.
 pub(crate) const EXPECTED_CAP_SHARE: f64 = 0.84;
 
+/// The door's [`EXPECTED_CAP_SHARE`]: its Adam fine-tunings ([`DOOR_FINE_TUNE_LR`]) first
+/// succeed far earlier. Measured over the first nine full-size door cells (binary d8ad799,
+/// seeds 0-1: 83,000 of 1,440,000 iterations, none failing); the per-iteration cost is the
+/// crank's scaled by the sequence's length, as before.
+pub(crate) const DOOR_EXPECTED_CAP_SHARE: f64 = 0.058;
+
 impl Sizes {
     /// Expected seconds of pre-training on `babbling` (the iterations of
     /// [`Sizes::pretraining`], at a per-iteration cost proportional to the motions, with a floor
@@ -456,14 +462,15 @@ impl Sizes {
     }
 
     /// Expected seconds of one fine-tuning of `kind` (already [`Sizes::for_task`] or not):
-    /// [`EXPECTED_CAP_SHARE`] of its cap at [`CRANK_ITERATION_SECONDS`] per 979 samples.
+    /// [`EXPECTED_CAP_SHARE`] (the crank) or [`DOOR_EXPECTED_CAP_SHARE`] of its cap at
+    /// [`CRANK_ITERATION_SECONDS`] per 979 samples.
     pub fn expected_fine_tune_seconds(&self, kind: TaskKind) -> f64 {
         let sizes = self.for_task(kind);
-        let steps = match kind {
-            TaskKind::Crank => sizes.crank_steps,
-            TaskKind::Door => sizes.door_steps,
+        let (steps, share) = match kind {
+            TaskKind::Crank => (sizes.crank_steps, EXPECTED_CAP_SHARE),
+            TaskKind::Door => (sizes.door_steps, DOOR_EXPECTED_CAP_SHARE),
         };
-        sizes.max_iterations as f64 * EXPECTED_CAP_SHARE * CRANK_ITERATION_SECONDS * steps as f64 / 979.0
+        sizes.max_iterations as f64 * share * CRANK_ITERATION_SECONDS * steps as f64 / 979.0
     }
 
     /// The shared work of `condition`'s body for `seed` in an estimate
