@@ -167,9 +167,9 @@ pub struct Setup {
     /// 3e-5 on the summed NLL (§2.5.1.1 names the method; rate and momentum (choice) from
     /// `examples/fig2_12_momentum_probe.rs`, see [`Setup::default`]).
     pub babbling_optimiser: OptimiserConfig,
-    /// Optimiser of fine-tuning on the task. Default the same method, momentum 0.5, at rate
-    /// 1e-6 (choice, probe: the summed NLL of one 1200-sample sequence needs a smaller step
-    /// than that of 15 x 30 babbling samples).
+    /// Optimiser of fine-tuning on the task. Default the same method, momentum 0.9, at rate
+    /// 1e-6 (choice: [`choose_fine_tuning`] on `examples/fig2_12_finetune_probe.rs`'s runs from
+    /// the babbled and the fresh networks, see [`Setup::default`]).
     pub fine_tune_optimiser: OptimiserConfig,
     /// Teacher ratio `r` of the training input, `x = r T + (1 − r) y` (babbling and
     /// fine-tuning). Default 0: closed loop, eq. 2.13; 0.5 is babble's earlier reading
@@ -190,21 +190,115 @@ impl Default for Setup {
     /// * babbling, 15 motions, 10,000 iterations: 3e-5 / 0.5 -1.206 (best), 1e-5 / 0.9 -1.185,
     ///   1e-5 / 0.5 -0.910, 3e-6 / 0.9 -1.013; 1e-4 / 0.5 rises back to +1.18 (min -1.02);
     ///   1e-4 / 0.9 and everything at 3e-4 and above diverge;
-    /// * fine-tuning from fresh weights, 6000 iterations on the full crank (5 turns) and door
-    ///   (10 cycles), 1200 samples: 1e-6 / 0.5 -0.009 and -0.453 (best on both); 3e-6 / 0.5
-    ///   +0.028 and +0.414; 1e-6 / 0.9 +0.203 and +0.273; 1e-5 and above settle at +0.67..+1.2
-    ///   (the smooth-mean, large-variance optimum). Closed-loop NLL on 1200 samples is erratic
-    ///   at every rate (the best runs reach -1.42 (crank) and -0.86 (door) and climb back).
+    /// * fine-tuning, `examples/fig2_12_finetune_probe.rs` (issue #22): every cell's start
+    ///   network (none, random, exploratory; network seed 0) on the full crank (5 turns) and
+    ///   door (10 cycles) at rates 1e-6..1e-4 and momenta 0.5, 0.9, 10,000 iterations with the
+    ///   experiment's own success check, rule [`choose_fine_tuning`]. No run succeeds; 1e-5 and
+    ///   above diverge from fresh weights on one task or the other; of 1e-6 and 3e-6, 1e-6 / 0.9
+    ///   has the lowest mean final NLL from the babbled networks, +0.680 (1e-6 / 0.5 +0.723,
+    ///   3e-6 / 0.5 +0.722, 3e-6 / 0.9 +0.779). The babbled networks hardly move at any rate
+    ///   (weight change 1-28 % at 1e-6 and 3e-6, but 2.7x for crank / exploratory at 3e-6 / 0.9)
+    ///   and settle at NLL +0.6..+0.95. The table: `docs/runs/fig2.12-explore-v2/finetune_probe.txt`.
+    ///   (The earlier probe from fresh weights only, 6000 iterations, had chosen 1e-6 / 0.5.)
     fn default() -> Self {
         Self {
             planar: PlanarConfig::default(),
             babbling_optimiser: momentum(3e-5, 0.5),
-            fine_tune_optimiser: momentum(1e-6, 0.5),
+            fine_tune_optimiser: momentum(1e-6, 0.9),
             teacher_ratio: 0.0,
             babbling_data: BabblingData::Fixed { seed: 0 },
             exploration: ExplorationConfig::default(),
         }
     }
+}
+
+/// One fine-tuning run of the rate probe (`examples/fig2_12_finetune_probe.rs`): a task and
+/// condition fine-tuned at one (rate, momentum) up to the probe's cap.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProbeRun {
+    /// Learning rate of the momentum descent (weights and initial states).
+    pub learning_rate: f64,
+    /// Momentum.
+    pub momentum: f64,
+    /// The condition whose start network was fine-tuned.
+    pub condition: Condition,
+    /// First success ([`first_success`]); `None` if none by the cap.
+    pub success: Option<usize>,
+    /// NLL per scored value (eq. 2.16) at the last check; `None` if training diverged (a
+    /// non-finite loss stopped it).
+    pub final_nll: Option<f64>,
+    /// Relative weight change from the start to the last check ([`Transfer::weight_change`]).
+    pub weight_change: f64,
+}
+
+/// A probe run whose weights grew by more than this factor (relative change) counts as
+/// diverged even if its loss stayed finite (choice: from fresh weights the crank at 1e-5 / 0.5
+/// grew them 8e11-fold in 10,000 iterations and the door at 3e-5 / 0.5 345-fold, while the other
+/// finite fresh runs change them 1.8- to 17.5-fold).
+pub const PROBE_DIVERGED_WEIGHT_CHANGE: f64 = 100.0;
+
+impl ProbeRun {
+    /// Whether the run diverged: a non-finite loss, or weights grown past
+    /// [`PROBE_DIVERGED_WEIGHT_CHANGE`].
+    pub fn diverged(&self) -> bool {
+        self.final_nll.is_none_or(|l| !l.is_finite()) || !(self.weight_change <= PROBE_DIVERGED_WEIGHT_CHANGE)
+    }
+}
+
+/// A probe run read back from one line of `examples/fig2_12_finetune_probe.rs`'s table
+/// (`task condition rate momentum | success or - | NLL at 0, last, min | weight change | ...`,
+/// or `... | diverged: <error> | ...`); `None` for any other line.
+pub fn parse_probe_line(line: &str) -> Option<ProbeRun> {
+    let fields: Vec<&str> = line.split(" | ").collect();
+    let head: Vec<&str> = fields.first()?.split(' ').collect();
+    let (learning_rate, momentum) = (head.get(2)?.parse().ok()?, head.get(3)?.parse().ok()?);
+    let condition = Condition::parse(head.get(1)?)?;
+    let run = ProbeRun {
+        learning_rate,
+        momentum,
+        condition,
+        success: None,
+        final_nll: None,
+        weight_change: f64::NAN,
+    };
+    if fields.get(1)?.starts_with("diverged") {
+        return Some(run);
+    }
+    Some(ProbeRun {
+        success: fields[1].parse().ok(),
+        final_nll: fields.get(2)?.split(' ').nth(1)?.parse().ok(),
+        weight_change: fields.get(3)?.parse().ok()?,
+        ..run
+    })
+}
+
+/// The fine-tuning probe's rule (issue #22): among the (rate, momentum) settings none of whose
+/// runs diverged ([`ProbeRun::diverged`], any task or condition, fresh weights included), the
+/// one with the most first successes over all its runs; ties (also "no success anywhere") go
+/// to the lowest mean final NLL over the runs from babbled networks (every condition but
+/// `none`), then to the smaller rate. `None` if every setting diverged somewhere.
+pub fn choose_fine_tuning(runs: &[ProbeRun]) -> Option<(f64, f64)> {
+    let mut settings: Vec<(f64, f64)> = Vec::new();
+    for r in runs {
+        if !settings.contains(&(r.learning_rate, r.momentum)) {
+            settings.push((r.learning_rate, r.momentum));
+        }
+    }
+    let score = |&(lr, mu): &(f64, f64)| {
+        let of: Vec<&ProbeRun> = runs.iter().filter(|r| r.learning_rate == lr && r.momentum == mu).collect();
+        let babbled: Vec<f64> =
+            of.iter().filter(|r| r.condition != Condition::None).filter_map(|r| r.final_nll).collect();
+        let nll = if babbled.is_empty() { f64::INFINITY } else { mean(&babbled) };
+        (of.iter().any(|r| r.diverged()), of.iter().filter(|r| r.success.is_some()).count(), nll)
+    };
+    settings
+        .iter()
+        .map(|s| (*s, score(s)))
+        .filter(|(_, (diverged, _, _))| !diverged)
+        .min_by(|(a, (_, sa, na)), (b, (_, sb, nb))| {
+            sb.cmp(sa).then(na.total_cmp(nb)).then(a.0.total_cmp(&b.0))
+        })
+        .map(|(s, _)| s)
 }
 
 impl Setup {
@@ -773,6 +867,45 @@ pub fn fine_tune_until_success(
     })
 }
 
+/// What a cell of `condition` fine-tunes, as [`Fig2_12::run_cell`] makes it: the task at
+/// `sizes`, its teaching signal, and the network the fine-tuning starts from (`none`: fresh
+/// weights of network seed `seed`; a babbling condition: its second-phase network with a
+/// fresh `Cs(0)` for the task). The babbling networks and the teaching signal are computed
+/// into `ctx`'s cache if it lacks them. For probes of the fine-tuning
+/// (`examples/fig2_12_finetune_probe.rs`).
+pub fn cell_start(
+    ctx: &Context<'_>,
+    sizes: &Sizes,
+    kind: PlanarTaskKind,
+    condition: Condition,
+    seed: u64,
+) -> Result<(PlanarTask, SequenceSet, TrainedModel)> {
+    let (task, teaching, start, _) = start_with_noise(ctx, sizes, kind, condition, seed)?;
+    Ok((task, teaching, start))
+}
+
+/// [`cell_start`] and the noisy conditions' noise record.
+fn start_with_noise(
+    ctx: &Context<'_>,
+    sizes: &Sizes,
+    kind: PlanarTaskKind,
+    condition: Condition,
+    seed: u64,
+) -> Result<(PlanarTask, SequenceSet, TrainedModel, Option<NoiseRecord>)> {
+    let task = sizes.task(kind);
+    let (teaching, _) = teaching(ctx, sizes, &task)?;
+    let mut tune = TrainingConfig { preset: "ch2-smtrnn".into(), ..TrainingConfig::default() };
+    tune.init.seed = seed;
+    let (start, noise) = match condition {
+        Condition::None => (fresh_smtrnn(&teaching, &sizes.smtrnn(seed))?, None),
+        c => {
+            let (model, noise) = second_phase(ctx, sizes, c, seed)?;
+            (fine_tune_start(&model, &teaching, &tune)?, noise)
+        }
+    };
+    Ok((task, teaching, start, noise))
+}
+
 /// Figure 2.12.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Fig2_12;
@@ -826,17 +959,7 @@ impl Experiment for Fig2_12 {
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
         let sizes = Sizes::for_settings(ctx.settings)?;
         let (kind, condition, seed) = cell_params(cell)?;
-        let task = sizes.task(kind);
-        let (teaching, _) = teaching(ctx, &sizes, &task)?;
-        let mut tune = TrainingConfig { preset: "ch2-smtrnn".into(), ..TrainingConfig::default() };
-        tune.init.seed = seed;
-        let (start, noise) = match condition {
-            Condition::None => (fresh_smtrnn(&teaching, &sizes.smtrnn(seed))?, None),
-            c => {
-                let (model, noise) = second_phase(ctx, &sizes, c, seed)?;
-                (fine_tune_start(&model, &teaching, &tune)?, noise)
-            }
-        };
+        let (task, teaching, start, noise) = start_with_noise(ctx, &sizes, kind, condition, seed)?;
         let cap = sizes.max_iterations as f64;
         let outcome = fine_tune_until_success(start, &teaching, &task, &sizes, |c| {
             let msg =
@@ -1487,6 +1610,84 @@ mod tests {
             std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/explore.toml"))
                 .unwrap();
         assert_eq!(crate::config::parse::<Setup>(&text, "explore.toml").unwrap(), s);
+    }
+
+    fn probe_run(
+        lr: f64,
+        mu: f64,
+        condition: Condition,
+        success: Option<usize>,
+        nll: f64,
+        change: f64,
+    ) -> ProbeRun {
+        ProbeRun {
+            learning_rate: lr,
+            momentum: mu,
+            condition,
+            success,
+            final_nll: nll.is_finite().then_some(nll),
+            weight_change: change,
+        }
+    }
+
+    #[test]
+    fn the_fine_tuning_probe_chooses_the_most_successes_then_the_lowest_babbled_nll_and_never_a_diverging_setting()
+     {
+        use Condition::{None as Fresh, Random};
+        // 1e-4 succeeds most but diverges from fresh weights (loss not finite); 1e-5 grows the
+        // fresh weights 1e9-fold; 1e-6 and 3e-6 both succeed once: the lower babbled NLL wins.
+        let runs = [
+            probe_run(1e-4, 0.5, Random, Some(500), -2.0, 0.5),
+            probe_run(1e-4, 0.5, Fresh, None, f64::NAN, 1.0),
+            probe_run(1e-5, 0.5, Random, Some(900), -1.0, 0.5),
+            probe_run(1e-5, 0.5, Fresh, None, 0.3, 1e9),
+            probe_run(1e-6, 0.5, Random, None, 0.7, 0.01),
+            probe_run(1e-6, 0.5, Fresh, Some(8000), -1.4, 2.0),
+            probe_run(3e-6, 0.9, Random, None, 0.5, 0.02),
+            probe_run(3e-6, 0.9, Fresh, Some(9000), -1.5, 3.0),
+        ];
+        assert_eq!(choose_fine_tuning(&runs), Some((3e-6, 0.9)));
+        // No success anywhere: the lowest babbled NLL decides, the fresh runs' NLL does not.
+        let none: Vec<ProbeRun> = runs[4..].iter().map(|r| ProbeRun { success: None, ..r.clone() }).collect();
+        assert_eq!(choose_fine_tuning(&none), Some((3e-6, 0.9)));
+        // Every setting diverges somewhere: no choice.
+        assert_eq!(choose_fine_tuning(&runs[..4]), None);
+    }
+
+    #[test]
+    fn the_default_fine_tuning_optimiser_is_what_the_probe_rule_picks_from_the_committed_probe_table() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../docs/runs/fig2.12-explore-v2/finetune_probe.txt"
+        ))
+        .unwrap();
+        let runs: Vec<ProbeRun> = text.lines().filter_map(parse_probe_line).collect();
+        // 2 tasks x 3 conditions x 5 rates x 2 momenta.
+        assert_eq!(runs.len(), 60);
+        assert_eq!(
+            runs.iter().filter(|r| r.diverged()).count(),
+            12,
+            "8 non-finite losses, 4 blown-up weights"
+        );
+        let (lr, mu) = choose_fine_tuning(&runs).unwrap();
+        assert_eq!(Setup::default().fine_tune_optimiser, momentum(lr, mu));
+    }
+
+    #[test]
+    fn a_probe_table_line_reads_back_as_the_run_it_prints() {
+        let r = parse_probe_line("Door random 3e-6 0.9 | - | 0.842 0.733 0.732 | 0.0461 | 0 (23.13) | 20")
+            .unwrap();
+        assert_eq!(r, probe_run(3e-6, 0.9, Condition::Random, None, 0.733, 0.0461));
+        let d =
+            parse_probe_line("Crank none 1e-4 0.9 | diverged: training diverged at iteration 9 | 0").unwrap();
+        assert!(d.diverged() && d.final_nll.is_none());
+        assert_eq!(
+            parse_probe_line("Crank none 1e-6 0.5 | 2350 | 1.0 -0.5 -0.6 | 1.5 | 5 (5.0) | 9")
+                .unwrap()
+                .success,
+            Some(2350)
+        );
+        assert_eq!(parse_probe_line("task condition lr mu | success | NLL"), None);
     }
 
     #[test]
