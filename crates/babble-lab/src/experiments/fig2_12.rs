@@ -241,7 +241,9 @@ impl ProbeRun {
     /// Whether the run diverged: a non-finite loss, or weights grown past
     /// [`PROBE_DIVERGED_WEIGHT_CHANGE`].
     pub fn diverged(&self) -> bool {
-        self.final_nll.is_none_or(|l| !l.is_finite()) || !(self.weight_change <= PROBE_DIVERGED_WEIGHT_CHANGE)
+        self.final_nll.is_none_or(|l| !l.is_finite())
+            || self.weight_change.is_nan()
+            || self.weight_change > PROBE_DIVERGED_WEIGHT_CHANGE
     }
 }
 
