@@ -18,10 +18,16 @@
 //! CACHE is an artefact cache (the babbled networks and teaching signals are computed into it
 //! once, as a cell would, and reused by the later runs). `-- choose TABLE` applies the rule to
 //! the lines of a saved table (this program's output) instead.
+//!
+//! `-- babbling2 CACHE SEEDS CONDITIONS RATES MOMENTA` probes the second babbling phase instead
+//! ([`second_phase_curve`]: the first phase as the set-up trains it, the second at each rate and
+//! momentum): the NLL per scored value on the 30 babbling motions after 100 iterations, its
+//! lowest, and at the end (10,000 iterations), per condition and network seed.
 use std::time::Instant;
 
 use babble_lab::experiments::fig2_12::{
     Condition, ProbeRun, Sizes, cell_start, choose_fine_tuning, fine_tune_until_success, parse_probe_line,
+    second_phase_curve,
 };
 use babble_lab::explore::tasks::PlanarTaskKind;
 use babble_lab::explore::variance::momentum;
@@ -42,6 +48,9 @@ fn print_choice(runs: &[ProbeRun]) {
 
 fn main() -> babble_lab::error::Result<()> {
     let a: Vec<String> = std::env::args().skip(1).collect();
+    if a.first().map(String::as_str) == Some("babbling2") {
+        return babbling2(&a[1..]);
+    }
     if a.first().map(String::as_str) == Some("choose") {
         let text = std::fs::read_to_string(&a[1]).expect("table");
         print_choice(&text.lines().filter_map(parse_probe_line).collect::<Vec<_>>());
@@ -114,5 +123,40 @@ fn main() -> babble_lab::error::Result<()> {
         }
     }
     print_choice(&runs);
+    Ok(())
+}
+
+/// `babbling2 CACHE SEEDS CONDITIONS RATES MOMENTA` (module docs).
+fn babbling2(a: &[String]) -> babble_lab::error::Result<()> {
+    assert!(a.len() == 5, "usage: babbling2 CACHE SEEDS CONDITIONS RATES MOMENTA");
+    let seeds = list(&a[1], |x| x.parse::<u64>().ok());
+    let conditions = list(&a[2], Condition::parse);
+    let rates = list(&a[3], |x| x.parse::<f64>().ok());
+    let momenta = list(&a[4], |x| x.parse::<f64>().ok());
+    let settings = Settings::new(false, None, vec!["fig2.12".into()]);
+    let cache = ArtefactCache::new(&a[0]);
+    let ctx = Context { settings: &settings, cache: &cache, progress: &Silent };
+    let sizes = Sizes::for_settings(&settings)?;
+    println!("condition seed lr mu | second-phase NLL at 100, min, at the end | s");
+    for &condition in &conditions {
+        for &seed in &seeds {
+            for &lr in &rates {
+                for &mu in &momenta {
+                    let clock = Instant::now();
+                    let head = format!("{} {seed} {lr:e} {mu}", condition.name());
+                    match second_phase_curve(&ctx, &sizes, condition, seed, &momentum(lr, mu)) {
+                        Ok(c) => println!(
+                            "{head} | {:.3} {:.3} {:.3} | {:.0}",
+                            c.first().map_or(f64::NAN, |x| x.1),
+                            c.iter().map(|x| x.1).fold(f64::INFINITY, f64::min),
+                            c.last().map_or(f64::NAN, |x| x.1),
+                            clock.elapsed().as_secs_f64()
+                        ),
+                        Err(e) => println!("{head} | diverged: {e} | {:.0}", clock.elapsed().as_secs_f64()),
+                    }
+                }
+            }
+        }
+    }
     Ok(())
 }

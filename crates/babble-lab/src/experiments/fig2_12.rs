@@ -565,15 +565,10 @@ fn second_phase(
     let key = second_phase_key(sizes, condition, seed);
     let (dir, cached) = ctx.cache.get_or_compute(&name, &key, |dir| {
         let (set_a, plans_a, model_a) = first_phase(ctx, sizes, seed)?;
-        let second = match condition {
-            Condition::Exploratory | Condition::Uniform => {
-                let (set_n, record) = noisy_motions(sizes, condition, seed, &set_a, &plans_a, &model_a)?;
-                write_json(&dir.join("noise.json"), &record)?;
-                set_n
-            }
-            Condition::Duplicates => set_a.clone(),
-            _ => babbling::random_babbling(&sizes.babbling(seed, sizes.babbling_count as u64))?,
-        };
+        let (second, noise) = second_set(sizes, condition, seed, (&set_a, &plans_a, &model_a))?;
+        if let Some(record) = noise {
+            write_json(&dir.join("noise.json"), &record)?;
+        }
         let all = union(&set_a, &second);
         let t = sizes.smtrnn(seed);
         let start = with_more_sequences(&model_a, second.sequences.len(), &t.init);
@@ -589,6 +584,47 @@ fn second_phase(
     ctx.progress.event(Event::Artefact { name: &name, cached });
     let noise = if condition.is_noisy() { Some(read_json(&dir.join("noise.json"))?) } else { None };
     Ok((TrainedModel::load(&dir.join("model"))?, noise))
+}
+
+/// The 15 motions a babbling `condition` adds in the second phase to the first phase's
+/// (set, plans, network), and the noisy conditions' noise record.
+fn second_set(
+    sizes: &Sizes,
+    condition: Condition,
+    seed: u64,
+    (set_a, plans_a, model_a): (&SequenceSet, &[MotionPlan], &TrainedModel),
+) -> Result<(SequenceSet, Option<NoiseRecord>)> {
+    Ok(match condition {
+        Condition::Exploratory | Condition::Uniform => {
+            let (set_n, record) = noisy_motions(sizes, condition, seed, set_a, plans_a, model_a)?;
+            (set_n, Some(record))
+        }
+        Condition::Duplicates => (set_a.clone(), None),
+        _ => (babbling::random_babbling(&sizes.babbling(seed, sizes.babbling_count as u64))?, None),
+    })
+}
+
+/// The second babbling phase of `condition` and `seed` as [`second_phase`] trains it, but with
+/// `optimiser` instead of the set-up's babbling optimiser (the first phase keeps the set-up's,
+/// from `ctx`'s cache), not cached: its curve (`(iterations, NLL per scored value)` every 100
+/// iterations), or the error that stopped it. For probes (`examples/fig2_12_finetune_probe.rs
+/// -- babbling2 ...`).
+pub fn second_phase_curve(
+    ctx: &Context<'_>,
+    sizes: &Sizes,
+    condition: Condition,
+    seed: u64,
+    optimiser: &OptimiserConfig,
+) -> Result<Vec<(usize, f64)>> {
+    if condition == Condition::None {
+        return Err(Error::data("second babbling phase", "the condition `none` does not babble"));
+    }
+    let (set_a, plans_a, model_a) = first_phase(ctx, sizes, seed)?;
+    let (second, _) = second_set(sizes, condition, seed, (&set_a, &plans_a, &model_a))?;
+    let all = union(&set_a, &second);
+    let t = SmtrnnTraining { optimiser: optimiser.clone(), ..sizes.smtrnn(seed) };
+    let start = with_more_sequences(&model_a, second.sequences.len(), &t.init);
+    Ok(train_smtrnn(start, &all, &t)?.1)
 }
 
 /// Eq. 2.17 on the first-phase motions (`exploratory`: amplitudes from the predicted variance;
