@@ -24,7 +24,8 @@
 //!
 //! **Set-up** ([`Setup`], config kind `explore`, defaults §2.5 where it speaks): the stiff
 //! planar arm (§2.5.2.1), training closed loop (eq. 2.13, teacher ratio 0) by gradient descent
-//! with momentum (§2.5.1.1) at the rate and momentum that `examples/fig2_12_momentum_probe.rs`
+//! with momentum (§2.5.1.1) at the rates and momenta that `examples/fig2_12_momentum_probe.rs`
+//! (babbling) and `examples/fig2_12_finetune_probe.rs` (fine-tuning, from the babbled networks)
 //! chose, the babbling data fixed per experiment and only the network's initial weights varying
 //! per seed ("five times with different initial parameters for the neural network", §2.5.3).
 //! [`Setup::earlier`] is babble's earlier set-up (flexible joints, Adam 3e-3, teacher ratio 0.5,
