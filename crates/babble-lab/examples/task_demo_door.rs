@@ -99,8 +99,9 @@ fn main() {
             );
             if per_joint {
                 let share = |j: usize| {
-                    (0..r.steps).filter(|&k| r.row(k)[j] <= lo[j] + 1e-3 || r.row(k)[j] >= hi[j] - 1e-3).count()
-                        as f64
+                    (0..r.steps)
+                        .filter(|&k| r.row(k)[j] <= lo[j] + 1e-3 || r.row(k)[j] >= hi[j] - 1e-3)
+                        .count() as f64
                         / r.steps as f64
                 };
                 let peak = |j: usize| (0..r.steps).map(|k| r.row(k)[7 + j].abs()).fold(0.0, f64::max);

@@ -368,15 +368,13 @@ impl Sizes {
         match kind {
             TaskKind::Crank => self.clone(),
             // The PD comparison's snapshot (§2.3.4.3) is of the crank only.
-            TaskKind::Door => {
-                Sizes {
-                    max_iterations: self.door_max_iterations,
-                    check_every: self.door_check_every.unwrap_or(self.check_every),
-                    fine_tune_optimiser: self.door_fine_tune_optimiser.clone(),
-                    snapshot_iteration: None,
-                    ..self.clone()
-                }
-            }
+            TaskKind::Door => Sizes {
+                max_iterations: self.door_max_iterations,
+                check_every: self.door_check_every.unwrap_or(self.check_every),
+                fine_tune_optimiser: self.door_fine_tune_optimiser.clone(),
+                snapshot_iteration: None,
+                ..self.clone()
+            },
         }
     }
 

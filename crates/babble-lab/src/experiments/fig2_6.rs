@@ -285,7 +285,9 @@ fn setting(kind: TaskKind, sizes: &Sizes, quick: bool) -> String {
     } else {
         let task = sizes.for_task(kind);
         let optimiser = match task.fine_tune_optimiser.method {
-            babble_nn::optim::Method::Adam { .. } => format!("Adam lr {:e}", task.fine_tune_optimiser.learning_rate),
+            babble_nn::optim::Method::Adam { .. } => {
+                format!("Adam lr {:e}", task.fine_tune_optimiser.learning_rate)
+            }
             _ => format!("plain GD alpha {:e}", task.fine_tune_optimiser.learning_rate),
         };
         format!(

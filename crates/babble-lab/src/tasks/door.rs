@@ -130,7 +130,12 @@ impl DoorTask {
         if let Some(h) = self.guide_hold {
             for (name, v) in ["door.guide_hold[0]", "door.guide_hold[1]"].into_iter().zip(h) {
                 if !(v.is_finite() && v >= 0.0) {
-                    return Err(ConfigError::field("door task", name, format!("must be finite and >= 0, got {v}")).into());
+                    return Err(ConfigError::field(
+                        "door task",
+                        name,
+                        format!("must be finite and >= 0, got {v}"),
+                    )
+                    .into());
                 }
             }
         }
