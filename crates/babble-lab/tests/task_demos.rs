@@ -160,6 +160,15 @@ fn task_configs_refuse_unknown_fields_and_bad_values() {
     let bad = Task::Door(DoorTask { open_deg: 170.0, ..DoorTask::default() });
     let err = demonstrate(&bad, &DemoParams::default()).unwrap_err().to_string();
     assert!(err.contains("door.open_deg") && err.contains("170"), "{err}");
+    let bad = Task::Door(DoorTask { guide_hold: Some([-1.0, 10.0]), ..DoorTask::default() });
+    let err = demonstrate(&bad, &DemoParams::default()).unwrap_err().to_string();
+    assert!(err.contains("door.guide_hold[0]") && err.contains("-1"), "{err}");
+    let bad = Task::Door(DoorTask {
+        gains: Some(babble_sim::PdGains::uniform(6, 200.0, 15.0)),
+        ..DoorTask::default()
+    });
+    let err = demonstrate(&bad, &DemoParams::default()).unwrap_err().to_string();
+    assert!(err.contains("door.gains"), "{err}");
     let bad = Task::Drawer(DrawerTask { success_length: 0.6, ..DrawerTask::default() });
     assert!(demonstrate(&bad, &DemoParams::default()).unwrap_err().to_string().contains("success_length"));
 }
