@@ -288,7 +288,12 @@ fn setting(kind: TaskKind, sizes: &Sizes, quick: bool) -> String {
             babble_nn::optim::Method::Adam { .. } => {
                 format!("Adam lr {:e}", task.fine_tune_optimiser.learning_rate)
             }
-            _ => format!("plain GD alpha {:e}", task.fine_tune_optimiser.learning_rate),
+            babble_nn::optim::Method::Momentum { momentum } => {
+                format!("momentum {momentum} lr {:e}", task.fine_tune_optimiser.learning_rate)
+            }
+            babble_nn::optim::Method::GradientDescent => {
+                format!("plain GD alpha {:e}", task.fine_tune_optimiser.learning_rate)
+            }
         };
         format!(
             "full: {} seeds, cap {}, check every {}, {optimiser}, joint model {}",
