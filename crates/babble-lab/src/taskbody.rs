@@ -334,10 +334,16 @@ impl Sizes {
         }
     }
 
-    /// Sizes for `settings` (quick or full; `--seeds` overrides the seed count).
+    /// Sizes for `settings` (quick or full; `--seeds` overrides the seed count, `--pretrain-budget`
+    /// the pre-training budget).
     pub fn for_settings(settings: &Settings) -> Self {
         let base = if settings.quick { Self::quick() } else { Self::full() };
-        Self { seeds: settings.seeds_or(base.seeds), joint_model: settings.joint_model, ..base }
+        Self {
+            seeds: settings.seeds_or(base.seeds),
+            joint_model: settings.joint_model,
+            pretrain_budget: settings.pretrain_budget.unwrap_or(base.pretrain_budget),
+            ..base
+        }
     }
 
     /// The demonstration and check parameters under [`Sizes::joint_model`].
@@ -1008,5 +1014,26 @@ mod tests {
             assert_eq!(config.target_mse, 0.0, "{condition:?}: a fixed budget, no early stop");
             assert_eq!(config.init.seed, 3, "{condition:?}: the weights' seed is the babbling's");
         }
+    }
+
+    #[test]
+    fn the_pretrain_budget_setting_replaces_the_full_size_budget_and_the_pretrained_key() {
+        use crate::reproduce::{Settings, cache_key};
+        let with = |budget| {
+            let settings =
+                Settings { pretrain_budget: budget, ..Settings::new(false, None, vec!["fig2.6".into()]) };
+            Sizes::for_settings(&settings)
+        };
+        let (default, thesis, mse) =
+            (with(None), with(Some(PretrainBudget::Thesis)), with(Some(PretrainBudget::TargetMse)));
+        assert_eq!(default.pretrain_budget, PretrainBudget::Thesis);
+        assert_eq!(thesis.pretrain_budget, PretrainBudget::Thesis);
+        assert_eq!(mse.pretrain_budget, PretrainBudget::TargetMse);
+        let b = mse.babbling(Condition::Ap1, 0).unwrap();
+        let config = mse.pretraining(&b);
+        assert_eq!((config.max_iterations, config.target_mse), (160_000, 1e-4));
+        let key = |s: &Sizes| cache_key("pretrained", &(&b, s.pretraining(&b)));
+        assert_eq!(key(&default), key(&thesis));
+        assert_ne!(key(&thesis), key(&mse), "a converged body must not be read for a thesis-budget one");
     }
 }

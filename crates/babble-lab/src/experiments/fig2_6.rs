@@ -36,7 +36,7 @@ use crate::reproduce::{
     p_text, typed_results, verdict, weakest,
 };
 use crate::stats::{Observation, compare_censored, compare_rates, kaplan_meier, mean, std_dev};
-use crate::taskbody::{Condition, FineTuning, Sizes, TaskKind, fine_tuned};
+use crate::taskbody::{Condition, FineTuning, PretrainBudget, Sizes, TaskKind, fine_tuned};
 
 /// Figure 2.6: iterations to a successful crank turn after each kind of babbling.
 #[derive(Debug, Clone, Copy, Default)]
@@ -295,8 +295,16 @@ fn setting(kind: TaskKind, sizes: &Sizes, quick: bool) -> String {
                 format!("plain GD alpha {:e}", task.fine_tune_optimiser.learning_rate)
             }
         };
+        let budget = match sizes.pretrain_budget {
+            PretrainBudget::Thesis => String::new(),
+            PretrainBudget::Fixed { iterations } => format!(", pre-training {iterations} iterations"),
+            PretrainBudget::TargetMse => format!(
+                ", pre-training to MSE {:e} (cap {})",
+                sizes.babbling_target_mse, sizes.babbling_max_iterations
+            ),
+        };
         format!(
-            "full: {} seeds, cap {}, check every {}, {optimiser}, joint model {}",
+            "full: {} seeds, cap {}, check every {}, {optimiser}, joint model {}{budget}",
             sizes.seeds,
             task.max_iterations,
             task.check_every,

@@ -34,6 +34,12 @@ pub struct Settings {
     /// `reproduce.json` written before the setting existed ran under `literal` and reads so.
     #[serde(default = "literal")]
     pub joint_model: JointModel,
+    /// How long chapter 2's body models are pre-trained on babbling
+    /// ([`crate::taskbody::PretrainBudget`]); `None` means each experiment's own (the thesis's
+    /// budgets at full size, the MSE rule when quick). Figures 2.6, 2.8 and the PD comparison
+    /// read it; Figure 2.9's drawer keeps its caption's 20,000 at full size.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pretrain_budget: Option<crate::taskbody::PretrainBudget>,
     /// Experiment configs by kind (`explore` for Figure 2.12's set-up), each the resolved,
     /// checked config (`babble plan --config FILE`); an absent kind means its defaults.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
@@ -54,6 +60,7 @@ impl Settings {
             experiments,
             cells: None,
             joint_model: JointModel::default(),
+            pretrain_budget: None,
             configs: BTreeMap::new(),
         }
     }

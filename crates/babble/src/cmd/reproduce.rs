@@ -31,6 +31,12 @@ pub struct RunSelection {
     /// `passive-rich` (default: c and d in N cm) or `literal` (N m as printed).
     #[arg(long, value_enum, default_value_t = JointModelArg::PassiveRich)]
     pub joint_model: JointModelArg,
+    /// How long chapter 2's body models are pre-trained on babbling (Figures 2.6, 2.8 and the
+    /// PD comparison): `thesis` (the Fig. 2.6 caption's average iterations per condition, the
+    /// full-size default) or `target-mse` (until the MSE per scored value is below 1e-4, at most
+    /// 160,000 iterations; the quick default). Default: each experiment's own.
+    #[arg(long, value_enum)]
+    pub pretrain_budget: Option<PretrainBudgetArg>,
     /// An experiment's config file (e.g. `configs/explore_earlier.toml` for Figure 2.12's
     /// set-up; the kind is the file's stem or its part before the first `_`); repeatable. It is
     /// checked like `babble config check` and stored, resolved, in the run's settings.
@@ -51,9 +57,29 @@ impl RunSelection {
         Ok(Settings {
             cells: self.cells.clone(),
             joint_model: self.joint_model.into(),
+            pretrain_budget: self.pretrain_budget.map(PretrainBudgetArg::budget),
             configs,
             ..Settings::new(self.quick, self.seeds, self.ids.clone())
         })
+    }
+}
+
+/// `--pretrain-budget` on the command line: the named rules of
+/// [`babble_lab::taskbody::PretrainBudget`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PretrainBudgetArg {
+    /// The thesis's average babbling iterations per condition (Fig. 2.6 caption).
+    Thesis,
+    /// Until the MSE per scored value is below the target (1e-4), at most the cap (160,000).
+    TargetMse,
+}
+
+impl PretrainBudgetArg {
+    fn budget(self) -> babble_lab::taskbody::PretrainBudget {
+        match self {
+            Self::Thesis => babble_lab::taskbody::PretrainBudget::Thesis,
+            Self::TargetMse => babble_lab::taskbody::PretrainBudget::TargetMse,
+        }
     }
 }
 
