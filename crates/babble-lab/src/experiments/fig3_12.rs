@@ -34,8 +34,8 @@ use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{LinePlot, Series, line_plot};
 use crate::reproduce::{
-    Cell, Claim, Context, Evidence, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, p_text, to_result,
-    typed_results, verdict, weakest,
+    Cell, Claim, Context, Evidence, QUALITATIVE_ALPHA, Reduced, Settings, Verdict, no_difference,
+    no_difference_rule, p_text, to_result, typed_results, verdict, weakest,
 };
 use crate::stats::{compare_rates, mcnemar_exact};
 use crate::toolbody::data::feature_dims;
@@ -386,18 +386,8 @@ fn claims(per_tool: &[(ToolKind, Vec<MotionResult>)], quick: bool) -> Vec<Claim>
         claim: "no gap between trained and untrained tools".into(),
         thesis: "no difference in success rate (§3.4.5)".into(),
         ours: format!("within 2d: trained {}, untrained {} [{size}]", pct(tr), pct(un)),
-        verdict: if gap_test.n < crate::reproduce::MIN_PER_GROUP {
-            Verdict::Inconclusive
-        } else if gap_test.fisher.p < QUALITATIVE_ALPHA {
-            Verdict::NotReproduced
-        } else if (tr - un).abs() <= 0.15 {
-            Verdict::Reproduced
-        } else {
-            Verdict::Partly
-        },
-        rule: "a claim of no difference: not reproduced if Fisher finds a gap (p < 0.05); reproduced if \
-               |trained - untrained| <= 15 points; partly if larger but not significant"
-            .into(),
+        verdict: no_difference(&gap_test),
+        rule: no_difference_rule("trained", "untrained"),
         test: format!("Fisher p = {}; n = {} per group", p_text(gap_test.fisher.p), gap_test.n),
         cells: None,
     };

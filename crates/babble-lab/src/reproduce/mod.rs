@@ -34,7 +34,10 @@ pub use runner::{
     ExperimentOutcome, PlanFormat, Settings, TaskLimits, expected_remaining_seconds, load_settings, plan,
     reduce_all, resolve, run_cell, run_experiments, selected_cells,
 };
-pub use verdict::{Evidence, MIN_PER_GROUP, PARTLY_P, QUALITATIVE_ALPHA, p_text, verdict, weakest};
+pub use verdict::{
+    Evidence, MIN_PER_GROUP, NO_DIFFERENCE_MARGIN, PARTLY_P, QUALITATIVE_ALPHA, no_difference,
+    no_difference_rule, p_text, verdict, weakest,
+};
 
 use std::path::{Path, PathBuf};
 

@@ -12,6 +12,16 @@
 //! difference in the right direction is never enough on its own: it must be significant at
 //! 0.10 (or bounded away from 0) to count even as "partly".
 //!
+//! A claim that two success rates do *not* differ (Figure 3.12's trained and untrained tools,
+//! the door sizes of §2.3.4.2) turns the rule around ([`no_difference`]):
+//!
+//! ```text
+//! inconclusive    fewer than 2 runs in a group
+//! not reproduced  Fisher's exact test finds a difference (p < 0.05)
+//! reproduced      |rate a - rate b| <= 15 points (babble's margin, NO_DIFFERENCE_MARGIN)
+//! partly          otherwise: a larger difference that is not significant
+//! ```
+//!
 //! ```
 //! use babble_lab::reproduce::{Evidence, Verdict, verdict};
 //! let e = Evidence::new(0.45, 0.40, "log-rank", 0.004, 0.01, 5);
@@ -19,7 +29,7 @@
 //! ```
 
 use super::Verdict;
-use crate::stats::Interval;
+use crate::stats::{Interval, RateComparison};
 
 /// p below which an effect in the thesis's direction counts as "partly" reproduced.
 pub const PARTLY_P: f64 = 0.10;
@@ -109,6 +119,38 @@ pub fn verdict(e: &Evidence) -> Verdict {
     }
 }
 
+/// Success-rate difference (a share, 0.15 = 15 points) within which a claim of no difference
+/// counts as reproduced ([`no_difference`]): babble's equivalence margin, the thesis gives none.
+pub const NO_DIFFERENCE_MARGIN: f64 = 0.15;
+
+/// The verdict of a claim that the success rates of two groups do not differ, on their
+/// comparison `cmp` ([`crate::stats::compare_rates`]): inconclusive with fewer than
+/// [`MIN_PER_GROUP`] runs in a group; not reproduced if Fisher's exact test finds a difference
+/// (p < [`QUALITATIVE_ALPHA`]); reproduced if the rates are at most [`NO_DIFFERENCE_MARGIN`]
+/// apart; partly otherwise (a larger difference that is not significant). The margin is
+/// compared with a 1e-9 tolerance, so 0.65 − 0.5 counts as the 15 points it is.
+pub fn no_difference(cmp: &RateComparison) -> Verdict {
+    if cmp.n < MIN_PER_GROUP || cmp.difference.is_nan() {
+        Verdict::Inconclusive
+    } else if cmp.fisher.p < QUALITATIVE_ALPHA {
+        Verdict::NotReproduced
+    } else if cmp.difference.abs() <= NO_DIFFERENCE_MARGIN + 1e-9 {
+        Verdict::Reproduced
+    } else {
+        Verdict::Partly
+    }
+}
+
+/// The rule text of [`no_difference`] for groups `a` and `b` (`trained`, `untrained`).
+pub fn no_difference_rule(a: &str, b: &str) -> String {
+    format!(
+        "a claim of no difference: not reproduced if Fisher finds a gap (p < {QUALITATIVE_ALPHA}); reproduced if \
+         |{a} - {b}| <= {:.0} points; partly if larger but not significant; inconclusive with fewer than \
+         {MIN_PER_GROUP} per group",
+        100.0 * NO_DIFFERENCE_MARGIN
+    )
+}
+
 /// The weakest of `verdicts` (a claim over several conditions holds as far as its weakest
 /// part): inconclusive if any is, then not reproduced, partly, reproduced.
 pub fn weakest(verdicts: impl IntoIterator<Item = Verdict>) -> Verdict {
@@ -159,6 +201,26 @@ mod tests {
         assert_eq!(verdict(&e), Verdict::NotReproduced);
         assert!(e.summary().contains("no test"), "{}", e.summary());
         assert_eq!(verdict(&Evidence::new(f64::NAN, 0.0, "t", 0.01, 0.05, 3)), Verdict::Inconclusive);
+    }
+
+    /// `k` of `n` successes against `m` of `n`, Fisher's p from [`crate::stats::fisher_exact`]
+    /// (checked against scipy there): 10/10 vs 5/10 p = 0.033, 9/10 vs 7/10 p = 0.582,
+    /// 10/10 vs 7/10 p = 0.211.
+    fn rates(k: usize, m: usize, n: usize) -> RateComparison {
+        let group = |s: usize| (0..n).map(|i| i < s).collect::<Vec<bool>>();
+        crate::stats::compare_rates(&group(k), &group(m))
+    }
+
+    #[test]
+    fn a_claim_of_no_difference_has_each_of_the_four_answers() {
+        assert_eq!(no_difference(&rates(10, 9, 10)), Verdict::Reproduced, "10 points apart");
+        assert_eq!(no_difference(&rates(10, 10, 10)), Verdict::Reproduced, "equal");
+        assert_eq!(no_difference(&rates(10, 7, 10)), Verdict::Partly, "30 points, p = 0.211");
+        assert_eq!(no_difference(&rates(10, 5, 10)), Verdict::NotReproduced, "50 points, p = 0.033");
+        assert_eq!(no_difference(&rates(1, 0, 1)), Verdict::Inconclusive, "one run a group");
+        // 13 of 20 against 10 of 20: 65 % - 50 % is 15 points, within the margin.
+        assert_eq!(no_difference(&rates(13, 10, 20)), Verdict::Reproduced);
+        assert!(no_difference_rule("trained", "untrained").contains("|trained - untrained| <= 15 points"));
     }
 
     #[test]
