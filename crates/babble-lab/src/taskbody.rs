@@ -473,9 +473,14 @@ impl Sizes {
 
     /// The shared work of `condition`'s body for `seed` in an estimate
     /// ([`crate::reproduce::CellCost`]): its pre-training (none for direct learning) and, with
-    /// `crank`, its crank fine-tuning (shared by Figures 2.6 and 2.8 and the PD comparison in
-    /// one run; the door cells use the pre-training only).
-    pub(crate) fn body_shares(&self, condition: Condition, seed: u64, crank: bool) -> Vec<(String, f64)> {
+    /// `fine_tuning`, its fine-tuning on that task: the crank's is shared by Figures 2.6 and 2.8
+    /// and the PD comparison in one run, the door's by Figure 2.6 and the door sizes.
+    pub(crate) fn body_shares(
+        &self,
+        condition: Condition,
+        seed: u64,
+        fine_tuning: Option<TaskKind>,
+    ) -> Vec<(String, f64)> {
         let mut out = Vec::new();
         if let Some(b) = self.babbling(condition, seed) {
             out.push((
@@ -483,10 +488,10 @@ impl Sizes {
                 self.expected_pretrain_seconds(&b),
             ));
         }
-        if crank {
+        if let Some(kind) = fine_tuning {
             out.push((
-                format!("chapter-2 crank fine-tuning {} seed {seed}", condition.name()),
-                self.expected_fine_tune_seconds(TaskKind::Crank),
+                format!("chapter-2 {} fine-tuning {} seed {seed}", kind.name(), condition.name()),
+                self.expected_fine_tune_seconds(kind),
             ));
         }
         out

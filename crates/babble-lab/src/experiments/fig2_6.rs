@@ -69,10 +69,10 @@ impl Experiment for Fig2_6 {
         if settings.quick {
             return 150.0;
         }
-        // Its own part: the door cells (on the crank's pre-trained models); the crank cells
-        // are shared with Figure 2.8 and the PD comparison (`shared_seconds`).
-        let sizes = Sizes::for_settings(settings);
-        sizes.seeds as f64 * Condition::ALL.len() as f64 * sizes.expected_fine_tune_seconds(TaskKind::Door)
+        // Its own part: none. Every cell's work is a shared piece (`cell_seconds`): the crank
+        // fine-tunings are shared with Figure 2.8 and the PD comparison, the door fine-tunings
+        // with the door sizes, the pre-trainings by both tasks.
+        0.0
     }
     fn cell_seconds(&self, settings: &Settings, cell: &Cell) -> Option<CellCost> {
         if settings.quick {
@@ -81,9 +81,9 @@ impl Experiment for Fig2_6 {
         let sizes = Sizes::for_settings(settings);
         let condition = Condition::parse(cell.params["condition"].as_str()?)?;
         let seed = cell.params["seed"].as_u64()?;
-        let door = cell.params["task"].as_str() == Some("door");
-        let own = if door { sizes.expected_fine_tune_seconds(TaskKind::Door) } else { 0.0 };
-        Some(CellCost { own, shared: sizes.body_shares(condition, seed, !door) })
+        let kind =
+            if cell.params["task"].as_str() == Some("door") { TaskKind::Door } else { TaskKind::Crank };
+        Some(CellCost { own: 0.0, shared: sizes.body_shares(condition, seed, Some(kind)) })
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let sizes = Sizes::for_settings(settings);

@@ -186,7 +186,7 @@ impl Experiment for Fig2_8 {
         let seed = cell.params["seed"].as_u64()?;
         // Figure 2.6's conditions use its bodies (shared); active1 is this experiment's own.
         Some(match Condition::parse(name) {
-            Some(c) => CellCost { own: 2.0, shared: sizes.body_shares(c, seed, true) },
+            Some(c) => CellCost { own: 2.0, shared: sizes.body_shares(c, seed, Some(TaskKind::Crank)) },
             None => {
                 let b = babbling_of(&sizes, name, seed).ok().flatten();
                 let pre = b.map_or(0.0, |b| sizes.expected_pretrain_seconds(&b));

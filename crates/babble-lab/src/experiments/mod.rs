@@ -4,6 +4,7 @@ pub mod ch3_common;
 pub mod ch3_pca;
 pub mod ch3_tool_codes;
 pub mod ch3_tool_function;
+pub mod door_sizes;
 pub mod drawer_gen;
 pub mod features;
 pub mod fig2_12;
@@ -23,6 +24,7 @@ pub fn registry() -> Vec<&'static dyn Experiment> {
     vec![
         &fig2_6::Fig2_6,
         &fig2_8::Fig2_8,
+        &door_sizes::DoorSizes,
         &pd_compare::PdCompare,
         &fig2_9::Fig2_9,
         &drawer_gen::DrawerGen,
@@ -92,6 +94,22 @@ mod tests {
     }
 
     #[test]
+    fn the_door_sizes_estimate_counts_figure_2_6s_door_fine_tunings_once() {
+        let full = Settings::new(false, None, Vec::new());
+        let find = |id: &str| registry().into_iter().find(|e| e.id() == id).unwrap();
+        let (f26, doors) = (find("fig2.6"), find("door-sizes"));
+        let together = reproduce::expected_seconds(&[f26, doors], &full);
+        // The door sizes' cells run on Figure 2.6's door fine-tunings and pre-trainings: only
+        // their online runs come on top.
+        let cells = doors.cells(&full).unwrap();
+        let own: f64 = cells.iter().map(|c| reproduce::cell_cost(doors, &full, c, cells.len()).own).sum();
+        let expected = reproduce::expected_seconds(&[f26], &full) + own;
+        assert!((together - expected).abs() < 1e-6 * together, "{together} {expected}");
+        let alone = reproduce::expected_seconds(&[doors], &full);
+        assert!(alone > 10.0 * own, "alone, the door sizes fine-tune the door themselves: {alone} s");
+    }
+
+    #[test]
     fn the_estimate_of_a_cell_selection_counts_only_the_selected_cells() {
         use crate::taskbody::{Condition, Sizes, TaskKind};
         let full = Settings::new(false, None, Vec::new());
@@ -103,21 +121,22 @@ mod tests {
         };
         let sizes = Sizes::for_settings(&full);
         let sizes = &sizes;
-        let bodies = |crank: bool| -> f64 {
+        let bodies = |task: Option<TaskKind>| -> f64 {
             let mut total = 0.0;
             for &c in &Condition::ALL {
                 for seed in 0..sizes.seeds as u64 {
-                    total += sizes.body_shares(c, seed, crank).iter().map(|(_, s)| s).sum::<f64>();
+                    total += sizes.body_shares(c, seed, task).iter().map(|(_, s)| s).sum::<f64>();
                 }
             }
             total
         };
-        // The crank cells: pre-trainings and crank fine-tunings; the door cells: their own
-        // fine-tunings on the same pre-trainings.
-        let door_own = 50.0 * sizes.expected_fine_tune_seconds(TaskKind::Door);
-        assert!((of("crank/") - bodies(true)).abs() < 1e-6 * bodies(true));
-        assert!((of("door/") - door_own - bodies(false)).abs() < 1e-6 * door_own);
+        // The crank cells: pre-trainings and crank fine-tunings; the door cells: door
+        // fine-tunings on the same pre-trainings, counted once.
+        let door_tunings = 50.0 * sizes.expected_fine_tune_seconds(TaskKind::Door);
+        let (crank, door) = (bodies(Some(TaskKind::Crank)), bodies(Some(TaskKind::Door)));
+        assert!((of("crank/") - crank).abs() < 1e-6 * crank);
+        assert!((of("door/") - door).abs() < 1e-6 * door);
         let all = reproduce::expected_remaining_seconds(&[fig2_6], &full, nowhere).unwrap();
-        assert!((all - door_own - bodies(true)).abs() < 1e-6 * all, "{all}");
+        assert!((all - door_tunings - crank).abs() < 1e-6 * all, "{all}");
     }
 }

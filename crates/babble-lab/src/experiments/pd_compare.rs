@@ -132,7 +132,10 @@ impl Experiment for PdCompare {
         } else {
             0.0
         };
-        Some(CellCost { own: own + 2.0 * 2.0, shared: sizes.body_shares(Condition::Ap1, seed, true) })
+        Some(CellCost {
+            own: own + 2.0 * 2.0,
+            shared: sizes.body_shares(Condition::Ap1, seed, Some(TaskKind::Crank)),
+        })
     }
     fn cells(&self, settings: &Settings) -> Result<Vec<Cell>> {
         let sizes = generalization_sizes(settings);

@@ -41,7 +41,7 @@ use serde::{Deserialize, Serialize};
 pub use crank::CrankTask;
 pub use door::DoorTask;
 pub use drawer::DrawerTask;
-pub use online::{SensorNoise, check_reachable, execute_measured, pd_replay};
+pub use online::{SensorNoise, check_reachable, check_reachable_through, execute_measured, pd_replay};
 pub use rig::{Smoothness, TaskRecording};
 
 use crate::arm_channels::ArmScalingConfig;

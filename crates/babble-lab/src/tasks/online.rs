@@ -13,7 +13,7 @@
 //! `θ_d − n_k`; the desired velocity stays the set points' backward difference
 //! `(θ_d,k − θ_d,k−1)/Δt` (noise is on the angle reading only, not on the velocity reading).
 
-use babble_sim::{Control, Sensors};
+use babble_sim::{Control, Sensors, Simulator};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -140,6 +140,29 @@ pub fn check_reachable(task: &Task, params: &DemoParams) -> Result<()> {
         )
         .into()),
     }
+}
+
+/// Refuses a task whose mechanism the arm cannot follow from its start coordinate s0 through
+/// `s0 + span` (rad or m): attaches the hand by inverse kinematics at `points + 1` evenly spaced
+/// coordinates, each from the posture of the one before (as babble-sim's reach test of the
+/// default placements), without simulating. The error names the first coordinate out of reach.
+pub fn check_reachable_through(task: &Task, params: &DemoParams, span: f64, points: usize) -> Result<()> {
+    task.check()?;
+    let setup = task.setup(params)?;
+    let mut sim = Simulator::new(setup.model.clone(), Some(setup.mechanism), params.sim.clone())?;
+    let mut q = setup.q_guess.clone();
+    for k in 0..=points.max(1) {
+        let s = setup.s0 + span * k as f64 / points.max(1) as f64;
+        sim.attach(s, &q).map_err(|e| {
+            ConfigError::field(
+                "task",
+                "mechanism placement",
+                format!("the arm cannot follow the mechanism to s = {s:.4} (from {:.4}): {e}", setup.s0),
+            )
+        })?;
+        q = sim.q().to_vec();
+    }
+    Ok(())
 }
 
 /// Replays `targets` (one set point per interval, e.g. the teaching signal's joint angles)
