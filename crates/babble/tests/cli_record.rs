@@ -21,7 +21,7 @@ fn record_prints_the_repository_runs_and_refuses_a_file_without_markers() {
     let empty = babble(tmp.path(), &["record", "runs"]);
     let text = String::from_utf8_lossy(&empty.stdout);
     assert!(
-        text.contains("0 run(s) on record in `runs`") && text.contains("for 17 of 17 experiments"),
+        text.contains("0 run(s) on record in `runs`") && text.contains("for 18 of 18 experiments"),
         "{text}"
     );
 

@@ -69,9 +69,10 @@ const REACH_DEG: f64 = 60.0;
 /// IK points of the reach check along that arc (one every 1.5°).
 const REACH_POINTS: usize = 40;
 
-/// Seconds of one cell's own work at full size: three online door runs of 1339 samples
-/// (measured: see docs/results.md, "Door sizes").
-const ONLINE_SECONDS: f64 = 6.0;
+/// Seconds of one cell's own work at full size: the reach checks and three online door runs of
+/// 1339 samples. Measured: 1.6 s for `none/seed0` on Figure 2.6's cached fine-tuning (binary
+/// 1246abc, AMD EPYC, both cores busy with other cells).
+const ONLINE_SECONDS: f64 = 2.0;
 
 /// The door sizes experiment (§2.3.4.2, claim 2.8-d of `docs/claims-audit.md`).
 #[derive(Debug, Clone, Copy, Default)]
@@ -174,7 +175,9 @@ impl Experiment for DoorSizes {
     }
     fn expected_seconds(&self, settings: &Settings) -> f64 {
         if settings.quick {
-            return 60.0;
+            // Measured: 32 s alone (`babble reproduce door-sizes --quick`, its own fine-tunings,
+            // one job, both cores busy); beside Figure 2.6 only the online runs.
+            return 35.0;
         }
         // Its own part: the online runs; the door fine-tunings are Figure 2.6's (`cell_seconds`).
         let sizes = door_sizes_sizes(settings);
@@ -359,13 +362,21 @@ fn door_size_claim(typed: &[(&Cell, CellResult)], sizes: &Sizes) -> Result<Claim
     let mut rates = Vec::new();
     for c in present(typed) {
         let trained = runs_at(typed, c, RADII[0])?;
-        let mut per_r = vec![format!("{:.0}", 100.0 * success_rate(&trained))];
-        for r in UNSEEN {
-            let unseen = runs_at(typed, c, r)?;
-            per_r.push(format!("{:.0}", 100.0 * success_rate(&unseen)));
-            parts.push(Part { condition: c, radius: r, cmp: compare_rates(&wins(&trained), &wins(&unseen)) });
+        let (mut per_r, mut cycles) = (Vec::new(), Vec::new());
+        for r in RADII {
+            let runs = runs_at(typed, c, r)?;
+            per_r.push(format!("{:.0}", 100.0 * success_rate(&runs)));
+            cycles
+                .push(format!("{:.1}", mean(&runs.iter().map(|(_, x)| x.cycles as f64).collect::<Vec<_>>())));
+            if UNSEEN.contains(&r) {
+                parts.push(Part {
+                    condition: c,
+                    radius: r,
+                    cmp: compare_rates(&wins(&trained), &wins(&runs)),
+                });
+            }
         }
-        rates.push(format!("{} {}", c.name(), per_r.join("/")));
+        rates.push(format!("{} {} ({} cycles)", c.name(), per_r.join("/"), cycles.join("/")));
     }
     let verdict = weakest(parts.iter().map(|p| no_difference(&p.cmp)));
     let largest = parts.iter().max_by(|a, b| a.cmp.difference.abs().total_cmp(&b.cmp.difference.abs()));
@@ -384,7 +395,7 @@ fn door_size_claim(typed: &[(&Cell, CellResult)], sizes: &Sizes) -> Result<Claim
                  numbers given)"
                 .into(),
         ours: format!(
-            "online success % at 0.55/0.45/0.40 m: {}; largest gap (unseen - trained): {gap} ({} seed(s), {} \
+            "online success % (mean cycles) at 0.55/0.45/0.40 m: {}; largest gap (unseen - trained): {gap} ({} seed(s), {} \
              cycles; choice: smaller doors about the trained closed handle, inertia by radius squared)",
             rates.join(", "),
             sizes.seeds,

@@ -191,7 +191,7 @@ impl Record {
     }
 
     /// `At full size (1 run(s) on record in docs/runs: ...): 7 thesis claims scored — ...; no
-    /// full-size result on record for 14 of 17 experiments (fig2.9, ...).`
+    /// full-size result on record for 15 of 18 experiments (door-sizes, fig2.9, ...).`
     pub fn tally_line(&self) -> String {
         let verdicts: Vec<Verdict> =
             self.experiments.iter().flat_map(|e| e.claims.iter().map(|c| e.counted(c).0)).collect();
