@@ -1,12 +1,14 @@
 #!/usr/bin/env python3
 """Markdown table of the finished chapter-2 cells of a run on record (docs/runs/<folder>).
 
-    tools/cells_table.py docs/runs/ch2-passive-rich [crank|door|fig2.8|pd-compare]
+    tools/cells_table.py docs/runs/ch2-passive-rich [crank|door|fig2.8|door-sizes|pd-compare]
 
 crank, door (Figure 2.6): one row per condition: iterations to success by seed (- = failed at
 the cap, . = not run yet), successes, and the pre-training's iterations and last MSE.
 fig2.8: one row per condition: the seeds run, offline success on the trained 0.30 m crank and
-online success on the 0.30, 0.18 and 0.14 m cranks. pd-compare: one row per method: the seeds
+online success on the 0.30, 0.18 and 0.14 m cranks. door-sizes: one row per condition: the
+seeds run, offline success on the trained door, and online successes (mean cycles) on the
+doors of handle radius 0.55, 0.45 and 0.40 m. pd-compare: one row per method: the seeds
 run and successes per disturbance. It reads the cells' JSON only (no statistics: `babble
 reduce` scores the finished run)."""
 import glob
@@ -39,6 +41,26 @@ def figure_2_8(folder):
         print(f"| {c} | {seeds} | {offline}/{n} | " + " | ".join(f"{o}/{n}" for o in online) + " |")
 
 
+def door_sizes(folder):
+    rows = {}
+    for r in records(folder, "door-sizes"):
+        rows.setdefault(r["condition"], []).append(r)
+    radii = ["0.55", "0.45", "0.40"]
+    print("| condition | seeds | offline (0.55 m) | " + " | ".join(f"online {d} m" for d in radii) + " |")
+    print("| --- | --- | --- | " + " | ".join("---" for _ in radii) + " |")
+    for c in CONDITIONS:
+        rs = sorted(rows.get(c, []), key=lambda r: r["seed"])
+        n = len(rs)
+        seeds = ",".join(str(r["seed"]) for r in rs)
+        offline = sum(r["offline_success"] for r in rs)
+        cols = []
+        for d in radii:
+            wins = sum(r["online"][d]["success"] for r in rs)
+            cycles = sum(r["online"][d]["cycles"] for r in rs) / n if n else float("nan")
+            cols.append(f"{wins}/{n} ({cycles:.1f})")
+        print(f"| {c} | {seeds} | {offline}/{n} | " + " | ".join(cols) + " |")
+
+
 def pd_compare(folder):
     rows = {}
     for r in records(folder, "pd-compare"):
@@ -57,6 +79,8 @@ def pd_compare(folder):
 def main(folder, task="crank"):
     if task == "fig2.8":
         return figure_2_8(folder)
+    if task == "door-sizes":
+        return door_sizes(folder)
     if task == "pd-compare":
         return pd_compare(folder)
     cells = {}
