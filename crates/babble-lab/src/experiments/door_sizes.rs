@@ -45,8 +45,8 @@ use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{
-    Cell, CellCost, Claim, Context, Experiment, Reduced, Settings, Verdict, no_difference,
-    no_difference_rule, p_text, to_result, typed_results, weakest,
+    Cell, CellCost, Claim, Context, Experiment, Reduced, Settings, no_difference, no_difference_rule, p_text,
+    to_result, typed_results, weakest,
 };
 use crate::stats::{RateComparison, compare_rates, mean};
 use crate::taskbody::{Condition, FineTuning, Sizes, TaskKind, fine_tuned};
@@ -351,6 +351,23 @@ struct Part {
     cmp: RateComparison,
 }
 
+/// `condition`'s rates and mean cycles at every radius (`none 100/90/100 (30.0/29.1/30.0
+/// cycles)`) and its parts: the trained radius against each unseen one.
+fn condition_parts(typed: &[(&Cell, CellResult)], condition: Condition) -> Result<(String, Vec<Part>)> {
+    let trained = runs_at(typed, condition, RADII[0])?;
+    let (mut rates, mut cycles, mut parts) = (Vec::new(), Vec::new(), Vec::new());
+    for r in RADII {
+        let runs = runs_at(typed, condition, r)?;
+        rates.push(format!("{:.0}", 100.0 * success_rate(&runs)));
+        cycles.push(format!("{:.1}", mean(&runs.iter().map(|(_, x)| x.cycles as f64).collect::<Vec<_>>())));
+        if UNSEEN.contains(&r) {
+            let cmp = compare_rates(&wins(&trained), &wins(&runs));
+            parts.push(Part { condition, radius: r, cmp });
+        }
+    }
+    Ok((format!("{} {} ({} cycles)", condition.name(), rates.join("/"), cycles.join("/")), parts))
+}
+
 /// 2.8-d: the door succeeds online as often on the unseen sizes as on the trained one. A
 /// claim of no difference ([`no_difference`]) for each condition and each unseen radius,
 /// Fisher's test of the trained radius's online successes against that radius's; the weakest
@@ -361,27 +378,16 @@ fn door_size_claim(typed: &[(&Cell, CellResult)], sizes: &Sizes) -> Result<Claim
     let mut parts = Vec::new();
     let mut rates = Vec::new();
     for c in present(typed) {
-        let trained = runs_at(typed, c, RADII[0])?;
-        let (mut per_r, mut cycles) = (Vec::new(), Vec::new());
-        for r in RADII {
-            let runs = runs_at(typed, c, r)?;
-            per_r.push(format!("{:.0}", 100.0 * success_rate(&runs)));
-            cycles
-                .push(format!("{:.1}", mean(&runs.iter().map(|(_, x)| x.cycles as f64).collect::<Vec<_>>())));
-            if UNSEEN.contains(&r) {
-                parts.push(Part {
-                    condition: c,
-                    radius: r,
-                    cmp: compare_rates(&wins(&trained), &wins(&runs)),
-                });
-            }
-        }
-        rates.push(format!("{} {} ({} cycles)", c.name(), per_r.join("/"), cycles.join("/")));
+        let (text, mine) = condition_parts(typed, c)?;
+        rates.push(text);
+        parts.extend(mine);
     }
+    // No part (no cell) is inconclusive too: `weakest` of nothing.
     let verdict = weakest(parts.iter().map(|p| no_difference(&p.cmp)));
     let largest = parts.iter().max_by(|a, b| a.cmp.difference.abs().total_cmp(&b.cmp.difference.abs()));
     let gap = largest.map_or("no cells".to_string(), |p| {
-        format!("{} at {:.2} m, {:+.0} points", p.condition.name(), p.radius, -100.0 * p.cmp.difference)
+        // `+ 0.0`: no "-0 points" for equal rates.
+        format!("{} at {:.2} m, {:+.0} points", p.condition.name(), p.radius, -100.0 * p.cmp.difference + 0.0)
     });
     let n = parts.iter().map(|p| p.cmp.n).min().unwrap_or(0);
     let tests: Vec<String> = parts
@@ -390,10 +396,9 @@ fn door_size_claim(typed: &[(&Cell, CellResult)], sizes: &Sizes) -> Result<Claim
         .collect();
     Ok(Claim {
         claim: "door: online generation succeeds as often on unseen door sizes as on the trained one".into(),
-        thesis:
-            "no significant difference in the performance with different door sizes (§2.3.4.2; no sizes or \
-                 numbers given)"
-                .into(),
+        thesis: "no significant difference in the performance with different door sizes (§2.3.4.2; no \
+                 sizes or numbers)"
+            .into(),
         ours: format!(
             "online success % (mean cycles) at 0.55/0.45/0.40 m: {}; largest gap (unseen - trained): {gap} ({} seed(s), {} \
              cycles; choice: smaller doors about the trained closed handle, inertia by radius squared)",
@@ -401,7 +406,7 @@ fn door_size_claim(typed: &[(&Cell, CellResult)], sizes: &Sizes) -> Result<Claim
             sizes.seeds,
             sizes.door_cycles
         ),
-        verdict: if parts.is_empty() { Verdict::Inconclusive } else { verdict },
+        verdict,
         rule: format!(
             "per condition and unseen radius (0.45, 0.40 m) against the trained 0.55 m, {}; the weakest \
              condition and radius decide",
@@ -415,6 +420,7 @@ fn door_size_claim(typed: &[(&Cell, CellResult)], sizes: &Sizes) -> Result<Claim
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::reproduce::Verdict;
 
     /// The door fine-tunings are cached under (task, sizes with the seed count zeroed, babbling,
     /// seed): the door sizes find Figure 2.6's door cells' in the same run folder only if these
