@@ -45,8 +45,8 @@ use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{
-    Cell, CellCost, Claim, Context, Experiment, Reduced, Settings, no_difference, no_difference_rule, p_text,
-    to_result, typed_results, weakest,
+    Cell, CellCost, Claim, Context, Experiment, Reduced, Settings, Verdict, no_difference, no_difference_rule,
+    p_text, to_result, typed_results, weakest,
 };
 use crate::stats::{RateComparison, compare_rates, mean};
 use crate::taskbody::{Condition, FineTuning, Sizes, TaskKind, fine_tuned};
@@ -368,6 +368,22 @@ fn condition_parts(typed: &[(&Cell, CellResult)], condition: Condition) -> Resul
     Ok((format!("{} {} ({} cycles)", condition.name(), rates.join("/"), cycles.join("/")), parts))
 }
 
+/// Online success rate on the trained door below which a part of the door-size claim cannot
+/// count as reproduced: "no difference in the performance" presumes a performance, and a
+/// condition that fails the trained door online in most seeds shows none (babble's floor; the
+/// thesis gives no number, its door conditions succeed in 80-100 % of runs, §2.3.4.1).
+pub const TRAINED_DOOR_FLOOR: f64 = 0.5;
+
+/// One condition and unseen radius: [`no_difference`], except that a part whose trained-door
+/// online rate is below [`TRAINED_DOOR_FLOOR`] is not reproduced (equal failure is not equal
+/// performance).
+fn part_verdict(p: &Part) -> Verdict {
+    match no_difference(&p.cmp) {
+        Verdict::Reproduced | Verdict::Partly if p.cmp.rates.0 < TRAINED_DOOR_FLOOR => Verdict::NotReproduced,
+        v => v,
+    }
+}
+
 /// 2.8-d: the door succeeds online as often on the unseen sizes as on the trained one. A
 /// claim of no difference ([`no_difference`]) for each condition and each unseen radius,
 /// Fisher's test of the trained radius's online successes against that radius's; the weakest
@@ -383,7 +399,7 @@ fn door_size_claim(typed: &[(&Cell, CellResult)], sizes: &Sizes) -> Result<Claim
         parts.extend(mine);
     }
     // No part (no cell) is inconclusive too: `weakest` of nothing.
-    let verdict = weakest(parts.iter().map(|p| no_difference(&p.cmp)));
+    let verdict = weakest(parts.iter().map(part_verdict));
     let largest = parts.iter().max_by(|a, b| a.cmp.difference.abs().total_cmp(&b.cmp.difference.abs()));
     let gap = largest.map_or("no cells".to_string(), |p| {
         // `+ 0.0`: no "-0 points" for equal rates.
@@ -408,9 +424,11 @@ fn door_size_claim(typed: &[(&Cell, CellResult)], sizes: &Sizes) -> Result<Claim
         ),
         verdict,
         rule: format!(
-            "per condition and unseen radius (0.45, 0.40 m) against the trained 0.55 m, {}; the weakest \
-             condition and radius decide",
-            no_difference_rule("trained", "unseen")
+            "per condition and unseen radius (0.45, 0.40 m) against the trained 0.55 m, {}; a part whose \
+             trained door succeeds online in under {:.0} % of seeds is not reproduced (no performance to \
+             keep); the weakest condition and radius decide",
+            no_difference_rule("trained", "unseen"),
+            100.0 * TRAINED_DOOR_FLOOR
         ),
         test: format!("Fisher, trained vs unseen radius: {}; n = {n} per group", tests.join(", ")),
         cells: None,
@@ -420,7 +438,6 @@ fn door_size_claim(typed: &[(&Cell, CellResult)], sizes: &Sizes) -> Result<Claim
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reproduce::Verdict;
 
     /// The door fine-tunings are cached under (task, sizes with the seed count zeroed, babbling,
     /// seed): the door sizes find Figure 2.6's door cells' in the same run folder only if these
@@ -541,6 +558,14 @@ mod tests {
             c.test.contains("none 0.40 m p = 0.033") && c.ours.contains("none at 0.40 m, -50 points"),
             "{c:?}"
         );
+        // Failing every door alike is no performance kept: today's no-difference rule alone
+        // would call it reproduced.
+        let fails = claim(&cells(10, |_, _, _| false));
+        assert_eq!(fails.verdict, Verdict::NotReproduced, "{fails:?}");
+        // ap2 succeeds on the trained door in 4 of 10 and on the unseen ones alike: below the
+        // floor, not reproduced, though the rates do not differ.
+        let weak = |c, _, s| c != Condition::Ap2 || s < 4;
+        assert_eq!(claim(&cells(10, weak)).verdict, Verdict::NotReproduced);
         // One seed decides nothing.
         assert_eq!(claim(&cells(1, |_, _, _| true)).verdict, Verdict::Inconclusive);
         assert_eq!(claim(&[]).verdict, Verdict::Inconclusive);
