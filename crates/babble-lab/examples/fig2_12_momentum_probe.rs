@@ -5,9 +5,11 @@
 //! a grid, and prints the likelihood loss (NLL per scored value, eq. 2.16) along the way and
 //! whether the run diverged.
 //!
-//! `cargo run --release -p babble-lab --example fig2_12_momentum_probe -- [babbling|crank|door|crank1|door1] [iterations] [rates...]`
+//! `cargo run --release -p babble-lab --example fig2_12_momentum_probe -- [babbling|crank|door|crank1|door1] [iterations] [r=RATIO] [rates...]`
 //!
-//! Network seed 0; momentum 0.5 and 0.9 for every rate given (default 1e-5 3e-5 1e-4 3e-4 1e-3).
+//! Network seed 0; momentum 0.5 and 0.9 for every rate given (default 1e-5 3e-5 1e-4 3e-4 1e-3);
+//! `r=RATIO` trains with the teacher ratio RATIO instead of closed loop (issue #22: the set-up's
+//! default became 0.5, `examples/fig2_12_cause_probe.rs`).
 use std::time::Instant;
 
 use babble_lab::explore::babbling::{PlanarBabblingConfig, random_babbling};
@@ -19,8 +21,11 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let what = args.first().map_or("babbling", String::as_str);
     let iterations: usize = args.get(1).map_or(2000, |s| s.parse().expect("iterations"));
-    let rates: Vec<f64> = if args.len() > 2 {
-        args[2..].iter().map(|s| s.parse().expect("rate")).collect()
+    let ratio: f64 =
+        args.iter().find_map(|a| a.strip_prefix("r=")).map_or(0.0, |r| r.parse().expect("ratio"));
+    let rest: Vec<&String> = args.iter().skip(2).filter(|a| !a.starts_with("r=")).collect();
+    let rates: Vec<f64> = if !rest.is_empty() {
+        rest.iter().map(|s| s.parse().expect("rate")).collect()
     } else {
         vec![1e-5, 3e-5, 1e-4, 3e-4, 1e-3]
     };
@@ -35,13 +40,13 @@ fn main() {
         }
         _ => random_babbling(&PlanarBabblingConfig { planar, ..Default::default() }).expect("babbling"),
     };
-    println!("{what}: {} sequences, {iterations} iterations, closed loop", set.sequences.len());
+    println!("{what}: {} sequences, {iterations} iterations, teacher ratio {ratio}", set.sequences.len());
     for &lr in &rates {
         for mu in [0.5, 0.9] {
             let t = SmtrnnTraining {
                 iterations,
                 optimiser: momentum(lr, mu),
-                teacher_ratio: 0.0,
+                teacher_ratio: ratio,
                 ..Default::default()
             };
             let clock = Instant::now();

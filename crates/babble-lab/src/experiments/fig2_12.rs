@@ -23,11 +23,15 @@
 //! 15 so the second phase does not forget them.
 //!
 //! **Set-up** ([`Setup`], config kind `explore`, defaults §2.5 where it speaks): the stiff
-//! planar arm (§2.5.2.1), training closed loop (eq. 2.13, teacher ratio 0) by gradient descent
-//! with momentum (§2.5.1.1) at the rates and momenta that `examples/fig2_12_momentum_probe.rs`
-//! (babbling) and `examples/fig2_12_finetune_probe.rs` (fine-tuning, from the babbled networks)
-//! chose, the babbling data fixed per experiment and only the network's initial weights varying
-//! per seed ("five times with different initial parameters for the neural network", §2.5.3).
+//! planar arm (§2.5.2.1), training half teacher-forced (teacher ratio 0.5, choice: trained
+//! closed loop the S-MTRNN explains the task as noise and never learns it,
+//! `examples/fig2_12_cause_probe.rs`; [`Setup::closed_loop`] keeps that reading) by gradient
+//! descent with momentum (§2.5.1.1) at the rates and momenta that
+//! `examples/fig2_12_momentum_probe.rs` (first babbling phase),
+//! `examples/fig2_12_finetune_probe.rs -- babbling2` (second phase) and
+//! `examples/fig2_12_finetune_probe.rs` (fine-tuning, from the babbled networks) chose, the
+//! babbling data fixed per experiment and only the network's initial weights varying per seed
+//! ("five times with different initial parameters for the neural network", §2.5.3).
 //! [`Setup::earlier`] is babble's earlier set-up (flexible joints, Adam 3e-3, teacher ratio 0.5,
 //! data per seed, variances in deg² clamped), `configs/explore_earlier.toml`.
 //!
@@ -164,17 +168,30 @@ impl BabblingData {
 pub struct Setup {
     /// The planar arm. Default: stiff joints (no k, d, c), joints 2, 4, 6 moving (§2.5.2.1).
     pub planar: PlanarConfig,
-    /// Optimiser of both babbling phases. Default gradient descent with momentum 0.5 at rate
-    /// 3e-5 on the summed NLL (§2.5.1.1 names the method; rate and momentum (choice) from
+    /// Optimiser of the first babbling phase (the 15 random motions). Default gradient descent
+    /// with momentum (§2.5.1.1 names the method; rate and momentum (choice) from
     /// `examples/fig2_12_momentum_probe.rs`, see [`Setup::default`]).
     pub babbling_optimiser: OptimiserConfig,
+    /// Optimiser of the second babbling phase (the 30 motions of the union). Default the same
+    /// method at its own rate (choice, issue #22: at the first phase's rate the second phase
+    /// undid the first; `examples/fig2_12_finetune_probe.rs -- babbling2`, see
+    /// [`Setup::default`]).
+    pub second_babbling_optimiser: OptimiserConfig,
     /// Optimiser of fine-tuning on the task. Default the same method, momentum 0.9, at rate
     /// 1e-6 (choice: [`choose_fine_tuning`] on `examples/fig2_12_finetune_probe.rs`'s runs from
     /// the babbled and the fresh networks, see [`Setup::default`]).
     pub fine_tune_optimiser: OptimiserConfig,
     /// Teacher ratio `r` of the training input, `x = r T + (1 − r) y` (babbling and
-    /// fine-tuning). Default 0: closed loop, eq. 2.13; 0.5 is babble's earlier reading
-    /// ([`teacher_forced_mode`]).
+    /// fine-tuning). Default 0.5 (choice, issue #22; [`teacher_forced_mode`]): eq. 2.13 is how
+    /// the thesis *generates* offline, and it does not say what enters the network while it
+    /// learns. Measured (`examples/fig2_12_cause_probe.rs`, fresh network, 10,000 iterations,
+    /// `docs/runs/fig2.12-explore-v2/cause_probe.txt`): trained closed loop (`r = 0`) the
+    /// S-MTRNN explains the whole task as noise, its predicted joint variance equal to its
+    /// closed-loop joint MSE equal to the signal's own variance (crank 2.6e-2, Adam 3e-3), at
+    /// an NLL (-2.5) no better than a predictor that knows each channel's mean and variance
+    /// (-2.2), and no run (momentum or Adam, 8 of 8) completes either task; at `r = 0.5`
+    /// momentum 3e-6 / 0.5 completes both (8500) and Adam 3e-3 both (4000, 2000). 0 (closed
+    /// loop) stays selectable: [`Setup::closed_loop`], `configs/explore_closed_loop.toml`.
     pub teacher_ratio: f64,
     /// Where the babbling data comes from. Default fixed, seed 0 (§2.5.3 varies only the
     /// network's initial parameters).
@@ -185,28 +202,32 @@ pub struct Setup {
 }
 
 impl Default for Setup {
-    /// The thesis's set-up. Rate and momentum from `examples/fig2_12_momentum_probe.rs` (stiff
-    /// arm, data seed 0, network seed 0, closed loop, NLL per scored value at the end; rule:
-    /// the lowest final NLL on a grid of rates 1e-6..1e-3 and momenta 0.5, 0.9):
-    /// * babbling, 15 motions, 10,000 iterations: 3e-5 / 0.5 -1.206 (best), 1e-5 / 0.9 -1.185,
-    ///   1e-5 / 0.5 -0.910, 3e-6 / 0.9 -1.013; 1e-4 / 0.5 rises back to +1.18 (min -1.02);
-    ///   1e-4 / 0.9 and everything at 3e-4 and above diverge;
-    /// * fine-tuning, `examples/fig2_12_finetune_probe.rs` (issue #22): every cell's start
-    ///   network (none, random, exploratory; network seed 0) on the full crank (5 turns) and
-    ///   door (10 cycles) at rates 1e-6..1e-4 and momenta 0.5, 0.9, 10,000 iterations with the
-    ///   experiment's own success check, rule [`choose_fine_tuning`]. No run succeeds; 1e-5 and
-    ///   above diverge from fresh weights on one task or the other; of 1e-6 and 3e-6, 1e-6 / 0.9
-    ///   has the lowest mean final NLL from the babbled networks, +0.680 (1e-6 / 0.5 +0.723,
-    ///   3e-6 / 0.5 +0.722, 3e-6 / 0.9 +0.779). The babbled networks hardly move at any rate
-    ///   (weight change 1-28 % at 1e-6 and 3e-6, but 2.7x for crank / exploratory at 3e-6 / 0.9)
-    ///   and settle at NLL +0.6..+0.95. The table: `docs/runs/fig2.12-explore-v2/finetune_probe.txt`.
-    ///   (The earlier probe from fresh weights only, 6000 iterations, had chosen 1e-6 / 0.5.)
+    /// The thesis's set-up (§2.5: stiff arm, momentum descent) at teacher ratio 0.5 (choice,
+    /// [`Setup::teacher_ratio`]). Rates and momenta (choice) by probes at that ratio, stiff
+    /// arm, data seed 0, network seed 0 (issue #22; the closed-loop probes behind
+    /// [`Setup::closed_loop`] are in `docs/results.md`):
+    /// * first babbling phase, `examples/fig2_12_momentum_probe.rs -- babbling 10000 r=0.5 3e-6
+    ///   1e-5 3e-5 1e-4` (rule: the lowest final NLL): 3e-6 / 0.9 -1.440 (best), 1e-5 / 0.5
+    ///   -1.230, 3e-5 / 0.5 -1.194, 3e-6 / 0.5 -0.994; at momentum 0.9 from 1e-5 up it ends
+    ///   at +0.50..+0.89 (`docs/runs/fig2.12-explore-v2/cause_probe.txt`, part 3);
+    /// * second babbling phase (30 motions), `examples/fig2_12_finetune_probe.rs -- babbling2`,
+    ///   network seeds 0-4, random and uniform, rule [`choose_second_babbling`]: 3e-6 / 0.5
+    ///   (worst final NLL -1.050; the first phase ends at -1.36..-1.44), 1.5e-6 / 0.9 -1.022;
+    ///   at the first phase's own 3e-6 / 0.9 it undoes the first (worst +0.607), as 3e-5 did
+    ///   closed loop (`babbling2_probe_teacher05.txt`);
+    /// * fine-tuning, `examples/fig2_12_finetune_probe.rs` (rule [`choose_fine_tuning`],
+    ///   `finetune_probe_teacher05.txt`): 1e-6 / 0.5, the only setting with no diverged run;
+    ///   door none / random / exploratory succeed at 6770 / 2150 / 5960 by 10,000, no crank
+    ///   run does (the babbled networks turn the crank 29 and 163 times, too fast); at 3e-6 /
+    ///   0.5 the babbled door/random weights blow up (> 100x), at 1e-5 the babbled crank runs
+    ///   diverge or blow up too.
     fn default() -> Self {
         Self {
             planar: PlanarConfig::default(),
-            babbling_optimiser: momentum(3e-5, 0.5),
-            fine_tune_optimiser: momentum(1e-6, 0.9),
-            teacher_ratio: 0.0,
+            babbling_optimiser: momentum(3e-6, 0.9),
+            second_babbling_optimiser: momentum(3e-6, 0.5),
+            fine_tune_optimiser: momentum(1e-6, 0.5),
+            teacher_ratio: 0.5,
             babbling_data: BabblingData::Fixed { seed: 0 },
             exploration: ExplorationConfig::default(),
         }
@@ -304,7 +325,73 @@ pub fn choose_fine_tuning(runs: &[ProbeRun]) -> Option<(f64, f64)> {
         .map(|(s, _)| s)
 }
 
+/// One run of the second-phase probe (`examples/fig2_12_finetune_probe.rs -- babbling2`): a
+/// condition and network seed trained on the union at one (rate, momentum).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SecondPhaseRun {
+    /// Learning rate.
+    pub learning_rate: f64,
+    /// Momentum.
+    pub momentum: f64,
+    /// NLL per scored value at the end; `None` if training diverged.
+    pub final_nll: Option<f64>,
+}
+
+/// A second-phase probe run read back from one line of its table (`condition seed rate momentum
+/// | NLL at 100, min, at the end | s`, or `... | diverged: <error> | s`); `None` for any other
+/// line.
+pub fn parse_second_phase_line(line: &str) -> Option<SecondPhaseRun> {
+    let fields: Vec<&str> = line.split(" | ").collect();
+    let head: Vec<&str> = fields.first()?.split(' ').collect();
+    Condition::parse(head.first()?)?;
+    head.get(1)?.parse::<u64>().ok()?;
+    let (learning_rate, momentum) = (head.get(2)?.parse().ok()?, head.get(3)?.parse().ok()?);
+    let body = fields.get(1)?;
+    let final_nll =
+        if body.starts_with("diverged") { None } else { Some(body.split(' ').nth(2)?.parse().ok()?) };
+    Some(SecondPhaseRun { learning_rate, momentum, final_nll })
+}
+
+/// The second-phase probe's rule (issue #22: the phase must not undo the first): among the
+/// (rate, momentum) settings none of whose runs diverged (a non-finite loss), the one whose
+/// worst final NLL over the conditions and seeds is the lowest; ties to the smaller rate.
+/// `None` if every setting diverged somewhere.
+pub fn choose_second_babbling(runs: &[SecondPhaseRun]) -> Option<(f64, f64)> {
+    let mut settings: Vec<(f64, f64)> = Vec::new();
+    for r in runs {
+        if !settings.contains(&(r.learning_rate, r.momentum)) {
+            settings.push((r.learning_rate, r.momentum));
+        }
+    }
+    let worst = |&(lr, mu): &(f64, f64)| -> Option<f64> {
+        runs.iter()
+            .filter(|r| r.learning_rate == lr && r.momentum == mu)
+            .map(|r| r.final_nll.filter(|l| l.is_finite()))
+            .try_fold(f64::NEG_INFINITY, |w, l| Some(w.max(l?)))
+    };
+    settings
+        .iter()
+        .filter_map(|s| Some((*s, worst(s)?)))
+        .min_by(|(a, wa), (b, wb)| wa.total_cmp(wb).then(a.0.total_cmp(&b.0)))
+        .map(|(s, _)| s)
+}
+
 impl Setup {
+    /// The closed-loop reading (teacher ratio 0: eq. 2.13 read as the training input), the
+    /// default before the issue-#22 cause probe: babbling momentum 3e-5 / 0.5, fine-tuning
+    /// 1e-6 / 0.9 (their probes, closed loop), and the second phase at the rate
+    /// [`choose_second_babbling`] picks from the closed-loop second-phase table
+    /// (`docs/runs/fig2.12-explore-v2/babbling2_probe.txt`: 1e-5 / 0.5).
+    pub fn closed_loop() -> Self {
+        Self {
+            teacher_ratio: 0.0,
+            babbling_optimiser: momentum(3e-5, 0.5),
+            second_babbling_optimiser: momentum(1e-5, 0.5),
+            fine_tune_optimiser: momentum(1e-6, 0.9),
+            ..Self::default()
+        }
+    }
+
     /// babble's set-up before issue #22: the flexible-joint arm (velocities scaled from ±16 rad/s),
     /// Adam 3e-3 and teacher ratio 0.5
     /// for babbling and fine-tuning, babbling data per seed, eq. 2.17's variances in deg² with
@@ -313,6 +400,7 @@ impl Setup {
         Self {
             planar: PlanarConfig { stiff_joints: false, velocity_bound: 16.0, ..PlanarConfig::default() },
             babbling_optimiser: adam(3e-3),
+            second_babbling_optimiser: adam(3e-3),
             fine_tune_optimiser: adam(3e-3),
             teacher_ratio: 0.5,
             babbling_data: BabblingData::PerSeed,
@@ -336,6 +424,7 @@ impl Setup {
         }
         for (field, o) in [
             ("babbling_optimiser", &self.babbling_optimiser),
+            ("second_babbling_optimiser", &self.second_babbling_optimiser),
             ("fine_tune_optimiser", &self.fine_tune_optimiser),
         ] {
             o.check().map_err(|e| ConfigError::field(origin, field, e.to_string()))?;
@@ -473,7 +562,13 @@ impl Sizes {
         }
     }
 
-    /// S-MTRNN training of one babbling phase, network seed `seed`.
+    /// S-MTRNN training of the second babbling phase (on the union), network seed `seed`: as
+    /// [`Sizes::smtrnn`] with [`Setup::second_babbling_optimiser`].
+    pub fn smtrnn_second(&self, seed: u64) -> SmtrnnTraining {
+        SmtrnnTraining { optimiser: self.setup.second_babbling_optimiser.clone(), ..self.smtrnn(seed) }
+    }
+
+    /// S-MTRNN training of the first babbling phase, network seed `seed`.
     pub fn smtrnn(&self, seed: u64) -> SmtrnnTraining {
         let mut t = SmtrnnTraining {
             iterations: self.babbling_iterations,
@@ -551,7 +646,13 @@ pub(crate) struct NoiseRecord {
 }
 
 fn second_phase_key(sizes: &Sizes, condition: Condition, seed: u64) -> impl Serialize + '_ {
-    (sizes.babbling(seed, 0), sizes.smtrnn(seed), sizes.exploration(seed), condition)
+    (
+        sizes.babbling(seed, 0),
+        sizes.smtrnn(seed),
+        sizes.exploration(seed),
+        condition,
+        sizes.smtrnn_second(seed),
+    )
 }
 
 /// The second-phase network of a babbling `condition` for `seed`, cached, and its noise record
@@ -571,7 +672,7 @@ fn second_phase(
             write_json(&dir.join("noise.json"), &record)?;
         }
         let all = union(&set_a, &second);
-        let t = sizes.smtrnn(seed);
+        let t = sizes.smtrnn_second(seed);
         let start = with_more_sequences(&model_a, second.sequences.len(), &t.init);
         let (model, curve) = train_smtrnn(start, &all, &t)?;
         if condition == Condition::Exploratory {
@@ -606,7 +707,7 @@ fn second_set(
 }
 
 /// The second babbling phase of `condition` and `seed` as [`second_phase`] trains it, but with
-/// `optimiser` instead of the set-up's babbling optimiser (the first phase keeps the set-up's,
+/// `optimiser` instead of the set-up's second-phase optimiser (the first phase keeps the set-up's,
 /// from `ctx`'s cache), not cached: its curve (`(iterations, NLL per scored value)` every 100
 /// iterations), or the error that stopped it. For probes (`examples/fig2_12_finetune_probe.rs
 /// -- babbling2 ...`).
@@ -623,7 +724,7 @@ pub fn second_phase_curve(
     let (set_a, plans_a, model_a) = first_phase(ctx, sizes, seed)?;
     let (second, _) = second_set(sizes, condition, seed, (&set_a, &plans_a, &model_a))?;
     let all = union(&set_a, &second);
-    let t = SmtrnnTraining { optimiser: optimiser.clone(), ..sizes.smtrnn(seed) };
+    let t = SmtrnnTraining { optimiser: optimiser.clone(), ..sizes.smtrnn_second(seed) };
     let start = with_more_sequences(&model_a, second.sequences.len(), &t.init);
     Ok(train_smtrnn(start, &all, &t)?.1)
 }
@@ -747,6 +848,80 @@ pub struct FineTuneOutcome {
     pub last_mechanism: Vec<f64>,
     /// Transfer: the task at iteration 0 and the weights' change.
     pub transfer: Transfer,
+    /// Audit M7-b/c: the generated trace at the check nearest Figure 2.13's iteration.
+    pub trace_at_figure: Option<TraceAtFigure>,
+}
+
+/// Audit M7-b/c: what the generated mechanism trace does at the check nearest Figure 2.13's
+/// iteration (2350 crank, 3540 door; [`figure_2_13_iterations`]) among the checks a cell ran
+/// (a cell that succeeded earlier has its last check nearest).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TraceAtFigure {
+    /// The check's iteration.
+    pub iteration: usize,
+    /// Crank: reversals of the crank angle's direction ([`crank_reversals`]); door: `None`.
+    pub crank_reversals: Option<usize>,
+    /// Door: least-squares slope of the per-cycle peak opening angle \[deg per cycle\]
+    /// ([`door_peak_slope_deg`]); crank: `None`.
+    pub door_peak_slope_deg: Option<f64>,
+}
+
+/// A reversal of the crank's direction counts once the angle has moved back by this much from
+/// its last extreme \[deg\] (choice: the demonstration turns 1.5° a sample, so PD ripple and
+/// solver noise stay far below it, while the thesis's "forward and reverse rotation
+/// repeatedly" (§2.5.3) swings through tens of degrees).
+pub const REVERSAL_HYSTERESIS_DEG: f64 = 5.0;
+
+/// Reversals of direction of `angle` \[rad\] with [`REVERSAL_HYSTERESIS_DEG`]: a move of the
+/// hysteresis from the last extreme in the other direction is one reversal (the first move
+/// sets the direction and is not one).
+pub fn crank_reversals(angle: &[f64]) -> usize {
+    let h = REVERSAL_HYSTERESIS_DEG.to_radians();
+    let Some(&first) = angle.first() else { return 0 };
+    let (mut dir, mut lo, mut hi, mut n) = (0i8, first, first, 0);
+    for &a in angle {
+        match dir {
+            0 if a - lo >= h => (dir, hi) = (1, a),
+            0 if hi - a >= h => (dir, lo) = (-1, a),
+            0 => (lo, hi) = (lo.min(a), hi.max(a)),
+            1 if hi - a >= h => (dir, lo, n) = (-1, a, n + 1),
+            1 => hi = hi.max(a),
+            _ if a - lo >= h => (dir, hi, n) = (1, a, n + 1),
+            _ => lo = lo.min(a),
+        }
+    }
+    n
+}
+
+/// Least-squares slope of the peak angle of each cycle of `steps_per_cycle` samples of `angle`
+/// \[rad\], against the cycle's index \[deg per cycle\]; `None` with fewer than 2 whole cycles.
+pub fn door_peak_slope_deg(angle: &[f64], steps_per_cycle: usize) -> Option<f64> {
+    let peaks: Vec<f64> = angle
+        .chunks_exact(steps_per_cycle.max(1))
+        .map(|c| c.iter().copied().fold(f64::NEG_INFINITY, f64::max).to_degrees())
+        .collect();
+    if peaks.len() < 2 {
+        return None;
+    }
+    let xs: Vec<f64> = (0..peaks.len()).map(|k| k as f64).collect();
+    let (mx, my) = (mean(&xs), mean(&peaks));
+    let sxy: f64 = xs.iter().zip(&peaks).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = xs.iter().map(|x| (x - mx) * (x - mx)).sum();
+    Some(sxy / sxx)
+}
+
+/// The [`TraceAtFigure`] of `task`'s generated `mechanism` trace at check `iteration`.
+pub fn trace_summary(task: &PlanarTask, iteration: usize, mechanism: &[f64]) -> TraceAtFigure {
+    let crank = task.kind == PlanarTaskKind::Crank;
+    TraceAtFigure {
+        iteration,
+        crank_reversals: crank.then(|| crank_reversals(mechanism)),
+        door_peak_slope_deg: if crank {
+            None
+        } else {
+            door_peak_slope_deg(mechanism, task.steps_per_repetition)
+        },
+    }
 }
 
 /// How much of the task the starting network already has, and how far fine-tuning moved it.
@@ -874,6 +1049,8 @@ pub fn fine_tune_until_success(
     let initial_joint_mse = joint_mse(&start, teaching)?;
     let mut current = start.clone();
     let (mut checks, mut last) = (Vec::new(), Vec::new());
+    let figure = figure_2_13_iterations(task.kind);
+    let mut at_figure: Option<TraceAtFigure> = None;
     let search = first_success(
         &mut (trainer, 0usize),
         sizes.max_iterations,
@@ -891,6 +1068,9 @@ pub fn fine_tune_until_success(
             let check = Check { iteration, loss, count: run.score.count, progress: run.score.progress };
             on_check(&check);
             checks.push(check);
+            if at_figure.is_none_or(|a| iteration.abs_diff(figure) < a.iteration.abs_diff(figure)) {
+                at_figure = Some(trace_summary(task, iteration, &run.recording.mechanism));
+            }
             last = run.recording.mechanism;
             Ok(task.succeeded(&run.score))
         },
@@ -903,6 +1083,7 @@ pub fn fine_tune_until_success(
         checks,
         last_mechanism: last,
         transfer: Transfer { initial_nll, initial_joint_mse, weight_change },
+        trace_at_figure: at_figure,
     })
 }
 
@@ -1023,6 +1204,7 @@ impl Experiment for Fig2_12 {
             "weight_change": outcome.transfer.weight_change,
             "exploratory_motions_changed": noise.as_ref().map(|n| n.motions_changed),
             "noise_amplitudes": noise.as_ref().map(|n| &n.amplitudes),
+            "trace_at_figure": outcome.trace_at_figure,
             "checks": outcome.checks,
             "last_mechanism": if seed == 0 { json!(outcome.last_mechanism) } else { Value::Null },
         }))
@@ -1151,6 +1333,10 @@ pub(crate) struct CellResult {
     /// Noisy conditions: how many of the noisy motions differ from their source.
     #[serde(default)]
     pub exploratory_motions_changed: Option<usize>,
+    /// Audit M7-b/c: the generated trace at the check nearest Figure 2.13's iteration; `None`
+    /// in cells written before it was recorded (their rows 2.13-b/c are inconclusive).
+    #[serde(default)]
+    pub trace_at_figure: Option<TraceAtFigure>,
 }
 
 /// Learning cycles to success, failures censored at the cap.
@@ -1268,6 +1454,7 @@ fn claims_for(
         return (claims, Vec::new());
     }
     claims.push(by_thesis_iterations_claim(kind, sizes, groups));
+    claims.push(trace_claim(kind, sizes, groups));
     let secs: Vec<f64> =
         groups[..3].iter().map(|g| mean(&g.iter().map(|r| r.seconds).collect::<Vec<_>>())).collect();
     let time = compare_censored(&time_observations(ex), &time_observations(ra));
@@ -1420,6 +1607,89 @@ fn by_thesis_iterations_claim(kind: PlanarTaskKind, sizes: &Sizes, groups: &[Vec
     c
 }
 
+/// Figure 2.13-b (crank) and -c (door) (audit M7): at Figure 2.13's iteration, after random and
+/// without babbling, the crank turns forward and back repeatedly and the door's opening
+/// shrinks from cycle to cycle (§2.5.3). Crank: random and none reverse more often than
+/// exploratory (Mann–Whitney each, two-sided p, the direction checked apart; the weaker
+/// deciding). Door: random's and none's per-cycle peak-angle slopes are negative (one-sided
+/// sign test each, the weaker deciding). Cells without a trace ([`CellResult::trace_at_figure`])
+/// are left out.
+fn trace_claim(kind: PlanarTaskKind, sizes: &Sizes, groups: &[Vec<&CellResult>; 5]) -> Claim {
+    let n = figure_2_13_iterations(kind);
+    let t = task_name(kind);
+    let (names, parts): (Vec<&str>, Vec<(String, Evidence)>) = [(1usize, "random"), (0, "none")]
+        .iter()
+        .map(|&(other, name)| (name, trace_evidence(kind, &groups[2], &groups[other])))
+        .unzip();
+    let evidence: Vec<&Evidence> = parts.iter().map(|p| &p.1).collect();
+    let ours = format!(
+        "{}; {} ({})",
+        parts[0].0,
+        parts[1].0.split_once("; ").map_or(parts[1].0.as_str(), |(_, b)| b),
+        setting(kind, sizes, false)
+    );
+    let (claim, thesis, condition) = match kind {
+        PlanarTaskKind::Crank => (
+            format!("{t}: at {n} learning cycles random and no babbling turn the crank back and forth"),
+            format!("\"performed forward and reverse rotation repeatedly\" (§2.5.3, Fig. 2.13 at {n})"),
+            "random and none reverse the crank more often than exploratory (Mann–Whitney each, the weaker \
+             deciding)"
+                .to_string(),
+        ),
+        PlanarTaskKind::Door => (
+            format!(
+                "{t}: at {n} learning cycles the door opens less from cycle to cycle after random and no babbling"
+            ),
+            format!(
+                "\"the angle of door opening and closing became gradually smaller\" (§2.5.3, Fig. 2.13 at {n})"
+            ),
+            "random's and none's per-cycle peak-angle slopes negative (sign test each, the weaker deciding)"
+                .to_string(),
+        ),
+    };
+    let mut c = Claim::scored(claim, thesis, ours, evidence[0], &condition);
+    c.verdict = weakest(evidence.iter().map(|e| verdict(e)));
+    c.test =
+        format!("vs {}: {}; vs {}: {}", names[0], evidence[0].summary(), names[1], evidence[1].summary());
+    c
+}
+
+/// One part of [`trace_claim`]: the `other` group against exploratory `ex` (crank) or alone
+/// (door), as (the "ours" text, the evidence).
+fn trace_evidence(kind: PlanarTaskKind, ex: &[&CellResult], other: &[&CellResult]) -> (String, Evidence) {
+    let name = other.first().map_or("?", |r| r.condition.name());
+    match kind {
+        PlanarTaskKind::Crank => {
+            let rev = |g: &[&CellResult]| -> Vec<f64> {
+                g.iter().filter_map(|r| r.trace_at_figure?.crank_reversals).map(|k| k as f64).collect()
+            };
+            let (e, o) = (rev(ex), rev(other));
+            let p = crate::stats::mann_whitney_u(&o, &e).map_or(f64::NAN, |m| m.p);
+            let effect = if e.is_empty() || o.is_empty() { f64::NAN } else { median(&o) - median(&e) };
+            let text = format!(
+                "median reversals exploratory {}; {name} {}",
+                if e.is_empty() { "-".into() } else { format!("{:.1}", median(&e)) },
+                if o.is_empty() { "-".into() } else { format!("{:.1}", median(&o)) }
+            );
+            (text, Evidence::new(effect, 0.0, "Mann-Whitney", p, 0.05, e.len().min(o.len())))
+        }
+        PlanarTaskKind::Door => {
+            let slopes: Vec<f64> =
+                other.iter().filter_map(|r| r.trace_at_figure?.door_peak_slope_deg).collect();
+            let negative = slopes.iter().filter(|s| **s < 0.0).count();
+            let p = crate::stats::binomial_test_greater(negative as u64, slopes.len() as u64, 0.5);
+            let effect =
+                if slopes.is_empty() { f64::NAN } else { negative as f64 / slopes.len() as f64 - 0.5 };
+            let text = format!(
+                "peak-angle slope; {name}: {negative} of {} negative, median {} deg/cycle",
+                slopes.len(),
+                if slopes.is_empty() { "-".into() } else { format!("{:.2}", median(&slopes)) }
+            );
+            (text, Evidence::new(effect, 0.0, "sign test", p, 0.05, slopes.len()))
+        }
+    }
+}
+
 fn write_cells_csv(path: &Path, results: &[(Cell, Value)]) -> Result<()> {
     let keys = ["task", "condition", "seed", "success", "iterations", "seconds"];
     let rows: Vec<Vec<String>> = results
@@ -1547,6 +1817,7 @@ mod tests {
             initial_joint_mse: None,
             weight_change: None,
             exploratory_motions_changed: None,
+            trace_at_figure: None,
         }
     }
 
@@ -1631,10 +1902,10 @@ mod tests {
     }
 
     #[test]
-    fn the_default_setup_is_the_thesis_s_and_the_earlier_one_stays_selectable() {
+    fn the_default_setup_is_the_thesis_s_and_the_closed_loop_and_earlier_ones_stay_selectable() {
         let s = Setup::default();
         assert!(s.planar.stiff_joints, "§2.5.2.1: stiff joints");
-        assert_eq!(s.teacher_ratio, 0.0, "eq. 2.13: closed loop");
+        assert_eq!(s.teacher_ratio, 0.5, "(choice) half teacher-forced: cause probe, issue #22");
         assert!(matches!(s.babbling_optimiser.method, babble_nn::optim::Method::Momentum { .. }), "§2.5.1.1");
         assert!(matches!(s.babbling_data, BabblingData::Fixed { .. }), "§2.5.3: only the network varies");
         let e = Setup::earlier();
@@ -1649,6 +1920,14 @@ mod tests {
             std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/explore.toml"))
                 .unwrap();
         assert_eq!(crate::config::parse::<Setup>(&text, "explore.toml").unwrap(), s);
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../configs/explore_closed_loop.toml"
+        ))
+        .unwrap();
+        let c = crate::config::parse::<Setup>(&text, "explore_closed_loop.toml").unwrap();
+        assert_eq!(c, Setup::closed_loop());
+        assert_eq!(c.teacher_ratio, 0.0, "the closed-loop reading of eq. 2.13 stays selectable");
     }
 
     fn probe_run(
@@ -1701,13 +1980,23 @@ mod tests {
         ))
         .unwrap();
         let runs: Vec<ProbeRun> = text.lines().filter_map(parse_probe_line).collect();
-        // 2 tasks x 3 conditions x 5 rates x 2 momenta.
+        // Closed loop: 2 tasks x 3 conditions x 5 rates x 2 momenta.
         assert_eq!(runs.len(), 60);
         assert_eq!(
             runs.iter().filter(|r| r.diverged()).count(),
             12,
             "8 non-finite losses, 4 blown-up weights"
         );
+        let (lr, mu) = choose_fine_tuning(&runs).unwrap();
+        assert_eq!(Setup::closed_loop().fine_tune_optimiser, momentum(lr, mu));
+        // Teacher ratio 0.5 (the default): the 19 runs of its table (crank 1e-6..1e-5, door 1e-6, 3e-6).
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../docs/runs/fig2.12-explore-v2/finetune_probe_teacher05.txt"
+        ))
+        .unwrap();
+        let runs: Vec<ProbeRun> = text.lines().filter_map(parse_probe_line).collect();
+        assert_eq!(runs.len(), 19);
         let (lr, mu) = choose_fine_tuning(&runs).unwrap();
         assert_eq!(Setup::default().fine_tune_optimiser, momentum(lr, mu));
     }
@@ -1727,6 +2016,119 @@ mod tests {
             Some(2350)
         );
         assert_eq!(parse_probe_line("task condition lr mu | success | NLL"), None);
+    }
+
+    #[test]
+    fn crank_reversals_count_direction_changes_beyond_the_hysteresis_only() {
+        // Five turns one way: no reversal. A 30° swing over three periods of a sine: it turns
+        // back at each of its 6 extremes (+30, -30, +30, -30, +30, -30, then up to 0): 6. Ripple of 2° (below the 5° hysteresis)
+        // on a steady turn: none.
+        let turn: Vec<f64> = (0..1200).map(|k| 5.0 * std::f64::consts::TAU * k as f64 / 1199.0).collect();
+        assert_eq!(crank_reversals(&turn), 0);
+        let swing: Vec<f64> = (0..1200)
+            .map(|k| 30f64.to_radians() * (3.0 * std::f64::consts::TAU * k as f64 / 1200.0).sin())
+            .collect();
+        assert_eq!(crank_reversals(&swing), 6);
+        let ripple: Vec<f64> =
+            turn.iter().enumerate().map(|(k, a)| a + 2f64.to_radians() * (k as f64 * 0.7).sin()).collect();
+        assert_eq!(crank_reversals(&ripple), 0);
+        assert_eq!(crank_reversals(&[]), 0);
+    }
+
+    #[test]
+    fn the_door_peak_slope_is_the_least_squares_slope_of_the_per_cycle_peaks() {
+        // Peaks 35, 34, ..., 26 deg over 10 cycles of 120 samples: -1 deg per cycle.
+        let angle: Vec<f64> = (0..1200)
+            .map(|k| {
+                let (cycle, phase) = (k / 120, (k % 120) as f64 / 120.0);
+                (35.0 - cycle as f64).to_radians() * (std::f64::consts::PI * phase).sin()
+            })
+            .collect();
+        let slope = door_peak_slope_deg(&angle, 120).unwrap();
+        assert!((slope + 1.0).abs() < 0.01, "{slope}");
+        assert_eq!(door_peak_slope_deg(&angle[..200], 120), None, "one whole cycle");
+    }
+
+    fn with_trace(mut c: CellResult, reversals: Option<usize>, slope: Option<f64>) -> CellResult {
+        c.trace_at_figure =
+            Some(TraceAtFigure { iteration: 2250, crank_reversals: reversals, door_peak_slope_deg: slope });
+        c
+    }
+
+    #[test]
+    fn figure_2_13_b_random_and_none_reverse_the_crank_more_often_than_exploratory_by_mann_whitney() {
+        let sizes = Sizes::full();
+        let row = |rev: &dyn Fn(Condition, u64) -> usize| {
+            let g = groups(5, |_, _| (false, 30_000));
+            let g: [Vec<CellResult>; 5] = std::array::from_fn(|k| {
+                g[k].iter().map(|c| with_trace(c.clone(), Some(rev(c.condition, c.seed)), None)).collect()
+            });
+            trace_claim(PlanarTaskKind::Crank, &sizes, &refs(&g))
+        };
+        // Exploratory 0-1 reversals, random and none 6-10: fully separated 5 vs 5, two-sided
+        // Mann-Whitney (normal approximation, continuity-corrected, ties corrected) p = 0.011 each.
+        let apart = |c, s: u64| if c == Condition::Exploratory { (s % 2) as usize } else { 6 + s as usize };
+        let r = row(&apart);
+        assert_eq!(r.verdict, Verdict::Reproduced, "{}", r.test);
+        // None reverses as often as exploratory: the weaker part decides.
+        let same = |c, s: u64| match c {
+            Condition::Random => 6 + s as usize,
+            _ => (s % 2) as usize,
+        };
+        assert_eq!(row(&same).verdict, Verdict::NotReproduced);
+        // Cells written before the trace was recorded: inconclusive.
+        let bare = groups(5, |_, _| (false, 30_000));
+        assert_eq!(trace_claim(PlanarTaskKind::Crank, &sizes, &refs(&bare)).verdict, Verdict::Inconclusive);
+    }
+
+    #[test]
+    fn figure_2_13_c_random_and_none_door_openings_shrink_by_a_sign_test() {
+        let sizes = Sizes::full();
+        let row = |slope: &dyn Fn(Condition, u64) -> f64| {
+            let g = groups(5, |_, _| (false, 30_000));
+            let g: [Vec<CellResult>; 5] = std::array::from_fn(|k| {
+                g[k].iter().map(|c| with_trace(c.clone(), None, Some(slope(c.condition, c.seed)))).collect()
+            });
+            trace_claim(PlanarTaskKind::Door, &sizes, &refs(&g))
+        };
+        // All 5 of random's and of none's slopes negative: one-sided sign test p = 1/32 = 0.031.
+        let r = row(&|c, _| if c == Condition::Exploratory { 0.1 } else { -0.5 });
+        assert_eq!(r.verdict, Verdict::Reproduced, "{}", r.test);
+        // 4 of 5 of none's: p = 6/32 = 0.19, not reproduced, though most are negative.
+        let four = |c, s: u64| if c == Condition::None && s == 0 { 0.2 } else { -0.5 };
+        assert_eq!(row(&four).verdict, Verdict::NotReproduced);
+    }
+
+    #[test]
+    fn a_cell_file_without_the_trace_still_reads() {
+        let v = serde_json::json!({"task": "crank", "condition": "none", "seed": 0, "success": false,
+            "iterations": 30000, "seconds": 60.0});
+        let r: CellResult = serde_json::from_value(v).unwrap();
+        assert_eq!(r.trace_at_figure, None);
+    }
+
+    #[test]
+    fn the_second_babbling_phase_rate_is_what_the_probe_rule_picks_and_no_longer_undoes_the_first() {
+        let read = |name: &str| -> Vec<SecondPhaseRun> {
+            let path = format!("{}/../../docs/runs/fig2.12-explore-v2/{name}", env!("CARGO_MANIFEST_DIR"));
+            std::fs::read_to_string(path).unwrap().lines().filter_map(parse_second_phase_line).collect()
+        };
+        // Closed loop (the first table): 3 rates x 2 conditions x 5 seeds.
+        let closed = read("babbling2_probe.txt");
+        assert_eq!(closed.len(), 30);
+        let (lr, mu) = choose_second_babbling(&closed).unwrap();
+        assert_eq!(Setup::closed_loop().second_babbling_optimiser, momentum(lr, mu));
+        // Teacher ratio 0.5 (the default): 4 settings x 2 conditions x 5 seeds.
+        let half = read("babbling2_probe_teacher05.txt");
+        assert_eq!(half.len(), 40);
+        let (lr, mu) = choose_second_babbling(&half).unwrap();
+        assert_eq!(Setup::default().second_babbling_optimiser, momentum(lr, mu));
+        let worst = half
+            .iter()
+            .filter(|r| (r.learning_rate, r.momentum) == (lr, mu))
+            .filter_map(|r| r.final_nll)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(worst < 0.0, "the chosen second phase ends below the plateau in every run: {worst}");
     }
 
     #[test]
