@@ -862,7 +862,8 @@ pub struct TraceAtFigure {
     /// Crank: reversals of the crank angle's direction ([`crank_reversals`]); door: `None`.
     pub crank_reversals: Option<usize>,
     /// Door: least-squares slope of the per-cycle peak opening angle \[deg per cycle\]
-    /// ([`door_peak_slope_deg`]); crank: `None`.
+    /// ([`door_peak_slope_deg`]); crank: `None`. The claim counts |slope| below
+    /// [`DOOR_SLOPE_TIE_DEG`] as a tie.
     pub door_peak_slope_deg: Option<f64>,
 }
 
@@ -909,6 +910,13 @@ pub fn door_peak_slope_deg(angle: &[f64], steps_per_cycle: usize) -> Option<f64>
     let sxx: f64 = xs.iter().map(|x| (x - mx) * (x - mx)).sum();
     Some(sxy / sxx)
 }
+
+/// A door's per-cycle peak-angle slope within this of 0 is a tie, left out of the sign test as
+/// sign tests leave out zero differences \[deg per cycle\] (choice: a door opened to the same
+/// travel limit every cycle has a slope of ~1e-9 from rounding, measured on door/none/seed0 at
+/// full size; 0.01 deg per cycle is 0.1° over the 10 cycles, against the thesis's visibly
+/// shrinking opening).
+pub const DOOR_SLOPE_TIE_DEG: f64 = 0.01;
 
 /// The [`TraceAtFigure`] of `task`'s generated `mechanism` trace at check `iteration`.
 pub fn trace_summary(task: &PlanarTask, iteration: usize, mechanism: &[f64]) -> TraceAtFigure {
@@ -1674,14 +1682,17 @@ fn trace_evidence(kind: PlanarTaskKind, ex: &[&CellResult], other: &[&CellResult
             (text, Evidence::new(effect, 0.0, "Mann-Whitney", p, 0.05, e.len().min(o.len())))
         }
         PlanarTaskKind::Door => {
-            let slopes: Vec<f64> =
-                other.iter().filter_map(|r| r.trace_at_figure?.door_peak_slope_deg).collect();
+            let slopes: Vec<f64> = other
+                .iter()
+                .filter_map(|r| r.trace_at_figure?.door_peak_slope_deg)
+                .filter(|s| s.abs() >= DOOR_SLOPE_TIE_DEG)
+                .collect();
             let negative = slopes.iter().filter(|s| **s < 0.0).count();
             let p = crate::stats::binomial_test_greater(negative as u64, slopes.len() as u64, 0.5);
             let effect =
                 if slopes.is_empty() { f64::NAN } else { negative as f64 / slopes.len() as f64 - 0.5 };
             let text = format!(
-                "peak-angle slope; {name}: {negative} of {} negative, median {} deg/cycle",
+                "peak-angle slope; {name}: {negative} of {} negative (ties left out), median {} deg/cycle",
                 slopes.len(),
                 if slopes.is_empty() { "-".into() } else { format!("{:.2}", median(&slopes)) }
             );
@@ -2097,6 +2108,10 @@ mod tests {
         // 4 of 5 of none's: p = 6/32 = 0.19, not reproduced, though most are negative.
         let four = |c, s: u64| if c == Condition::None && s == 0 { 0.2 } else { -0.5 };
         assert_eq!(row(&four).verdict, Verdict::NotReproduced);
+        // A door that opens to its limit every cycle (slope ~1e-9) is a tie, not a shrinking
+        // one: with 3 of none's 5 tied, 2 of 2 negative give p = 0.25.
+        let flat = |c, s: u64| if c == Condition::None && s < 3 { -4.6e-9 } else { -0.5 };
+        assert_eq!(row(&flat).verdict, Verdict::NotReproduced);
     }
 
     #[test]
