@@ -45,8 +45,8 @@ use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
 use crate::plot::{Bar, BarPlot, bar_plot};
 use crate::reproduce::{
-    Cell, CellCost, Claim, Context, Experiment, Reduced, Settings, Verdict, no_difference, no_difference_rule,
-    p_text, to_result, typed_results, weakest,
+    Cell, CellCost, Claim, Context, Experiment, Reduced, Settings, Verdict, no_difference,
+    no_difference_rule, p_text, to_result, typed_results, weakest,
 };
 use crate::stats::{RateComparison, compare_rates, mean};
 use crate::taskbody::{Condition, FineTuning, Sizes, TaskKind, fine_tuned};

@@ -46,6 +46,11 @@ impl ArtefactCache {
         Self { read_only: true, ..Self::new(root) }
     }
 
+    /// Whether this cache computes nothing ([`ArtefactCache::read_only`]).
+    pub fn is_read_only(&self) -> bool {
+        self.read_only
+    }
+
     /// The folder of artefact `name` for `config`, computing it with `compute(dir)` unless it
     /// is already there. Returns the folder and whether it came from the cache.
     pub fn get_or_compute<T: Serialize>(
