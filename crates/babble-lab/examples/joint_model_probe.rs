@@ -9,6 +9,8 @@
 //! * `door F D W [OPEN]`: the door pushed only within W degrees of each stroke's start, opened
 //!   to OPEN degrees: cycles and largest angle per stage.
 //!
+//! * `speeds F D [S]`: peak |qd| and |tau| of 150-motion babbling over seeds 0..S (default 10).
+//!
 //! F, D: factors on c and d (`JointModel::Scaled`; `1 1` is `literal`).
 //! `cargo run --release -p babble-lab --example joint_model_probe -- babbling 0.01 0.01`
 use babble_lab::babbling::{BabblingConfig, BabblingMode, passive_motion};
@@ -51,20 +53,38 @@ fn main() {
             report(&Task::Crank(task), &demo);
         }
         Some("speeds") => {
+            // Peaks over seeds 0..S (default 10) of 150-motion babbling: what the velocity
+            // channel of `babble_lab::arm_channels::DEFAULT_VELOCITY_BOUND` must cover.
+            let seeds = arg(&args, 3, 10.0) as u64;
             for mode in [BabblingMode::ActivePassive, BabblingMode::Active] {
-                let config =
-                    BabblingConfig { count: 150, mode, joint_model: model, ..BabblingConfig::default() };
-                let set = babble_lab::babbling::generate(&config).expect("babbling runs");
-                let max = |lo: usize, hi: usize| {
-                    let mut m = 0.0f64;
-                    for q in &set.sequences {
-                        for t in 0..q.steps {
-                            m = q.row(t)[lo..hi].iter().fold(m, |m, v| m.max(v.abs()));
+                let (mut qd_all, mut tau_all) = (0.0f64, 0.0f64);
+                for seed in 0..seeds {
+                    let config = BabblingConfig {
+                        count: 150,
+                        mode,
+                        seed,
+                        joint_model: model,
+                        ..BabblingConfig::default()
+                    };
+                    let set = babble_lab::babbling::generate(&config).expect("babbling runs");
+                    let max = |lo: usize, hi: usize| {
+                        let mut m = 0.0f64;
+                        for q in &set.sequences {
+                            for t in 0..q.steps {
+                                m = q.row(t)[lo..hi].iter().fold(m, |m, v| m.max(v.abs()));
+                            }
                         }
-                    }
-                    m
-                };
-                println!("{mode:?}: max |qd| {:.2} rad/s, max |tau| {:.1} N m", max(7, 14), max(14, 21));
+                        m
+                    };
+                    let (qd, tau) = (max(7, 14), max(14, 21));
+                    println!("{mode:?} seed {seed}: max |qd| {qd:.2} rad/s, max |tau| {tau:.1} N m");
+                    qd_all = qd_all.max(qd);
+                    tau_all = tau_all.max(tau);
+                }
+                println!(
+                    "{mode:?} seeds 0-{}: max |qd| {qd_all:.2} rad/s, max |tau| {tau_all:.1} N m",
+                    seeds - 1
+                );
             }
         }
         Some("crank-trace") => {

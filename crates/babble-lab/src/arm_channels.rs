@@ -10,14 +10,23 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::ConfigError;
 use crate::dataset::{Channel, Scaling};
-use babble_sim::{ArmModel, JointModel, Sensors};
+use babble_sim::{ArmModel, Sensors};
+
+/// The default velocity bound v [rad/s] (choice), one for every joint model so that the
+/// readings' networks see the same channels and differ only in the arm. [-v, v] maps to
+/// [0.1, 0.9], so speeds up to 1.25 v fit the IO activation's (0, 1). Peaks of 150-motion
+/// babbling over seeds 0-9 at single samples (`examples/joint_model_probe.rs speeds F D 10`):
+/// active-only 28.1 rad/s under `passive-rich` (seed 2; 22.3-28.1 over the seeds), 16.3 under
+/// `literal` (seed 3; 13.6-16.3); active-passive 4.6 and 0.9. Until session 16 `literal` had
+/// 12 rad/s (at most 15 fits), which four seeds' active150 babbling exceeded.
+pub const DEFAULT_VELOCITY_BOUND: f64 = 26.0;
 
 /// Physical bounds mapped to [0.1, 0.9] for the non-angle channels.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ArmScalingConfig {
-    /// Joint velocities are mapped from [-v, v] [rad/s]. Default (absent): the joint model's,
-    /// [`ArmScalingConfig::velocity_bound_for`] (babble's; not in the thesis).
+    /// Joint velocities are mapped from [-v, v] [rad/s]. Default (absent):
+    /// [`DEFAULT_VELOCITY_BOUND`], the same under every joint model (babble's; not in the thesis).
     pub velocity_bound: Option<f64>,
     /// Joint torques are mapped from [-t, t] [N m]. Default 200.0 (the URDF effort limit).
     pub torque_bound: f64,
@@ -34,16 +43,9 @@ impl Default for ArmScalingConfig {
 }
 
 impl ArmScalingConfig {
-    /// The velocity bound v under `joint_model`: `velocity_bound` when given, else 12 rad/s
-    /// under `literal` (and `scaled`), 26 rad/s under `passive-rich`. 150 active-only babbling
-    /// motions (seed 0) peak at 14.3 and 25.5 rad/s at single samples
-    /// (`examples/joint_model_probe.rs speeds`); `literal` keeps its earlier 12 so that its
-    /// results stay comparable with those on record, `passive-rich` covers its peak.
-    pub fn velocity_bound_for(&self, joint_model: JointModel) -> f64 {
-        self.velocity_bound.unwrap_or(match joint_model {
-            JointModel::PassiveRich => 26.0,
-            JointModel::Literal | JointModel::Scaled { .. } => 12.0,
-        })
+    /// The velocity bound v: `velocity_bound` when given, else [`DEFAULT_VELOCITY_BOUND`].
+    pub fn velocity_bound(&self) -> f64 {
+        self.velocity_bound.unwrap_or(DEFAULT_VELOCITY_BOUND)
     }
 
     /// Refuses empty or non-finite ranges.
@@ -69,13 +71,13 @@ impl ArmScalingConfig {
         Ok(())
     }
 
-    /// The 24 channels of `model` under `joint_model` (7 q, 7 qd, 7 tau, ee_x, ee_y, ee_z).
-    pub fn scaling(&self, model: &ArmModel, joint_model: JointModel) -> Scaling {
+    /// The 24 channels of `model` (7 q, 7 qd, 7 tau, ee_x, ee_y, ee_z).
+    pub fn scaling(&self, model: &ArmModel) -> Scaling {
         let (lo, hi) = model.limits();
         let n = model.dof();
         let mut channels = Vec::with_capacity(3 * n + 3);
         channels.extend((0..n).map(|j| Channel { name: format!("q{}", j + 1), min: lo[j], max: hi[j] }));
-        let v = self.velocity_bound_for(joint_model);
+        let v = self.velocity_bound();
         channels.extend((0..n).map(|j| Channel { name: format!("qd{}", j + 1), min: -v, max: v }));
         let t = self.torque_bound;
         channels.extend((0..n).map(|j| Channel { name: format!("tau{}", j + 1), min: -t, max: t }));

@@ -205,11 +205,11 @@ pub fn generate(config: &BabblingConfig) -> Result<SequenceSet> {
         .collect::<Result<Vec<_>>>()?;
     let scaling = match config.urdf {
         Some(_) => {
-            let mut s = crate::urdf_arm::scaling(&model, &config.scaling, config.joint_model);
+            let mut s = crate::urdf_arm::scaling(&model, &config.scaling);
             crate::urdf_arm::widen_to(&mut s, &sequences);
             s
         }
-        None => config.scaling.scaling(&model, config.joint_model),
+        None => config.scaling.scaling(&model),
     };
     Ok(SequenceSet { scaling, sequences })
 }
@@ -371,6 +371,38 @@ mod tests {
                     let ch = &set.scaling.channels[k % 24].name;
                     assert!((0.1 - 1e-9..=0.9 + 1e-9).contains(v), "{mode:?} motion {i} {ch}: {v}");
                 }
+            }
+        }
+    }
+
+    /// The fastest 150-motion active babbling of seeds 0-9 under each reading (`literal` seed 3,
+    /// 16.3 rad/s; `passive-rich` seed 2, 28.1 rad/s; `examples/joint_model_probe.rs speeds`)
+    /// fits the IO activation's (0, 1) under the default velocity bound. With `literal`'s
+    /// earlier 12 rad/s, seed 3 gave 1.04 and could not be trained on.
+    #[test]
+    fn the_fastest_babbling_of_either_reading_fits_the_default_velocity_channel() {
+        for (joint_model, seed, peak) in [(JointModel::Literal, 3, 16.2), (JointModel::PassiveRich, 2, 28.0)]
+        {
+            let config = BabblingConfig {
+                count: 150,
+                mode: BabblingMode::Active,
+                seed,
+                joint_model,
+                ..BabblingConfig::default()
+            };
+            let set = generate(&config).unwrap();
+            let fastest = set
+                .sequences
+                .iter()
+                .flat_map(|q| (0..q.steps).flat_map(move |t| q.row(t)[7..14].to_vec()))
+                .fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(fastest > peak, "{} seed {seed}: peak {fastest} (the case guarded)", joint_model.name());
+            for (i, seq) in set.scaled().iter().enumerate() {
+                assert!(
+                    seq.iter().all(|v| *v > 0.0 && *v < 1.0),
+                    "{} motion {i} outside (0, 1)",
+                    joint_model.name()
+                );
             }
         }
     }

@@ -7,7 +7,7 @@
 //! - angle of joint i: its limits `[lo_i, hi_i]`, or `[−π, π]` for a continuous joint or one
 //!   without a range (babbling draws its poses in the same ranges);
 //! - velocity: `±max(<limit velocity>, v_b)` with `v_b` the config's bound
-//!   ([`ArmScalingConfig::velocity_bound_for`], 26 rad/s by default) (choice): a URDF velocity
+//!   ([`ArmScalingConfig::velocity_bound`], 26 rad/s by default) (choice): a URDF velocity
 //!   limit is a rated speed that the simulator does not enforce, and the passive phase of
 //!   babbling (torque off, the arm falling under gravity) exceeds it (on `six_axis_tool.urdf`
 //!   its 3.15 rad/s by a factor of about 2);
@@ -81,15 +81,11 @@ pub fn reach(model: &ArmModel) -> f64 {
 }
 
 /// The 3n + 3 channels of a URDF arm with their fixed ranges (see the module docs).
-pub fn scaling(
-    model: &ArmModel,
-    fallback: &ArmScalingConfig,
-    joint_model: babble_sim::JointModel,
-) -> Scaling {
+pub fn scaling(model: &ArmModel, fallback: &ArmScalingConfig) -> Scaling {
     let (lo, hi) = babbling_ranges(model);
     let joints = model.joints();
     let finite_or = |v: f64, d: f64| if v.is_finite() && v > 0.0 { v } else { d };
-    let v_default = fallback.velocity_bound_for(joint_model);
+    let v_default = fallback.velocity_bound();
     let mut channels = Vec::with_capacity(3 * joints.len() + 3);
     channels.extend((0..joints.len()).map(|j| Channel {
         name: format!("q{}", j + 1),
@@ -136,17 +132,17 @@ mod tests {
     #[test]
     fn channels_come_from_the_limits_velocities_and_efforts() {
         let m = test_arm("six_axis_tool", None);
-        let s = scaling(&m, &ArmScalingConfig::default(), babble_sim::JointModel::default());
+        let s = scaling(&m, &ArmScalingConfig::default());
         assert_eq!(s.channels.len(), 21);
         // six_axis_tool.urdf: shoulder_pan_joint limit ±2π, velocity 3.15, effort 150; wrist_1
         // velocity 3.2 and effort 28.
         let tau = std::f64::consts::TAU;
         assert_eq!((s.channels[0].min, s.channels[0].max), (-tau, tau));
         // Velocities: the URDF's 3.15 and 3.2 rad/s are below the config bound, which is used.
-        let v = ArmScalingConfig::default().velocity_bound_for(babble_sim::JointModel::default());
+        let v = ArmScalingConfig::default().velocity_bound();
         assert_eq!((s.channels[6].max, s.channels[9].max), (v, v));
         let fast = ArmScalingConfig { velocity_bound: Some(2.0), ..ArmScalingConfig::default() };
-        let s2 = scaling(&m, &fast, babble_sim::JointModel::default());
+        let s2 = scaling(&m, &fast);
         assert_eq!((s2.channels[6].max, s2.channels[9].max), (3.15, 3.2));
         assert_eq!((s.channels[12].min, s.channels[15].max), (-150.0, 28.0));
         // Reach: |world_joint + shoulder offset| + the other joint offsets + the ee_link offset.
@@ -160,9 +156,9 @@ mod tests {
     fn a_joint_without_a_velocity_or_effort_limit_falls_back_to_the_config_bounds() {
         let m = test_arm("double_pendulum_free", None);
         let fallback = ArmScalingConfig::default();
-        let s = scaling(&m, &fallback, babble_sim::JointModel::default());
+        let s = scaling(&m, &fallback);
         // joint1 is continuous without <limit>; joint2 gives velocity 10 and effort 30.
-        let v = fallback.velocity_bound_for(babble_sim::JointModel::default());
+        let v = fallback.velocity_bound();
         assert_eq!((s.channels[2].max, s.channels[3].max), (v, v));
         assert_eq!((s.channels[4].max, s.channels[5].max), (fallback.torque_bound, 30.0));
     }
@@ -170,7 +166,7 @@ mod tests {
     #[test]
     fn widening_keeps_ranges_that_hold_the_data_and_stretches_the_others() {
         let m = test_arm("double_pendulum_free", None);
-        let mut s = scaling(&m, &ArmScalingConfig::default(), babble_sim::JointModel::default());
+        let mut s = scaling(&m, &ArmScalingConfig::default());
         let before = s.clone();
         let mut values = vec![0.0; 2 * 9];
         values[9] = 4.0; // second row, q1 past π

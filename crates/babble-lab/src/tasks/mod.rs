@@ -135,7 +135,7 @@ impl Task {
 
     /// The 24 channels and their ranges for this task's arm under `joint_model`.
     pub fn scaling(&self, joint_model: JointModel) -> Result<crate::dataset::Scaling> {
-        Ok(self.scaling_config().scaling(&self.base_setup(joint_model)?.model, joint_model))
+        Ok(self.scaling_config().scaling(&self.base_setup(joint_model)?.model))
     }
 }
 
