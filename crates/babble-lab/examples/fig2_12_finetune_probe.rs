@@ -12,7 +12,10 @@
 //! At the end it prints the setting [`choose_fine_tuning`] picks from its runs (the rule of
 //! Figure 2.12's default fine-tuning optimiser).
 //!
-//! `cargo run --release -p babble-lab --example fig2_12_finetune_probe -- CACHE SEED ITERS TASKS CONDITIONS RATES MOMENTA`
+//! `cargo run --release -p babble-lab --example fig2_12_finetune_probe -- CACHE SEED ITERS TASKS CONDITIONS RATES MOMENTA [CLIPS]`
+//!
+//! CLIPS (optional): global gradient-norm clippings to try, `none` or a norm, e.g. `none,10,1`
+//! (default `none`); a clipped run's head ends with `clip=C`.
 //!
 //! e.g. `/tmp/fig2_12-probe 0 10000 crank,door none,random 1e-6,3e-6,1e-5,3e-5,1e-4 0.5,0.9`.
 //! CACHE is an artefact cache (the babbled networks and teaching signals are computed into it
@@ -39,9 +42,13 @@ fn list<T>(s: &str, parse: impl Fn(&str) -> Option<T>) -> Vec<T> {
 
 fn print_choice(runs: &[ProbeRun]) {
     match choose_fine_tuning(runs) {
-        Some((lr, mu)) => {
-            println!("chosen (choose_fine_tuning, {} runs): rate {lr:e}, momentum {mu}", runs.len())
-        }
+        Some(o) => println!(
+            "chosen (choose_fine_tuning, {} runs): rate {:e}, momentum {:?}, clip {:?}",
+            runs.len(),
+            o.learning_rate,
+            o.method,
+            o.clip_norm
+        ),
         None => println!("chosen: none (every setting diverged somewhere)"),
     }
 }
@@ -56,7 +63,7 @@ fn main() -> babble_lab::error::Result<()> {
         print_choice(&text.lines().filter_map(parse_probe_line).collect::<Vec<_>>());
         return Ok(());
     }
-    assert!(a.len() == 7, "usage: CACHE SEED ITERS TASKS CONDITIONS RATES MOMENTA");
+    assert!(matches!(a.len(), 7 | 8), "usage: CACHE SEED ITERS TASKS CONDITIONS RATES MOMENTA [CLIPS]");
     let seed: u64 = a[1].parse().expect("seed");
     let iterations: usize = a[2].parse().expect("iterations");
     let tasks = list(&a[3], |t| match t {
@@ -67,6 +74,10 @@ fn main() -> babble_lab::error::Result<()> {
     let conditions = list(&a[4], Condition::parse);
     let rates = list(&a[5], |x| x.parse::<f64>().ok());
     let momenta = list(&a[6], |x| x.parse::<f64>().ok());
+    let clips = match a.get(7) {
+        Some(c) => list(c, |x| if x == "none" { Some(None) } else { x.parse::<f64>().ok().map(Some) }),
+        None => vec![None],
+    };
     let settings = Settings::new(false, None, vec!["fig2.12".into()]);
     let cache = ArtefactCache::new(&a[0]);
     let ctx = Context { settings: &settings, cache: &cache, progress: &Silent };
@@ -76,21 +87,29 @@ fn main() -> babble_lab::error::Result<()> {
     for &kind in &tasks {
         for &condition in &conditions {
             let (task, teaching, start) = cell_start(&ctx, &base, kind, condition, seed)?;
+            let mut grid: Vec<(f64, f64, Option<f64>)> = Vec::new();
             for &lr in &rates {
                 for &mu in &momenta {
-                    let mut sizes = base.clone();
-                    sizes.max_iterations = iterations;
-                    sizes.setup.fine_tune_optimiser = momentum(lr, mu);
-                    let clock = Instant::now();
-                    let head = format!("{kind:?} {} {lr:e} {mu}", condition.name());
+                    grid.extend(clips.iter().map(|&c| (lr, mu, c)));
+                }
+            }
+            for (lr, mu, clip_norm) in grid {
+                {
                     let mut run = ProbeRun {
                         learning_rate: lr,
                         momentum: mu,
+                        clip_norm,
                         condition,
                         success: None,
                         final_nll: None,
                         weight_change: f64::NAN,
                     };
+                    let mut sizes = base.clone();
+                    sizes.max_iterations = iterations;
+                    sizes.setup.fine_tune_optimiser = run.optimiser();
+                    let clock = Instant::now();
+                    let clip = clip_norm.map_or(String::new(), |c| format!(" clip={c}"));
+                    let head = format!("{kind:?} {} {lr:e} {mu}{clip}", condition.name());
                     match fine_tune_until_success(start.clone(), &teaching, &task, &sizes, |_| {}) {
                         Ok(o) => {
                             let last = o.checks.last().map_or(f64::NAN, |c| c.loss);

@@ -242,6 +242,8 @@ pub struct ProbeRun {
     pub learning_rate: f64,
     /// Momentum.
     pub momentum: f64,
+    /// Global gradient-norm clipping ([`OptimiserConfig::clip_norm`]); `None` = none.
+    pub clip_norm: Option<f64>,
     /// The condition whose start network was fine-tuned.
     pub condition: Condition,
     /// First success ([`first_success`]); `None` if none by the cap.
@@ -267,19 +269,29 @@ impl ProbeRun {
             || self.weight_change.is_nan()
             || self.weight_change > PROBE_DIVERGED_WEIGHT_CHANGE
     }
+
+    /// The run's optimiser: momentum descent at its rate and momentum, with its clipping.
+    pub fn optimiser(&self) -> OptimiserConfig {
+        OptimiserConfig { clip_norm: self.clip_norm, ..momentum(self.learning_rate, self.momentum) }
+    }
 }
 
 /// A probe run read back from one line of `examples/fig2_12_finetune_probe.rs`'s table
-/// (`task condition rate momentum | success or - | NLL at 0, last, min | weight change | ...`,
-/// or `... | diverged: <error> | ...`); `None` for any other line.
+/// (`task condition rate momentum [clip=C] | success or - | NLL at 0, last, min | weight change |
+/// ...`, or `... | diverged: <error> | ...`); `None` for any other line.
 pub fn parse_probe_line(line: &str) -> Option<ProbeRun> {
     let fields: Vec<&str> = line.split(" | ").collect();
     let head: Vec<&str> = fields.first()?.split(' ').collect();
     let (learning_rate, momentum) = (head.get(2)?.parse().ok()?, head.get(3)?.parse().ok()?);
     let condition = Condition::parse(head.get(1)?)?;
+    let clip_norm = match head.get(4) {
+        Some(c) => Some(c.strip_prefix("clip=")?.parse().ok()?),
+        None => None,
+    };
     let run = ProbeRun {
         learning_rate,
         momentum,
+        clip_norm,
         condition,
         success: None,
         final_nll: None,
@@ -296,33 +308,40 @@ pub fn parse_probe_line(line: &str) -> Option<ProbeRun> {
     })
 }
 
-/// The fine-tuning probe's rule (issue #22): among the (rate, momentum) settings none of whose
-/// runs diverged ([`ProbeRun::diverged`], any task or condition, fresh weights included), the
-/// one with the most first successes over all its runs; ties (also "no success anywhere") go
-/// to the lowest mean final NLL over the runs from babbled networks (every condition but
-/// `none`), then to the smaller rate. `None` if every setting diverged somewhere.
-pub fn choose_fine_tuning(runs: &[ProbeRun]) -> Option<(f64, f64)> {
-    let mut settings: Vec<(f64, f64)> = Vec::new();
+/// The fine-tuning probe's rule (issue #22): among the (rate, momentum, clipping) settings none
+/// of whose runs diverged ([`ProbeRun::diverged`], any task or condition, fresh weights
+/// included), the one with the most first successes over all its runs; ties (also "no success
+/// anywhere") go to the lowest mean final NLL over the runs from babbled networks (every
+/// condition but `none`), then to the smaller rate, then to no clipping. `None` if every
+/// setting diverged somewhere.
+pub fn choose_fine_tuning(runs: &[ProbeRun]) -> Option<OptimiserConfig> {
+    let key = |r: &ProbeRun| (r.learning_rate, r.momentum, r.clip_norm);
+    let mut settings: Vec<&ProbeRun> = Vec::new();
     for r in runs {
-        if !settings.contains(&(r.learning_rate, r.momentum)) {
-            settings.push((r.learning_rate, r.momentum));
+        if !settings.iter().any(|s| key(s) == key(r)) {
+            settings.push(r);
         }
     }
-    let score = |&(lr, mu): &(f64, f64)| {
-        let of: Vec<&ProbeRun> = runs.iter().filter(|r| r.learning_rate == lr && r.momentum == mu).collect();
+    let score = |setting: &ProbeRun| {
+        let of: Vec<&ProbeRun> = runs.iter().filter(|r| key(r) == key(setting)).collect();
         let babbled: Vec<f64> =
             of.iter().filter(|r| r.condition != Condition::None).filter_map(|r| r.final_nll).collect();
         let nll = if babbled.is_empty() { f64::INFINITY } else { mean(&babbled) };
         (of.iter().any(|r| r.diverged()), of.iter().filter(|r| r.success.is_some()).count(), nll)
     };
+    // No clipping sorts first; a smaller clip norm is a stronger change.
+    let clip_rank = |c: Option<f64>| c.map_or(f64::NEG_INFINITY, |c| -c);
     settings
         .iter()
         .map(|s| (*s, score(s)))
         .filter(|(_, (diverged, _, _))| !diverged)
         .min_by(|(a, (_, sa, na)), (b, (_, sb, nb))| {
-            sb.cmp(sa).then(na.total_cmp(nb)).then(a.0.total_cmp(&b.0))
+            sb.cmp(sa)
+                .then(na.total_cmp(nb))
+                .then(a.learning_rate.total_cmp(&b.learning_rate))
+                .then(clip_rank(a.clip_norm).total_cmp(&clip_rank(b.clip_norm)))
         })
-        .map(|(s, _)| s)
+        .map(|(s, _)| s.optimiser())
 }
 
 /// One run of the second-phase probe (`examples/fig2_12_finetune_probe.rs -- babbling2`): a
@@ -1968,6 +1987,7 @@ mod tests {
         ProbeRun {
             learning_rate: lr,
             momentum: mu,
+            clip_norm: None,
             condition,
             success,
             final_nll: nll.is_finite().then_some(nll),
@@ -1991,10 +2011,10 @@ mod tests {
             probe_run(3e-6, 0.9, Random, None, 0.5, 0.02),
             probe_run(3e-6, 0.9, Fresh, Some(9000), -1.5, 3.0),
         ];
-        assert_eq!(choose_fine_tuning(&runs), Some((3e-6, 0.9)));
+        assert_eq!(choose_fine_tuning(&runs), Some(momentum(3e-6, 0.9)));
         // No success anywhere: the lowest babbled NLL decides, the fresh runs' NLL does not.
         let none: Vec<ProbeRun> = runs[4..].iter().map(|r| ProbeRun { success: None, ..r.clone() }).collect();
-        assert_eq!(choose_fine_tuning(&none), Some((3e-6, 0.9)));
+        assert_eq!(choose_fine_tuning(&none), Some(momentum(3e-6, 0.9)));
         // Every setting diverges somewhere: no choice.
         assert_eq!(choose_fine_tuning(&runs[..4]), None);
     }
@@ -2014,8 +2034,7 @@ mod tests {
             12,
             "8 non-finite losses, 4 blown-up weights"
         );
-        let (lr, mu) = choose_fine_tuning(&runs).unwrap();
-        assert_eq!(Setup::closed_loop().fine_tune_optimiser, momentum(lr, mu));
+        assert_eq!(Some(Setup::closed_loop().fine_tune_optimiser), choose_fine_tuning(&runs));
         // Teacher ratio 0.5 (the default): the 19 runs of its table (crank 1e-6..1e-5, door 1e-6, 3e-6).
         let text = std::fs::read_to_string(concat!(
             env!("CARGO_MANIFEST_DIR"),
@@ -2024,8 +2043,7 @@ mod tests {
         .unwrap();
         let runs: Vec<ProbeRun> = text.lines().filter_map(parse_probe_line).collect();
         assert_eq!(runs.len(), 19);
-        let (lr, mu) = choose_fine_tuning(&runs).unwrap();
-        assert_eq!(Setup::default().fine_tune_optimiser, momentum(lr, mu));
+        assert_eq!(Some(Setup::default().fine_tune_optimiser), choose_fine_tuning(&runs));
     }
 
     #[test]
@@ -2043,6 +2061,10 @@ mod tests {
             Some(2350)
         );
         assert_eq!(parse_probe_line("task condition lr mu | success | NLL"), None);
+        let c =
+            parse_probe_line("Door uniform 1e-6 0.5 clip=10 | - | 0.6 0.5 0.4 | 0.3 | 0 (1.0) | 20").unwrap();
+        assert_eq!(c.clip_norm, Some(10.0));
+        assert_eq!(c.optimiser().clip_norm, Some(10.0));
     }
 
     #[test]
