@@ -40,6 +40,7 @@ use babble_sim::mechanisms::DoorParams;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
+use super::OnlineCell;
 use crate::config::ConfigError;
 use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
@@ -235,7 +236,7 @@ impl Experiment for DoorSizes {
             seed,
             offline_success: success.is_some(),
             iterations: success.unwrap_or(tuning.max_iterations),
-            taught_count: taught,
+            extra: Taught { taught_count: taught },
             online,
         };
         to_result(cell, &result)
@@ -288,35 +289,19 @@ pub(crate) struct DoorRun {
     pub max_deg: f64,
 }
 
-/// A door-sizes cell's result (`cells/<cell>.json`), read back typed by `reduce`
-/// ([`typed_results`]): a missing or mistyped field is an error naming the cell.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub(crate) struct CellResult {
-    /// Babbling condition ([`Condition::name`]).
-    pub condition: String,
-    /// Seed.
-    pub seed: u64,
-    /// Whether Figure 2.6's offline check passed by the cap (the fine-tuning's outcome).
-    pub offline_success: bool,
-    /// The fine-tuning's first successful check, or the cap.
-    pub iterations: usize,
+/// A door-sizes cell's result: the online run per handle radius (`"0.55"`, `"0.45"`, `"0.40"`).
+pub(crate) type CellResult = OnlineCell<DoorRun, Taught>;
+
+/// Door-sizes' further cell field.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub(crate) struct Taught {
     /// Cycles the teaching signal covers on the trained door (the success threshold).
     pub taught_count: usize,
-    /// The online run per handle radius (`"0.55"`, `"0.45"`, `"0.40"`).
-    pub online: BTreeMap<String, DoorRun>,
 }
 
-impl CellResult {
-    /// The online run at radius `key`; an error naming `cell` and the field when it is absent.
-    fn online_at(&self, cell: &Cell, key: &str) -> Result<&DoorRun> {
-        self.online.get(key).ok_or_else(|| {
-            let file = Path::new("cells").join(crate::reproduce::cell_file_name(&cell.id));
-            Error::data(
-                file,
-                format!("cell `{}`: no online run at radius {key} m (field `online.{key}`)", cell.id),
-            )
-        })
-    }
+/// The online run at radius `key`.
+fn online_at<'a>(r: &'a CellResult, cell: &Cell, key: &str) -> Result<&'a DoorRun> {
+    r.online_at(cell, key, "radius")
 }
 
 /// The conditions with at least one cell, in Figure 2.6's order (a `--cells` run has fewer).
@@ -330,7 +315,7 @@ fn runs_at(typed: &[(&Cell, CellResult)], condition: Condition, r: f64) -> Resul
     let mut runs: Vec<(u64, DoorRun)> = typed
         .iter()
         .filter(|(_, x)| x.condition == condition.name())
-        .map(|(c, x)| x.online_at(c, &key).map(|run| (x.seed, *run)))
+        .map(|(c, x)| online_at(x, c, &key).map(|run| (x.seed, *run)))
         .collect::<Result<_>>()?;
     runs.sort_by_key(|&(seed, _)| seed);
     Ok(runs)
@@ -525,7 +510,7 @@ mod tests {
                     seed,
                     offline_success: true,
                     iterations: 4000,
-                    taught_count: 30,
+                    extra: Taught { taught_count: 30 },
                     online,
                 };
                 out.push((cell(&format!("{}/seed{seed}", c.name())), r));
@@ -578,7 +563,7 @@ mod tests {
         let results = [(c.clone(), good.clone())];
         let typed: Vec<(&Cell, CellResult)> = typed_results(&results).unwrap();
         assert_eq!(typed[0].1, r);
-        let err = typed[0].1.online_at(&c, "0.30").unwrap_err().to_string();
+        let err = online_at(&typed[0].1, &c, "0.30").unwrap_err().to_string();
         assert!(err.contains("none__seed0.json") && err.contains("online.0.30"), "{err}");
         let mut bad = good;
         bad["taugt_count"] = bad["taught_count"].take();

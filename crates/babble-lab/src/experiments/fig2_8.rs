@@ -24,6 +24,7 @@ use babble_nn::mtrnn::{Generator, InitialState};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
+use super::OnlineCell;
 use crate::babbling::{BabblingConfig, BabblingMode};
 use crate::error::{Error, Result};
 use crate::output::{write_csv_text, write_json};
@@ -250,6 +251,7 @@ impl Experiment for Fig2_8 {
             seed,
             offline_success: success.is_some(),
             iterations: success.unwrap_or(sizes.max_iterations),
+            extra: NoFields {},
             online,
         };
         serde_json::to_value(result).map_err(|e| Error::data(&cell.id, e.to_string()))
@@ -265,7 +267,7 @@ impl Experiment for Fig2_8 {
                 typed.iter().filter(|(_, r)| r.condition == name).map(|(c, r)| (*c, r)).collect();
             for d in DIAMETERS {
                 let key = diameter_key(d);
-                let runs = mine.iter().map(|(c, r)| r.online_at(c, &key)).collect::<Result<Vec<_>>>()?;
+                let runs = mine.iter().map(|(c, r)| online_at(r, c, &key)).collect::<Result<Vec<_>>>()?;
                 let wins: Vec<f64> = runs.iter().map(|r| f64::from(u8::from(r.success))).collect();
                 let turns: Vec<f64> = runs.iter().map(|r| r.turns).filter(|t| t.is_finite()).collect();
                 let rate = mean(&wins);
@@ -304,33 +306,17 @@ pub(crate) struct OnlineRun {
     pub turns: f64,
 }
 
-/// A Figure 2.8 cell's result (`cells/<cell>.json`), read back typed by `reduce`
-/// ([`typed_results`]): a missing or mistyped field is an error naming the cell.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub(crate) struct CellResult {
-    /// Babbling condition ([`CONDITIONS`]).
-    pub condition: String,
-    /// Seed.
-    pub seed: u64,
-    /// Whether the offline generation turned the 0.30 m crank by the cap.
-    pub offline_success: bool,
-    /// The fine-tuning's first successful check, or the cap.
-    pub iterations: usize,
-    /// The online run per diameter (`"0.30"`, `"0.18"`, `"0.14"`).
-    pub online: BTreeMap<String, OnlineRun>,
-}
+/// A Figure 2.8 cell's result: the online run per diameter (`"0.30"`, `"0.18"`, `"0.14"`), no
+/// further fields.
+pub(crate) type CellResult = OnlineCell<OnlineRun, NoFields>;
 
-impl CellResult {
-    /// The online run at diameter `key`; an error naming `cell` when the file has none.
-    fn online_at(&self, cell: &Cell, key: &str) -> Result<&OnlineRun> {
-        self.online.get(key).ok_or_else(|| {
-            let file = std::path::Path::new("cells").join(crate::reproduce::cell_file_name(&cell.id));
-            Error::data(
-                file,
-                format!("cell `{}`: no online run at diameter {key} m (field `online.{key}`)", cell.id),
-            )
-        })
-    }
+/// No further fields (Figure 2.8's cells).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub(crate) struct NoFields {}
+
+/// The online run at diameter `key`.
+fn online_at<'a>(r: &'a CellResult, cell: &Cell, key: &str) -> Result<&'a OnlineRun> {
+    r.online_at(cell, key, "diameter")
 }
 
 /// The online outcomes of `condition` at diameter `d`, one per seed, in seed order.
@@ -339,7 +325,7 @@ fn online_wins(typed: &[(&Cell, CellResult)], condition: &str, d: f64) -> Result
     let mut wins: Vec<(u64, bool)> = typed
         .iter()
         .filter(|(_, r)| r.condition == condition)
-        .map(|(c, r)| r.online_at(c, &key).map(|run| (r.seed, run.success)))
+        .map(|(c, r)| online_at(r, c, &key).map(|run| (r.seed, run.success)))
         .collect::<Result<_>>()?;
     wins.sort_by_key(|&(seed, _)| seed);
     Ok(wins)
@@ -403,7 +389,7 @@ fn generalisation_claim(typed: &[(&Cell, CellResult)], sizes: &Sizes) -> Result<
             let runs: Vec<&OnlineRun> = typed
                 .iter()
                 .filter(|(_, r)| r.condition == c)
-                .map(|(cell, r)| r.online_at(cell, &diameter_key(d)))
+                .map(|(cell, r)| online_at(r, cell, &diameter_key(d)))
                 .collect::<Result<_>>()?;
             let rate = runs.iter().filter(|r| r.success).count() as f64 / runs.len().max(1) as f64;
             let turns: Vec<f64> = runs.iter().map(|r| r.turns).filter(|t| t.is_finite()).collect();
@@ -541,6 +527,7 @@ mod tests {
             seed,
             offline_success: offline,
             iterations: 1000,
+            extra: NoFields {},
             online,
         };
         (cell(&format!("{condition}/seed{seed}")), r)
@@ -613,7 +600,7 @@ mod tests {
         let typed: Vec<(&Cell, CellResult)> = typed_results(&results).unwrap();
         assert_eq!(typed[0].1.online["0.18"], OnlineRun { success: false, turns: 2.5 });
         // A diameter the file lacks: named with its cell file.
-        let err = typed[0].1.online_at(typed[0].0, "0.14").unwrap_err().to_string();
+        let err = online_at(&typed[0].1, typed[0].0, "0.14").unwrap_err().to_string();
         assert!(err.contains("ap1__seed0.json") && err.contains("online.0.14"), "{err}");
         // A misspelt field.
         let mut bad = good.clone();

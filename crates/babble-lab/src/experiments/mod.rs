@@ -17,7 +17,12 @@ pub mod fig3_6;
 pub mod fig3_8;
 pub mod pd_compare;
 
-use crate::reproduce::Experiment;
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::reproduce::{Cell, Experiment};
 
 /// Every experiment `babble reproduce` knows, in the thesis's order.
 pub fn registry() -> Vec<&'static dyn Experiment> {
@@ -50,6 +55,41 @@ pub(crate) fn summary_outcomes(summary: &serde_json::Value, method: &str, situat
     let cell = &summary[method][situation];
     let n = cell["seeds"].as_u64().unwrap_or(0) as usize;
     crate::stats::outcomes_from_rate(cell["success_rate"].as_f64().unwrap_or(0.0), n)
+}
+
+/// The result of a cell that fine-tunes once and then runs its task online at several sizes
+/// (`cells/<cell>.json`; Figure 2.8's crank diameters, door-sizes' handle radii), read back typed
+/// by `reduce`: a missing or mistyped field is an error naming the cell. `R` is one online run,
+/// `E` the experiment's further fields (flattened into the same object).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct OnlineCell<R, E> {
+    /// Babbling condition.
+    pub condition: String,
+    /// Seed.
+    pub seed: u64,
+    /// Whether the offline check passed by the cap (the fine-tuning's outcome).
+    pub offline_success: bool,
+    /// The fine-tuning's first successful check, or the cap.
+    pub iterations: usize,
+    /// The experiment's own fields.
+    #[serde(flatten)]
+    pub extra: E,
+    /// The online run per size (its key, e.g. `"0.30"`).
+    pub online: BTreeMap<String, R>,
+}
+
+impl<R, E> OnlineCell<R, E> {
+    /// The online run at size `key` (`what`: "diameter", "radius"); an error naming `cell` and
+    /// the field when the file has none.
+    pub(crate) fn online_at(&self, cell: &Cell, key: &str, what: &str) -> Result<&R> {
+        self.online.get(key).ok_or_else(|| {
+            let file = std::path::Path::new("cells").join(crate::reproduce::cell_file_name(&cell.id));
+            Error::data(
+                file,
+                format!("cell `{}`: no online run at {what} {key} m (field `online.{key}`)", cell.id),
+            )
+        })
+    }
 }
 
 #[cfg(test)]
