@@ -1,0 +1,97 @@
+//! Where a full-size crank fine-tuning iteration (Figure 2.6, direct learning, seed 0) spends
+//! its time: the bare trainer iteration on the real 979-sample teaching signal with the
+//! fine-tuning's plain gradient descent, the same on `babble bench mtrnn`'s synthetic data with
+//! its Adam, one closed-loop check (generation and the offline run on the arm), and the whole
+//! fine-tuning path (`taskbody::fine_tune_to_model`, checks included) for ITERS iterations.
+//!
+//! `cargo run --release -p babble-lab --example crank_iteration_probe -- [ITERS] [CHECK_EVERY]`
+//! (defaults 2000 and 1000); with `TRAINER_ONLY=N` in the environment, only N bare trainer
+//! iterations (for a profiler).
+
+use std::time::Instant;
+
+use babble_lab::stats::median;
+use babble_lab::taskbody::{Resume, Sizes, execute_generated, fine_tune_to_model};
+use babble_lab::tasks::demonstration;
+use babble_lab::training::{fresh_model, nn_sequences};
+use babble_nn::matrix::Matrix;
+use babble_nn::mtrnn::{Batch, InitConfig, InputMode, MtrnnParams, Sequence, TrainConfig, Trainable, Trainer};
+
+/// Milliseconds per call of `f`, `n` timed calls after 5 untimed: (median, mean).
+fn time_ms(n: usize, mut f: impl FnMut()) -> (f64, f64) {
+    (0..5).for_each(|_| f());
+    let samples: Vec<f64> = (0..n)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    (median(&samples), samples.iter().sum::<f64>() / n as f64)
+}
+
+fn main() -> babble_lab::Result<()> {
+    let a: Vec<String> = std::env::args().skip(1).collect();
+    let iters: usize = a.first().and_then(|s| s.parse().ok()).unwrap_or(2000);
+    let check_every: usize = a.get(1).and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let sizes = Sizes { max_iterations: iters, check_every, ..Sizes::full() };
+    let task = sizes.crank();
+    let teaching = demonstration(&task, &sizes.demo())?;
+    let start = fresh_model(&teaching, &sizes.tuning(0))?;
+    let batch = Batch::new(&start.model, &nn_sequences(&teaching, 0))?;
+    let gd = TrainConfig {
+        optimiser: sizes.fine_tune_optimiser.clone(),
+        input_mode: InputMode::ClosedLoop,
+        trainable: Trainable::All,
+        ..TrainConfig::default()
+    };
+
+    let mut real = Trainer::new(&start.model, start.params.clone(), gd)?;
+    if let Ok(n) = std::env::var("TRAINER_ONLY").map(|v| v.parse::<usize>().unwrap_or(1000)) {
+        // For a profiler: the real trainer iteration alone, `n` times.
+        let t = Instant::now();
+        (0..n).for_each(|_| {
+            real.iterate(&batch).unwrap();
+        });
+        println!("trainer alone: {:.3} ms per iteration", t.elapsed().as_secs_f64() * 1e3 / n as f64);
+        return Ok(());
+    }
+    let (med, mean) = time_ms(300, || {
+        real.iterate(&batch).unwrap();
+    });
+    println!("trainer, real crank 1 x {}, GD: median {med:.3} ms, mean {mean:.3} ms", batch.steps());
+
+    let n = start.model.n_io();
+    let synthetic = (0..batch.steps() * n)
+        .map(|k| 0.5 + 0.35 * (0.1 * (k / n) as f64 * (1.0 + 0.05 * (k % n) as f64)).sin())
+        .collect();
+    let seq = Sequence::new(Matrix::from_vec(batch.steps(), n, synthetic).unwrap(), 0);
+    let bench_batch = Batch::new(&start.model, &[seq])?;
+    let params = MtrnnParams::random(&start.model, 1, &InitConfig::default());
+    let mut bench = Trainer::new(&start.model, params, TrainConfig::default())?;
+    let (med, mean) = time_ms(300, || {
+        bench.iterate(&bench_batch).unwrap();
+    });
+    println!("trainer, bench's synthetic 1 x {}, Adam: median {med:.3} ms, mean {mean:.3} ms", batch.steps());
+
+    let (med, mean) = time_ms(5, || {
+        execute_generated(&task, &sizes.demo(), &start, &teaching).unwrap();
+    });
+    println!("one check (generation + offline run): median {med:.1} ms, mean {mean:.1} ms");
+
+    let t = Instant::now();
+    let mut last = (Instant::now(), 0);
+    let (outcome, _) = fine_tune_to_model(Resume::fresh(start), &teaching, &task, &sizes, |c, _| {
+        let ms = last.0.elapsed().as_secs_f64() * 1e3 / (c.iteration - last.1) as f64;
+        println!("  check at {}: {ms:.3} ms per iteration since the last, MSE {:.3e}", c.iteration, c.mse);
+        last = (Instant::now(), c.iteration);
+        Ok(())
+    })?;
+    let s = t.elapsed().as_secs_f64();
+    println!(
+        "fine_tune_to_model, {iters} iterations checked every {check_every}: {s:.2} s, {:.3} ms per iteration ({} checks)",
+        s * 1e3 / iters as f64,
+        outcome.checks.len()
+    );
+    Ok(())
+}
