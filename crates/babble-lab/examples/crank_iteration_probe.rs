@@ -15,7 +15,9 @@ use babble_lab::taskbody::{Resume, Sizes, execute_generated, fine_tune_to_model}
 use babble_lab::tasks::demonstration;
 use babble_lab::training::{fresh_model, nn_sequences};
 use babble_nn::matrix::Matrix;
-use babble_nn::mtrnn::{Batch, InitConfig, InputMode, MtrnnParams, Sequence, TrainConfig, Trainable, Trainer};
+use babble_nn::mtrnn::{
+    Batch, InitConfig, InputMode, MtrnnParams, Sequence, TrainConfig, Trainable, Trainer,
+};
 
 /// Milliseconds per call of `f`, `n` timed calls after 5 untimed: (median, mean).
 fn time_ms(n: usize, mut f: impl FnMut()) -> (f64, f64) {
@@ -28,6 +30,17 @@ fn time_ms(n: usize, mut f: impl FnMut()) -> (f64, f64) {
         })
         .collect();
     (median(&samples), samples.iter().sum::<f64>() / n as f64)
+}
+
+/// 64-bit FNV-1a of every parameter's bits (compares two builds' weights bit for bit).
+fn params_hash(p: &MtrnnParams) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for (_, t) in p.tensors() {
+        for b in t.iter().flat_map(|v| v.to_bits().to_le_bytes()) {
+            h = (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
 }
 
 fn main() -> babble_lab::Result<()> {
@@ -53,7 +66,8 @@ fn main() -> babble_lab::Result<()> {
         (0..n).for_each(|_| {
             real.iterate(&batch).unwrap();
         });
-        println!("trainer alone: {:.3} ms per iteration", t.elapsed().as_secs_f64() * 1e3 / n as f64);
+        let ms = t.elapsed().as_secs_f64() * 1e3 / n as f64;
+        println!("trainer alone: {ms:.3} ms per iteration; weights {:016x}", params_hash(real.params()));
         return Ok(());
     }
     let (med, mean) = time_ms(300, || {

@@ -397,66 +397,73 @@ pub(crate) fn padded_len(n: usize) -> usize {
 }
 
 /// Copies the row-major `rows x cols` matrix `m` (or its transpose, `op = Op::T`) into `out`
-/// with its rows zero-padded to [`padded_len`] columns, the layout [`vecmat_padded`] reads.
+/// with its rows zero-padded to [`padded_len`] columns, in the panel layout [`vecmat_padded`]
+/// reads: the padded matrix cut into its column blocks ([`column_blocks`]), each block stored
+/// row by row and contiguous, so that the product streams through memory once in order.
 pub(crate) fn pad_rows(m: &[f64], rows: usize, cols: usize, op: Op, out: &mut Vec<f64>) {
     let (r_out, c_out) = if op == Op::N { (rows, cols) } else { (cols, rows) };
     let ld = padded_len(c_out);
     out.clear();
     out.resize(r_out * ld, 0.0);
-    for r in 0..rows {
-        for c in 0..cols {
-            let (i, j) = if op == Op::N { (r, c) } else { (c, r) };
-            out[i * ld + j] = m[r * cols + c];
+    for (c0, w) in column_blocks(ld) {
+        let panel = &mut out[c0 * r_out..(c0 + w) * r_out];
+        for (i, panel_row) in panel.chunks_exact_mut(w).enumerate() {
+            for (l, v) in panel_row.iter_mut().enumerate().take(c_out.saturating_sub(c0)) {
+                let j = c0 + l;
+                *v = if op == Op::N { m[i * cols + j] } else { m[j * cols + i] };
+            }
         }
     }
 }
 
-/// `out += x M` for one row `x` (`M` is `x.len() x ld`, row-major, `ld = out.len()`, as built
-/// by [`pad_rows`]): the vector-matrix product of a single sequence, where a library gemm
+/// The register blocks `(first column, width)` of [`vecmat_padded`] over a padded row of `ld`
+/// columns: blocks of 32, then one of 24 or 16 if that many remain, then 8s, then single
+/// columns (never reached for a [`padded_len`] width). The panels of [`pad_rows`] are these.
+pub(crate) fn column_blocks(ld: usize) -> impl Iterator<Item = (usize, usize)> {
+    let full = ld / 32 * 32;
+    let rest = ld - full;
+    let middle = if rest >= 16 { rest / 8 * 8 } else { 0 };
+    let eights = (rest - middle) / 8 * 8;
+    let thirty_twos = (0..full).step_by(32).map(|c0| (c0, 32));
+    let middle_block = (middle > 0).then_some((full, middle));
+    let eight_blocks = (full + middle..full + middle + eights).step_by(8).map(|c0| (c0, 8));
+    let singles = (full + middle + eights..ld).map(|c0| (c0, 1));
+    thirty_twos.chain(middle_block).chain(eight_blocks).chain(singles)
+}
+
+/// `out += x M` for one row `x` (`M` is `x.len() x ld`, `ld = out.len()`, in the panel layout
+/// of [`pad_rows`]): the vector-matrix product of a single sequence, where a library gemm
 /// spends more on dispatch than on arithmetic. Columns go in register blocks of 32, then one
 /// block of the remaining 24, 16 or 8 (so that its 8-wide vectors are independent chains of
 /// fused multiply-adds, not one chain after another), each accumulated over all rows, so
-/// every block of `M` is read once and `out` stays in registers; every column is summed over
-/// the rows in order whatever its block. Inline it into a SIMD context (see `simd` here).
+/// every block of `M` is read once, in order, and `out` stays in registers; every column is
+/// summed over the rows in order whatever its block (`out[j] = fma(x[k], M[k, j], out[j])` for
+/// `k = 0, 1, ...`: the bits do not depend on the layout). Inline it into a SIMD context (see
+/// `simd` here).
 #[inline(always)]
 pub(crate) fn vecmat_padded(out: &mut [f64], x: &[f64], m: &[f64]) {
-    let ld = out.len();
-    assert!(m.len() >= x.len() * ld, "vecmat_padded: matrix too short");
-    let mut c0 = 0;
-    while c0 + 32 <= ld {
-        column_block::<32>(out, x, m, c0);
-        c0 += 32;
-    }
-    match ld - c0 {
-        24.. => {
-            column_block::<24>(out, x, m, c0);
-            c0 += 24;
+    let (ld, rows) = (out.len(), x.len());
+    assert!(m.len() >= rows * ld, "vecmat_padded: matrix too short");
+    for (c0, w) in column_blocks(ld) {
+        let panel = &m[c0 * rows..(c0 + w) * rows];
+        match w {
+            32 => column_block::<32>(out, x, panel, c0),
+            24 => column_block::<24>(out, x, panel, c0),
+            16 => column_block::<16>(out, x, panel, c0),
+            8 => column_block::<8>(out, x, panel, c0),
+            _ => column_block::<1>(out, x, panel, c0),
         }
-        16.. => {
-            column_block::<16>(out, x, m, c0);
-            c0 += 16;
-        }
-        _ => {}
-    }
-    while c0 + 8 <= ld {
-        column_block::<8>(out, x, m, c0);
-        c0 += 8;
-    }
-    while c0 < ld {
-        column_block::<1>(out, x, m, c0);
-        c0 += 1;
     }
 }
 
-/// `out[c0..c0 + W] += sum_k x[k] M[k, c0..c0 + W]` with the `W` sums held in registers.
+/// `out[c0..c0 + W] += sum_k x[k] panel[k, ..]` with the `W` sums held in registers (`panel`
+/// is the block's `x.len() x W` rows, contiguous).
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
-fn column_block<const W: usize>(out: &mut [f64], x: &[f64], m: &[f64], c0: usize) {
-    let ld = out.len();
+fn column_block<const W: usize>(out: &mut [f64], x: &[f64], panel: &[f64], c0: usize) {
     let mut acc = [0.0; W];
     acc.copy_from_slice(&out[c0..c0 + W]);
-    for (k, &xk) in x.iter().enumerate() {
-        let row = &m[k * ld + c0..k * ld + c0 + W];
+    for (&xk, row) in x.iter().zip(panel.chunks_exact(W)) {
         for l in 0..W {
             acc[l] = xk.mul_add(row[l], acc[l]);
         }
@@ -556,6 +563,59 @@ mod tests {
         let mut c = Matrix::filled(4, 4, f64::NAN);
         c.gemm(1.0, &a, Op::N, &Matrix::identity(4), Op::N, 0.0);
         assert_eq!(c, a);
+    }
+
+    /// `out[j] = fma(x[k], M[k, j], out[j])` for `k = 0, 1, ...` in order, column by column:
+    /// the definition of [`vecmat_padded`]'s bits, whatever layout and blocks it uses.
+    fn ordered_fma_chain(out: &[f64], x: &[f64], m: &Matrix) -> Vec<f64> {
+        (0..m.cols())
+            .map(|j| x.iter().enumerate().fold(out[j], |acc, (k, &xk)| xk.mul_add(m[(k, j)], acc)))
+            .collect()
+    }
+
+    #[test]
+    fn vecmat_padded_sums_each_column_over_the_rows_in_order_bit_for_bit() {
+        // The single-sequence MTRNN passes (`ch2`: 94 x 94, padded to 96 = 3 blocks of 32) get
+        // the same bits from the panel layout as from any layout that keeps each column's chain
+        // of fused multiply-adds in row order (the row-major layout before it): so a change of
+        // layout cannot change a trained weight. Widths 8..=104 cover every block kind (32s, a
+        // block of 24 or 16, 8s), both operand orientations, and the padding stays 0.
+        for (rows, cols) in [(94, 94), (70, 70), (45, 37), (22, 33), (11, 22), (7, 5), (60, 3), (5, 100)] {
+            for op in [Op::N, Op::T] {
+                let w = seq(rows, cols, 3.0 + rows as f64);
+                let (k, n) = if op == Op::N { (rows, cols) } else { (cols, rows) };
+                let m = if op == Op::N { w.clone() } else { w.transpose() };
+                let x: Vec<f64> = (0..k).map(|i| ((i as f64) * 1.37 + 0.2).cos()).collect();
+                let mut packed = Vec::new();
+                pad_rows(w.as_slice(), rows, cols, op, &mut packed);
+                let mut out = vec![0.0; padded_len(n)];
+                out[..n].iter_mut().enumerate().for_each(|(j, o)| *o = 0.1 * j as f64 - 1.0);
+                let want = ordered_fma_chain(&out, &x, &m);
+                vecmat_padded(&mut out, &x, &packed);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&out[..n]), bits(&want), "{rows}x{cols} {op:?}");
+                assert!(out[n..].iter().all(|&v| v == 0.0), "{rows}x{cols} {op:?}: padding");
+            }
+        }
+    }
+
+    #[test]
+    fn column_blocks_tile_the_padded_row_as_vecmat_padded_walks_it() {
+        let walk = |ld: usize| column_blocks(ld).collect::<Vec<_>>();
+        assert_eq!(walk(96), [(0, 32), (32, 32), (64, 32)]);
+        assert_eq!(walk(104), [(0, 32), (32, 32), (64, 32), (96, 8)]);
+        assert_eq!(walk(56), [(0, 32), (32, 24)]);
+        assert_eq!(walk(48), [(0, 32), (32, 16)]);
+        assert_eq!(walk(8), [(0, 8)]);
+        assert_eq!(walk(3), [(0, 1), (1, 1), (2, 1)]);
+        for ld in 0..200 {
+            let mut next = 0;
+            for (c0, w) in walk(ld) {
+                assert_eq!(c0, next, "ld {ld}: blocks are contiguous");
+                next += w;
+            }
+            assert_eq!(next, ld, "ld {ld}: blocks cover the row");
+        }
     }
 
     #[test]

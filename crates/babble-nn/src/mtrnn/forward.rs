@@ -144,8 +144,8 @@ pub struct Workspace {
     pub(crate) x0_seen: Vec<f64>,
     /// See `x0_seen`.
     pub(crate) u0_io: Vec<f64>,
-    /// Single-sequence products: a weight matrix with zero-padded rows
-    /// ([`crate::matrix::pad_rows`]), `W_rec^T` in the forward pass and `W_rec` in BPTT.
+    /// Single-sequence products: a weight matrix with zero-padded rows in the panel layout of
+    /// [`crate::matrix::pad_rows`], `W_rec^T` in the forward pass and `W_rec` in BPTT.
     pub(crate) w_padded: Vec<f64>,
     /// Single-sequence products: the padded output row.
     pub(crate) row_padded: Vec<f64>,
