@@ -32,6 +32,13 @@ fn time_ms(n: usize, mut f: impl FnMut()) -> (f64, f64) {
     (median(&samples), samples.iter().sum::<f64>() / n as f64)
 }
 
+/// Nanoseconds this thread has run on a CPU (Linux's `/proc/thread-self/schedstat`; 0
+/// elsewhere): time-slicing with other jobs does not count, their cache traffic does.
+fn cpu_ns() -> u64 {
+    let stat = std::fs::read_to_string("/proc/thread-self/schedstat").unwrap_or_default();
+    stat.split_whitespace().next().and_then(|s| s.parse().ok()).unwrap_or(0)
+}
+
 /// 64-bit FNV-1a of every parameter's bits (compares two builds' weights bit for bit).
 fn params_hash(p: &MtrnnParams) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -62,12 +69,14 @@ fn main() -> babble_lab::Result<()> {
     let mut real = Trainer::new(&start.model, start.params.clone(), gd)?;
     if let Ok(n) = std::env::var("TRAINER_ONLY").map(|v| v.parse::<usize>().unwrap_or(1000)) {
         // For a profiler: the real trainer iteration alone, `n` times.
-        let t = Instant::now();
+        let (t, cpu) = (Instant::now(), cpu_ns());
         (0..n).for_each(|_| {
             real.iterate(&batch).unwrap();
         });
         let ms = t.elapsed().as_secs_f64() * 1e3 / n as f64;
-        println!("trainer alone: {ms:.3} ms per iteration; weights {:016x}", params_hash(real.params()));
+        let cpu_ms = (cpu_ns() - cpu) as f64 * 1e-6 / n as f64;
+        let hash = params_hash(real.params());
+        println!("trainer alone: {ms:.3} ms per iteration ({cpu_ms:.3} ms on the CPU); weights {hash:016x}");
         return Ok(());
     }
     let (med, mean) = time_ms(300, || {
