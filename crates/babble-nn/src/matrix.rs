@@ -417,26 +417,26 @@ pub(crate) fn pad_rows(m: &[f64], rows: usize, cols: usize, op: Op, out: &mut Ve
 }
 
 /// The register blocks `(first column, width)` of [`vecmat_padded`] over a padded row of `ld`
-/// columns: blocks of 32, then one of 24 or 16 if that many remain, then 8s, then single
-/// columns (never reached for a [`padded_len`] width). The panels of [`pad_rows`] are these.
+/// columns: blocks of 48 (12 AVX2 accumulators of the 16 registers, 6 of AVX-512's), then one
+/// block of the whole 8s that remain (8 to 40), then single columns (never reached for a
+/// [`padded_len`] width). The panels of [`pad_rows`] are these. `ch2`'s 94 nodes pad to 96,
+/// two blocks of 48: 12 % faster on a crank iteration than three of 32 (Zen 3, AVX2,
+/// `examples/crank_iteration_probe.rs`), the same bits.
 pub(crate) fn column_blocks(ld: usize) -> impl Iterator<Item = (usize, usize)> {
-    let full = ld / 32 * 32;
-    let rest = ld - full;
-    let middle = if rest >= 16 { rest / 8 * 8 } else { 0 };
-    let eights = (rest - middle) / 8 * 8;
-    let thirty_twos = (0..full).step_by(32).map(|c0| (c0, 32));
-    let middle_block = (middle > 0).then_some((full, middle));
-    let eight_blocks = (full + middle..full + middle + eights).step_by(8).map(|c0| (c0, 8));
-    let singles = (full + middle + eights..ld).map(|c0| (c0, 1));
-    thirty_twos.chain(middle_block).chain(eight_blocks).chain(singles)
+    let full = ld / 48 * 48;
+    let rest = (ld - full) / 8 * 8;
+    let wide = (0..full).step_by(48).map(|c0| (c0, 48));
+    let last = (rest > 0).then_some((full, rest));
+    let singles = (full + rest..ld).map(|c0| (c0, 1));
+    wide.chain(last).chain(singles)
 }
 
 /// `out += x M` for one row `x` (`M` is `x.len() x ld`, `ld = out.len()`, in the panel layout
 /// of [`pad_rows`]): the vector-matrix product of a single sequence, where a library gemm
-/// spends more on dispatch than on arithmetic. Columns go in register blocks of 32, then one
-/// block of the remaining 24, 16 or 8 (so that its 8-wide vectors are independent chains of
-/// fused multiply-adds, not one chain after another), each accumulated over all rows, so
-/// every block of `M` is read once, in order, and `out` stays in registers; every column is
+/// spends more on dispatch than on arithmetic. Columns go in the register blocks of
+/// [`column_blocks`] (so that its vectors are independent chains of fused multiply-adds, not
+/// one chain after another), each accumulated over all rows, so every block of `M` is read
+/// once, in order, and `out` stays in registers; every column is
 /// summed over the rows in order whatever its block (`out[j] = fma(x[k], M[k, j], out[j])` for
 /// `k = 0, 1, ...`: the bits do not depend on the layout). Inline it into a SIMD context (see
 /// `simd` here).
@@ -447,6 +447,8 @@ pub(crate) fn vecmat_padded(out: &mut [f64], x: &[f64], m: &[f64]) {
     for (c0, w) in column_blocks(ld) {
         let panel = &m[c0 * rows..(c0 + w) * rows];
         match w {
+            48 => column_block::<48>(out, x, panel, c0),
+            40 => column_block::<40>(out, x, panel, c0),
             32 => column_block::<32>(out, x, panel, c0),
             24 => column_block::<24>(out, x, panel, c0),
             16 => column_block::<16>(out, x, panel, c0),
@@ -575,12 +577,14 @@ mod tests {
 
     #[test]
     fn vecmat_padded_sums_each_column_over_the_rows_in_order_bit_for_bit() {
-        // The single-sequence MTRNN passes (`ch2`: 94 x 94, padded to 96 = 3 blocks of 32) get
+        // The single-sequence MTRNN passes (`ch2`: 94 x 94, padded to 96 = 2 blocks of 48) get
         // the same bits from the panel layout as from any layout that keeps each column's chain
         // of fused multiply-adds in row order (the row-major layout before it): so a change of
-        // layout cannot change a trained weight. Widths 8..=104 cover every block kind (32s, a
-        // block of 24 or 16, 8s), both operand orientations, and the padding stays 0.
-        for (rows, cols) in [(94, 94), (70, 70), (45, 37), (22, 33), (11, 22), (7, 5), (60, 3), (5, 100)] {
+        // layout cannot change a trained weight. Widths 8..=104 cover every block kind (48s,
+        // a last block of 8 to 40), both operand orientations, and the padding stays 0.
+        for (rows, cols) in
+            [(94, 94), (70, 70), (80, 31), (45, 37), (22, 33), (11, 22), (7, 5), (60, 3), (5, 100)]
+        {
             for op in [Op::N, Op::T] {
                 let w = seq(rows, cols, 3.0 + rows as f64);
                 let (k, n) = if op == Op::N { (rows, cols) } else { (cols, rows) };
@@ -602,12 +606,13 @@ mod tests {
     #[test]
     fn column_blocks_tile_the_padded_row_as_vecmat_padded_walks_it() {
         let walk = |ld: usize| column_blocks(ld).collect::<Vec<_>>();
-        assert_eq!(walk(96), [(0, 32), (32, 32), (64, 32)]);
-        assert_eq!(walk(104), [(0, 32), (32, 32), (64, 32), (96, 8)]);
-        assert_eq!(walk(56), [(0, 32), (32, 24)]);
-        assert_eq!(walk(48), [(0, 32), (32, 16)]);
+        assert_eq!(walk(96), [(0, 48), (48, 48)]);
+        assert_eq!(walk(104), [(0, 48), (48, 48), (96, 8)]);
+        assert_eq!(walk(88), [(0, 48), (48, 40)]);
+        assert_eq!(walk(72), [(0, 48), (48, 24)]);
         assert_eq!(walk(8), [(0, 8)]);
         assert_eq!(walk(3), [(0, 1), (1, 1), (2, 1)]);
+        assert_eq!(walk(51), [(0, 48), (48, 1), (49, 1), (50, 1)]);
         for ld in 0..200 {
             let mut next = 0;
             for (c0, w) in walk(ld) {
