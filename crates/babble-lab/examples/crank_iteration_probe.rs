@@ -11,13 +11,11 @@
 use std::time::Instant;
 
 use babble_lab::stats::median;
-use babble_lab::taskbody::{Resume, Sizes, execute_generated, fine_tune_to_model};
+use babble_lab::taskbody::{Resume, Sizes, execute_generated, fine_tune_config, fine_tune_to_model};
 use babble_lab::tasks::demonstration;
 use babble_lab::training::{fresh_model, nn_sequences};
 use babble_nn::matrix::Matrix;
-use babble_nn::mtrnn::{
-    Batch, InitConfig, InputMode, MtrnnParams, Sequence, TrainConfig, Trainable, Trainer,
-};
+use babble_nn::mtrnn::{Batch, InitConfig, MtrnnParams, Sequence, TrainConfig, Trainer};
 
 /// Milliseconds per call of `f`, `n` timed calls after 5 untimed: (median, mean).
 fn time_ms(n: usize, mut f: impl FnMut()) -> (f64, f64) {
@@ -59,12 +57,7 @@ fn main() -> babble_lab::Result<()> {
     let teaching = demonstration(&task, &sizes.demo())?;
     let start = fresh_model(&teaching, &sizes.tuning(0))?;
     let batch = Batch::new(&start.model, &nn_sequences(&teaching, 0))?;
-    let gd = TrainConfig {
-        optimiser: sizes.fine_tune_optimiser.clone(),
-        input_mode: InputMode::ClosedLoop,
-        trainable: Trainable::All,
-        ..TrainConfig::default()
-    };
+    let gd = fine_tune_config(&sizes);
 
     let mut real = Trainer::new(&start.model, start.params.clone(), gd)?;
     if let Ok(n) = std::env::var("TRAINER_ONLY").map(|v| v.parse::<usize>().unwrap_or(1000)) {

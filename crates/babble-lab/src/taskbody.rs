@@ -431,12 +431,19 @@ impl Sizes {
 }
 
 /// Seconds per fine-tuning iteration of the 979-step crank sequence at full size, its
-/// closed-loop check every 1000 iterations included: measured in `crank/none/seed0` of
-/// `docs/runs/ch2-passive-rich` (12,000 iterations in 85 s, binary e11d22c, AMD EPYC, the two
-/// cores each running a cell). The estimates babble prints before a run
+/// closed-loop check every 1000 iterations included: measured on a whole cell, `babble
+/// reproduce fig2.6 --cells crank/none/seed0 --jobs 1` (160,000 iterations, the cap, 160
+/// checks; the cell's `seconds`), binary 6688d46 (branch `speed`), AMD EPYC Zen 3 (AVX2,
+/// 2 cores), the other core and part of this one taken by other jobs (load average ~4.8):
+/// 493.1 s, 3.08 ms an iteration, of which ~2.5 ms the training iteration and ~0.21 ms the
+/// checks (`examples/crank_iteration_probe.rs`). The binary before (7def4f9) ran the same
+/// cell, bit for bit the same model, in 545.3 s (3.41 ms) in the same session. It was 7.0 ms
+/// before, measured in `crank/none/seed0` of `docs/runs/ch2-passive-rich` (12,000 iterations
+/// in 85 s, binary e11d22c, an AVX-512 EPYC, the two cores each running a cell), which the
+/// cell above does not reproduce on this machine. The estimates babble prints before a run
 /// ([`Experiment::expected_seconds`](crate::reproduce::Experiment::expected_seconds)) scale
 /// it by the sequence's length for the door and by the batch for babbling.
-pub(crate) const CRANK_ITERATION_SECONDS: f64 = 7.0e-3;
+pub(crate) const CRANK_ITERATION_SECONDS: f64 = 3.1e-3;
 
 /// Seconds per pre-training iteration on 150 babbling motions of 30 samples (`f32` products,
 /// `babble bench mtrnn`, session 9: 7.4 ms median).
@@ -879,8 +886,10 @@ fn train_on(
     Ok(TrainedModel { params: trainer.into_params(), ..model })
 }
 
-/// Fine-tuning's trainer config: every parameter, closed loop (eq. 2.3), the sizes' optimiser.
-fn fine_tune_config(sizes: &Sizes) -> TrainConfig {
+/// Fine-tuning's trainer config: every parameter, closed loop (eq. 2.3), the sizes' optimiser
+/// (public for `examples/crank_iteration_probe.rs` and `benches/fine_tune.rs`, which time the
+/// cells' iteration).
+pub fn fine_tune_config(sizes: &Sizes) -> TrainConfig {
     TrainConfig {
         optimiser: sizes.fine_tune_optimiser.clone(),
         input_mode: InputMode::ClosedLoop,
