@@ -36,7 +36,7 @@ use crate::reproduce::{Context, Event, Settings};
 use crate::tasks::{CrankTask, DemoParams, DoorTask, Execution, Task, demonstration, execute_offline};
 use crate::training::{
     self, Flow, Schedule, TrainedModel, TrainingConfig, TrainingLog, fine_tune_start, fresh_model,
-    nn_sequences, run_loop, scored_values,
+    nn_sequences, relative_weight_change, run_loop, scored_values, weight_change_concentration,
 };
 
 /// Number of joint-angle channels (the first 7 IO channels, Table 2.3).
@@ -831,17 +831,10 @@ pub(crate) const CHECKPOINT_CHECKS: usize = 10;
 
 #[allow(clippy::too_many_arguments)]
 fn fine_tune_fresh_or_resumed(ctx: &Context<'_>, request: &FineTuning<'_>, work: &Path) -> Result<FineTuned> {
-    let FineTuning { experiment, cell, kind, sizes, babbling, seed } = *request;
+    let FineTuning { experiment, cell, kind, sizes, .. } = *request;
     let task = sizes.task(kind);
     let teaching = teaching_signal(ctx, kind, &task, &sizes.demo())?;
-    let tune = sizes.tuning(seed);
-    let (start, babbling_log) = match babbling {
-        Some(b) => {
-            let (model, log) = pretrained(ctx, b, &sizes.pretraining(b))?;
-            (fine_tune_start(&model, &teaching, &tune)?, Some(log))
-        }
-        None => (fresh_model(&teaching, &tune)?, None),
-    };
+    let (start, babbling_log) = start_model(ctx, request, &teaching)?;
     let (ckpt, snap) = (work.join("checkpoint"), work.join("snapshot"));
     let resume = if ckpt.join("checks.json").exists() {
         Resume { model: TrainedModel::load(&ckpt)?, checks: read_json(&ckpt.join("checks.json"))? }
@@ -867,6 +860,53 @@ fn fine_tune_fresh_or_resumed(ctx: &Context<'_>, request: &FineTuning<'_>, work:
     })?;
     let snapshot = if snap.is_dir() { Some(TrainedModel::load(&snap)?) } else { None };
     Ok(FineTuned { outcome, model, babbling: babbling_log, snapshot })
+}
+
+/// The model the fine-tuning of `request` starts from, with the pre-training's log: the
+/// (cached) pre-trained body model with fresh initial states for `teaching`
+/// ([`fine_tune_start`]), or fresh weights for direct learning (log `None`).
+pub(crate) fn start_model(
+    ctx: &Context<'_>,
+    request: &FineTuning<'_>,
+    teaching: &SequenceSet,
+) -> Result<(TrainedModel, Option<TrainingLog>)> {
+    let tune = request.sizes.tuning(request.seed);
+    match request.babbling {
+        Some(b) => {
+            let (model, log) = pretrained(ctx, b, &request.sizes.pretraining(b))?;
+            Ok((fine_tune_start(&model, teaching, &tune)?, Some(log)))
+        }
+        None => Ok((fresh_model(teaching, &tune)?, None)),
+    }
+}
+
+/// How fine-tuning changed the start model's weights ([`start_model`] to `tuned`): the
+/// relative change `‖Δw‖ / ‖w‖` and the share of `Σ|Δw|` carried by the largest 1 % of the
+/// weights (claim 2.6-h, "excessive changes only in a small number of weights", §2.3.4.1).
+pub(crate) fn weight_change(
+    ctx: &Context<'_>,
+    request: &FineTuning<'_>,
+    tuned: &TrainedModel,
+) -> Result<WeightChange> {
+    let task = request.sizes.task(request.kind);
+    let teaching = teaching_signal(ctx, request.kind, &task, &request.sizes.demo())?;
+    let (start, _) = start_model(ctx, request, &teaching)?;
+    Ok(WeightChange {
+        relative: relative_weight_change(&tuned.params, &start.params),
+        top1_share: weight_change_concentration(&tuned.params, &start.params, TOP_WEIGHT_FRACTION),
+    })
+}
+
+/// The fraction of the weights whose share of the change [`weight_change`] reports (choice).
+pub(crate) const TOP_WEIGHT_FRACTION: f64 = 0.01;
+
+/// A fine-tuning's weight change ([`weight_change`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub(crate) struct WeightChange {
+    /// `‖Δw‖ / ‖w‖` over weights and biases.
+    pub relative: f64,
+    /// The share of `Σ|Δw|` the largest 1 % of the changes carry.
+    pub top1_share: f64,
 }
 
 /// Fine-tunes `model` (after `done` iterations) on `teaching` to `until` iterations, without

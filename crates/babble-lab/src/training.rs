@@ -491,10 +491,92 @@ fn check_checkpoint_inputs(ckpt: &Path, inputs: &str) -> Result<()> {
     }))
 }
 
+/// The changes `a − b` of the weights and biases of two parameter sets of one architecture
+/// (initial states left out: fine-tuning draws new ones; entries that are 0 in both, the masked
+/// blocks of `W_rec`, left out too).
+fn weight_changes<'a>(a: &'a MtrnnParams, b: &'a MtrnnParams) -> impl Iterator<Item = (f64, f64)> + 'a {
+    a.tensors()
+        .into_iter()
+        .zip(b.tensors())
+        .filter(|((name, _), _)| *name != "init")
+        .flat_map(|((_, x), (_, y))| x.iter().zip(y.iter()))
+        .filter(|(p, q)| **p != 0.0 || **q != 0.0)
+        .map(|(p, q)| (p - q, *q))
+}
+
+/// `‖a − b‖ / ‖b‖` over the weights and biases of two parameter sets (initial states excluded).
+pub(crate) fn relative_weight_change(a: &MtrnnParams, b: &MtrnnParams) -> f64 {
+    let (diff, norm) =
+        weight_changes(a, b).fold((0.0, 0.0), |(d, n), (delta, q)| (d + delta * delta, n + q * q));
+    (diff / norm.max(f64::MIN_POSITIVE)).sqrt()
+}
+
+/// The share of the total absolute change `Σ|a − b|` that the largest `fraction` of the
+/// weights' and biases' changes carry (at least one weight; initial states and masked zeros
+/// left out, as [`relative_weight_change`]): 1 when a single weight moved, `fraction` when all
+/// moved alike. NaN when nothing moved. The measure of §2.3.4.1's "excessive changes only in a
+/// small number of weights" (choice: the thesis gives no measure; `fraction` 0.01 in Figure
+/// 2.6's cells).
+pub(crate) fn weight_change_concentration(a: &MtrnnParams, b: &MtrnnParams, fraction: f64) -> f64 {
+    let mut changes: Vec<f64> = weight_changes(a, b).map(|(delta, _)| delta.abs()).collect();
+    let total: f64 = changes.iter().sum();
+    if changes.is_empty() || total == 0.0 {
+        return f64::NAN;
+    }
+    changes.sort_by(|x, y| y.total_cmp(x));
+    let top = ((fraction * changes.len() as f64).ceil() as usize).clamp(1, changes.len());
+    changes[..top].iter().sum::<f64>() / total
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::dataset::{Channel, Sequence};
+
+    fn ch2_params(seed: u64) -> MtrnnParams {
+        let model = mtrnn::MtrnnSpec::preset("ch2-smtrnn").unwrap().with_io(11).validate().unwrap();
+        MtrnnParams::random(&model, 2, &mtrnn::InitConfig { seed, ..mtrnn::InitConfig::default() })
+    }
+
+    #[test]
+    fn relative_weight_change_leaves_out_the_initial_states() {
+        let a = ch2_params(0);
+        let mut b = a.clone();
+        b.init.as_mut_slice().iter_mut().for_each(|v| *v += 1.0);
+        assert_eq!(relative_weight_change(&b, &a), 0.0);
+        b.b_out.iter_mut().for_each(|v| *v = 0.0);
+        let out_sq: f64 = a.b_out.iter().map(|v| v * v).sum();
+        let all_sq: f64 =
+            a.tensors().iter().filter(|(n, _)| *n != "init").flat_map(|(_, t)| t.iter()).map(|v| v * v).sum();
+        assert!((relative_weight_change(&b, &a) - (out_sq / all_sq).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn weight_change_concentration_is_one_for_a_single_moved_weight_and_the_fraction_for_a_uniform_move() {
+        let a = ch2_params(1);
+        let live = weight_changes(&a, &a).count();
+        let masked = a.w_rec.as_slice().iter().filter(|v| **v == 0.0).count();
+        assert!(masked > 0, "the ch2 S-MTRNN has masked blocks");
+        // Initial states and masked zeros are not weights that moved.
+        let mut b = a.clone();
+        b.init.as_mut_slice().iter_mut().for_each(|v| *v += 1.0);
+        assert!(weight_change_concentration(&b, &a, 0.01).is_nan());
+        // One weight moved: it carries everything.
+        b.b_rec[3] += 0.5;
+        assert_eq!(weight_change_concentration(&b, &a, 0.01), 1.0);
+        // Every live weight moved by the same amount: the top 1 % carry their own share.
+        let mut c = a.clone();
+        for (_, t) in c.tensors_mut().into_iter().filter(|(n, _)| *n != "init") {
+            t.iter_mut().filter(|v| **v != 0.0).for_each(|v| *v += 0.25);
+        }
+        let top = (0.01 * live as f64).ceil();
+        assert!((weight_change_concentration(&c, &a, 0.01) - top / live as f64).abs() < 1e-12);
+        // Half the change in one weight, the rest spread: between the two.
+        let mut d = c.clone();
+        d.b_out[0] += 0.25 * (live as f64 - 1.0);
+        let share = weight_change_concentration(&d, &a, 0.01);
+        assert!(share > 0.5 && share < 0.52, "{share}");
+    }
 
     fn sine_set() -> SequenceSet {
         let channels = (0..24).map(|i| Channel { name: format!("c{i}"), min: -1.0, max: 1.0 }).collect();

@@ -51,7 +51,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use babble_nn::mtrnn::{Batch, InferenceConfig, MtrnnParams, TrainConfig, Trainable, Trainer};
+use babble_nn::mtrnn::{Batch, InferenceConfig, TrainConfig, Trainable, Trainer};
 use babble_nn::optim::OptimiserConfig;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
@@ -81,7 +81,8 @@ use crate::stats::{
     Observation, RateComparison, compare_censored, compare_rates, kaplan_meier, mean, median, std_dev,
 };
 use crate::training::{
-    Flow, Schedule, TrainedModel, TrainingConfig, fine_tune_start, run_loop, scored_values,
+    Flow, Schedule, TrainedModel, TrainingConfig, fine_tune_start, relative_weight_change, run_loop,
+    scored_values,
 };
 
 /// A condition of Figure 2.12.
@@ -1020,19 +1021,6 @@ pub(crate) fn first_success<S: Clone>(
     Ok(Search { success: None, coarse: None })
 }
 
-/// `‖a − b‖ / ‖b‖` over the weights and biases of two parameter sets (initial states excluded).
-pub(crate) fn relative_weight_change(a: &MtrnnParams, b: &MtrnnParams) -> f64 {
-    let (mut diff, mut norm) = (0.0, 0.0);
-    for ((name, x), (_, y)) in a.tensors().iter().zip(b.tensors().iter()) {
-        if *name == "init" {
-            continue;
-        }
-        diff += x.iter().zip(y.iter()).map(|(p, q)| (p - q) * (p - q)).sum::<f64>();
-        norm += y.iter().map(|q| q * q).sum::<f64>();
-    }
-    (diff / norm.max(f64::MIN_POSITIVE)).sqrt()
-}
-
 /// Closed-loop joint-angle MSE (scaled) of `model` regenerating `teaching` from `Cs(0)` of 0.
 fn joint_mse(model: &TrainedModel, teaching: &SequenceSet) -> Result<f64> {
     let scaled = teaching.scaled();
@@ -1834,21 +1822,6 @@ mod tests {
         )
         .unwrap_err();
         assert!(err.to_string().contains("did not reproduce"), "{err}");
-    }
-
-    #[test]
-    fn relative_weight_change_leaves_out_the_initial_states() {
-        let model =
-            babble_nn::mtrnn::MtrnnSpec::preset("ch2-smtrnn").unwrap().with_io(11).validate().unwrap();
-        let a = MtrnnParams::random(&model, 2, &babble_nn::mtrnn::InitConfig::default());
-        let mut b = a.clone();
-        b.init.as_mut_slice().iter_mut().for_each(|v| *v += 1.0);
-        assert_eq!(relative_weight_change(&b, &a), 0.0);
-        b.b_out.iter_mut().for_each(|v| *v = 0.0);
-        let out_sq: f64 = a.b_out.iter().map(|v| v * v).sum();
-        let all_sq: f64 =
-            a.tensors().iter().filter(|(n, _)| *n != "init").flat_map(|(_, t)| t.iter()).map(|v| v * v).sum();
-        assert!((relative_weight_change(&b, &a) - (out_sq / all_sq).sqrt()).abs() < 1e-12);
     }
 
     fn cell(condition: Condition, seed: u64, success: bool, iterations: usize) -> CellResult {

@@ -35,8 +35,10 @@ use crate::reproduce::{
     Cell, CellCost, Claim, Context, Evidence, Experiment, QUALITATIVE_ALPHA, Reduced, Settings, Verdict,
     p_text, typed_results, verdict, weakest,
 };
-use crate::stats::{Observation, compare_censored, compare_rates, kaplan_meier, mean, std_dev};
-use crate::taskbody::{Condition, FineTuning, PretrainBudget, Sizes, TaskKind, fine_tuned};
+use crate::stats::{
+    Observation, compare_censored, compare_rates, kaplan_meier, mann_whitney_u, mean, median, std_dev,
+};
+use crate::taskbody::{Condition, FineTuning, PretrainBudget, Sizes, TaskKind, fine_tuned, weight_change};
 
 /// Figure 2.6: iterations to a successful crank turn after each kind of babbling.
 #[derive(Debug, Clone, Copy, Default)]
@@ -116,6 +118,7 @@ impl Experiment for Fig2_6 {
             seed,
         };
         let done = fine_tuned(ctx, &request)?;
+        let change = weight_change(ctx, &request, &done.model)?;
         let (outcome, babbling_log) = (done.outcome, done.babbling);
         let mut result = json!({
             "condition": condition.name(),
@@ -127,6 +130,8 @@ impl Experiment for Fig2_6 {
             "taught_count": outcome.taught_count,
             "joint_model": sizes.joint_model.name(),
             "checks": outcome.checks,
+            "weight_change_relative": change.relative,
+            "weight_change_top1_share": change.top1_share,
         });
         if kind != TaskKind::Crank {
             result["task"] = json!(kind.name());
@@ -189,6 +194,10 @@ pub(crate) struct CellResult {
     pub babbling_iterations: usize,
     /// Pre-training's last MSE (`null` for direct learning).
     pub babbling_mse: Option<f64>,
+    /// The share of the fine-tuning's `Σ|Δw|` carried by its largest 1 % of weight changes
+    /// ([`crate::taskbody::weight_change`], claim 2.6-h); absent in cells made before it.
+    #[serde(default)]
+    pub weight_change_top1_share: Option<f64>,
 }
 
 impl CellResult {
@@ -336,6 +345,7 @@ fn claims(kind: TaskKind, sizes: &Sizes, results: &[&CellResult], quick: bool) -
         trade_off_claim(kind, results),
         active_only_claim(kind, results),
         total_iterations_claim(kind, results),
+        overfitting_claim(kind, results),
     ]
 }
 
@@ -493,6 +503,47 @@ fn active_only_claim(kind: TaskKind, results: &[&CellResult]) -> Claim {
         format!("success active150 {:.0} % vs ap150 {:.0} %", 100.0 * rates.rates.1, 100.0 * rates.rates.0),
         &evidence,
         "active150 succeeds less often than ap150",
+    )
+}
+
+/// Failed task learning after babbling with many motions shows "excessive changes only in a
+/// small number of weights" (§2.3.4.1, offered as a sign of overfitting in pre-training; no
+/// measure and no size given). Measure (choice): the share of the fine-tuning's `Σ|Δw|` carried
+/// by its largest 1 % of weight changes (`weight_change_top1_share`); the failed cells of the two
+/// 150-motion conditions (active150, ap150) against the successful cells after any babbling,
+/// Mann–Whitney (two-sided p, the failed cells' share larger), p < 0.05. Cells made before the
+/// field are left out (too few: inconclusive).
+fn overfitting_claim(kind: TaskKind, results: &[&CellResult]) -> Claim {
+    let share = |r: &&CellResult| r.weight_change_top1_share.filter(|v| v.is_finite());
+    let many = |c: Condition| matches!(c, Condition::Active150 | Condition::Ap150);
+    let failed: Vec<f64> =
+        results.iter().filter(|r| many(r.condition) && !r.success).filter_map(share).collect();
+    let succeeded: Vec<f64> =
+        results.iter().filter(|r| r.condition != Condition::None && r.success).filter_map(share).collect();
+    let p = mann_whitney_u(&failed, &succeeded).map_or(f64::NAN, |m| m.p);
+    let effect = if failed.is_empty() || succeeded.is_empty() {
+        f64::NAN
+    } else {
+        median(&failed) - median(&succeeded)
+    };
+    let med = |v: &[f64]| if v.is_empty() { "-".to_string() } else { format!("{:.3}", median(v)) };
+    let evidence =
+        Evidence::new(effect, 0.0, "Mann-Whitney", p, QUALITATIVE_ALPHA, failed.len().min(succeeded.len()));
+    Claim::scored(
+        format!("{}: failed fine-tuning after 150 babbling motions changes only a few weights excessively", kind.name()),
+        "\"excessive changes only in a small number of weights\" when task learning fails after babbling with \
+         many motions (§2.3.4.1); no measure given"
+            .into(),
+        format!(
+            "share of Σ|Δw| in the largest 1 % of weight changes, median: failed active150/ap150 {} ({} cells), \
+             successful babbled {} ({} cells)",
+            med(&failed),
+            failed.len(),
+            med(&succeeded),
+            succeeded.len()
+        ),
+        &evidence,
+        "the failed 150-motion cells' top-1 % share is larger than the successful babbled cells' (Mann-Whitney)",
     )
 }
 
@@ -687,5 +738,66 @@ mod tests {
         assert_eq!(scored(&cuts, active), Verdict::Reproduced);
         let same = [seeds("none", 5, 100_000.0), seeds("active150", 5, 100_000.0)].concat();
         assert_eq!(scored(&same, active), Verdict::NotReproduced);
+    }
+
+    /// `condition`'s cell `seed`, succeeding or not, with `share` of its weight change in the
+    /// largest 1 % of weights (`None`: a cell made before the field).
+    fn shared(condition: &str, seed: u64, success: bool, share: Option<f64>) -> (Cell, Value) {
+        let (c, mut r) = cell(condition, seed, success, if success { 50_000.0 } else { 160_000.0 });
+        if let Some(v) = share {
+            r["weight_change_top1_share"] = json!(v);
+        }
+        (c, r)
+    }
+
+    #[test]
+    fn overfitting_needs_the_failed_150_motion_cells_to_concentrate_their_weight_change() {
+        let over = |r: &[&CellResult]| overfitting_claim(TaskKind::Crank, r);
+        // Failed active150 / ap150 cells carry 30-39 % of Σ|Δw| in their top 1 %, successful
+        // babbled cells 10-19 %: Mann-Whitney p = 0.0027 (5 vs 10, no overlap; normal
+        // approximation with continuity correction, z = 24.5 / sqrt(66.7)).
+        let mut clear = Vec::new();
+        for s in 0..5 {
+            clear.push(shared(
+                if s < 3 { "ap150" } else { "active150" },
+                s,
+                false,
+                Some(0.30 + 0.02 * s as f64),
+            ));
+            clear.push(shared("ap1", s, true, Some(0.10 + 0.02 * s as f64)));
+            clear.push(shared("ap2", s, true, Some(0.11 + 0.02 * s as f64)));
+            clear.push(shared("none", s, false, Some(0.9)));
+        }
+        assert_eq!(scored(&clear, over), Verdict::Reproduced);
+        // Direct learning's cells are not in either group: its shares cannot decide.
+        let c = overfitting_claim(TaskKind::Crank, &typed(&clear).iter().collect::<Vec<_>>());
+        assert!(c.ours.contains("(5 cells)") && c.ours.contains("(10 cells)"), "{}", c.ours);
+        // Three failed cells just above three successful ones: the thesis's direction, p = 0.081
+        // (z = 4 / sqrt(5.25)).
+        let weak = [
+            shared("ap150", 0, false, Some(0.40)),
+            shared("ap150", 1, false, Some(0.41)),
+            shared("active150", 2, false, Some(0.42)),
+            shared("ap1", 0, true, Some(0.20)),
+            shared("ap1", 1, true, Some(0.21)),
+            shared("ap2", 0, true, Some(0.22)),
+        ];
+        assert_eq!(scored(&weak, over), Verdict::Partly);
+        // The failed cells spread their change more widely than the successful ones.
+        let other_way: Vec<_> = clear
+            .iter()
+            .map(|(c, r)| {
+                let mut r = r.clone();
+                if let Some(v) = r["weight_change_top1_share"].as_f64() {
+                    r["weight_change_top1_share"] = json!(1.0 - v);
+                }
+                (c.clone(), r)
+            })
+            .collect();
+        assert_eq!(scored(&other_way, over), Verdict::NotReproduced);
+        // Cells made before the field: nothing to score.
+        let old: Vec<_> =
+            (0..5).flat_map(|s| [shared("ap150", s, false, None), shared("ap1", s, true, None)]).collect();
+        assert_eq!(scored(&old, over), Verdict::Inconclusive);
     }
 }
