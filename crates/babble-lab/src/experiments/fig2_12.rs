@@ -221,13 +221,19 @@ impl Default for Setup {
     ///   door none / random / exploratory succeed at 6770 / 2150 / 5960 by 10,000, no crank
     ///   run does (the babbled networks turn the crank 29 and 163 times, too fast); at 3e-6 /
     ///   0.5 the babbled door/random weights blow up (> 100x), at 1e-5 the babbled crank runs
-    ///   diverge or blow up too.
+    ///   diverge or blow up too;
+    /// * its gradient clipping, the same probe at 1e-6 / 0.5 over the five conditions and both
+    ///   tasks to the 30,000 cap with global-norm clips none, 1e5, 1e4, 1e3
+    ///   (`finetune_probe_clip.txt`, same rule): a clip of **1e5**, 8 of 10 first successes and
+    ///   no divergence; unclipped also 8 but door/uniform's weights blow up (relative change
+    ///   1.9e17), 1e4 4 of 10, 1e3 3 of 10 (the tighter clips bind all the time: lower NLL, but
+    ///   the crank's generated motion stops at 0.2-0.7 turns).
     fn default() -> Self {
         Self {
             planar: PlanarConfig::default(),
             babbling_optimiser: momentum(3e-6, 0.9),
             second_babbling_optimiser: momentum(3e-6, 0.5),
-            fine_tune_optimiser: momentum(1e-6, 0.5),
+            fine_tune_optimiser: OptimiserConfig { clip_norm: Some(1e5), ..momentum(1e-6, 0.5) },
             teacher_ratio: 0.5,
             babbling_data: BabblingData::Fixed { seed: 0 },
             exploration: ExplorationConfig::default(),
@@ -2016,6 +2022,18 @@ mod tests {
         .unwrap();
         let runs: Vec<ProbeRun> = text.lines().filter_map(parse_probe_line).collect();
         assert_eq!(runs.len(), 19);
+        let rate = Setup { fine_tune_optimiser: momentum(1e-6, 0.5), ..Setup::default() }.fine_tune_optimiser;
+        assert_eq!(Some(rate), choose_fine_tuning(&runs), "the rate and momentum");
+        // Its clipping: the five conditions, both tasks, at that rate and momentum, clips none,
+        // 1e5, 1e4, 1e3 to the 30,000 cap.
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../docs/runs/fig2.12-explore-v2/finetune_probe_clip.txt"
+        ))
+        .unwrap();
+        let runs: Vec<ProbeRun> = text.lines().filter_map(parse_probe_line).collect();
+        assert_eq!(runs.len(), 40);
+        assert_eq!(runs.iter().filter(|r| r.diverged()).count(), 1, "unclipped door/uniform");
         assert_eq!(Some(Setup::default().fine_tune_optimiser), choose_fine_tuning(&runs));
     }
 
