@@ -306,15 +306,22 @@ impl<'a> Pipeline<'a> {
     /// trained tool, the test pairs ([`Ch3Config::test_pairs`]) of another (all 128 motions at
     /// full size), every `image_stride`-th image.
     pub fn tool_images(&self, tool: ToolKind) -> Result<Matrix> {
-        let d = if is_trained(tool) {
-            self.training_tool(tool)?
-        } else {
-            self.tool_data(tool, &self.config.test_pairs())?
-        };
+        let d = self.tool_images_data(tool)?;
         let stride = self.config.autoencoder.image_stride.max(1);
         let data: Vec<f64> = d.images.chunks(d.pixels).step_by(stride).flatten().copied().collect();
         Matrix::from_vec(data.len() / d.pixels.max(1), d.pixels, data)
             .ok_or_else(|| Error::data("ch3 images", "ragged images"))
+    }
+
+    /// The recordings [`Pipeline::tool_images`] takes `tool`'s images from: every motion of a
+    /// trained tool, the test pairs of another. Image `i` of `tool_images` is sample
+    /// `i * image_stride` of these, motion-major.
+    pub fn tool_images_data(&self, tool: ToolKind) -> Result<ToolData> {
+        if is_trained(tool) {
+            self.training_tool(tool)
+        } else {
+            self.tool_data(tool, &self.config.test_pairs())
+        }
     }
 
     /// The teaching sequences of the trained tools.
