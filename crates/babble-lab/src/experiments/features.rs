@@ -32,7 +32,6 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use babble_nn::autoencoder::Autoencoder;
 use babble_nn::matrix::Matrix;
 use babble_nn::som::{Som, SomParams};
 use babble_table::picture::Picture;
@@ -589,15 +588,23 @@ fn split<T: Clone>(values: &[T], labels: &BTreeMap<String, ImageLabels>) -> BTre
     out
 }
 
-/// The autoencoder k-NN's cross-validated predictions ([`neighbours`], [`vote`]) on the
-/// features of every tool's images: hand vs tool (true: the bare hand), and the key pose.
+/// A k-NN's cross-validated answers on every tool's images, by tool.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub(crate) struct KnnAnswers {
+    /// Hand vs tool (true: the bare hand).
+    pub hand: PerTool<bool>,
+    /// The key-pose class.
+    pub key_pose: PerTool<usize>,
+}
+
+/// The cross-validated k-NN's answers ([`neighbours`], [`vote`]) on the `features_of` every
+/// tool's images (the autoencoder's, or a SOM's eq. 3.5 features).
 fn knn_predictions(
     p: &Pipeline<'_>,
-    net: &Autoencoder,
+    features_of: impl Fn(&Matrix) -> Result<Matrix>,
     labels: &BTreeMap<String, ImageLabels>,
-) -> Result<(PerTool<bool>, PerTool<usize>)> {
-    let per_tool =
-        TOOLS.iter().map(|&t| Ok(net.features(&p.tool_images(t)?)?)).collect::<Result<Vec<_>>>()?;
+) -> Result<KnnAnswers> {
+    let per_tool = TOOLS.iter().map(|&t| features_of(&p.tool_images(t)?)).collect::<Result<Vec<_>>>()?;
     let features = stack(&per_tool)?;
     let s = samples(labels, &TOOLS);
     if s.hand.len() != features.rows() {
@@ -605,7 +612,7 @@ fn knn_predictions(
     }
     let nb = neighbours(&features, &folds(&s.group));
     let hand: Vec<bool> = vote(&nb, &s.hand).into_iter().map(|l| l == 1).collect();
-    Ok((split(&hand, labels), split(&vote(&nb, &s.key_pose), labels)))
+    Ok(KnnAnswers { hand: split(&hand, labels), key_pose: split(&vote(&nb, &s.key_pose), labels) })
 }
 
 /// The rows of `parts`, one under the other.
@@ -621,11 +628,8 @@ fn stack(parts: &[Matrix]) -> Result<Matrix> {
 pub(crate) struct AeImages {
     /// What each tool's images show, by tool name.
     pub labels: BTreeMap<String, ImageLabels>,
-    /// The cross-validated k-NN's hand-vs-tool answer on the autoencoder's features (true: the
-    /// bare hand), by tool.
-    pub knn_hand: BTreeMap<String, Vec<bool>>,
-    /// Its key-pose answer, by tool.
-    pub knn_key_pose: BTreeMap<String, Vec<usize>>,
+    /// The cross-validated k-NN's answers on the autoencoder's features.
+    pub knn: KnnAnswers,
     /// The object-position errors of the autoencoder's reconstructions.
     pub object: ObjectErrors,
     /// Those of the mean image (the baseline that knows no scene).
@@ -672,29 +676,44 @@ struct Task {
     som: Vec<bool>,
     /// The autoencoder k-NN's hits.
     ae: Vec<bool>,
+    /// The same k-NN's hits on the SOM's features, when the cell has them (printed only).
+    som_knn: Option<Vec<bool>>,
+}
+
+/// Per image, whether `knn`'s answers are right: hand vs tool and key pose; `None` if they do
+/// not pair with `s`.
+fn knn_hits(knn: &KnnAnswers, s: &Samples) -> Option<[Vec<bool>; 2]> {
+    let hand: Vec<usize> = concat(&knn.hand, &TOOLS).into_iter().map(usize::from).collect();
+    let key = concat(&knn.key_pose, &TOOLS);
+    (hand.len() == s.hand.len() && key.len() == s.key_pose.len())
+        .then(|| [hits(&hand, &s.hand), hits(&key, &s.key_pose)])
 }
 
 /// The two tasks of som-a/b from Figure 3.13's per-image data and a SOM's best-matching units
-/// (both by tool); none when the images do not pair.
-fn som_tasks(ae: &AeImages, units: &BTreeMap<String, Vec<usize>>) -> Vec<Task> {
+/// (both by tool), with the k-NN on the SOM's features `som_knn` when given; none when the
+/// images do not pair.
+fn som_tasks(ae: &AeImages, units: &BTreeMap<String, Vec<usize>>, som_knn: Option<&KnnAnswers>) -> Vec<Task> {
     let s = samples(&ae.labels, &TOOLS);
     let units = concat(units, &TOOLS);
-    let knn_hand: Vec<usize> = concat(&ae.knn_hand, &TOOLS).into_iter().map(usize::from).collect();
-    let knn_key = concat(&ae.knn_key_pose, &TOOLS);
-    if [units.len(), knn_hand.len(), knn_key.len()].iter().any(|&n| n != s.hand.len()) {
+    let Some([ae_hand, ae_key]) = knn_hits(&ae.knn, &s) else { return Vec::new() };
+    if units.len() != s.hand.len() {
         return Vec::new();
     }
+    let [som_knn_hand, som_knn_key] =
+        som_knn.and_then(|k| knn_hits(k, &s)).map_or([None, None], |h| h.map(Some));
     let f = folds(&s.group);
     vec![
         Task {
             name: "hand vs tool",
             som: hits(&unit_majority(&units, &s.hand, &f), &s.hand),
-            ae: hits(&knn_hand, &s.hand),
+            ae: ae_hand,
+            som_knn: som_knn_hand,
         },
         Task {
             name: "key pose",
             som: hits(&unit_majority(&units, &s.key_pose, &f), &s.key_pose),
-            ae: hits(&knn_key, &s.key_pose),
+            ae: ae_key,
+            som_knn: som_knn_key,
         },
     ]
 }
@@ -718,7 +737,7 @@ fn som_pattern_claim(claim: &str, thesis: &str, side: usize, tasks: &[Task], sco
          SOM's by the majority label of each unit, the autoencoder's by a {KNN_K}-NN on its 15 features (babble's \
          choices); the weaker deciding",
         scored.join(" and "),
-        task_evidence(&Task { name: "", som: vec![], ae: vec![] })
+        task_evidence(&Task { name: "", som: vec![], ae: vec![], som_knn: None })
             .rule("the k-NN's accuracy exceeds the SOM's (the effect: the difference)")
     );
     if evidence.len() < scored.len() {
@@ -736,8 +755,11 @@ fn som_pattern_claim(claim: &str, thesis: &str, side: usize, tasks: &[Task], sco
         .iter()
         .map(|t| {
             let note = if scored.contains(&t.name) { "" } else { " (not scored)" };
+            let same = t.som_knn.as_ref().map_or(String::new(), |h| {
+                format!(" (the k-NN on the SOM's eq. 3.5 features, not scored: {:.1} %)", 100.0 * accuracy(h))
+            });
             format!(
-                "{}{note}: SOM {side}x{side} {:.1} %, autoencoder k-NN {:.1} %",
+                "{}{note}: SOM {side}x{side} {:.1} %, autoencoder k-NN {:.1} %{same}",
                 t.name,
                 100.0 * accuracy(&t.som),
                 100.0 * accuracy(&t.ae)
@@ -944,6 +966,11 @@ pub(crate) struct SomResult {
     /// made before.
     #[serde(default)]
     pub object: Option<ObjectErrors>,
+    /// The same k-NN as the autoencoder's, on the map's eq. 3.5 features: what the map's
+    /// features hold with the autoencoder's classifier (context of som-a/b, not scored);
+    /// `None` in cells made before audit M15.
+    #[serde(default)]
+    pub knn: Option<KnnAnswers>,
 }
 
 /// The images a SOM trains on.
@@ -1012,8 +1039,8 @@ impl Experiment for Fig3_13 {
         let (mse, object) = per_tool_scores(&p, &labels, |x| Ok(net.reconstruct(x)?))?;
         let (mean_image_baseline, mean_image_object) = mean_image_baseline(&p, &labels)?;
         let (_, original_object) = per_tool_scores(&p, &labels, |x| Ok(x.clone()))?;
-        let (knn_hand, knn_key_pose) = knn_predictions(&p, &net, &labels)?;
-        let images = AeImages { labels, knn_hand, knn_key_pose, object, mean_image_object, original_object };
+        let knn = knn_predictions(&p, |x| Ok(net.features(x)?), &labels)?;
+        let images = AeImages { labels, knn, object, mean_image_object, original_object };
         let result =
             AutoencoderResult { mse, training_seconds: seconds, mean_image_baseline, images: Some(images) };
         to_result(cell, &result)
@@ -1088,7 +1115,9 @@ impl Experiment for SomBaseline {
         };
         let p = pipeline(ctx);
         let som = Som::train(&trained_on.images(&p)?, &som_params(ctx.settings, side))?;
-        let (mse, object) = per_tool_scores(&p, &all_labels(&p)?, |x| Ok(som.reconstruct(x)?))?;
+        let labels = all_labels(&p)?;
+        let (mse, object) = per_tool_scores(&p, &labels, |x| Ok(som.reconstruct(x)?))?;
+        let knn = knn_predictions(&p, |x| Ok(som.features(x)?), &labels)?;
         let units = TOOLS
             .iter()
             .map(|&t| {
@@ -1098,8 +1127,8 @@ impl Experiment for SomBaseline {
             })
             .collect::<Result<BTreeMap<String, Vec<usize>>>>()?;
         let reference_vectors = som.reference_vectors().as_slice().to_vec();
-        let r =
-            SomResult { mse, side, reference_vectors, trained_on, units: Some(units), object: Some(object) };
+        let (units, object, knn) = (Some(units), Some(object), Some(knn));
+        let r = SomResult { mse, side, reference_vectors, trained_on, units, object, knn };
         to_result(cell, &r)
     }
     fn reduce(&self, _: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Reduced> {
@@ -1126,8 +1155,8 @@ fn som_claims(ae: &AutoencoderResult, typed: &[(&Cell, SomResult)]) -> Vec<Claim
     let maps: Vec<&SomResult> =
         typed.iter().map(|(_, r)| r).filter(|r| r.trained_on == SomImages::TrainedTools).collect();
     let by_side = |side: usize| maps.iter().find(|r| r.side == side).copied();
-    let tasks = |side: usize| match (ae.images.as_ref(), by_side(side).and_then(|r| r.units.as_ref())) {
-        (Some(i), Some(u)) => som_tasks(i, u),
+    let tasks = |side: usize| match (ae.images.as_ref(), by_side(side)) {
+        (Some(i), Some(r)) => r.units.as_ref().map_or_else(Vec::new, |u| som_tasks(i, u, r.knn.as_ref())),
         _ => Vec::new(),
     };
     let hand_t = typed.iter().find(|(c, _)| c.id == HAND_T_CELL).and_then(|(_, r)| r.units.as_ref());
@@ -1494,7 +1523,7 @@ mod tests {
 
     fn task(name: &'static str, b: usize, c: usize) -> Task {
         let (ae, som) = paired_hits(b, c, 20, 5);
-        Task { name, som, ae }
+        Task { name, som, ae, som_knn: None }
     }
 
     #[test]
@@ -1529,6 +1558,52 @@ mod tests {
         let r = row(&[], &both);
         assert_eq!(r.verdict, Verdict::Inconclusive);
         assert_eq!(r.ours, NO_IMAGES);
+    }
+
+    #[test]
+    fn the_tasks_pair_the_soms_units_with_the_autoencoders_answers_image_by_image() {
+        // Every tool: 10 images, 2 a motion, key poses 0-4 twice. The SOM's unit is the key
+        // pose, so its units hold the key pose but mix the hand with the tools.
+        let of = |_| ImageLabels {
+            motion: (0..10).map(|i| i / 2).collect(),
+            key_pose: (0..10).map(|i| i % 5).collect(),
+            object: Vec::new(),
+        };
+        let labels: BTreeMap<String, ImageLabels> = TOOLS.map(|t| (t.name().to_string(), of(t))).into();
+        let per_tool = |f: &dyn Fn(ToolKind, &ImageLabels) -> Vec<usize>| -> PerTool<usize> {
+            TOOLS.map(|t| (t.name().to_string(), f(t, &labels[t.name()]))).into()
+        };
+        let knn = KnnAnswers {
+            hand: TOOLS.map(|t| (t.name().to_string(), vec![t == ToolKind::Hand; 10])).into(),
+            key_pose: per_tool(&|_, l| l.key_pose.clone()),
+        };
+        let images = AeImages {
+            labels: labels.clone(),
+            knn: knn.clone(),
+            object: ObjectErrors::default(),
+            mean_image_object: ObjectErrors::default(),
+            original_object: ObjectErrors::default(),
+        };
+        let units = per_tool(&|_, l| l.key_pose.clone());
+        let tasks = som_tasks(&images, &units, Some(&knn));
+        assert_eq!(tasks.iter().map(|t| t.name).collect::<Vec<_>>(), ["hand vs tool", "key pose"]);
+        assert_eq!(
+            (accuracy(&tasks[0].som), accuracy(&tasks[0].ae)),
+            (0.875, 1.0),
+            "the hand's 10 images lost"
+        );
+        assert_eq!(accuracy(&tasks[1].som), 1.0);
+        let r = som_pattern_claim("c", "t", 5, &tasks, &["hand vs tool", "key pose"]);
+        assert!(
+            r.ours.contains("key pose: SOM 5x5 100.0 %, autoencoder k-NN 100.0 % (the k-NN on the SOM's"),
+            "{}",
+            r.ours
+        );
+        // 10 to 0 on hand vs tool (p = 0.002), equal on the key pose: not reproduced.
+        assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
+        // Units for fewer images than the labels: no tasks.
+        let short = per_tool(&|_, l| l.key_pose[..9].to_vec());
+        assert!(som_tasks(&images, &short, None).is_empty());
     }
 
     /// Labels of `hand` and `t` images of the bare hand and T, two images a motion.
@@ -1615,8 +1690,7 @@ mod tests {
     fn ae_images(ae: &[f64], mean: &[f64]) -> AeImages {
         AeImages {
             labels: BTreeMap::new(),
-            knn_hand: BTreeMap::new(),
-            knn_key_pose: BTreeMap::new(),
+            knn: KnnAnswers::default(),
             object: object(ae),
             mean_image_object: object(mean),
             original_object: object(&vec![0.01; ae.len()]),
