@@ -718,27 +718,46 @@ fn som_tasks(ae: &AeImages, units: &BTreeMap<String, Vec<usize>>, som_knn: Optio
     ]
 }
 
-/// The McNemar test of som-a/b: the autoencoder k-NN's hits against the SOM's.
+/// The McNemar test of som-a/b: the autoencoder k-NN's hits against the SOM's units.
 fn task_evidence(t: &Task) -> Evidence {
     mcnemar_evidence(&t.ae, &t.som, "exact McNemar (autoencoder k-NN > SOM units, per image)")
+}
+
+/// The second McNemar test of som-a/b: the autoencoder k-NN's hits against the same k-NN's on
+/// the SOM's eq. 3.5 features, so that the classifier cannot be what decides; `None` when the
+/// cell has no k-NN on the SOM's features.
+fn same_classifier_evidence(t: &Task) -> Option<Evidence> {
+    t.som_knn.as_ref().map(|h| {
+        mcnemar_evidence(
+            &t.ae,
+            h,
+            "exact McNemar (autoencoder k-NN > the same k-NN on the SOM's features, per image)",
+        )
+    })
 }
 
 /// What the SOM rows print when a cell predates the per-image data.
 const NO_IMAGES: &str = "no per-image data: the fig3.13 or SOM cell was made before audit M15; rerun them";
 
-/// som-a / som-b: a `side` x `side` SOM's units tell apart the labels of the tasks named in
-/// `scored` less well than a k-NN on the autoencoder's features. Each scored task must show it
-/// (exact McNemar, p < 0.05); the weaker decides. The other tasks are printed, not scored.
+/// som-a / som-b: a `side` x `side` SOM tells apart the labels of the tasks named in `scored`
+/// less well than the autoencoder: a k-NN on the autoencoder's features beats both the SOM's
+/// units (majority label per unit) and the same k-NN on the SOM's eq. 3.5 features (so that a
+/// k-NN against 25 unit majorities cannot decide it alone). Each scored task must show both
+/// (exact McNemar, p < 0.05); the weakest decides. The other tasks are printed, not scored.
 fn som_pattern_claim(claim: &str, thesis: &str, side: usize, tasks: &[Task], scored: &[&str]) -> Claim {
-    let evidence: Vec<(&Task, Evidence)> =
-        tasks.iter().filter(|t| scored.contains(&t.name)).map(|t| (t, task_evidence(t))).collect();
+    let evidence: Vec<(&Task, Vec<(&str, Evidence)>)> = tasks
+        .iter()
+        .filter(|t| scored.contains(&t.name))
+        .filter_map(|t| Some((t, vec![("units", task_evidence(t)), ("k-NN", same_classifier_evidence(t)?)])))
+        .collect();
     let rule = format!(
-        "for {}, each: {}; classification cross-validated over {FOLDS} folds of whole motions (seed {FOLD_SEED}), the \
-         SOM's by the majority label of each unit, the autoencoder's by a {KNN_K}-NN on its 15 features (babble's \
-         choices); the weaker deciding",
+        "for {}, each, against the SOM's units and against the same k-NN on the SOM's features: {}; classification \
+         cross-validated over {FOLDS} folds of whole motions (seed {FOLD_SEED}), the SOM's units by the majority \
+         label of each unit, the features by a {KNN_K}-NN (the autoencoder's 15, the SOM's eq. 3.5 ones; babble's \
+         choices); the weakest deciding",
         scored.join(" and "),
         task_evidence(&Task { name: "", som: vec![], ae: vec![], som_knn: None })
-            .rule("the k-NN's accuracy exceeds the SOM's (the effect: the difference)")
+            .rule("the autoencoder k-NN's accuracy exceeds the SOM's (the effect: the difference)")
     );
     if evidence.len() < scored.len() {
         return Claim {
@@ -756,7 +775,7 @@ fn som_pattern_claim(claim: &str, thesis: &str, side: usize, tasks: &[Task], sco
         .map(|t| {
             let note = if scored.contains(&t.name) { "" } else { " (not scored)" };
             let same = t.som_knn.as_ref().map_or(String::new(), |h| {
-                format!(" (the k-NN on the SOM's eq. 3.5 features, not scored: {:.1} %)", 100.0 * accuracy(h))
+                format!(", the same k-NN on the SOM's eq. 3.5 features {:.1} %", 100.0 * accuracy(h))
             });
             format!(
                 "{}{note}: SOM {side}x{side} {:.1} %, autoencoder k-NN {:.1} %{same}",
@@ -770,11 +789,13 @@ fn som_pattern_claim(claim: &str, thesis: &str, side: usize, tasks: &[Task], sco
         claim: claim.into(),
         thesis: thesis.into(),
         ours: ours.join("; "),
-        verdict: weakest(evidence.iter().map(|(_, e)| verdict(e))),
+        verdict: weakest(evidence.iter().flat_map(|(_, es)| es.iter().map(|(_, e)| verdict(e)))),
         rule,
         test: evidence
             .iter()
-            .map(|(t, e)| format!("{}: {}", t.name, e.summary()))
+            .flat_map(|(t, es)| {
+                es.iter().map(move |(against, e)| format!("{} vs SOM {against}: {}", t.name, e.summary()))
+            })
             .collect::<Vec<_>>()
             .join("; "),
         cells: None,
@@ -1521,9 +1542,11 @@ mod tests {
         x.into_iter().unzip()
     }
 
+    /// A task where the autoencoder's k-NN alone is right on `b` images and the SOM (its units,
+    /// and the k-NN on its features alike) alone on `c`.
     fn task(name: &'static str, b: usize, c: usize) -> Task {
         let (ae, som) = paired_hits(b, c, 20, 5);
-        Task { name, som, ae, som_knn: None }
+        Task { name, som_knn: Some(som.clone()), som, ae }
     }
 
     #[test]
@@ -1554,10 +1577,21 @@ mod tests {
             "{}",
             r.ours
         );
-        // Cells made before M15 have no tasks.
+        // The SOM's units lose to the autoencoder's k-NN, but the same k-NN on the SOM's features
+        // is as good: the classifier, not the features, made the difference (the rule before
+        // this said reproduced).
+        let mut unfair = task("key pose", 10, 0);
+        unfair.som_knn = Some(unfair.ae.clone());
+        let r = row(&[task("hand vs tool", 10, 0), unfair.clone()], &both);
+        assert_eq!(r.verdict, Verdict::NotReproduced, "{}", r.test);
+        assert!(r.test.contains("key pose vs SOM k-NN"), "{}", r.test);
+        // Cells made before M15 have no tasks; a cell without the k-NN on the SOM's features
+        // cannot be scored either.
         let r = row(&[], &both);
         assert_eq!(r.verdict, Verdict::Inconclusive);
         assert_eq!(r.ours, NO_IMAGES);
+        unfair.som_knn = None;
+        assert_eq!(row(&[task("hand vs tool", 10, 0), unfair], &both).verdict, Verdict::Inconclusive);
     }
 
     #[test]
@@ -1595,7 +1629,8 @@ mod tests {
         assert_eq!(accuracy(&tasks[1].som), 1.0);
         let r = som_pattern_claim("c", "t", 5, &tasks, &["hand vs tool", "key pose"]);
         assert!(
-            r.ours.contains("key pose: SOM 5x5 100.0 %, autoencoder k-NN 100.0 % (the k-NN on the SOM's"),
+            r.ours
+                .contains("key pose: SOM 5x5 100.0 %, autoencoder k-NN 100.0 %, the same k-NN on the SOM's"),
             "{}",
             r.ours
         );
