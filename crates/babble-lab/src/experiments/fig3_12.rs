@@ -169,8 +169,8 @@ fn reduce(ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Re
     write_motions_csv(&dir.join("motions.csv"), &per_tool)?;
     let png = plot(dir, &per_tool)?;
     write_gifs(ctx, &dir.join("episodes"), &per_tool)?;
-    let claims = claims(&per_tool, ctx.settings.quick);
-    Ok(Reduced { claims, figures: vec![relative(dir, &png)], ..Reduced::default() })
+    let (claims, goals) = claims(&per_tool, ctx.settings.quick);
+    Ok(Reduced { claims, goals, figures: vec![relative(dir, &png)], ..Reduced::default() })
 }
 
 /// Episode GIFs written per tool by `fig3.12` (the first tested motions).
@@ -312,9 +312,12 @@ fn weakest_row(texts: (String, String, String), parts: &[Evidence], condition: &
     c
 }
 
-/// The Figure 3.12 claims. Every rate has its baselines beside it, on the same motions: a random
-/// training code, the object left in place, and the targets at least 2d from the start.
-fn claims(per_tool: &[(ToolKind, Vec<MotionResult>)], quick: bool) -> Vec<Claim> {
+/// The Figure 3.12 claims, and babble's own check beside them (the report's "babble's goals":
+/// the inferred motion beats a random code at moving the object toward the target, which the
+/// thesis implies but does not claim). Every rate has its baselines beside it, on the same
+/// motions: a random training code, the object left in place, and the targets at least 2d from
+/// the start.
+fn claims(per_tool: &[(ToolKind, Vec<MotionResult>)], quick: bool) -> (Vec<Claim>, Vec<Claim>) {
     let size = if quick { "quick" } else { "full" };
     let all: Vec<&MotionResult> = per_tool.iter().flat_map(|(_, m)| m.iter()).collect();
     let of = |trained: bool| -> Vec<&MotionResult> {
@@ -408,7 +411,7 @@ fn claims(per_tool: &[(ToolKind, Vec<MotionResult>)], quick: bool) -> Vec<Claim>
         &e,
         "the inferred motions approach moved targets more often than random codes",
     );
-    vec![within_d, within_2d, gap, toward]
+    (vec![within_d, within_2d, gap], vec![toward])
 }
 
 fn write_motions_csv(path: &Path, per_tool: &[(ToolKind, Vec<MotionResult>)]) -> Result<()> {
