@@ -170,7 +170,7 @@ fn reduce(ctx: &Context<'_>, results: &[(Cell, Value)], dir: &Path) -> Result<Re
     let png = plot(dir, &per_tool)?;
     write_gifs(ctx, &dir.join("episodes"), &per_tool)?;
     let (claims, goals) = claims(&per_tool, ctx.settings.quick);
-    Ok(Reduced { claims, goals, figures: vec![relative(dir, &png)], ..Reduced::default() })
+    Ok(Reduced { claims, goals, figures: vec![relative(dir, &png)] })
 }
 
 /// Episode GIFs written per tool by `fig3.12` (the first tested motions).
