@@ -1998,14 +1998,16 @@ mod tests {
         assert_eq!(choose_fine_tuning(&runs[..4]), None);
     }
 
+    /// The runs of a fine-tuning probe table committed under `docs/runs/fig2.12-explore-v2/`.
+    fn committed_probe_runs(name: &str) -> Vec<ProbeRun> {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/runs/fig2.12-explore-v2/");
+        let text = std::fs::read_to_string(format!("{dir}{name}")).unwrap();
+        text.lines().filter_map(parse_probe_line).collect()
+    }
+
     #[test]
     fn the_default_fine_tuning_optimiser_is_what_the_probe_rule_picks_from_the_committed_probe_table() {
-        let text = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../docs/runs/fig2.12-explore-v2/finetune_probe.txt"
-        ))
-        .unwrap();
-        let runs: Vec<ProbeRun> = text.lines().filter_map(parse_probe_line).collect();
+        let runs = committed_probe_runs("finetune_probe.txt");
         // Closed loop: 2 tasks x 3 conditions x 5 rates x 2 momenta.
         assert_eq!(runs.len(), 60);
         assert_eq!(
@@ -2015,23 +2017,13 @@ mod tests {
         );
         assert_eq!(Some(Setup::closed_loop().fine_tune_optimiser), choose_fine_tuning(&runs));
         // Teacher ratio 0.5 (the default): the 19 runs of its table (crank 1e-6..1e-5, door 1e-6, 3e-6).
-        let text = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../docs/runs/fig2.12-explore-v2/finetune_probe_teacher05.txt"
-        ))
-        .unwrap();
-        let runs: Vec<ProbeRun> = text.lines().filter_map(parse_probe_line).collect();
+        let runs = committed_probe_runs("finetune_probe_teacher05.txt");
         assert_eq!(runs.len(), 19);
         let rate = Setup { fine_tune_optimiser: momentum(1e-6, 0.5), ..Setup::default() }.fine_tune_optimiser;
         assert_eq!(Some(rate), choose_fine_tuning(&runs), "the rate and momentum");
         // Its clipping: the five conditions, both tasks, at that rate and momentum, clips none,
         // 1e5, 1e4, 1e3 to the 30,000 cap.
-        let text = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../docs/runs/fig2.12-explore-v2/finetune_probe_clip.txt"
-        ))
-        .unwrap();
-        let runs: Vec<ProbeRun> = text.lines().filter_map(parse_probe_line).collect();
+        let runs = committed_probe_runs("finetune_probe_clip.txt");
         assert_eq!(runs.len(), 40);
         assert_eq!(runs.iter().filter(|r| r.diverged()).count(), 1, "unclipped door/uniform");
         assert_eq!(Some(Setup::default().fine_tune_optimiser), choose_fine_tuning(&runs));
