@@ -27,6 +27,11 @@ fn docs_results_md_verdict_summary_is_what_the_runs_on_record_give() {
     // Every experiment on record says how many of its cells it rests on.
     assert!(!record.experiments.is_empty(), "docs/runs holds at least ch2-passive-rich");
     assert!(record.experiments.iter().all(|e| e.cells_done <= e.cells_total));
+    // A run on record keeps only its cells: every experiment is scored from them, none needs an
+    // artefact of the cache (fig3.13's pictures once did).
+    for e in &record.experiments {
+        assert!(e.error.is_none(), "{} in {} not reduced: {:?}", e.id, e.run, e.error);
+    }
 }
 
 /// A cell record as the runner stores it, for Figure 2.6's crank.

@@ -1072,15 +1072,20 @@ impl Experiment for Fig3_13 {
         write_json(&dir.join("summary.json"), r)?;
         write_tool_table(&dir.join("reconstruction_mse.csv"), &r.mse)?;
         let p = pipeline(ctx);
-        let (net, info) = (p.autoencoder()?, p.autoencoder_training()?);
-        let figure = dir.join("reconstructions.png");
-        draw_reconstructions(&p, &figure, |x| Ok(net.reconstruct(x)?))?;
         let trainer = match p.config.autoencoder.trainer {
             AeTrainer::HessianFree(_) => "Hessian-free",
             AeTrainer::Adam(_) => "Adam",
         };
-        let [_, loss_png] = draw_training_curve(&dir.join("training_loss"), &info, trainer)?;
-        let figures = vec![relative(dir, &figure), relative(dir, &loss_png)];
+        // The figures need the network and the pictures, which a run on record does not keep;
+        // the claims come from the cell alone.
+        let draw = || -> Result<Vec<PathBuf>> {
+            let (net, info) = (p.autoencoder()?, p.autoencoder_training()?);
+            let figure = dir.join("reconstructions.png");
+            draw_reconstructions(&p, &figure, |x| Ok(net.reconstruct(x)?))?;
+            let [_, loss_png] = draw_training_curve(&dir.join("training_loss"), &info, trainer)?;
+            Ok(vec![relative(dir, &figure), relative(dir, &loss_png)])
+        };
+        let figures = ctx.figure_unless_on_record(draw())?.unwrap_or_default();
         Ok(Reduced {
             claims: vec![
                 recovery_claim(r, trainer),

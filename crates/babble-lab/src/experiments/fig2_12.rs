@@ -1267,7 +1267,7 @@ impl Experiment for Fig2_12 {
                 bars,
             };
             reduced.figures.push(relative(dir, &bar_plot(&dir.join(format!("fig2_12_{t}")), &plot)?[1]));
-            if let Some(plot) = unless_on_record(ctx, angle_plot(ctx, &sizes, kind, results, dir))? {
+            if let Some(plot) = ctx.figure_unless_on_record(angle_plot(ctx, &sizes, kind, results, dir))? {
                 reduced.figures.push(relative(dir, &plot));
             }
             let groups = Condition::ALL.map(|c| group(t, c));
@@ -1280,21 +1280,10 @@ impl Experiment for Fig2_12 {
         write_json(&dir.join("summary.json"), &summary)?;
         write_cells_csv(&dir.join("cells.csv"), results)?;
         let variance = variance_record(ctx, &sizes, 0).and_then(|v| variance_map(&v, dir));
-        if let Some(map) = unless_on_record(ctx, variance)? {
+        if let Some(map) = ctx.figure_unless_on_record(variance)? {
             reduced.figures.push(relative(dir, &map));
         }
         Ok(reduced)
-    }
-}
-
-/// A figure that needs cached artefacts (the teaching signal, a network): `None` when the run is
-/// reduced on a read-only cache that lacks them (a run on record keeps only its cells), so its
-/// claims, which come from the cells alone, are still scored; any other error stands.
-fn unless_on_record(ctx: &Context<'_>, figure: Result<PathBuf>) -> Result<Option<PathBuf>> {
-    match figure {
-        Ok(path) => Ok(Some(path)),
-        Err(_) if ctx.cache.is_read_only() => Ok(None),
-        Err(e) => Err(e),
     }
 }
 

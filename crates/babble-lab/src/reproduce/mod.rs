@@ -134,6 +134,20 @@ pub struct Context<'a> {
     pub progress: &'a dyn Progress,
 }
 
+impl Context<'_> {
+    /// A figure that needs cached artefacts (a teaching signal, a network, pictures): `None`
+    /// when the run is reduced on a read-only cache that lacks them (a run on record keeps only
+    /// its cells), so that its claims, which come from the cells alone, are still scored; any
+    /// other error stands.
+    pub fn figure_unless_on_record<T>(&self, figure: Result<T>) -> Result<Option<T>> {
+        match figure {
+            Ok(f) => Ok(Some(f)),
+            Err(_) if self.cache.is_read_only() => Ok(None),
+            Err(e) => Err(e),
+        }
+    }
+}
+
 impl std::fmt::Debug for Context<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Context").field("settings", self.settings).finish_non_exhaustive()
