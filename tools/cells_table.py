@@ -2,6 +2,7 @@
 """Markdown table of the finished chapter-2 cells of a run on record (docs/runs/<folder>).
 
     tools/cells_table.py docs/runs/ch2-passive-rich [crank|door|fig2.8|door-sizes|pd-compare]
+    tools/cells_table.py docs/runs/fig2.12-explore-v3 fig2.12-crank   (or fig2.12-door)
 
 crank, door (Figure 2.6): one row per condition: iterations to success by seed (- = failed at
 the cap, . = not run yet), successes, and the pre-training's iterations and last MSE.
@@ -9,7 +10,10 @@ fig2.8: one row per condition: the seeds run, offline success on the trained 0.3
 online success on the 0.30, 0.18 and 0.14 m cranks. door-sizes: one row per condition: the
 seeds run, offline success on the trained door, and online successes (mean cycles) on the
 doors of handle radius 0.55, 0.45 and 0.40 m. pd-compare: one row per method: the seeds
-run and successes per disturbance. It reads the cells' JSON only (no statistics: `babble
+run and successes per disturbance. fig2.12-crank, fig2.12-door (Figure 2.12): one row per
+condition: iterations to success by seed, successes, the median over the successful seeds,
+the transfer (task error at iteration 0, relative weight change) and the exploratory motions
+changed. It reads the cells' JSON only (no statistics: `babble
 reduce` scores the finished run)."""
 import glob
 import json
@@ -76,7 +80,40 @@ def pd_compare(folder):
         print(f"| {m} | {seeds} | " + " | ".join(f"{w}/{n}" for w in wins) + " |")
 
 
+FIG2_12_CONDITIONS = ["none", "random", "exploratory", "duplicates", "uniform"]
+
+
+def figure_2_12(folder, task):
+    cells = {}
+    for r in records(folder, "fig2.12"):
+        if r["task"] == task:
+            cells[(r["condition"], r["seed"])] = r
+    seeds = max([s for _, s in cells] + [-1]) + 1
+    print(f"| condition | iterations, seeds 0-{seeds - 1} | success | median of successes "
+          "| task error at 0 (mean) | weight change (mean) | motions changed |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for c in FIG2_12_CONDITIONS:
+        rs = [cells[(c, s)] for s in range(seeds) if (c, s) in cells]
+        row = [(f"{cells[(c, s)]['iterations']:,}" if cells[(c, s)]["success"] else "-")
+               if (c, s) in cells else "." for s in range(seeds)]
+        wins = sorted(r["iterations"] for r in rs if r["success"])
+        median = "-"
+        if wins:
+            k = len(wins)
+            median = f"{(wins[(k - 1) // 2] + wins[k // 2]) / 2:,.0f}"
+        err = [r["initial_joint_mse"] for r in rs if r.get("initial_joint_mse") is not None]
+        change = [r["weight_change"] for r in rs if r.get("weight_change") is not None]
+        moved = sorted({r["exploratory_motions_changed"] for r in rs
+                        if r.get("exploratory_motions_changed") is not None})
+        mean = lambda v, f: f.format(sum(v) / len(v)) if v else "-"
+        print(f"| {c} | {' '.join(row)} | {len(wins)}/{len(rs)} | {median} | "
+              f"{mean(err, '{:.4f}')} | {mean(change, '{:.3f}')} | "
+              f"{', '.join(map(str, moved)) or '-'} |")
+
+
 def main(folder, task="crank"):
+    if task.startswith("fig2.12-"):
+        return figure_2_12(folder, task.removeprefix("fig2.12-"))
     if task == "fig2.8":
         return figure_2_8(folder)
     if task == "door-sizes":
