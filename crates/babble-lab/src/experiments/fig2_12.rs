@@ -78,7 +78,8 @@ use crate::reproduce::{
     weakest,
 };
 use crate::stats::{
-    Observation, RateComparison, compare_censored, compare_rates, kaplan_meier, mean, median, std_dev,
+    Correlation, Observation, RateComparison, compare_censored, compare_rates, kaplan_meier, mean, median,
+    spearman, std_dev,
 };
 use crate::training::{
     Flow, Schedule, TrainedModel, TrainingConfig, fine_tune_start, relative_weight_change, run_loop,
@@ -1261,6 +1262,8 @@ impl Experiment for Fig2_12 {
                 (a, b) => a.or(b),
             };
             comparisons(&mut summary[t], &|c| group(t, c));
+            summary[t]["transfer_spearman_initial_joint_mse_vs_iterations"] =
+                json!(transfer_correlation(&|c| group(t, c)));
             let plot = BarPlot {
                 title: format!("{t}: learning cycles to success (cap {})", sizes.max_iterations),
                 y_label: "iterations (mean ± s.d. over seeds)".into(),
@@ -1327,6 +1330,18 @@ fn comparisons<'a>(out: &mut Value, group: &dyn Fn(Condition) -> Vec<&'a CellRes
             out["reduction_exploratory_vs_random_ci95"] = json!(cmp.ci.map(|c| [c.low, c.high]));
         }
     }
+}
+
+/// Does a babbled start that is closer to the task learn it faster? Spearman's rank correlation
+/// ([`spearman`]) between the closed-loop joint MSE at iteration 0 and the first-success
+/// iteration (a failed cell at the cap) over the cells of every babbled condition; `None`
+/// with fewer than three cells that record the MSE.
+fn transfer_correlation<'a>(group: &dyn Fn(Condition) -> Vec<&'a CellResult>) -> Option<Correlation> {
+    let babbled: Vec<&CellResult> =
+        Condition::ALL.into_iter().filter(|&c| c != Condition::None).flat_map(group).collect();
+    let (mse, iterations): (Vec<f64>, Vec<f64>) =
+        babbled.iter().filter_map(|r| r.initial_joint_mse.map(|m| (m, r.iterations as f64))).unzip();
+    spearman(&mse, &iterations)
 }
 
 /// The fields of a cell's result that `reduce` scores, read back typed ([`typed_results`]): a
@@ -1833,6 +1848,42 @@ mod tests {
             exploratory_motions_changed: None,
             trace_at_figure: None,
         }
+    }
+
+    #[test]
+    fn transfer_correlation_reads_the_babbled_cells_only_with_failures_at_the_cap() {
+        // Babbled starts closer to the task (lower joint MSE) learn faster; one failed cell at
+        // the cap has the worst start. The fresh network's cells would break the order.
+        let mut cells = Vec::new();
+        for (i, c) in [Condition::Random, Condition::Exploratory, Condition::Duplicates, Condition::Uniform]
+            .into_iter()
+            .enumerate()
+        {
+            for s in 0..2u64 {
+                let k = (2 * i as u64 + s) as usize;
+                let mut r = cell(c, s, k < 7, if k < 7 { 1000 * (k + 1) } else { 30_000 });
+                r.initial_joint_mse = Some(0.1 * (k + 1) as f64);
+                cells.push(r);
+            }
+        }
+        for s in 0..5 {
+            let mut r = cell(Condition::None, s, true, 100);
+            r.initial_joint_mse = Some(9.0);
+            cells.push(r);
+        }
+        let group = |c: Condition| cells.iter().filter(|r| r.condition == c).collect::<Vec<_>>();
+        let rho = transfer_correlation(&group).unwrap();
+        assert!((rho.rho - 1.0).abs() < 1e-12, "{rho:?}");
+        assert!(rho.p < 1e-6, "{rho:?}");
+        // Cells made before the field are left out, not read as zero.
+        for r in cells.iter_mut().filter(|r| r.condition == Condition::Random) {
+            r.initial_joint_mse = None;
+        }
+        let group = |c: Condition| cells.iter().filter(|r| r.condition == c).collect::<Vec<_>>();
+        assert_eq!(transfer_correlation(&group).map(|c| c.rho.signum()), Some(1.0));
+        let group =
+            |c: Condition| cells.iter().filter(|r| r.condition == c && r.seed > 5).collect::<Vec<_>>();
+        assert!(transfer_correlation(&group).is_none(), "no babbled cell");
     }
 
     /// Five conditions of `seeds` cells; `at(condition, seed)` gives (success, iterations).
