@@ -18,6 +18,7 @@ reduce` scores the finished run)."""
 import glob
 import json
 import os
+import statistics
 import sys
 
 CONDITIONS = ["none", "active150", "ap1", "ap2", "ap150"]
@@ -97,10 +98,7 @@ def figure_2_12(folder, task):
         row = [(f"{cells[(c, s)]['iterations']:,}" if cells[(c, s)]["success"] else "-")
                if (c, s) in cells else "." for s in range(seeds)]
         wins = sorted(r["iterations"] for r in rs if r["success"])
-        median = "-"
-        if wins:
-            k = len(wins)
-            median = f"{(wins[(k - 1) // 2] + wins[k // 2]) / 2:,.0f}"
+        median = f"{statistics.median(wins):,.0f}" if wins else "-"
         err = [r["initial_joint_mse"] for r in rs if r.get("initial_joint_mse") is not None]
         change = [r["weight_change"] for r in rs if r.get("weight_change") is not None]
         moved = sorted({r["exploratory_motions_changed"] for r in rs
