@@ -131,15 +131,6 @@ fn radius_key(r: f64) -> String {
     format!("{r:.2}")
 }
 
-/// The condition and seed of a cell.
-fn cell_condition(cell: &Cell) -> Result<(Condition, u64)> {
-    let name = cell.params["condition"].as_str().unwrap_or("");
-    let condition =
-        Condition::parse(name).ok_or_else(|| Error::data(&cell.id, format!("unknown condition `{name}`")))?;
-    let seed = cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
-    Ok((condition, seed))
-}
-
 /// Whether `cycles` is a success: at least the taught cycles (capped at the task's), at most
 /// the task's (Figure 2.6's rule, [`crate::taskbody::taught_count`]). A taught count of 0 (a
 /// fine-tuning recorded before it was measured) asks for the task's exact count.
@@ -189,7 +180,7 @@ impl Experiment for DoorSizes {
             return None;
         }
         let sizes = door_sizes_sizes(settings);
-        let (condition, seed) = cell_condition(cell).ok()?;
+        let (condition, seed) = fig2_6::cell_condition(cell).ok()?;
         Some(CellCost {
             own: ONLINE_SECONDS,
             shared: sizes.body_shares(condition, seed, Some(TaskKind::Door)),
@@ -213,7 +204,7 @@ impl Experiment for DoorSizes {
     }
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
         let sizes = door_sizes_sizes(ctx.settings);
-        let (condition, seed) = cell_condition(cell)?;
+        let (condition, seed) = fig2_6::cell_condition(cell)?;
         let tuning = sizes.for_task(TaskKind::Door);
         let babbling = tuning.babbling(condition, seed);
         let request = FineTuning {

@@ -189,9 +189,7 @@ impl Experiment for DrawerGen {
     }
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
         let sizes = drawer_sizes(ctx.settings);
-        let method = cell.params["method"].as_str().unwrap_or("");
-        let seed =
-            cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
+        let (method, seed) = (cell.text("method"), cell.seed()?);
         let teaching = drawer_teaching(ctx, &drawer_task())?;
         let mut out = CellResult { method: method.into(), seed, situations: BTreeMap::new() };
         if method == "pd" {

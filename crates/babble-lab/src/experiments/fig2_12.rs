@@ -1158,13 +1158,10 @@ fn cell_params(cell: &Cell) -> Result<(PlanarTaskKind, Condition, u64)> {
         Some("door") => PlanarTaskKind::Door,
         other => return Err(Error::data(&cell.id, format!("unknown task {other:?}"))),
     };
-    let name = cell.params["condition"].as_str().unwrap_or("");
+    let name = cell.text("condition");
     let condition =
         Condition::parse(name).ok_or_else(|| Error::data(&cell.id, format!("unknown condition `{name}`")))?;
-    let seed = cell.params["seed"]
-        .as_u64()
-        .ok_or_else(|| Error::data(&cell.id, format!("seed is not a number: {}", cell.params["seed"])))?;
-    Ok((task, condition, seed))
+    Ok((task, condition, cell.seed()?))
 }
 
 impl Experiment for Fig2_12 {

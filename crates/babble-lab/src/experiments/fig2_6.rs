@@ -50,14 +50,11 @@ fn cell_task(cell: &Cell) -> Result<TaskKind> {
     TaskKind::parse(name).ok_or_else(|| Error::data(&cell.id, format!("unknown task `{name}`")))
 }
 
-fn cell_condition(cell: &Cell) -> Result<(Condition, u64)> {
-    let name = cell.params["condition"].as_str().unwrap_or("");
+pub(crate) fn cell_condition(cell: &Cell) -> Result<(Condition, u64)> {
+    let name = cell.text("condition");
     let condition =
         Condition::parse(name).ok_or_else(|| Error::data(&cell.id, format!("unknown condition `{name}`")))?;
-    let seed = cell.params["seed"]
-        .as_u64()
-        .ok_or_else(|| Error::data(&cell.id, format!("seed is not a number: {}", cell.params["seed"])))?;
-    Ok((condition, seed))
+    Ok((condition, cell.seed()?))
 }
 
 impl Experiment for Fig2_6 {

@@ -216,9 +216,7 @@ impl Experiment for Fig2_8 {
     }
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
         let sizes = generalization_sizes(ctx.settings);
-        let name = cell.params["condition"].as_str().unwrap_or("");
-        let seed =
-            cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
+        let (name, seed) = (cell.text("condition"), cell.seed()?);
         let babbling = babbling_of(&sizes, name, seed)?;
         let request = FineTuning {
             experiment: "fig2.8",

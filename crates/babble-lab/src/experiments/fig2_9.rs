@@ -173,9 +173,7 @@ impl Experiment for Fig2_9 {
     }
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
         let sizes = drawer_sizes(ctx.settings);
-        let condition = cell.params["condition"].as_str().unwrap_or("");
-        let seed =
-            cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
+        let (condition, seed) = (cell.text("condition"), cell.seed()?);
         let (_, outcome) = fine_tuned_drawer(ctx, &cell.id, &sizes, condition, seed)?;
         Ok(json!({
             "condition": condition,

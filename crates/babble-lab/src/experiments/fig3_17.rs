@@ -47,8 +47,7 @@ pub(crate) struct Fig3_17;
 fn modulator_of(cell: &Cell) -> Result<(Modulator, u64)> {
     let m = serde_json::from_value(cell.params["modulator"].clone())
         .map_err(|e| Error::data(&cell.id, format!("modulator: {e}")))?;
-    let seed = cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
-    Ok((m, seed))
+    Ok((m, cell.seed()?))
 }
 
 impl Experiment for Fig3_17 {

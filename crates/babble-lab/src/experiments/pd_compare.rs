@@ -151,9 +151,7 @@ impl Experiment for PdCompare {
     }
     fn run_cell(&self, ctx: &Context<'_>, cell: &Cell) -> Result<Value> {
         let sizes = generalization_sizes(ctx.settings);
-        let method = cell.params["method"].as_str().unwrap_or("");
-        let seed =
-            cell.params["seed"].as_u64().ok_or_else(|| Error::data(&cell.id, "seed is not a number"))?;
+        let (method, seed) = (cell.text("method"), cell.seed()?);
         let teaching = teaching_signal(ctx, TaskKind::Crank, &sizes.crank(), &sizes.demo())?;
         let model = match method {
             "mtrnn" => {

@@ -43,7 +43,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 
 /// One independent unit of work of an experiment.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -52,6 +52,21 @@ pub struct Cell {
     pub id: String,
     /// Whatever the experiment needs to run the cell (condition, seed, sizes).
     pub params: serde_json::Value,
+}
+
+impl Cell {
+    /// The cell's `seed` parameter; an error naming the cell when it is missing or not a
+    /// whole number.
+    pub fn seed(&self) -> Result<u64> {
+        let seed = &self.params["seed"];
+        seed.as_u64().ok_or_else(|| Error::data(&self.id, format!("seed is not a number: {seed}")))
+    }
+
+    /// The cell's string parameter `name` (`""` when it is missing or not a string; the
+    /// experiment's own parsing says what is wrong with it).
+    pub fn text(&self, name: &str) -> &str {
+        self.params[name].as_str().unwrap_or("")
+    }
 }
 
 /// What a running cell reports, for progress bars. Implemented by the CLI; the library never
@@ -294,4 +309,25 @@ pub(crate) fn expected_cell_seconds(
 /// each shared piece of work once (0 if an experiment's cells cannot be listed).
 pub fn expected_seconds(experiments: &[&dyn Experiment], settings: &Settings) -> f64 {
     expected_cell_seconds(experiments, settings, |_, _| Ok(true)).unwrap_or(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use serde_json::json;
+
+    use super::Cell;
+
+    #[test]
+    fn a_cell_without_a_whole_seed_is_an_error_naming_the_cell_and_the_value() {
+        let cell = |params| Cell { id: "crank/none/seed3".into(), params };
+        assert_eq!(cell(json!({"seed": 3, "condition": "none"})).seed().unwrap(), 3);
+        assert_eq!(cell(json!({"seed": 3, "condition": "none"})).text("condition"), "none");
+        assert_eq!(cell(json!({"seed": 3})).text("condition"), "");
+        for bad in [json!({"seed": "3"}), json!({"seed": -1}), json!({"seed": 2.5}), json!({})] {
+            let message = cell(bad.clone()).seed().unwrap_err().to_string();
+            assert!(message.contains("crank/none/seed3"), "{message}");
+            assert!(message.contains("seed is not a number"), "{message}");
+            assert!(message.contains(&bad["seed"].to_string()), "{message}");
+        }
+    }
 }
