@@ -6,7 +6,8 @@
 //!
 //! `cargo run --release -p babble-lab --example crank_iteration_probe -- [ITERS] [CHECK_EVERY]`
 //! (defaults 2000 and 1000); with `TRAINER_ONLY=N` in the environment, only N bare trainer
-//! iterations (for a profiler).
+//! iterations (for a profiler); with `CALIBRATE=1`, only `babble reproduce`'s calibration
+//! iteration (`taskbody::calibration_iteration_seconds`, 300 timed).
 
 use std::time::Instant;
 
@@ -70,6 +71,12 @@ fn main() -> babble_lab::Result<()> {
         let cpu_ms = (cpu_ns() - cpu) as f64 * 1e-6 / n as f64;
         let hash = params_hash(real.params());
         println!("trainer alone: {ms:.3} ms per iteration ({cpu_ms:.3} ms on the CPU); weights {hash:016x}");
+        return Ok(());
+    }
+    if std::env::var("CALIBRATE").is_ok() {
+        // `babble reproduce`'s yardstick alone (`taskbody::calibration_iteration_seconds`).
+        let ms = babble_lab::taskbody::calibration_iteration_seconds(300)? * 1e3;
+        println!("calibration iteration: median {ms:.3} ms");
         return Ok(());
     }
     let (med, mean) = time_ms(300, || {

@@ -431,23 +431,93 @@ impl Sizes {
 }
 
 /// Seconds per fine-tuning iteration of the 979-step crank sequence at full size, its
-/// closed-loop check every 1000 iterations included: measured on a whole cell, `babble
-/// reproduce fig2.6 --cells crank/none/seed0 --jobs 1` (160,000 iterations, the cap, 160
-/// checks; the cell's `seconds`), binary 6688d46 (branch `speed`), AMD EPYC Zen 3 (AVX2,
-/// 2 cores), the other core and part of this one taken by other jobs (load average ~4.8):
-/// 493.1 s, 3.08 ms an iteration, of which ~2.5 ms the training iteration and ~0.21 ms the
-/// checks (`examples/crank_iteration_probe.rs`). The binary before (7def4f9) ran the same
-/// cell, bit for bit the same model, in 545.3 s (3.41 ms) in the same session. It was 7.0 ms
-/// before, measured in `crank/none/seed0` of `docs/runs/ch2-passive-rich` (12,000 iterations
-/// in 85 s, binary e11d22c, an AVX-512 EPYC, the two cores each running a cell), which the
-/// cell above does not reproduce on this machine. The estimates babble prints before a run
+/// closed-loop check every 1000 iterations included, on the reference machine of the estimates
+/// (the one [`CALIBRATION_REFERENCE_SECONDS`] was timed on; [`machine_speed`] carries it to
+/// another): the `literal` cell `crank/none/seed9` of `docs/runs/ch2-literal` (160,000
+/// iterations, the cap, 160 checks, no pre-training), 303.0 s, 1.89 ms an iteration, binary
+/// 222aa41, AMD EPYC with AVX-512 (2 cores), two cells at a time as `tools/run_cells.sh` runs
+/// them, session 19. Before: 3.1 ms (`crank/none/seed0`, 493.1 s, binary 6688d46, a Zen 3
+/// EPYC with AVX2, other jobs beside it, session 17) and 7.0 ms (binary e11d22c, an AVX-512
+/// EPYC with the two cores each running a cell, session 12), with no calibration to carry
+/// them between machines. The estimates babble prints before a run
 /// ([`Experiment::expected_seconds`](crate::reproduce::Experiment::expected_seconds)) scale
 /// it by the sequence's length for the door and by the batch for babbling.
-pub(crate) const CRANK_ITERATION_SECONDS: f64 = 3.1e-3;
+pub(crate) const CRANK_ITERATION_SECONDS: f64 = 1.89e-3;
 
-/// Seconds per pre-training iteration on 150 babbling motions of 30 samples (`f32` products,
-/// `babble bench mtrnn`, session 9: 7.4 ms median).
-pub(crate) const BABBLING_150_ITERATION_SECONDS: f64 = 7.4e-3;
+/// [`calibration_iteration_seconds`] on the machine where [`CRANK_ITERATION_SECONDS`] was
+/// measured: the yardstick that carries the estimates to another machine ([`machine_speed`]).
+/// 1.44 ms, the median of three runs of 300 (1.39-1.48 ms) with two crank cells running beside
+/// it at a lower priority (`CALIBRATE=1 cargo run --release -p babble-lab --example
+/// crank_iteration_probe`, binary of session 19).
+pub(crate) const CALIBRATION_REFERENCE_SECONDS: f64 = 1.44e-3;
+
+/// Median seconds of one bare fine-tuning iteration of the full-size crank's network (the
+/// `ch2` preset, one 979-step sequence, the fine-tuning's plain gradient descent in closed
+/// loop: [`fine_tune_config`]) on a fixed synthetic sequence and fixed random weights, over
+/// `timed` iterations after three untimed ones. It takes about `timed` x 2-3 ms; the numbers it
+/// trains are thrown away.
+pub fn calibration_iteration_seconds(timed: usize) -> Result<f64> {
+    let model = calibration_model()?;
+    let (steps, n) = (979, model.n_io());
+    let values = (0..steps * n)
+        .map(|k| 0.5 + 0.35 * (0.1 * (k / n) as f64 * (1.0 + 0.05 * (k % n) as f64)).sin())
+        .collect();
+    let sequence = babble_nn::mtrnn::Sequence::new(
+        babble_nn::matrix::Matrix::from_vec(steps, n, values).expect("steps x n values"),
+        0,
+    );
+    let batch = Batch::new(&model, &[sequence])?;
+    let params = babble_nn::mtrnn::MtrnnParams::random(&model, 1, &Default::default());
+    let mut trainer = Trainer::new(&model, params, fine_tune_config(&Sizes::full()))?;
+    for _ in 0..3 {
+        trainer.iterate(&batch)?;
+    }
+    let mut samples = Vec::with_capacity(timed);
+    for _ in 0..timed.max(1) {
+        let t = std::time::Instant::now();
+        trainer.iterate(&batch)?;
+        samples.push(t.elapsed().as_secs_f64());
+    }
+    Ok(crate::stats::median(&samples))
+}
+
+/// The network [`calibration_iteration_seconds`] trains: the `ch2` preset, as the crank's
+/// fine-tunings (a test checks the sizes agree).
+fn calibration_model() -> Result<babble_nn::mtrnn::MtrnnModel> {
+    Ok(babble_nn::mtrnn::MtrnnSpec::ch2().validate()?)
+}
+
+/// How fast this machine runs babble's training against the machine the estimates were
+/// measured on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MachineSpeed {
+    /// [`calibration_iteration_seconds`] here.
+    pub iteration_seconds: f64,
+    /// The same on the reference machine ([`CALIBRATION_REFERENCE_SECONDS`]).
+    pub reference_seconds: f64,
+}
+
+impl MachineSpeed {
+    /// The factor by which this machine's compute takes longer than the reference's (below 1:
+    /// faster).
+    pub fn slowdown(&self) -> f64 {
+        self.iteration_seconds / self.reference_seconds
+    }
+}
+
+/// This machine's [`MachineSpeed`], from 30 timed calibration iterations (about 0.1 s).
+pub fn machine_speed() -> Result<MachineSpeed> {
+    Ok(MachineSpeed {
+        iteration_seconds: calibration_iteration_seconds(30)?,
+        reference_seconds: CALIBRATION_REFERENCE_SECONDS,
+    })
+}
+
+/// Seconds per pre-training iteration on 150 babbling motions of 30 samples (`f32` products)
+/// on the reference machine of [`CRANK_ITERATION_SECONDS`]: `babble bench mtrnn --preset ch2
+/// --batch 150 --steps 30`, median 2.87 ms, two crank cells running beside it (session 19; it
+/// was 7.4 ms on the machine of session 9).
+pub(crate) const BABBLING_150_ITERATION_SECONDS: f64 = 2.87e-3;
 
 /// The share of the fine-tuning cap an estimate assumes a run uses on average (failures use all
 /// of it, successes some of it): measured over the 50 full-size crank cells of
@@ -941,6 +1011,21 @@ pub fn fine_tune_config(sizes: &Sizes) -> TrainConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_calibration_times_the_network_and_length_the_crank_fine_tunes() {
+        let sizes = Sizes::full();
+        let teaching = demonstration(&sizes.crank(), &sizes.demo()).unwrap();
+        let start = fresh_model(&teaching, &sizes.tuning(0)).unwrap();
+        let calibration = calibration_model().unwrap();
+        assert_eq!(start.model.n_io(), calibration.n_io());
+        assert_eq!(start.model.n_nodes(), calibration.n_nodes());
+        assert_eq!(teaching.max_steps(), 979);
+        let seconds = calibration_iteration_seconds(1).unwrap();
+        assert!(seconds.is_finite() && seconds > 0.0, "{seconds}");
+        let speed = MachineSpeed { iteration_seconds: 3e-3, reference_seconds: 2e-3 };
+        assert_eq!(speed.slowdown(), 1.5);
+    }
     use crate::reproduce::{ArtefactCache, Progress, Silent};
 
     /// Direct learning of the 1-turn crank by plain gradient descent, checked every 20

@@ -31,8 +31,8 @@ pub use record::{
 };
 pub use report::{Claim, Verdict, write_report, write_report_with_record};
 pub use runner::{
-    ExperimentOutcome, PlanFormat, Settings, TaskLimits, expected_remaining_seconds, load_settings, plan,
-    reduce_all, resolve, run_cell, run_experiments, selected_cells,
+    Estimate, ExperimentOutcome, PlanFormat, Settings, TaskLimits, estimate_here, expected_remaining_seconds,
+    load_settings, plan, reduce_all, resolve, run_cell, run_experiments, selected_cells,
 };
 pub use verdict::{
     Evidence, MIN_PER_GROUP, NO_DIFFERENCE_MARGIN, PARTLY_P, QUALITATIVE_ALPHA, no_difference,

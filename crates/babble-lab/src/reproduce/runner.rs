@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use super::{ArtefactCache, Cell, Context, Event, Experiment, Progress, Reduced, cell_file_name};
 use crate::error::{Error, Result};
 use crate::output::{read_json, write_atomic, write_json};
+use crate::taskbody::{MachineSpeed, machine_speed};
 
 /// Settings shared by every experiment of a run; stored as `OUT/reproduce.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -238,6 +239,24 @@ pub fn expected_remaining_seconds(
         selected_cells(*e, settings)?;
     }
     super::expected_cell_seconds(experiments, settings, selected)
+}
+
+/// [`expected_remaining_seconds`] carried to this machine: the estimate, made with
+/// per-iteration costs measured on a reference machine, times this machine's
+/// [`MachineSpeed::slowdown`] (a crank iteration timed here before the run starts).
+#[derive(Clone, Copy, Debug)]
+pub struct Estimate {
+    /// Expected compute \[s\] here.
+    pub seconds: f64,
+    /// The speed it was carried by.
+    pub speed: MachineSpeed,
+}
+
+/// The [`Estimate`] of what `experiments` have left to do in `out` on this machine.
+pub fn estimate_here(experiments: &[&dyn Experiment], settings: &Settings, out: &Path) -> Result<Estimate> {
+    let reference = expected_remaining_seconds(experiments, settings, out)?;
+    let speed = machine_speed()?;
+    Ok(Estimate { seconds: reference * speed.slowdown(), speed })
 }
 
 /// Runs `cell` unless its record exists; returns the record. The record's `seconds` are the

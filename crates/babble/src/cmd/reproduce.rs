@@ -163,15 +163,19 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         _ => RunDir::default_path("reproduce"),
     };
     let _lock = RunDir::create(&out)?.lock()?;
-    let expected = reproduce::expected_remaining_seconds(&selected, &settings, &out)?;
+    let estimate = reproduce::estimate_here(&selected, &settings, &out)?;
+    let expected = estimate.seconds;
     eprintln!(
         "babble reproduce: {} ({}), expected about {:.1} core-hours of compute for the cells left \
-         (about {:.1} h on {} jobs), into {}",
+         (about {:.1} h on {} jobs; this machine runs a crank iteration in {:.2} ms against the \
+         estimates' {:.2} ms), into {}",
         ids.join(", "),
         if run.quick { "quick" } else { "full size" },
         expected / 3600.0,
         expected / 3600.0 / args.jobs.max(1) as f64,
         args.jobs,
+        estimate.speed.iteration_seconds * 1e3,
+        estimate.speed.reference_seconds * 1e3,
         out.display()
     );
     let sink = progress::sink(args.json);
