@@ -433,23 +433,26 @@ impl Sizes {
 /// Seconds per fine-tuning iteration of the 979-step crank sequence at full size, its
 /// closed-loop check every 1000 iterations included, on the reference machine of the estimates
 /// (the one [`CALIBRATION_REFERENCE_SECONDS`] was timed on; [`machine_speed`] carries it to
-/// another): the `literal` cell `crank/none/seed9` of `docs/runs/ch2-literal` (160,000
-/// iterations, the cap, 160 checks, no pre-training), 303.0 s, 1.89 ms an iteration, binary
-/// 222aa41, AMD EPYC with AVX-512 (2 cores), two cells at a time as `tools/run_cells.sh` runs
-/// them, session 19. Before: 3.1 ms (`crank/none/seed0`, 493.1 s, binary 6688d46, a Zen 3
+/// another): the `literal` cells `crank/none/seed{0,1,2,9}` of `docs/runs/ch2-literal` (each
+/// 160,000 iterations, the cap, 160 checks, no pre-training), 706.0, 318.7, 321.5 and 303.0 s
+/// (seed 0 ran beside compilers), median 320.1 s, 2.0 ms an iteration; binary 222aa41, AMD
+/// EPYC with AVX-512 (2 cores), two cells at a time as `tools/run_cells.sh` runs them, session
+/// 19. Before: 3.1 ms (`crank/none/seed0`, 493.1 s, binary 6688d46, a Zen 3
 /// EPYC with AVX2, other jobs beside it, session 17) and 7.0 ms (binary e11d22c, an AVX-512
 /// EPYC with the two cores each running a cell, session 12), with no calibration to carry
 /// them between machines. The estimates babble prints before a run
 /// ([`Experiment::expected_seconds`](crate::reproduce::Experiment::expected_seconds)) scale
 /// it by the sequence's length for the door and by the batch for babbling.
-pub(crate) const CRANK_ITERATION_SECONDS: f64 = 1.89e-3;
+pub(crate) const CRANK_ITERATION_SECONDS: f64 = 2.0e-3;
 
 /// [`calibration_iteration_seconds`] on the machine where [`CRANK_ITERATION_SECONDS`] was
 /// measured: the yardstick that carries the estimates to another machine ([`machine_speed`]).
-/// 1.44 ms, the median of three runs of 300 (1.39-1.48 ms) with two crank cells running beside
-/// it at a lower priority (`CALIBRATE=1 cargo run --release -p babble-lab --example
-/// crank_iteration_probe`, binary of session 19).
-pub(crate) const CALIBRATION_REFERENCE_SECONDS: f64 = 1.44e-3;
+/// 1.5 ms: the median of eleven runs of 300 in the session the crank constant was measured
+/// (`CALIBRATE=1 cargo run --release -p babble-lab --example crank_iteration_probe`, session
+/// 19), three with two crank cells running beside them at a lower priority (1.39-1.48 ms) and
+/// eight with the machine idle (1.42-2.01 ms). The spread is this virtual machine's from one
+/// minute to the next, and an estimate carries it: about ±25 %.
+pub(crate) const CALIBRATION_REFERENCE_SECONDS: f64 = 1.5e-3;
 
 /// Median seconds of one bare fine-tuning iteration of the full-size crank's network (the
 /// `ch2` preset, one 979-step sequence, the fine-tuning's plain gradient descent in closed
@@ -505,10 +508,10 @@ impl MachineSpeed {
     }
 }
 
-/// This machine's [`MachineSpeed`], from 30 timed calibration iterations (about 0.1 s).
+/// This machine's [`MachineSpeed`], from 100 timed calibration iterations (about 0.2 s).
 pub fn machine_speed() -> Result<MachineSpeed> {
     Ok(MachineSpeed {
-        iteration_seconds: calibration_iteration_seconds(30)?,
+        iteration_seconds: calibration_iteration_seconds(100)?,
         reference_seconds: CALIBRATION_REFERENCE_SECONDS,
     })
 }
@@ -519,17 +522,27 @@ pub fn machine_speed() -> Result<MachineSpeed> {
 /// was 7.4 ms on the machine of session 9).
 pub(crate) const BABBLING_150_ITERATION_SECONDS: f64 = 2.87e-3;
 
-/// The share of the fine-tuning cap an estimate assumes a run uses on average (failures use all
-/// of it, successes some of it): measured over the 50 full-size crank cells of
-/// `docs/runs/ch2-passive-rich` (6,723,000 of 8,000,000 iterations; per condition none 0.76,
-/// active150 0.87, ap1 0.87, ap2 0.98, ap150 0.72). It was 0.6, a guess, before.
-pub(crate) const EXPECTED_CAP_SHARE: f64 = 0.84;
-
-/// The door's [`EXPECTED_CAP_SHARE`]: its Adam fine-tunings ([`DOOR_FINE_TUNE_LR`]) first
-/// succeed far earlier. Measured over the first nine full-size door cells (binary d8ad799,
-/// seeds 0-1: 83,000 of 1,440,000 iterations, none failing); the per-iteration cost is the
-/// crank's scaled by the sequence's length, as before.
-pub(crate) const DOOR_EXPECTED_CAP_SHARE: f64 = 0.058;
+/// The share of the fine-tuning cap an estimate assumes a fine-tuning of `kind` under
+/// `joint_model` uses on average (failures use all of it, successes stop at their first
+/// success), measured over the 50 full-size cells of each on record (`iterations` summed over
+/// the cells, against 50 x 160,000):
+///
+/// | task | `passive-rich` (`docs/runs/ch2-passive-rich`) | `literal` (`docs/runs/ch2-literal`) |
+/// | --- | --- | --- |
+/// | crank, plain GD | 0.84 (6,723,000) | 0.86 (6,895,000) |
+/// | door, Adam | 0.040 (321,750) | 0.093 (747,500) |
+///
+/// Other readings (`scaled`) take `passive-rich`'s. Before session 19 one crank share (0.84)
+/// and one door share (0.058, the first nine door cells) served both readings.
+pub(crate) fn expected_cap_share(kind: TaskKind, joint_model: JointModel) -> f64 {
+    let literal = joint_model == JointModel::Literal;
+    match (kind, literal) {
+        (TaskKind::Crank, false) => 0.84,
+        (TaskKind::Crank, true) => 0.86,
+        (TaskKind::Door, false) => 0.040,
+        (TaskKind::Door, true) => 0.093,
+    }
+}
 
 impl Sizes {
     /// Expected seconds of pre-training on `babbling` (the iterations of
@@ -543,14 +556,14 @@ impl Sizes {
     }
 
     /// Expected seconds of one fine-tuning of `kind` (already [`Sizes::for_task`] or not):
-    /// [`EXPECTED_CAP_SHARE`] (the crank) or [`DOOR_EXPECTED_CAP_SHARE`] of its cap at
-    /// [`CRANK_ITERATION_SECONDS`] per 979 samples.
+    /// [`expected_cap_share`] of its cap at [`CRANK_ITERATION_SECONDS`] per 979 samples.
     pub fn expected_fine_tune_seconds(&self, kind: TaskKind) -> f64 {
         let sizes = self.for_task(kind);
-        let (steps, share) = match kind {
-            TaskKind::Crank => (sizes.crank_steps, EXPECTED_CAP_SHARE),
-            TaskKind::Door => (sizes.door_steps, DOOR_EXPECTED_CAP_SHARE),
+        let steps = match kind {
+            TaskKind::Crank => sizes.crank_steps,
+            TaskKind::Door => sizes.door_steps,
         };
+        let share = expected_cap_share(kind, sizes.joint_model);
         sizes.max_iterations as f64 * share * CRANK_ITERATION_SECONDS * steps as f64 / 979.0
     }
 
@@ -1011,6 +1024,32 @@ pub fn fine_tune_config(sizes: &Sizes) -> TrainConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_estimates_cap_shares_are_those_of_the_fig2_6_cells_on_record() {
+        let runs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/runs");
+        for (run, joint_model) in
+            [("ch2-passive-rich", JointModel::PassiveRich), ("ch2-literal", JointModel::Literal)]
+        {
+            for kind in [TaskKind::Crank, TaskKind::Door] {
+                let dir = runs.join(run).join("fig2.6/cells");
+                let (mut cells, mut used) = (0, 0.0);
+                for entry in std::fs::read_dir(&dir).unwrap() {
+                    let path = entry.unwrap().path();
+                    let name = path.file_name().unwrap().to_string_lossy().into_owned();
+                    if name.starts_with(&format!("{}__", kind.name())) && name.ends_with(".json") {
+                        let record: serde_json::Value = read_json(&path).unwrap();
+                        used += record["result"]["iterations"].as_f64().unwrap();
+                        cells += 1;
+                    }
+                }
+                assert_eq!(cells, 50, "{run} {kind:?}");
+                let measured = used / (50.0 * Sizes::full().for_task(kind).max_iterations as f64);
+                let share = expected_cap_share(kind, joint_model);
+                assert!((share - measured).abs() < 0.005, "{run} {kind:?}: {share} against {measured:.4}");
+            }
+        }
+    }
 
     #[test]
     fn the_calibration_times_the_network_and_length_the_crank_fine_tunes() {
