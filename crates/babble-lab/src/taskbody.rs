@@ -435,7 +435,7 @@ impl Sizes {
 /// (the one [`CALIBRATION_REFERENCE_SECONDS`] was timed on; [`machine_speed`] carries it to
 /// another): the `literal` cells `crank/none/seed{0,1,2,9}` of `docs/runs/ch2-literal` (each
 /// 160,000 iterations, the cap, 160 checks, no pre-training), 706.0, 318.7, 321.5 and 303.0 s
-/// (seed 0 ran beside compilers), median 320.1 s, 2.0 ms an iteration; binary 222aa41, AMD
+/// (seed 0 shared the machine with compilers), median 320.1 s, 2.0 ms an iteration; binary 222aa41, AMD
 /// EPYC with AVX-512 (2 cores), two cells at a time as `tools/run_cells.sh` runs them, session
 /// 19. Before: 3.1 ms (`crank/none/seed0`, 493.1 s, binary 6688d46, a Zen 3
 /// EPYC with AVX2, other jobs beside it, session 17) and 7.0 ms (binary e11d22c, an AVX-512
@@ -457,8 +457,8 @@ pub(crate) const CALIBRATION_REFERENCE_SECONDS: f64 = 1.5e-3;
 /// Median seconds of one bare fine-tuning iteration of the full-size crank's network (the
 /// `ch2` preset, one 979-step sequence, the fine-tuning's plain gradient descent in closed
 /// loop: [`fine_tune_config`]) on a fixed synthetic sequence and fixed random weights, over
-/// `timed` iterations after three untimed ones. It takes about `timed` x 2-3 ms; the numbers it
-/// trains are thrown away.
+/// `timed` iterations after three untimed ones. It takes about `timed` x 1.5-3 ms; the numbers
+/// it trains are thrown away.
 pub fn calibration_iteration_seconds(timed: usize) -> Result<f64> {
     let model = calibration_model()?;
     let (steps, n) = (979, model.n_io());
@@ -1024,6 +1024,7 @@ pub fn fine_tune_config(sizes: &Sizes) -> TrainConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::reproduce::{ArtefactCache, Progress, Silent};
 
     #[test]
     fn the_estimates_cap_shares_are_those_of_the_fig2_6_cells_on_record() {
@@ -1065,7 +1066,6 @@ mod tests {
         let speed = MachineSpeed { iteration_seconds: 3e-3, reference_seconds: 2e-3 };
         assert_eq!(speed.slowdown(), 1.5);
     }
-    use crate::reproduce::{ArtefactCache, Progress, Silent};
 
     /// Direct learning of the 1-turn crank by plain gradient descent, checked every 20
     /// iterations up to 60, with a snapshot at 40.
