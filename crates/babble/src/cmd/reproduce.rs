@@ -125,6 +125,15 @@ fn report_with_record(
     Ok(())
 }
 
+/// `seconds` as `1.5 {unit}hours` from an hour up, else whole `{unit}minutes` (at least 1).
+fn duration(seconds: f64, unit: &str) -> String {
+    if seconds >= 3600.0 {
+        format!("{:.1} {unit}hours", seconds / 3600.0)
+    } else {
+        format!("{:.0} {unit}minutes", (seconds / 60.0).max(1.0))
+    }
+}
+
 fn default_jobs() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
@@ -166,13 +175,13 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     let estimate = reproduce::estimate_here(&selected, &settings, &out)?;
     let expected = estimate.seconds;
     eprintln!(
-        "babble reproduce: {} ({}), expected about {:.1} core-hours of compute for the cells left \
-         (about {:.1} h on {} jobs; this machine runs a crank iteration in {:.2} ms against the \
-         estimates' {:.2} ms), into {}",
+        "babble reproduce: {} ({}), expected about {} of compute for the cells left (about {} on {} \
+         jobs; this machine runs a crank iteration in {:.2} ms against the estimates' {:.2} ms), \
+         into {}",
         ids.join(", "),
         if run.quick { "quick" } else { "full size" },
-        expected / 3600.0,
-        expected / 3600.0 / args.jobs.max(1) as f64,
+        duration(expected, "core-"),
+        duration(expected / args.jobs.max(1) as f64, ""),
         args.jobs,
         estimate.speed.iteration_seconds * 1e3,
         estimate.speed.reference_seconds * 1e3,
@@ -331,4 +340,17 @@ pub fn record(args: RecordArgs) -> anyhow::Result<()> {
     std::fs::write(&file, &new).map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
     println!("{}: verdict summary {}", file.display(), if new == text { "unchanged" } else { "regenerated" });
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::duration;
+
+    #[test]
+    fn estimates_under_an_hour_are_printed_in_minutes_and_longer_ones_in_hours() {
+        assert_eq!(duration(7.0 * 3600.0 + 1800.0, "core-"), "7.5 core-hours");
+        assert_eq!(duration(3600.0, ""), "1.0 hours");
+        assert_eq!(duration(1500.0, "core-"), "25 core-minutes");
+        assert_eq!(duration(5.0, ""), "1 minutes");
+    }
 }
