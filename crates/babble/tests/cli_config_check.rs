@@ -115,7 +115,7 @@ fn reproduce_inputs_that_select_nothing_are_usage_errors_and_write_nothing() {
 }
 
 #[test]
-fn resume_refuses_a_folder_of_another_experiment_and_leaves_it_as_it_was() {
+fn resume_refuses_a_folder_of_another_experiment_or_reading_and_leaves_it_as_it_was() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r");
     let o = out.to_str().unwrap();
@@ -130,6 +130,18 @@ fn resume_refuses_a_folder_of_another_experiment_and_leaves_it_as_it_was() {
         &babble(&["reproduce", "fig2.6", "--quick", "--seeds", "2", "--resume", o]),
         "seeds = Some(1)",
     );
+    // A run of one joint-model reading is not resumed under the other (the cells of both
+    // would share one folder), and the refusal leaves its settings as they were.
+    let literal = dir.path().join("literal");
+    let l = literal.to_str().unwrap();
+    let plan = ["plan", "fig2.6", "--quick", "--seeds", "1", "--joint-model", "literal", "--out", l];
+    assert!(babble(&plan).status.success());
+    let before = std::fs::read_to_string(literal.join("reproduce.json")).unwrap();
+    assert_usage(
+        &babble(&["reproduce", "fig2.6", "--quick", "--seeds", "1", "--resume", l]),
+        "joint model literal",
+    );
+    assert_eq!(std::fs::read_to_string(literal.join("reproduce.json")).unwrap(), before);
 }
 
 #[test]

@@ -208,8 +208,21 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
 }
 
 /// Refuses to resume `dir` with other settings than the ones it was started with: sizes,
-/// seeds, cell filter and the experiments (with their dependencies).
+/// seeds, cell filter, joint model, pre-training budget, configs and the experiments (with
+/// their dependencies). Nothing in `dir` is touched when it refuses.
 fn check_resumable(dir: &std::path::Path, old: &Settings, settings: &Settings) -> anyhow::Result<()> {
+    if (old.joint_model, old.pretrain_budget) != (settings.joint_model, settings.pretrain_budget) {
+        return Err(UsageError(format!(
+            "{} was started with joint model {} and pre-training budget {:?}, not {} and {:?}; pass \
+             the same --joint-model and --pretrain-budget to resume it",
+            dir.display(),
+            old.joint_model.name(),
+            old.pretrain_budget,
+            settings.joint_model.name(),
+            settings.pretrain_budget
+        ))
+        .into());
+    }
     if (old.quick, old.seeds, &old.cells) != (settings.quick, settings.seeds, &settings.cells) {
         return Err(UsageError(format!(
             "{} was started with quick = {}, seeds = {:?}, cells = {:?}; pass the same flags to resume it",
