@@ -142,6 +142,10 @@ fn resume_refuses_a_folder_of_another_experiment_or_reading_and_leaves_it_as_it_
         "joint model literal",
     );
     assert_eq!(std::fs::read_to_string(literal.join("reproduce.json")).unwrap(), before);
+    // Nor is it planned again under the other reading.
+    assert_usage(&babble(&["plan", "fig2.6", "--quick", "--seeds", "1", "--out", l]), "joint model literal");
+    assert_eq!(std::fs::read_to_string(literal.join("reproduce.json")).unwrap(), before);
+    assert!(babble(&plan).status.success(), "the same plan again is fine");
 }
 
 #[test]

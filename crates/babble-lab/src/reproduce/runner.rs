@@ -167,18 +167,34 @@ fn settings_path(out: &Path) -> PathBuf {
     out.join("reproduce.json")
 }
 
-/// Writes `settings` to `out`, refusing to mix sizes with an earlier run in the same folder.
+/// Writes `settings` to `out`, refusing to mix with an earlier run in the same folder what
+/// changes a cell's numbers: sizes, seeds, joint model, pre-training budget and configs (the
+/// cells of both would share one folder).
 fn store_settings(out: &Path, settings: &Settings) -> Result<()> {
     let path = settings_path(out);
     if path.exists() {
         let old: Settings = read_json(&path)?;
+        let refuse = |what: String| Err(usage(&path.display().to_string(), what));
         if (old.quick, old.seeds) != (settings.quick, settings.seeds) {
-            return Err(usage(
-                &path.display().to_string(),
-                format!(
-                    "this folder holds a run with quick = {}, seeds = {:?}; cannot resume it with quick = {}, seeds = {:?}",
-                    old.quick, old.seeds, settings.quick, settings.seeds
-                ),
+            return refuse(format!(
+                "this folder holds a run with quick = {}, seeds = {:?}; cannot resume it with quick = {}, seeds = {:?}",
+                old.quick, old.seeds, settings.quick, settings.seeds
+            ));
+        }
+        if (old.joint_model, old.pretrain_budget) != (settings.joint_model, settings.pretrain_budget) {
+            return refuse(format!(
+                "this folder holds a run with joint model {} and pre-training budget {:?}; cannot resume it \
+                 with {} and {:?} (pass the same --joint-model and --pretrain-budget)",
+                old.joint_model.name(),
+                old.pretrain_budget,
+                settings.joint_model.name(),
+                settings.pretrain_budget
+            ));
+        }
+        if old.configs != settings.configs {
+            return refuse(format!(
+                "this folder holds a run with other experiment configs ({:?}); pass the same --config files",
+                old.configs.keys().collect::<Vec<_>>()
             ));
         }
     }
