@@ -167,36 +167,45 @@ fn settings_path(out: &Path) -> PathBuf {
     out.join("reproduce.json")
 }
 
-/// Writes `settings` to `out`, refusing to mix with an earlier run in the same folder what
-/// changes a cell's numbers: sizes, seeds, joint model, pre-training budget and configs (the
-/// cells of both would share one folder).
+impl Settings {
+    /// Whether a run started with `self` may go on with `next`: the same sizes, seeds, joint
+    /// model, pre-training budget and configs, which change a cell's numbers (the cells of both
+    /// would share one folder); else what differs.
+    pub fn continued_by(&self, next: &Settings) -> std::result::Result<(), String> {
+        if (self.quick, self.seeds) != (next.quick, next.seeds) {
+            return Err(format!(
+                "this folder holds a run with quick = {}, seeds = {:?}; cannot resume it with quick = {}, \
+                 seeds = {:?}",
+                self.quick, self.seeds, next.quick, next.seeds
+            ));
+        }
+        if (self.joint_model, self.pretrain_budget) != (next.joint_model, next.pretrain_budget) {
+            return Err(format!(
+                "this folder holds a run with joint model {} and pre-training budget {:?}; cannot resume \
+                 it with {} and {:?} (pass the same --joint-model and --pretrain-budget)",
+                self.joint_model.name(),
+                self.pretrain_budget,
+                next.joint_model.name(),
+                next.pretrain_budget
+            ));
+        }
+        if self.configs != next.configs {
+            return Err(format!(
+                "this folder holds a run with other experiment configs ({:?}); pass the same --config files",
+                self.configs.keys().collect::<Vec<_>>()
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Writes `settings` to `out`, refusing to mix runs in one folder
+/// ([`Settings::continued_by`]).
 fn store_settings(out: &Path, settings: &Settings) -> Result<()> {
     let path = settings_path(out);
     if path.exists() {
         let old: Settings = read_json(&path)?;
-        let refuse = |what: String| Err(usage(&path.display().to_string(), what));
-        if (old.quick, old.seeds) != (settings.quick, settings.seeds) {
-            return refuse(format!(
-                "this folder holds a run with quick = {}, seeds = {:?}; cannot resume it with quick = {}, seeds = {:?}",
-                old.quick, old.seeds, settings.quick, settings.seeds
-            ));
-        }
-        if (old.joint_model, old.pretrain_budget) != (settings.joint_model, settings.pretrain_budget) {
-            return refuse(format!(
-                "this folder holds a run with joint model {} and pre-training budget {:?}; cannot resume it \
-                 with {} and {:?} (pass the same --joint-model and --pretrain-budget)",
-                old.joint_model.name(),
-                old.pretrain_budget,
-                settings.joint_model.name(),
-                settings.pretrain_budget
-            ));
-        }
-        if old.configs != settings.configs {
-            return refuse(format!(
-                "this folder holds a run with other experiment configs ({:?}); pass the same --config files",
-                old.configs.keys().collect::<Vec<_>>()
-            ));
-        }
+        old.continued_by(settings).map_err(|why| usage(&path.display().to_string(), why))?;
     }
     write_json(&path, settings)
 }

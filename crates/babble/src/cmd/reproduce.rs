@@ -207,37 +207,17 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Refuses to resume `dir` with other settings than the ones it was started with: sizes,
-/// seeds, cell filter, joint model, pre-training budget, configs and the experiments (with
-/// their dependencies). Nothing in `dir` is touched when it refuses.
+/// Refuses to resume `dir` with other settings than the ones it was started with
+/// ([`Settings::continued_by`]: sizes, seeds, joint model, pre-training budget, configs), a
+/// cell filter or experiments (with their dependencies) of its own. Nothing in `dir` is
+/// touched when it refuses.
 fn check_resumable(dir: &std::path::Path, old: &Settings, settings: &Settings) -> anyhow::Result<()> {
-    if (old.joint_model, old.pretrain_budget) != (settings.joint_model, settings.pretrain_budget) {
+    old.continued_by(settings).map_err(|why| UsageError(format!("{}: {why}", dir.display())))?;
+    if old.cells != settings.cells {
         return Err(UsageError(format!(
-            "{} was started with joint model {} and pre-training budget {:?}, not {} and {:?}; pass \
-             the same --joint-model and --pretrain-budget to resume it",
+            "{} was started with cells = {:?}; pass the same --cells to resume it",
             dir.display(),
-            old.joint_model.name(),
-            old.pretrain_budget,
-            settings.joint_model.name(),
-            settings.pretrain_budget
-        ))
-        .into());
-    }
-    if (old.quick, old.seeds, &old.cells) != (settings.quick, settings.seeds, &settings.cells) {
-        return Err(UsageError(format!(
-            "{} was started with quick = {}, seeds = {:?}, cells = {:?}; pass the same flags to resume it",
-            dir.display(),
-            old.quick,
-            old.seeds,
             old.cells
-        ))
-        .into());
-    }
-    if old.configs != settings.configs {
-        return Err(UsageError(format!(
-            "{} was started with other experiment configs ({:?}); pass the same --config files to resume it",
-            dir.display(),
-            old.configs.keys().collect::<Vec<_>>()
         ))
         .into());
     }
