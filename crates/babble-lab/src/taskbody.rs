@@ -544,6 +544,21 @@ pub(crate) fn expected_cap_share(kind: TaskKind, joint_model: JointModel) -> f64
     }
 }
 
+/// Seconds of one closed-loop check of a door fine-tuning (the whole 1,339-step sequence
+/// generated and run offline on the arm, every 250 iterations) under `joint_model`, on the
+/// reference machine of [`CRANK_ITERATION_SECONDS`]. The crank's checks (every 1000
+/// iterations) are inside that constant; the door's are not, and under `literal`, whose exact
+/// stick-slip friction makes the offline run slow, they cost more than the door's iterations.
+/// Measured from the ten door cells of seed 9 run again in session 19 (binary 222aa41, two at a
+/// time; each cell's seconds less its iterations at the crank's per-sample cost and its
+/// pre-training, over its checks): `literal` 1.4-2.5 s, median 2.0 (none, active150, ap1, ap2,
+/// ap150); `passive-rich` 0.11-0.12 s (ap1, ap2; the others were dominated by their
+/// pre-training and the door's demonstration). One check of an untrained network's motion
+/// takes 0.39 / 0.24 s (`examples/check_cost_probe.rs`): a trained one moves the door more.
+pub(crate) fn door_check_seconds(joint_model: JointModel) -> f64 {
+    if joint_model == JointModel::Literal { 2.0 } else { 0.12 }
+}
+
 impl Sizes {
     /// Expected seconds of pre-training on `babbling` (the iterations of
     /// [`Sizes::pretraining`], at a per-iteration cost proportional to the motions, with a floor
@@ -556,15 +571,19 @@ impl Sizes {
     }
 
     /// Expected seconds of one fine-tuning of `kind` (already [`Sizes::for_task`] or not):
-    /// [`expected_cap_share`] of its cap at [`CRANK_ITERATION_SECONDS`] per 979 samples.
+    /// [`expected_cap_share`] of its cap at [`CRANK_ITERATION_SECONDS`] per 979 samples, and
+    /// for the door its checks ([`door_check_seconds`]).
     pub fn expected_fine_tune_seconds(&self, kind: TaskKind) -> f64 {
         let sizes = self.for_task(kind);
-        let steps = match kind {
-            TaskKind::Crank => sizes.crank_steps,
-            TaskKind::Door => sizes.door_steps,
-        };
-        let share = expected_cap_share(kind, sizes.joint_model);
-        sizes.max_iterations as f64 * share * CRANK_ITERATION_SECONDS * steps as f64 / 979.0
+        let iterations = sizes.max_iterations as f64 * expected_cap_share(kind, sizes.joint_model);
+        match kind {
+            TaskKind::Crank => iterations * CRANK_ITERATION_SECONDS * sizes.crank_steps as f64 / 979.0,
+            TaskKind::Door => {
+                let checks = iterations / sizes.check_every.max(1) as f64;
+                iterations * CRANK_ITERATION_SECONDS * sizes.door_steps as f64 / 979.0
+                    + checks * door_check_seconds(sizes.joint_model)
+            }
+        }
     }
 
     /// The shared work of `condition`'s body for `seed` in an estimate
