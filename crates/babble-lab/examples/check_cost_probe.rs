@@ -3,7 +3,7 @@
 //! under both joint-model readings, from direct learning's start of seed 0 (an untrained
 //! network: its generated motion is not the task's, but the run has the task's length). The
 //! door's checks come every 250 iterations, the crank's every 1000, so the door's are the ones
-//! an estimate has to count (`taskbody::DOOR_CHECK_SECONDS`).
+//! an estimate has to count (`taskbody::door_check_seconds`).
 //!
 //! `cargo run --release -p babble-lab --example check_cost_probe -- [REPEATS]` (default 5).
 
