@@ -15,8 +15,7 @@ use babble_lab::stats::median;
 use babble_lab::taskbody::{Resume, Sizes, execute_generated, fine_tune_config, fine_tune_to_model};
 use babble_lab::tasks::demonstration;
 use babble_lab::training::{fresh_model, nn_sequences};
-use babble_nn::matrix::Matrix;
-use babble_nn::mtrnn::{Batch, InitConfig, MtrnnParams, Sequence, TrainConfig, Trainer};
+use babble_nn::mtrnn::{Batch, InitConfig, MtrnnParams, TrainConfig, Trainer};
 
 /// Milliseconds per call of `f`, `n` timed calls after 5 untimed: (median, mean).
 fn time_ms(n: usize, mut f: impl FnMut()) -> (f64, f64) {
@@ -84,11 +83,7 @@ fn main() -> babble_lab::Result<()> {
     });
     println!("trainer, real crank 1 x {}, GD: median {med:.3} ms, mean {mean:.3} ms", batch.steps());
 
-    let n = start.model.n_io();
-    let synthetic = (0..batch.steps() * n)
-        .map(|k| 0.5 + 0.35 * (0.1 * (k / n) as f64 * (1.0 + 0.05 * (k % n) as f64)).sin())
-        .collect();
-    let seq = Sequence::new(Matrix::from_vec(batch.steps(), n, synthetic).unwrap(), 0);
+    let seq = babble_lab::taskbody::smooth_sequence(batch.steps(), start.model.n_io());
     let bench_batch = Batch::new(&start.model, &[seq])?;
     let params = MtrnnParams::random(&start.model, 1, &InitConfig::default());
     let mut bench = Trainer::new(&start.model, params, TrainConfig::default())?;

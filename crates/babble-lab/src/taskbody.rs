@@ -461,15 +461,7 @@ pub(crate) const CALIBRATION_REFERENCE_SECONDS: f64 = 1.5e-3;
 /// it trains are thrown away.
 pub fn calibration_iteration_seconds(timed: usize) -> Result<f64> {
     let model = calibration_model()?;
-    let (steps, n) = (979, model.n_io());
-    let values = (0..steps * n)
-        .map(|k| 0.5 + 0.35 * (0.1 * (k / n) as f64 * (1.0 + 0.05 * (k % n) as f64)).sin())
-        .collect();
-    let sequence = babble_nn::mtrnn::Sequence::new(
-        babble_nn::matrix::Matrix::from_vec(steps, n, values).expect("steps x n values"),
-        0,
-    );
-    let batch = Batch::new(&model, &[sequence])?;
+    let batch = Batch::new(&model, &[smooth_sequence(979, model.n_io())])?;
     let params = babble_nn::mtrnn::MtrnnParams::random(&model, 1, &Default::default());
     let mut trainer = Trainer::new(&model, params, fine_tune_config(&Sizes::full()))?;
     for _ in 0..3 {
@@ -482,6 +474,16 @@ pub fn calibration_iteration_seconds(timed: usize) -> Result<f64> {
         samples.push(t.elapsed().as_secs_f64());
     }
     Ok(crate::stats::median(&samples))
+}
+
+/// A smooth synthetic sequence of `steps` x `n` values inside (0.15, 0.85), each channel a
+/// sine of its own frequency: data of a teaching signal's shape for timing a training pass.
+pub fn smooth_sequence(steps: usize, n: usize) -> babble_nn::mtrnn::Sequence {
+    let values = (0..steps * n)
+        .map(|k| 0.5 + 0.35 * (0.1 * (k / n) as f64 * (1.0 + 0.05 * (k % n) as f64)).sin())
+        .collect();
+    let matrix = babble_nn::matrix::Matrix::from_vec(steps, n, values).expect("steps x n values");
+    babble_nn::mtrnn::Sequence::new(matrix, 0)
 }
 
 /// The network [`calibration_iteration_seconds`] trains: the `ch2` preset, as the crank's
