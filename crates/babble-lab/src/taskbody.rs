@@ -23,7 +23,7 @@
 
 use std::path::Path;
 
-use babble_nn::mtrnn::{Batch, InputMode, TrainConfig, Trainable, Trainer};
+use babble_nn::mtrnn::{Batch, InputMode, Products, TrainConfig, Trainable, Trainer};
 use babble_nn::optim::{Method, OptimiserConfig};
 use babble_sim::JointModel;
 use serde::{Deserialize, Serialize};
@@ -196,6 +196,14 @@ pub struct Sizes {
     /// successful check, as Figure 2.8 uses). See [`snapshot_model`].
     #[serde(default)]
     pub snapshot_iteration: Option<usize>,
+    /// Precision of the fine-tunings' matrix products ([`Products`]): default
+    /// [`Products::F32`], the trainer's default, which leaves a single sequence (every
+    /// chapter-2 fine-tuning learns one teaching sequence) in `f64`, as every cell on record
+    /// ran; [`Products::F32Single`] runs them in `f32` (opt-in: about 1.6x faster a
+    /// crank iteration, [`F32_SINGLE_ITERATION_SHARE`], and numbers of its own). Written only
+    /// when not the default, so the cache keys of the runs on record stay as they were.
+    #[serde(default = "Products::training_default", skip_serializing_if = "is_training_default")]
+    pub fine_tune_products: Products,
 }
 
 /// How long the body model is pre-trained on babbling (§2.3.4.1).
@@ -216,6 +224,11 @@ pub enum PretrainBudget {
     /// Until the MSE per scored value is below [`Sizes::babbling_target_mse`], at most
     /// [`Sizes::babbling_max_iterations`] (babble's rule before the thesis's budgets).
     TargetMse,
+}
+
+/// Whether `p` is the trainer's default precision (not written into a [`Sizes`]).
+fn is_training_default(p: &Products) -> bool {
+    *p == Products::training_default()
 }
 
 /// Sizes written before [`Sizes::pretrain_budget`] existed trained to the MSE target.
@@ -302,6 +315,7 @@ impl Sizes {
             door_fine_tune_optimiser: adam(DOOR_FINE_TUNE_LR),
             joint_model: JointModel::default(),
             snapshot_iteration: Some(PD_COMPARISON_ITERATIONS),
+            fine_tune_products: Products::training_default(),
         }
     }
 
@@ -331,6 +345,7 @@ impl Sizes {
             door_fine_tune_optimiser: OptimiserConfig::default(),
             joint_model: JointModel::default(),
             snapshot_iteration: None,
+            fine_tune_products: Products::training_default(),
         }
     }
 
@@ -342,6 +357,7 @@ impl Sizes {
             seeds: settings.seeds_or(base.seeds),
             joint_model: settings.joint_model,
             pretrain_budget: settings.pretrain_budget.unwrap_or(base.pretrain_budget),
+            fine_tune_products: settings.fine_tune_products.unwrap_or(base.fine_tune_products),
             ..base
         }
     }
@@ -524,6 +540,18 @@ pub fn machine_speed() -> Result<MachineSpeed> {
 /// was 7.4 ms on the machine of session 9).
 pub(crate) const BABBLING_150_ITERATION_SECONDS: f64 = 2.87e-3;
 
+/// A fine-tuning iteration under [`Products::F32Single`] as a share of one in `f64` (the
+/// default's single-sequence pass), which the estimates apply to every fine-tuning iteration of
+/// such a run: `babble bench mtrnn --preset ch2 --batch 1 --steps 979 --iterations 200` with
+/// `--products f32-single` against `--products f64`, seven pairs run alternately (session 21,
+/// binary of branch f32-single, AMD EPYC with AVX2, 2 cores, nothing else running): the
+/// machine switched between a fast and a slow state, f64 medians 2.63-2.69 ms against
+/// f32-single 1.55-1.58 in the fast one (0.59) and 3.33-3.48 against 2.05-2.28 in the slow
+/// one (0.60-0.66). The products take half the time (8 `f32` lanes an AVX2 register against 4
+/// `f64`); the element-wise passes, in `f64` either way, do not shrink. The door's checks and
+/// pre-training are not fine-tuning iterations and keep their costs.
+pub(crate) const F32_SINGLE_ITERATION_SHARE: f64 = 0.6;
+
 /// The share of the fine-tuning cap an estimate assumes a fine-tuning of `kind` under
 /// `joint_model` uses on average (failures use all of it, successes stop at their first
 /// success), measured over the 50 full-size cells of each on record (`iterations` summed over
@@ -572,17 +600,39 @@ impl Sizes {
         iterations * per
     }
 
+    /// The reading and precision a run's numbers were made under, for a report's "ours"
+    /// column: `joint model passive-rich`, and `, fine-tuning products f32-single` when the
+    /// products are not the default.
+    pub(crate) fn reading(&self) -> String {
+        let mut s = format!("joint model {}", self.joint_model.name());
+        if !is_training_default(&self.fine_tune_products) {
+            s += &format!(", fine-tuning products {}", self.fine_tune_products);
+        }
+        s
+    }
+
+    /// Expected seconds of a fine-tuning iteration of the 979-step crank, its checks included:
+    /// [`CRANK_ITERATION_SECONDS`], times [`F32_SINGLE_ITERATION_SHARE`] under
+    /// [`Products::F32Single`].
+    pub(crate) fn fine_tune_iteration_seconds(&self) -> f64 {
+        let share =
+            if self.fine_tune_products == Products::F32Single { F32_SINGLE_ITERATION_SHARE } else { 1.0 };
+        CRANK_ITERATION_SECONDS * share
+    }
+
     /// Expected seconds of one fine-tuning of `kind` (already [`Sizes::for_task`] or not):
-    /// [`expected_cap_share`] of its cap at [`CRANK_ITERATION_SECONDS`] per 979 samples, and
-    /// for the door its checks ([`door_check_seconds`]).
+    /// [`expected_cap_share`] of its cap at [`Sizes::fine_tune_iteration_seconds`] per 979
+    /// samples, and for the door its checks ([`door_check_seconds`]).
     pub fn expected_fine_tune_seconds(&self, kind: TaskKind) -> f64 {
         let sizes = self.for_task(kind);
         let iterations = sizes.max_iterations as f64 * expected_cap_share(kind, sizes.joint_model);
         match kind {
-            TaskKind::Crank => iterations * CRANK_ITERATION_SECONDS * sizes.crank_steps as f64 / 979.0,
+            TaskKind::Crank => {
+                iterations * self.fine_tune_iteration_seconds() * sizes.crank_steps as f64 / 979.0
+            }
             TaskKind::Door => {
                 let checks = iterations / sizes.check_every.max(1) as f64;
-                iterations * CRANK_ITERATION_SECONDS * sizes.door_steps as f64 / 979.0
+                iterations * self.fine_tune_iteration_seconds() * sizes.door_steps as f64 / 979.0
                     + checks * door_check_seconds(sizes.joint_model)
             }
         }
@@ -1031,14 +1081,14 @@ fn train_on(
 }
 
 /// Fine-tuning's trainer config: every parameter, closed loop (eq. 2.3), the sizes' optimiser
-/// (public for `examples/crank_iteration_probe.rs` and `benches/fine_tune.rs`, which time the
+/// and products (public for `examples/crank_iteration_probe.rs` and `benches/fine_tune.rs`, which time the
 /// cells' iteration).
 pub fn fine_tune_config(sizes: &Sizes) -> TrainConfig {
     TrainConfig {
         optimiser: sizes.fine_tune_optimiser.clone(),
         input_mode: InputMode::ClosedLoop,
         trainable: Trainable::All,
-        ..TrainConfig::default()
+        products: sizes.fine_tune_products,
     }
 }
 
@@ -1234,5 +1284,32 @@ mod tests {
         let key = |s: &Sizes| cache_key("pretrained", &(&b, s.pretraining(&b)));
         assert_eq!(key(&default), key(&thesis));
         assert_ne!(key(&thesis), key(&mse), "a converged body must not be read for a thesis-budget one");
+    }
+
+    #[test]
+    fn f32_single_fine_tuning_has_keys_of_its_own_and_the_default_keeps_the_keys_on_record() {
+        // The fine-tuned models on record (`docs/runs/*/cache/crank-finetuned-*`) were keyed
+        // by sizes that had no products field: the default must serialise as they did, and
+        // `f32-single` (other numbers) must never read them, nor resume their folder.
+        use crate::reproduce::{Settings, cache_key};
+        let with = |products| Settings {
+            fine_tune_products: products,
+            ..Settings::new(false, None, vec!["fig2.6".into()])
+        };
+        let (default, single) = (with(None), with(Some(Products::F32Single)));
+        let (a, b) = (Sizes::for_settings(&default), Sizes::for_settings(&single));
+        assert_eq!(fine_tune_config(&a).products, Products::F32);
+        assert_eq!(fine_tune_config(&b).products, Products::F32Single);
+        let text = serde_json::to_string(&a.keyed()).unwrap();
+        assert!(!text.contains("fine_tune_products"), "{text}");
+        let key = |s: &Sizes| {
+            cache_key("crank-finetuned", &(TaskKind::Crank, s.keyed(), None::<&BabblingConfig>, 0_u64))
+        };
+        assert_ne!(key(&a), key(&b));
+        let back: Sizes = serde_json::from_str(&serde_json::to_string(&b).unwrap()).unwrap();
+        assert_eq!(back.fine_tune_products, Products::F32Single);
+        assert!(default.continued_by(&single).is_err() && single.continued_by(&default).is_err());
+        assert!(single.continued_by(&single).is_ok());
+        assert!(b.fine_tune_iteration_seconds() < a.fine_tune_iteration_seconds());
     }
 }

@@ -1,7 +1,8 @@
 //! One MTRNN training iteration (forward, BPTT, Adam update), single-threaded, at the sizes
 //! of the speed targets: `ch2` 1 x 979 steps, `ch2` 150 x 30, `ch3` 256 x 30, and the
 //! S-MTRNN of Table 2.4 at 15 x 30, with the training default's `f32` products; and the two
-//! batched sizes with `f64` products. Run with `cargo bench -p babble-nn --bench mtrnn`.
+//! batched sizes with `f64` products, and the one-sequence `ch2` size with `f32-single`
+//! products. Run with `cargo bench -p babble-nn --bench mtrnn`.
 
 use babble_nn::matrix::Matrix;
 use babble_nn::mtrnn::{Batch, InitConfig, MtrnnParams, MtrnnSpec, Products, Sequence, TrainConfig, Trainer};
@@ -36,5 +37,14 @@ fn train_iteration(bencher: divan::Bencher, (preset, batch, steps): (&str, usize
 #[divan::bench(args = [("ch2", 150, 30), ("ch3", 256, 30)])]
 fn train_iteration_f64_products(bencher: divan::Bencher, (preset, batch, steps): (&str, usize, usize)) {
     let (mut trainer, data) = setup(preset, batch, steps, Products::F64);
+    bencher.bench_local(|| trainer.iterate(&data).unwrap());
+}
+
+#[divan::bench(args = [("ch2", 1, 979)])]
+fn train_iteration_f32_single_products(
+    bencher: divan::Bencher,
+    (preset, batch, steps): (&str, usize, usize),
+) {
+    let (mut trainer, data) = setup(preset, batch, steps, Products::F32Single);
     bencher.bench_local(|| trainer.iterate(&data).unwrap());
 }

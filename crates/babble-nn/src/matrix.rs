@@ -230,6 +230,8 @@ pub trait Real:
     fn to_f64(self) -> f64;
     /// `|self|`.
     fn abs(self) -> Self;
+    /// `self * a + b` with one rounding (a fused multiply-add inside a [`simd`] context).
+    fn fma(self, a: Self, b: Self) -> Self;
 }
 
 impl Real for f64 {
@@ -247,6 +249,10 @@ impl Real for f64 {
     fn abs(self) -> Self {
         f64::abs(self)
     }
+    #[inline(always)]
+    fn fma(self, a: Self, b: Self) -> Self {
+        self.mul_add(a, b)
+    }
 }
 
 impl Real for f32 {
@@ -263,6 +269,10 @@ impl Real for f32 {
     #[inline(always)]
     fn abs(self) -> Self {
         f32::abs(self)
+    }
+    #[inline(always)]
+    fn fma(self, a: Self, b: Self) -> Self {
+        self.mul_add(a, b)
     }
 }
 
@@ -398,62 +408,95 @@ pub(crate) fn padded_len(n: usize) -> usize {
 
 /// Copies the row-major `rows x cols` matrix `m` (or its transpose, `op = Op::T`) into `out`
 /// with its rows zero-padded to [`padded_len`] columns, in the panel layout [`vecmat_padded`]
-/// reads: the padded matrix cut into its column blocks ([`column_blocks`]), each block stored
-/// row by row and contiguous, so that the product streams through memory once in order.
-pub(crate) fn pad_rows(m: &[f64], rows: usize, cols: usize, op: Op, out: &mut Vec<f64>) {
+/// reads: the padded matrix cut into its column blocks ([`column_blocks_of`]), each block
+/// stored row by row and contiguous, so that the product streams through memory once in
+/// order. Each entry is rounded to `S` (exact for `f64`).
+pub(crate) fn pad_rows<S: Real>(m: &[f64], rows: usize, cols: usize, op: Op, out: &mut Vec<S>) {
     let (r_out, c_out) = if op == Op::N { (rows, cols) } else { (cols, rows) };
     let ld = padded_len(c_out);
     out.clear();
-    out.resize(r_out * ld, 0.0);
-    for (c0, w) in column_blocks(ld) {
+    out.resize(r_out * ld, S::ZERO);
+    for (c0, w) in column_blocks_of::<S>(ld) {
         let panel = &mut out[c0 * r_out..(c0 + w) * r_out];
         for (i, panel_row) in panel.chunks_exact_mut(w).enumerate() {
             for (l, v) in panel_row.iter_mut().enumerate().take(c_out.saturating_sub(c0)) {
                 let j = c0 + l;
-                *v = if op == Op::N { m[i * cols + j] } else { m[j * cols + i] };
+                *v = S::from_f64(if op == Op::N { m[i * cols + j] } else { m[j * cols + i] });
             }
         }
     }
 }
 
-/// The register blocks `(first column, width)` of [`vecmat_padded`] over a padded row of `ld`
-/// columns: blocks of 48 (12 AVX2 accumulators of the 16 registers, 6 of AVX-512's), then one
-/// block of the whole 8s that remain (8 to 40), then single columns (never reached for a
-/// [`padded_len`] width). The panels of [`pad_rows`] are these. `ch2`'s 94 nodes pad to 96,
-/// two blocks of 48: 12 % faster on a crank iteration than three of 32 (Zen 3, AVX2,
-/// `examples/crank_iteration_probe.rs`), the same bits.
+/// The register blocks `(first column, width)` of [`vecmat_padded`] in `f64` over a padded
+/// row of `ld` columns: blocks of 48 (12 AVX2 accumulators of the 16 registers, 6 of
+/// AVX-512's), then one block of the whole 8s that remain (8 to 40), then single columns
+/// (never reached for a [`padded_len`] width). The panels of [`pad_rows`] are these. `ch2`'s
+/// 94 nodes pad to 96, two blocks of 48: 12 % faster on a crank iteration than three of 32
+/// (Zen 3, AVX2, `examples/crank_iteration_probe.rs`), the same bits.
 pub(crate) fn column_blocks(ld: usize) -> impl Iterator<Item = (usize, usize)> {
-    let full = ld / 48 * 48;
+    column_blocks_from(0, ld)
+}
+
+/// [`column_blocks`] of the columns `start..ld`.
+fn column_blocks_from(start: usize, ld: usize) -> impl Iterator<Item = (usize, usize)> {
+    let full = start + (ld - start) / 48 * 48;
     let rest = (ld - full) / 8 * 8;
-    let wide = (0..full).step_by(48).map(|c0| (c0, 48));
+    let wide = (start..full).step_by(48).map(|c0| (c0, 48));
     let last = (rest > 0).then_some((full, rest));
     let singles = (full + rest..ld).map(|c0| (c0, 1));
     wide.chain(last).chain(singles)
 }
 
+/// The register blocks of [`vecmat_padded`] for elements of type `S`: [`column_blocks`] for
+/// `f64`; for `f32`, whose AVX2 register holds 8 of them, blocks of 96 first (the same 12
+/// accumulators), then [`column_blocks`]' rule on the columns left. `ch2`'s 96 padded columns
+/// are one block of 96 in `f32`.
+pub(crate) fn column_blocks_of<S: Real>(ld: usize) -> Box<dyn Iterator<Item = (usize, usize)>> {
+    if std::mem::size_of::<S>() == 4 {
+        let full = ld / 96 * 96;
+        Box::new((0..full).step_by(96).map(|c0| (c0, 96)).chain(column_blocks_from(full, ld)))
+    } else {
+        Box::new(column_blocks(ld))
+    }
+}
+
 /// `out += x M` for one row `x` (`M` is `x.len() x ld`, `ld = out.len()`, in the panel layout
-/// of [`pad_rows`]): the vector-matrix product of a single sequence, where a library gemm
-/// spends more on dispatch than on arithmetic. Columns go in the register blocks of
-/// [`column_blocks`] (so that its vectors are independent chains of fused multiply-adds, not
-/// one chain after another), each accumulated over all rows, so every block of `M` is read
-/// once, in order, and `out` stays in registers; every column is
-/// summed over the rows in order whatever its block (`out[j] = fma(x[k], M[k, j], out[j])` for
-/// `k = 0, 1, ...`: the bits do not depend on the layout). Inline it into a SIMD context (see
-/// `simd` here).
+/// of [`pad_rows`] for `S`): the vector-matrix product of a single sequence, where a library
+/// gemm spends more on dispatch than on arithmetic. Columns go in the register blocks of
+/// [`column_blocks_of`] (so that its vectors are independent chains of fused multiply-adds,
+/// not one chain after another), each accumulated over all rows, so every block of `M` is read
+/// once, in order, and `out` stays in registers; every column is summed over the rows in order
+/// whatever its block (`out[j] = fma(x[k], M[k, j], out[j])` for `k = 0, 1, ...`: the bits do
+/// not depend on the layout). Inline it into a SIMD context (see `simd` here).
 #[inline(always)]
-pub(crate) fn vecmat_padded(out: &mut [f64], x: &[f64], m: &[f64]) {
+pub(crate) fn vecmat_padded<S: Real>(out: &mut [S], x: &[S], m: &[S]) {
     let (ld, rows) = (out.len(), x.len());
     assert!(m.len() >= rows * ld, "vecmat_padded: matrix too short");
-    for (c0, w) in column_blocks(ld) {
+    if std::mem::size_of::<S>() == 4 && ld >= 96 {
+        // f32's wide blocks; the rest as f64's (column_blocks_of).
+        let full = ld / 96 * 96;
+        for c0 in (0..full).step_by(96) {
+            column_block::<S, 96>(out, x, &m[c0 * rows..(c0 + 96) * rows], c0);
+        }
+        return vecmat_blocks(out, x, m, column_blocks_from(full, ld));
+    }
+    vecmat_blocks(out, x, m, column_blocks(ld))
+}
+
+/// [`vecmat_padded`] over the given blocks.
+#[inline(always)]
+fn vecmat_blocks<S: Real>(out: &mut [S], x: &[S], m: &[S], blocks: impl Iterator<Item = (usize, usize)>) {
+    let rows = x.len();
+    for (c0, w) in blocks {
         let panel = &m[c0 * rows..(c0 + w) * rows];
         match w {
-            48 => column_block::<48>(out, x, panel, c0),
-            40 => column_block::<40>(out, x, panel, c0),
-            32 => column_block::<32>(out, x, panel, c0),
-            24 => column_block::<24>(out, x, panel, c0),
-            16 => column_block::<16>(out, x, panel, c0),
-            8 => column_block::<8>(out, x, panel, c0),
-            _ => column_block::<1>(out, x, panel, c0),
+            48 => column_block::<S, 48>(out, x, panel, c0),
+            40 => column_block::<S, 40>(out, x, panel, c0),
+            32 => column_block::<S, 32>(out, x, panel, c0),
+            24 => column_block::<S, 24>(out, x, panel, c0),
+            16 => column_block::<S, 16>(out, x, panel, c0),
+            8 => column_block::<S, 8>(out, x, panel, c0),
+            _ => column_block::<S, 1>(out, x, panel, c0),
         }
     }
 }
@@ -462,12 +505,12 @@ pub(crate) fn vecmat_padded(out: &mut [f64], x: &[f64], m: &[f64]) {
 /// is the block's `x.len() x W` rows, contiguous).
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops inline into the SIMD context; zip folds do not
-fn column_block<const W: usize>(out: &mut [f64], x: &[f64], panel: &[f64], c0: usize) {
-    let mut acc = [0.0; W];
+fn column_block<S: Real, const W: usize>(out: &mut [S], x: &[S], panel: &[S], c0: usize) {
+    let mut acc = [S::ZERO; W];
     acc.copy_from_slice(&out[c0..c0 + W]);
     for (&xk, row) in x.iter().zip(panel.chunks_exact(W)) {
         for l in 0..W {
-            acc[l] = xk.mul_add(row[l], acc[l]);
+            acc[l] = xk.fma(row[l], acc[l]);
         }
     }
     out[c0..c0 + W].copy_from_slice(&acc);

@@ -170,7 +170,8 @@ impl Mtrnn {
     /// - `target_mse`: stop below this error per value (default 1e-4);
     /// - `log_every`: record the curve (and call `progress(iteration, mse)`) every this many
     ///   iterations (default 100);
-    /// - `products`: `"f32"` (default) or `"f64"` matrix products;
+    /// - `products`: `"f32"` (default; a single sequence stays `f64`), `"f32-single"` (a single
+    ///   sequence in `f32` too) or `"f64"` matrix products;
     /// - `channel_min`, `channel_max`: the physical range of each channel mapped to
     ///   [0.1, 0.9] (default: the data's own range, ±0.5 for a constant channel (choice));
     ///   `channel_names` (default `c0`, `c1`, ...).

@@ -281,12 +281,12 @@ fn setting(kind: TaskKind, sizes: &Sizes, quick: bool) -> String {
         };
         format!(
             "quick: {length}, {} seeds, cap {}, check every {}, '150' sets of {} motions, Adam lr 1e-3, \
-             joint model {}",
+             {}",
             sizes.seeds,
             sizes.for_task(kind).max_iterations,
             sizes.check_every,
             sizes.large_babbling_count,
-            sizes.joint_model.name()
+            sizes.reading()
         )
     } else {
         let task = sizes.for_task(kind);
@@ -310,11 +310,11 @@ fn setting(kind: TaskKind, sizes: &Sizes, quick: bool) -> String {
             ),
         };
         format!(
-            "full: {} seeds, cap {}, check every {}, {optimiser}, joint model {}{budget}",
+            "full: {} seeds, cap {}, check every {}, {optimiser}, {}{budget}",
             sizes.seeds,
             task.max_iterations,
             task.check_every,
-            sizes.joint_model.name()
+            sizes.reading()
         )
     }
 }

@@ -401,7 +401,7 @@ fn generalisation_claim(typed: &[(&Cell, CellResult)], sizes: &Sizes) -> Result<
         "none: 0 % at 0.18 and 0.14 m; with babbling above 0 %, down to 0.14 m (§2.3.4.2, Fig. 2.8)".into(),
         format!(
             "success % (mean turns) at 0.30/0.18/0.14 m: {}; unseen cranks pooled: babbling {:.0} % vs none {:.0} %; \
-             0.14 m: babbling {:.0} % vs none {:.0} % ({} seed(s), {} turn(s); a turn counts from 0.995; joint model {})",
+             0.14 m: babbling {:.0} % vs none {:.0} % ({} seed(s), {} turn(s); a turn counts from 0.995; {})",
             cells.join(", "),
             100.0 * cmp.rates.0,
             100.0 * cmp.rates.1,
@@ -409,7 +409,7 @@ fn generalisation_claim(typed: &[(&Cell, CellResult)], sizes: &Sizes) -> Result<
             100.0 * small.rates.1,
             sizes.seeds,
             sizes.crank_turns,
-            sizes.joint_model.name()
+            sizes.reading()
         ),
         &both,
         "the babbling conditions (pooled) succeed more often than none on the unseen cranks (0.18 and 0.14 m \

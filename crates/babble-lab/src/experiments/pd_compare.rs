@@ -38,9 +38,7 @@ use crate::training::TrainedModel;
 
 use super::fig2_6;
 use super::fig2_8::{Feedback, OnlineRun, babbling_of, generalization_sizes, mtrnn_online};
-use crate::taskbody::{
-    CRANK_ITERATION_SECONDS, Condition, FineTuning, Sizes, TaskKind, snapshot_model, teaching_signal,
-};
+use crate::taskbody::{Condition, FineTuning, Sizes, TaskKind, snapshot_model, teaching_signal};
 
 /// Joint-angle noise amplitude of `noise5` \[deg\] (§2.3.4.3).
 pub(crate) const NOISE_DEG: f64 = 5.0;
@@ -114,7 +112,8 @@ impl Experiment for PdCompare {
         // shared (`cell_seconds`).
         let sizes = generalization_sizes(settings);
         let expected = sizes.expected_fine_tune_seconds(TaskKind::Crank);
-        let snapshot = sizes.snapshot_iteration.map_or(0.0, |n| n as f64 * CRANK_ITERATION_SECONDS);
+        let snapshot =
+            sizes.snapshot_iteration.map_or(0.0, |n| n as f64 * sizes.fine_tune_iteration_seconds());
         sizes.seeds as f64 * ((snapshot - expected).max(0.0) + 2.0 * 2.0)
     }
     fn cell_seconds(&self, settings: &Settings, cell: &Cell) -> Option<CellCost> {
@@ -126,7 +125,8 @@ impl Experiment for PdCompare {
         // Both methods run on ap1's crank body (Figure 2.6's, shared); the MTRNN also trains
         // it on to the snapshot when it succeeded earlier.
         let expected = sizes.expected_fine_tune_seconds(TaskKind::Crank);
-        let snapshot = sizes.snapshot_iteration.map_or(0.0, |n| n as f64 * CRANK_ITERATION_SECONDS);
+        let snapshot =
+            sizes.snapshot_iteration.map_or(0.0, |n| n as f64 * sizes.fine_tune_iteration_seconds());
         let own = if cell.params["method"].as_str() == Some("mtrnn") {
             (snapshot - expected).max(0.0)
         } else {
@@ -277,12 +277,12 @@ fn claim(summary: &Value, sizes: &Sizes) -> Claim {
             .into(),
         "MTRNN (ap1) 100 % in all three situations, PD control fails (§2.3.4.3)".into(),
         format!(
-            "success %: MTRNN {}; PD {} ({} seed(s), {} turn(s), joint model {})",
+            "success %: MTRNN {}; PD {} ({} seed(s), {} turn(s), {})",
             show("mtrnn"),
             show("pd"),
             sizes.seeds,
             sizes.crank_turns,
-            sizes.joint_model.name()
+            sizes.reading()
         ),
         &worst,
         "the MTRNN's success rate is 100 points above PD's under each disturbance (Fisher per disturbance, \

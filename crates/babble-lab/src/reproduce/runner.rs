@@ -41,6 +41,11 @@ pub struct Settings {
     /// read it; Figure 2.9's drawer keeps its caption's 20,000 at full size.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pretrain_budget: Option<crate::taskbody::PretrainBudget>,
+    /// Precision of chapter 2's fine-tuning products ([`crate::taskbody::Sizes::fine_tune_products`]);
+    /// `None` means the default ([`babble_nn::mtrnn::Products::F32`]: a single sequence in
+    /// `f64`, as every cell on record ran).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fine_tune_products: Option<babble_nn::mtrnn::Products>,
     /// Experiment configs by kind (`explore` for Figure 2.12's set-up), each the resolved,
     /// checked config (`babble plan --config FILE`); an absent kind means its defaults.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
@@ -62,6 +67,7 @@ impl Settings {
             cells: None,
             joint_model: JointModel::default(),
             pretrain_budget: None,
+            fine_tune_products: None,
             configs: BTreeMap::new(),
         }
     }
@@ -187,6 +193,16 @@ impl Settings {
                 self.pretrain_budget,
                 next.joint_model.name(),
                 next.pretrain_budget
+            ));
+        }
+        if self.fine_tune_products != next.fine_tune_products {
+            let name =
+                |p: Option<babble_nn::mtrnn::Products>| p.map_or("the default".into(), |p| p.to_string());
+            return Err(format!(
+                "this folder holds a run with fine-tuning products {}; cannot resume it with {} (pass the \
+                 same --fine-tune-products)",
+                name(self.fine_tune_products),
+                name(next.fine_tune_products)
             ));
         }
         if self.configs != next.configs {

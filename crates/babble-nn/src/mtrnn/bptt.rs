@@ -18,8 +18,9 @@
 //! `dE/du(0) = du + act'(C(0)) ⊙ dz_C(0)`; for PB `act'(C_PB) ⊙ sum_t dz_PB(t)`.
 //! The loss derivatives are `dl/dy = 2 w (y - T)` (eq. 2.4) or, for minus eq. 2.16,
 //! `dl/dy = w (y - T) / v` and `dl/dv = w (1/(2v) - (T - y)^2 / (2 v^2))`.
-//! In an `f32` pass ([`super::Products::F32`]) the two products `da(t) W_rec` and
-//! `sum_t da(t)^T z(t-1)` take `da` and `z` rounded to `f32`; the rest is the same.
+//! In an `f32` pass ([`super::Products::F32`], and for a single sequence
+//! [`super::Products::F32Single`]) the two products `da(t) W_rec` and `sum_t da(t)^T z(t-1)`
+//! take `da` and `z` rounded to `f32`; the rest is the same.
 
 use super::data::Batch;
 use super::forward::{Workspace, simd, uniform_activation};
@@ -44,7 +45,11 @@ pub fn backward(
     ws.dpb.fill(0.0);
     ws.db.fill(0.0);
     ws.dz32.fill(0.0);
-    if batch.batch == 1 {
+    if batch.batch == 1 && ws.f32_pass {
+        let (n_rec, n_in) = params.w_rec.shape();
+        pad_rows(params.w_rec.as_slice(), n_rec, n_in, Op::N, &mut ws.w32);
+        ws.row32.resize(padded_len(n_in), 0.0);
+    } else if batch.batch == 1 {
         let (n_rec, n_in) = params.w_rec.shape();
         pad_rows(params.w_rec.as_slice(), n_rec, n_in, Op::N, &mut ws.w_padded);
         ws.row_padded.resize(padded_len(n_in), 0.0);
@@ -206,6 +211,18 @@ fn backward_step_fused(
             #[inline(always)]
             || fused_batch_deltas(act, n_io, (du, da, db, &ws.dz32, zt), outputs, ratios, taus),
         );
+        if bsz == 1 {
+            let (dz, row) = (&mut ws.dz32, &mut ws.row32);
+            simd(
+                #[inline(always)]
+                || {
+                    row.fill(0.0);
+                    vecmat_padded(row, da, &ws.w32);
+                    dz[..n_in].copy_from_slice(&row[..n_in]);
+                },
+            );
+            return;
+        }
         let (n_rec, n_in) = params.w_rec.shape();
         let w = (&ws.w32[..], n_rec, n_in, Op::N);
         gemm(&mut ws.dz32, bsz, n_in, 1.0, (&*da, bsz, n_rec, Op::N), w, 0.0, Parallelism::Sequential);
@@ -696,18 +713,70 @@ mod tests {
             let (loss64, grad64, pass64) = run(Products::F64);
             let (loss32, grad32, pass32) = run(Products::F32);
             assert!(pass32 && !pass64, "{preset}: the f32 products did not run");
-            let rel = (loss32 - loss64).abs() / loss64.abs();
-            assert!(rel <= 1e-7, "{preset}: loss {loss32} against {loss64} ({rel:e})");
-            let mut largest = 0.0f64;
-            for ((name, a), (_, b)) in grad32.tensors().iter().zip(grad64.tensors()) {
-                let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                let worst = a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-                assert!(worst <= 2e-6 * scale, "{preset} {name}: differs by {worst:e} (scale {scale:e})");
-                if scale > 0.0 {
-                    largest = largest.max(worst / scale);
-                }
+            assert_single_precision(preset, (loss32, &grad32), (loss64, &grad64), 2e-6);
+        }
+    }
+
+    /// `f32` against `f64`: the loss to 1e-7 relative, every gradient tensor to `tol` of its
+    /// largest entry, and some tensor differing by more than f64 rounding (the f32 path ran).
+    fn assert_single_precision(
+        label: &str,
+        (loss32, grad32): (f64, &MtrnnParams),
+        (loss64, grad64): (f64, &MtrnnParams),
+        tol: f64,
+    ) {
+        let rel = (loss32 - loss64).abs() / loss64.abs();
+        assert!(rel <= 1e-7, "{label}: loss {loss32} against {loss64} ({rel:e})");
+        let mut largest = 0.0f64;
+        for ((name, a), (_, b)) in grad32.tensors().iter().zip(grad64.tensors()) {
+            let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let worst = a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            assert!(worst <= tol * scale, "{label} {name}: differs by {worst:e} (scale {scale:e})");
+            if scale > 0.0 {
+                largest = largest.max(worst / scale);
             }
-            assert!(largest > 1e-12, "{preset}: the gradients are those of the f64 pass");
+        }
+        assert!(largest > 1e-12, "{label}: the gradients are those of the f64 pass");
+    }
+
+    #[test]
+    fn f32_single_products_give_one_sequences_f64_gradient_to_single_precision_and_f32_leaves_it_f64() {
+        // One closed-loop-mixed sequence of 300 steps (the crank's fine-tuning is one of 979):
+        // `f32-single` runs the one-row products in f32 and agrees with f64 to single
+        // precision (the padded f32 panels of 96 columns included; measured: loss 2.8e-10 /
+        // 2.0e-10 relative, the worst tensor entry 6.6e-7 / 4.1e-7 of its tensor's largest,
+        // ch2 / ch3); plain `f32` leaves a single sequence in f64, bit for bit (the cells on
+        // record were made so).
+        use crate::mtrnn::{Products, Sequence};
+        for (preset, seed) in [("ch2", 5), ("ch3", 6)] {
+            let model = MtrnnSpec::preset(preset).unwrap().validate().unwrap();
+            let params = MtrnnParams::random(&model, 1, &InitConfig { seed, ..Default::default() });
+            let (n, steps) = (model.n_io(), 300);
+            let wave = |k: usize| 0.5 + 0.35 * ((k % n) as f64 * 0.7 + (k / n) as f64 * 0.05).sin();
+            let seq = Sequence {
+                targets: crate::matrix::Matrix::from_vec(steps, n, (0..steps * n).map(wave).collect())
+                    .unwrap(),
+                weights: None,
+                init_index: 0,
+            };
+            let batch = Batch::new(&model, &[seq]).unwrap();
+            let mode = InputMode::Mix(vec![0.2; n]);
+            let run = |products| {
+                let mut ws = Workspace::with_products(products);
+                let loss = forward(&model, &params, &batch, &mode, &mut ws).unwrap();
+                let mut grad = params.zeros_like();
+                backward(&model, &params, &batch, &mut ws, &mut grad);
+                (loss, grad, ws.f32_pass)
+            };
+            let (loss64, grad64, pass64) = run(Products::F64);
+            let (loss32, grad32, pass32) = run(Products::F32);
+            let (loss_s, grad_s, pass_s) = run(Products::F32Single);
+            assert!(!pass64 && !pass32 && pass_s, "{preset}: which passes ran f32");
+            assert_eq!(loss32.to_bits(), loss64.to_bits(), "{preset}: f32 kept one sequence f64");
+            for ((name, a), (_, b)) in grad32.tensors().iter().zip(grad64.tensors()) {
+                assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()), "{preset} {name}");
+            }
+            assert_single_precision(preset, (loss_s, &grad_s), (loss64, &grad64), 5e-6);
         }
     }
 }

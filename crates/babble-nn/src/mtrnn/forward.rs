@@ -41,14 +41,24 @@ use crate::matrix::{
 /// `f32_products_give_the_f64_gradient_to_single_precision`): noise far below a training
 /// step. The parameters are updated in `f64` and rounded afresh each iteration, so updates
 /// smaller than an `f32` ulp still accumulate. The thesis does not say what precision it
-/// trained in. Single-sequence passes (vector-matrix products, bound by dispatch, not
-/// arithmetic) and the per-group passes of the other networks stay `f64` whatever this says,
-/// and so does every gradient check.
+/// trained in. Single-sequence passes (one-row vector-matrix products) stay `f64` under
+/// [`Products::F32`] and run in `f32` only under [`Products::F32Single`] (opt-in: every
+/// single-sequence result on record was made in `f64`); the per-group passes of the other
+/// networks stay `f64` whatever this says, and so does every gradient check.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Products {
-    /// `f32` operands and results, for speed ([`super::TrainConfig`]'s default).
+    /// `f32` operands and results in batched passes, for speed ([`super::TrainConfig`]'s
+    /// default); a single sequence's passes stay `f64`.
     F32,
+    /// [`Products::F32`] in single-sequence passes too: `a(t) = W_rec z(t-1)` and
+    /// `dz(t-1) = da(t) W_rec` as `f32` vector-matrix products on `W_rec` rounded once a pass
+    /// (twice the lanes of an `f64` register), and `dW_rec` as one `f32` gemm over the steps.
+    /// The fine-tunings of chapter 2 (one sequence of 979 or 1339 steps) are the users
+    /// (choice, opt-in: `babble bench mtrnn --batch 1 --products f32-single` against `f64`
+    /// gives the speed, `docs/results.md`).
+    #[serde(rename = "f32-single")]
+    F32Single,
     /// `f64` throughout (a [`Workspace::new`]'s choice, and the gradient checks').
     #[default]
     F64,
@@ -66,6 +76,7 @@ impl std::fmt::Display for Products {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             Products::F32 => "f32",
+            Products::F32Single => "f32-single",
             Products::F64 => "f64",
         })
     }
@@ -76,8 +87,9 @@ impl std::str::FromStr for Products {
     fn from_str(s: &str) -> std::result::Result<Self, String> {
         match s {
             "f32" => Ok(Products::F32),
+            "f32-single" => Ok(Products::F32Single),
             "f64" => Ok(Products::F64),
-            other => Err(format!("unknown products precision `{other}` (expected f32 or f64)")),
+            other => Err(format!("unknown products precision `{other}` (expected f32, f32-single or f64)")),
         }
     }
 }
@@ -88,10 +100,14 @@ pub struct Workspace {
     /// The precision asked for the batched products.
     pub(crate) products: Products,
     /// Whether the last [`forward`] ran its products in `f32` ([`Products::F32`] on a fused
-    /// batch of more than one sequence); [`super::backward`] follows it.
+    /// batch of more than one sequence, [`Products::F32Single`] on any fused batch);
+    /// [`super::backward`] follows it.
     pub(crate) f32_pass: bool,
-    /// `f32` pass: `W_rec` rounded, `n_rec x n_in`.
+    /// `f32` pass: `W_rec` rounded, `n_rec x n_in`; of a single sequence, padded as
+    /// `w_padded` (`W_rec^T` in the forward pass, `W_rec` in BPTT).
     pub(crate) w32: Vec<f32>,
+    /// `f32` pass of a single sequence: the padded row of `a(t)` (forward) or `dz(t-1)` (BPTT).
+    pub(crate) row32: Vec<f32>,
     /// `f32` pass: `z(t)` rounded, `steps * batch * n_in`.
     pub(crate) z32: Vec<f32>,
     /// `f32` pass: `a(t) = z(t-1) W_rec^T`, `batch * n_rec`.
@@ -493,15 +509,26 @@ pub fn forward(
     check_inputs(model, params, batch)?;
     ws.ratios = mode.ratios(model.n_io())?;
     let fused = uniform_activation(model).is_some();
-    ws.f32_pass = fused && batch.batch > 1 && ws.products == Products::F32;
+    ws.f32_pass = fused
+        && match ws.products {
+            Products::F32 => batch.batch > 1,
+            Products::F32Single => true,
+            Products::F64 => false,
+        };
     ws.resize(model, batch.steps, batch.batch);
     set_initial_states(model, params, batch, ws);
     if ws.f32_pass {
-        round_into(params.w_rec.as_slice(), &mut ws.w32);
+        let (n_rec, n_in) = params.w_rec.shape();
+        if batch.batch == 1 {
+            pad_rows(params.w_rec.as_slice(), n_rec, n_in, Op::T, &mut ws.w32);
+            ws.row32.resize(padded_len(n_rec), 0.0);
+        } else {
+            round_into(params.w_rec.as_slice(), &mut ws.w32);
+        }
         let first = batch.batch * model.n_in();
         round_slice(&ws.z[..first], &mut ws.z32[..first]);
     }
-    if batch.batch == 1 {
+    if batch.batch == 1 && !ws.f32_pass {
         let (n_rec, n_in) = params.w_rec.shape();
         pad_rows(params.w_rec.as_slice(), n_rec, n_in, Op::T, &mut ws.w_padded);
         ws.row_padded.resize(padded_len(n_rec), 0.0);
@@ -644,11 +671,12 @@ fn run_step_fused(
     let data = (&batch.targets[ys.clone()], &batch.weights[ys]);
     let (leak, inv_tau, bias) = (&ws.leak_tiled, &ws.inv_tau_tiled, &ws.bias_tiled);
     let (w_padded, row, loss) = (&ws.w_padded, &mut ws.row_padded, &mut ws.loss_seq);
+    let (w32, row32) = (&ws.w32, &mut ws.row32);
     let f32_pass = ws.f32_pass;
     let (z32_before, z32_after) = ws.z32.split_at_mut(if f32_pass { t * bsz * n_in } else { 0 });
     let (n_rec, n_in) = params.w_rec.shape();
-    if f32_pass {
-        let z32_prev = &z32_before[(t - 1) * bsz * n_in..];
+    let z32_prev = if f32_pass { &z32_before[(t - 1) * bsz * n_in..] } else { &[] };
+    if f32_pass && bsz > 1 {
         let w = (&ws.w32[..], n_rec, n_in, Op::T);
         gemm(a32, bsz, n_rec, 1.0, (z32_prev, bsz, n_in, Op::N), w, 0.0, Parallelism::Sequential);
     } else if bsz > 1 {
@@ -658,7 +686,11 @@ fn run_step_fused(
     simd(
         #[inline(always)]
         || {
-            if bsz == 1 {
+            if bsz == 1 && f32_pass {
+                row32.fill(0.0);
+                vecmat_padded(row32, z32_prev, w32);
+                integrate_activate(act, u, &row32[..n_rec], &params.b_rec, (leak, inv_tau), z_next);
+            } else if bsz == 1 {
                 single_affine(row, z_prev, w_padded, &params.b_rec);
                 integrate_activate(act, u, &row[..n_in], &[], (leak, inv_tau), z_next);
             } else if f32_pass {

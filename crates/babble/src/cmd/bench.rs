@@ -66,7 +66,8 @@ pub struct MtrnnBenchArgs {
     /// Untimed warm-up iterations.
     #[arg(long, default_value_t = 5)]
     pub warmup: usize,
-    /// Precision of the batched products: f32 (the training default) or f64.
+    /// Precision of the products: f32 (the training default: batched products in f32, a single
+    /// sequence in f64), f32-single (a single sequence in f32 too) or f64.
     #[arg(long, default_value_t = Products::training_default())]
     pub products: Products,
     /// Print one JSON object instead of text.

@@ -37,6 +37,12 @@ pub struct RunSelection {
     /// 160,000 iterations; the quick default). Default: each experiment's own.
     #[arg(long, value_enum)]
     pub pretrain_budget: Option<PretrainBudgetArg>,
+    /// Precision of chapter 2's fine-tunings (one teaching sequence each): `f32` (default: the
+    /// trainer's, which leaves a single sequence in `f64`, as every cell on record ran),
+    /// `f32-single` (its vector-matrix products in `f32`, faster, numbers of their own) or
+    /// `f64`.
+    #[arg(long, value_name = "PRECISION")]
+    pub fine_tune_products: Option<babble_nn::mtrnn::Products>,
     /// An experiment's config file (e.g. `configs/explore_earlier.toml` for Figure 2.12's
     /// set-up; the kind is the file's stem or its part before the first `_`); repeatable. It is
     /// checked like `babble config check` and stored, resolved, in the run's settings.
@@ -58,6 +64,7 @@ impl RunSelection {
             cells: self.cells.clone(),
             joint_model: self.joint_model.into(),
             pretrain_budget: self.pretrain_budget.map(PretrainBudgetArg::budget),
+            fine_tune_products: self.fine_tune_products,
             configs,
             ..Settings::new(self.quick, self.seeds, self.ids.clone())
         })
