@@ -4,8 +4,10 @@
 //! An artefact lives in `OUT/cache/<name>-<key>/`, `key` being a stable 64-bit FNV-1a hash of
 //! the artefact's name and its config serialised as JSON. It is computed into a temporary
 //! folder and renamed into place when complete, so a killed computation never leaves a folder
-//! that looks finished. Within one process, cells needing the same artefact wait for the first
-//! one to compute it.
+//! that looks finished. Cells needing the same artefact wait for the first one to compute it,
+//! within one process (a mutex) and across processes (an exclusive lock on the hidden file
+//! `.<name>-<key>.lock` beside it): `run-cell` jobs of a plan, run side by side, never compute
+//! one artefact twice nor write one checkpoint folder at once.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -68,6 +70,11 @@ impl ArtefactCache {
         if self.read_only {
             return Err(Error::data(&dir, "artefact not in the cache (a read-only cache computes nothing)"));
         }
+        let _file_lock = lock_across_processes(&dir)?;
+        if dir.is_dir() {
+            // Another process computed it while this one waited.
+            return Ok((dir, true));
+        }
         let tmp = temporary_folder(&dir);
         let _ = std::fs::remove_dir_all(&tmp);
         std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
@@ -108,6 +115,25 @@ impl ArtefactCache {
     }
 }
 
+/// Waits for and takes the exclusive lock of artefact folder `dir` across processes: the lock
+/// file `.<folder name>.lock` beside it (left in place: removing it could let a waiting process
+/// and a new one lock different files). Released when the returned file is dropped.
+fn lock_across_processes(dir: &Path) -> Result<std::fs::File> {
+    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let path = dir.with_file_name(format!(".{name}.lock"));
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
+    }
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| Error::io(&path, e))?;
+    file.lock().map_err(|e| Error::io(&path, e))?;
+    Ok(file)
+}
+
 /// Where `dir` is computed before it is renamed into place: a hidden sibling named after the
 /// whole folder name and this process. (Not `Path::with_extension`: artefact names contain
 /// dots, `fig2.6-pretrain-…`, and every such name would share one temporary folder.)
@@ -129,6 +155,31 @@ mod tests {
         assert!(err.contains("read-only"), "{err}");
         ArtefactCache::new(dir.path()).get_or_compute("model", &3, |_| Ok(())).unwrap();
         assert!(ro.get_or_compute("model", &3, |_| panic!("computed")).unwrap().1, "found, not computed");
+    }
+
+    #[test]
+    fn a_computation_waits_for_another_process_holding_the_artefacts_lock() {
+        // A second open file description of the lock file stands for another process (locks
+        // of `File::lock` belong to the open file, not the process): while it holds the lock,
+        // the computation does not start; once it is released, it runs.
+        let dir = tempfile::tempdir().unwrap();
+        let cache = ArtefactCache::new(dir.path());
+        let folder = dir.path().join(format!("model-{}", cache_key("model", &3)));
+        let other = lock_across_processes(&folder).unwrap();
+        let started = std::sync::atomic::AtomicBool::new(false);
+        std::thread::scope(|s| {
+            let job = s.spawn(|| {
+                cache.get_or_compute("model", &3, |_| {
+                    started.store(true, Ordering::SeqCst);
+                    Ok(())
+                })
+            });
+            std::thread::sleep(std::time::Duration::from_millis(200));
+            assert!(!started.load(Ordering::SeqCst), "computed while another process held the lock");
+            drop(other);
+            let (_, cached) = job.join().unwrap().unwrap();
+            assert!(!cached && started.load(Ordering::SeqCst));
+        });
     }
 
     #[test]
