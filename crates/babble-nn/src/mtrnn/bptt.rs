@@ -703,18 +703,27 @@ mod tests {
             let batch = weighted_batch(&model, seed + 10);
             let ratios: Vec<f64> = (0..model.n_io()).map(|i| [0.0, 0.4, 1.0][i % 3]).collect();
             let mode = InputMode::Mix(ratios);
-            let run = |products| {
-                let mut ws = Workspace::with_products(products);
-                let loss = forward(&model, &params, &batch, &mode, &mut ws).unwrap();
-                let mut grad = params.zeros_like();
-                backward(&model, &params, &batch, &mut ws, &mut grad);
-                (loss, grad, ws.f32_pass)
-            };
+            let run = |products| pass_in(products, (&model, &params), &batch, &mode);
             let (loss64, grad64, pass64) = run(Products::F64);
             let (loss32, grad32, pass32) = run(Products::F32);
             assert!(pass32 && !pass64, "{preset}: the f32 products did not run");
             assert_single_precision(preset, (loss32, &grad32), (loss64, &grad64), 2e-6);
         }
+    }
+
+    /// One forward and backward pass in `products`: the loss, the gradient and whether the
+    /// products ran in `f32`.
+    fn pass_in(
+        products: crate::mtrnn::Products,
+        (model, params): (&MtrnnModel, &MtrnnParams),
+        batch: &Batch,
+        mode: &InputMode,
+    ) -> (f64, MtrnnParams, bool) {
+        let mut ws = Workspace::with_products(products);
+        let loss = forward(model, params, batch, mode, &mut ws).unwrap();
+        let mut grad = params.zeros_like();
+        backward(model, params, batch, &mut ws, &mut grad);
+        (loss, grad, ws.f32_pass)
     }
 
     /// `f32` against `f64`: the loss to 1e-7 relative, every gradient tensor to `tol` of its
@@ -761,13 +770,7 @@ mod tests {
             };
             let batch = Batch::new(&model, &[seq]).unwrap();
             let mode = InputMode::Mix(vec![0.2; n]);
-            let run = |products| {
-                let mut ws = Workspace::with_products(products);
-                let loss = forward(&model, &params, &batch, &mode, &mut ws).unwrap();
-                let mut grad = params.zeros_like();
-                backward(&model, &params, &batch, &mut ws, &mut grad);
-                (loss, grad, ws.f32_pass)
-            };
+            let run = |products| pass_in(products, (&model, &params), &batch, &mode);
             let (loss64, grad64, pass64) = run(Products::F64);
             let (loss32, grad32, pass32) = run(Products::F32);
             let (loss_s, grad_s, pass_s) = run(Products::F32Single);
