@@ -49,15 +49,16 @@ def against(ref, folder):
     show = lambda r: str(r["result"]["iterations"]) if r["result"]["success"] else "-"
     print(f"| cell | {os.path.basename(ref)} | s | {os.path.basename(folder)} | s |")
     print("| --- | --- | --- | --- | --- |")
-    same = n = 0
+    same = agree = n = 0
     for experiment, cell, record in cells(folder):
         other = theirs.get((experiment, cell))
         if experiment != "fig2.6" or other is None:
             continue
         n += 1
         same += show(other) == show(record)
+        agree += other["result"]["success"] == record["result"]["success"]
         print(f"| {cell} | {show(other)} | {other['seconds']:.0f} | {show(record)} | {record['seconds']:.0f} |")
-    print(f"\n{same} of {n} cells with the same outcome (iterations to success, or failure)")
+    print(f"\n{agree} of {n} cells succeed in both or fail in both; {same} of {n} the same to the iteration")
 
 
 def main(args):
