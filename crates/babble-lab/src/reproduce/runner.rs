@@ -309,8 +309,8 @@ fn ensure_cell(exp: &dyn Experiment, ctx: &Context<'_>, out: &Path, cell: &Cell)
         return read_json(&path);
     }
     ctx.progress.event(Event::CellStarted { experiment: exp.id(), cell: &cell.id });
-    let clock = LegClock::start(ctx.progress, leg_seconds_path(&path));
-    let result = exp.run_cell(&Context { progress: &clock, ..*ctx }, cell)?;
+    let clock = LegClock::start(leg_seconds_path(&path));
+    let result = clock.running(LEG_SAVE_SECONDS, || exp.run_cell(ctx, cell))?;
     let seconds = clock.total();
     let record = CellRecord { cell: cell.clone(), result, seconds };
     write_json(&path, &record)?;
@@ -331,42 +331,50 @@ fn leg_seconds_path(record: &Path) -> PathBuf {
 }
 
 /// The compute clock of one cell across legs: the seconds of earlier legs (read from its leg
-/// file) plus this leg's, saved to the leg file at most every [`LEG_SAVE_SECONDS`] as the
-/// cell's progress events pass through (which it forwards unchanged). A leg killed between two
-/// saves loses at most those seconds from the count.
-struct LegClock<'a> {
-    inner: &'a dyn Progress,
+/// file) plus this leg's, saved to the leg file every [`LEG_SAVE_SECONDS`] by a thread beside
+/// the cell while it runs ([`LegClock::running`]), whether or not the cell reports progress (a
+/// pre-training reports none for minutes). A leg killed between two saves loses at most those
+/// seconds from the count.
+struct LegClock {
     path: PathBuf,
     earlier: f64,
     start: Instant,
-    saved: std::sync::Mutex<Instant>,
 }
 
-impl<'a> LegClock<'a> {
-    fn start(inner: &'a dyn Progress, path: PathBuf) -> Self {
+impl LegClock {
+    fn start(path: PathBuf) -> Self {
         let earlier = std::fs::read_to_string(&path)
             .ok()
             .and_then(|t| t.trim().parse::<f64>().ok())
             .filter(|s| s.is_finite() && *s >= 0.0)
             .unwrap_or(0.0);
-        let now = Instant::now();
-        Self { inner, path, earlier, start: now, saved: std::sync::Mutex::new(now) }
+        Self { path, earlier, start: Instant::now() }
     }
 
     fn total(&self) -> f64 {
         self.earlier + self.start.elapsed().as_secs_f64()
     }
-}
 
-impl Progress for LegClock<'_> {
-    fn event(&self, event: Event<'_>) {
-        self.inner.event(event);
-        let mut saved = self.saved.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-        if saved.elapsed().as_secs_f64() >= LEG_SAVE_SECONDS {
-            *saved = Instant::now();
-            // Best effort: a failed save only undercounts a later leg's total.
-            let _ = write_atomic(&self.path, format!("{:.3}\n", self.total()).as_bytes());
-        }
+    /// Best effort: a failed save only undercounts a later leg's total.
+    fn save(&self) {
+        let _ = write_atomic(&self.path, format!("{:.3}\n", self.total()).as_bytes());
+    }
+
+    /// Runs `work` here while a second thread saves the clock every `every` seconds, until
+    /// `work` returns.
+    fn running<R>(&self, every: f64, work: impl FnOnce() -> R) -> R {
+        let (done, finished) = std::sync::mpsc::channel::<()>();
+        let every = std::time::Duration::from_secs_f64(every);
+        std::thread::scope(|s| {
+            s.spawn(move || {
+                while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = finished.recv_timeout(every) {
+                    self.save();
+                }
+            });
+            let result = work();
+            drop(done);
+            result
+        })
     }
 }
 
@@ -728,14 +736,17 @@ mod tests {
     }
 
     #[test]
-    fn a_running_cell_saves_its_clock_for_a_later_leg() {
+    fn a_running_cell_saves_its_clock_for_a_later_leg_without_reporting_progress() {
+        // A pre-training reports nothing for minutes: the clock is saved all the same (a leg
+        // killed then kept its seconds only from session 21 on), with the earlier legs' 7.5 s.
         let dir = tempfile::tempdir().unwrap();
         let leg = dir.path().join(".c.seconds");
         std::fs::write(&leg, "7.5\n").unwrap();
-        let clock = LegClock::start(&Silent, leg.clone());
-        *clock.saved.lock().unwrap() -= std::time::Duration::from_secs_f64(LEG_SAVE_SECONDS + 1.0);
-        clock.event(Event::CellProgress { experiment: "e", cell: "c", fraction: 0.5, message: "" });
-        let saved: f64 = std::fs::read_to_string(&leg).unwrap().trim().parse().unwrap();
-        assert!((7.5..8.5).contains(&saved), "{saved}");
+        let clock = LegClock::start(leg.clone());
+        let saved: f64 = clock.running(0.01, || {
+            std::thread::sleep(std::time::Duration::from_millis(200));
+            std::fs::read_to_string(&leg).unwrap().trim().parse().unwrap()
+        });
+        assert!((7.5..8.5).contains(&saved) && saved > 7.5, "{saved}");
     }
 }

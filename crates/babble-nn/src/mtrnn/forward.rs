@@ -97,7 +97,7 @@ impl std::str::FromStr for Products {
 /// Forward (and backward) buffers, reused across iterations; sized on demand.
 #[derive(Clone, Debug, Default)]
 pub struct Workspace {
-    /// The precision asked for the batched products.
+    /// The precision asked for the products ([`Products`]).
     pub(crate) products: Products,
     /// Whether the last [`forward`] ran its products in `f32` ([`Products::F32`] on a fused
     /// batch of more than one sequence, [`Products::F32Single`] on any fused batch);
@@ -177,12 +177,13 @@ impl Workspace {
         Self::default()
     }
 
-    /// An empty workspace whose batched products run in `products` (see [`Products`]).
+    /// An empty workspace whose products run in `products` (see [`Products`]: a single
+    /// sequence stays `f64` unless it is [`Products::F32Single`]).
     pub fn with_products(products: Products) -> Self {
         Self { products, ..Self::default() }
     }
 
-    /// The precision asked for the batched products.
+    /// The precision asked for the products.
     pub fn products(&self) -> Products {
         self.products
     }

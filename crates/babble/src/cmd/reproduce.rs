@@ -132,6 +132,20 @@ fn report_with_record(
     Ok(())
 }
 
+/// An estimate as `babble reproduce` and `babble plan` print it: the compute left, on `jobs`
+/// jobs, and the machine's speed it was carried by.
+fn estimate_text(estimate: &reproduce::Estimate, jobs: usize) -> String {
+    format!(
+        "expected about {} of compute for the cells left (about {} on {} jobs; this machine runs a crank \
+         iteration in {:.2} ms against the estimates' {:.2} ms)",
+        duration(estimate.seconds, "core-"),
+        duration(estimate.seconds / jobs.max(1) as f64, ""),
+        jobs,
+        estimate.speed.iteration_seconds * 1e3,
+        estimate.speed.reference_seconds * 1e3,
+    )
+}
+
 /// `seconds` as `1.5 {unit}hours` from an hour up, else whole `{unit}minutes` (at least 1).
 fn duration(seconds: f64, unit: &str) -> String {
     if seconds >= 3600.0 {
@@ -180,18 +194,11 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     };
     let _lock = RunDir::create(&out)?.lock()?;
     let estimate = reproduce::estimate_here(&selected, &settings, &out)?;
-    let expected = estimate.seconds;
     eprintln!(
-        "babble reproduce: {} ({}), expected about {} of compute for the cells left (about {} on {} \
-         jobs; this machine runs a crank iteration in {:.2} ms against the estimates' {:.2} ms), \
-         into {}",
+        "babble reproduce: {} ({}), {}, into {}",
         ids.join(", "),
         if run.quick { "quick" } else { "full size" },
-        duration(expected, "core-"),
-        duration(expected / args.jobs.max(1) as f64, ""),
-        args.jobs,
-        estimate.speed.iteration_seconds * 1e3,
-        estimate.speed.reference_seconds * 1e3,
+        estimate_text(&estimate, args.jobs),
         out.display()
     );
     let sink = progress::sink(args.json);
@@ -270,9 +277,20 @@ pub fn plan(args: PlanArgs) -> anyhow::Result<()> {
         Format::Shell => PlanFormat::Shell,
     };
     let exe = std::env::current_exe().map_or_else(|_| "babble".to_string(), |p| p.display().to_string());
-    let n = reproduce::plan(&experiments, &args.run.settings()?, &args.out, &exe, format)
+    let settings = args.run.settings()?;
+    let n = reproduce::plan(&experiments, &settings, &args.out, &exe, format)
         .map_err(|e| UsageError(e.to_string()))?;
     println!("{n} commands in {}", args.out.join("plan/commands.txt").display());
+    // The planned run's settings, dependencies resolved, as `plan` stored them.
+    let stored = reproduce::load_settings(&args.out)?;
+    let selected: Vec<&dyn reproduce::Experiment> = stored
+        .experiments
+        .iter()
+        .filter_map(|id| experiments.iter().find(|e| e.id() == id))
+        .copied()
+        .collect();
+    let estimate = reproduce::estimate_here(&selected, &stored, &args.out)?;
+    eprintln!("babble plan: {}", estimate_text(&estimate, default_jobs()));
     Ok(())
 }
 
