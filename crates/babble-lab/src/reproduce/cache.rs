@@ -5,9 +5,9 @@
 //! the artefact's name and its config serialised as JSON. It is computed into a temporary
 //! folder and renamed into place when complete, so a killed computation never leaves a folder
 //! that looks finished. Cells needing the same artefact wait for the first one to compute it,
-//! within one process (a mutex) and across processes (an exclusive lock on the hidden file
-//! `.<name>-<key>.lock` beside it): `run-cell` jobs of a plan, run side by side, never compute
-//! one artefact twice nor write one checkpoint folder at once.
+//! within one process (a mutex) and across processes (an exclusive lock on the file
+//! `.locks/<name>-<key>.lock` of the cache): `run-cell` jobs of a plan, run side by side, never
+//! compute one artefact twice nor write one checkpoint folder at once.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -116,11 +116,12 @@ impl ArtefactCache {
 }
 
 /// Waits for and takes the exclusive lock of artefact folder `dir` across processes: the lock
-/// file `.<folder name>.lock` beside it (left in place: removing it could let a waiting process
+/// file `<folder name>.lock` in the cache's `.locks/` (apart from the artefacts, which a
+/// listing of the cache shows alone; left in place: removing it could let a waiting process
 /// and a new one lock different files). Released when the returned file is dropped.
 fn lock_across_processes(dir: &Path) -> Result<std::fs::File> {
     let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let path = dir.with_file_name(format!(".{name}.lock"));
+    let path = dir.with_file_name(".locks").join(format!("{name}.lock"));
     if let Some(parent) = path.parent() {
         std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
     }
