@@ -433,6 +433,7 @@ pub(crate) fn pad_rows<S: Real>(m: &[f64], rows: usize, cols: usize, op: Op, out
 /// (never reached for a [`padded_len`] width). The panels of [`pad_rows`] are these. `ch2`'s
 /// 94 nodes pad to 96, two blocks of 48: 12 % faster on a crank iteration than three of 32
 /// (Zen 3, AVX2, `examples/crank_iteration_probe.rs`), the same bits.
+#[cfg(test)] // the f64 rule, which the code reaches through column_blocks_of
 pub(crate) fn column_blocks(ld: usize) -> impl Iterator<Item = (usize, usize)> {
     column_blocks_from(0, ld)
 }
@@ -450,14 +451,10 @@ fn column_blocks_from(start: usize, ld: usize) -> impl Iterator<Item = (usize, u
 /// The register blocks of [`vecmat_padded`] for elements of type `S`: [`column_blocks`] for
 /// `f64`; for `f32`, whose AVX2 register holds 8 of them, blocks of 96 first (the same 12
 /// accumulators), then [`column_blocks`]' rule on the columns left. `ch2`'s 96 padded columns
-/// are one block of 96 in `f32`.
-pub(crate) fn column_blocks_of<S: Real>(ld: usize) -> Box<dyn Iterator<Item = (usize, usize)>> {
-    if std::mem::size_of::<S>() == 4 {
-        let full = ld / 96 * 96;
-        Box::new((0..full).step_by(96).map(|c0| (c0, 96)).chain(column_blocks_from(full, ld)))
-    } else {
-        Box::new(column_blocks(ld))
-    }
+/// are one block of 96 in `f32`. The one rule of both [`pad_rows`] and [`vecmat_padded`].
+pub(crate) fn column_blocks_of<S: Real>(ld: usize) -> impl Iterator<Item = (usize, usize)> {
+    let wide = if std::mem::size_of::<S>() == 4 { ld / 96 * 96 } else { 0 };
+    (0..wide).step_by(96).map(|c0| (c0, 96)).chain(column_blocks_from(wide, ld))
 }
 
 /// `out += x M` for one row `x` (`M` is `x.len() x ld`, `ld = out.len()`, in the panel layout
@@ -472,24 +469,10 @@ pub(crate) fn column_blocks_of<S: Real>(ld: usize) -> Box<dyn Iterator<Item = (u
 pub(crate) fn vecmat_padded<S: Real>(out: &mut [S], x: &[S], m: &[S]) {
     let (ld, rows) = (out.len(), x.len());
     assert!(m.len() >= rows * ld, "vecmat_padded: matrix too short");
-    if std::mem::size_of::<S>() == 4 && ld >= 96 {
-        // f32's wide blocks; the rest as f64's (column_blocks_of).
-        let full = ld / 96 * 96;
-        for c0 in (0..full).step_by(96) {
-            column_block::<S, 96>(out, x, &m[c0 * rows..(c0 + 96) * rows], c0);
-        }
-        return vecmat_blocks(out, x, m, column_blocks_from(full, ld));
-    }
-    vecmat_blocks(out, x, m, column_blocks(ld))
-}
-
-/// [`vecmat_padded`] over the given blocks.
-#[inline(always)]
-fn vecmat_blocks<S: Real>(out: &mut [S], x: &[S], m: &[S], blocks: impl Iterator<Item = (usize, usize)>) {
-    let rows = x.len();
-    for (c0, w) in blocks {
+    for (c0, w) in column_blocks_of::<S>(ld) {
         let panel = &m[c0 * rows..(c0 + w) * rows];
         match w {
+            96 => column_block::<S, 96>(out, x, panel, c0),
             48 => column_block::<S, 48>(out, x, panel, c0),
             40 => column_block::<S, 40>(out, x, panel, c0),
             32 => column_block::<S, 32>(out, x, panel, c0),
