@@ -175,8 +175,8 @@ fn settings_path(out: &Path) -> PathBuf {
 
 impl Settings {
     /// Whether a run started with `self` may go on with `next`: the same sizes, seeds, joint
-    /// model, pre-training budget and configs, which change a cell's numbers (the cells of both
-    /// would share one folder); else what differs.
+    /// model, pre-training budget, fine-tuning products and configs, which change a cell's
+    /// numbers (the cells of both would share one folder); else what differs.
     pub fn continued_by(&self, next: &Settings) -> std::result::Result<(), String> {
         if (self.quick, self.seeds) != (next.quick, next.seeds) {
             return Err(format!(

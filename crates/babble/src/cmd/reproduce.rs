@@ -222,9 +222,9 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
 }
 
 /// Refuses to resume `dir` with other settings than the ones it was started with
-/// ([`Settings::continued_by`]: sizes, seeds, joint model, pre-training budget, configs), a
-/// cell filter or experiments (with their dependencies) of its own. Nothing in `dir` is
-/// touched when it refuses.
+/// ([`Settings::continued_by`]: sizes, seeds, joint model, pre-training budget, fine-tuning
+/// products, configs), a cell filter or experiments (with their dependencies) of its own.
+/// Nothing in `dir` is touched when it refuses.
 fn check_resumable(dir: &std::path::Path, old: &Settings, settings: &Settings) -> anyhow::Result<()> {
     old.continued_by(settings).map_err(|why| UsageError(format!("{}: {why}", dir.display())))?;
     if old.cells != settings.cells {
